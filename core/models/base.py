@@ -1,0 +1,122 @@
+"""What every model is: data (parameters, names, defaults) plus two Numba kernels.
+
+Kernels have fixed signatures so that one compiled solver serves every model:
+
+    dynamics(x: f8[::1], u: f8[::1], p: f8[::1], dx: f8[::1]) -> None   # writes dx/dt
+    running_cost(x: f8[::1], u: f8[::1], p: f8[::1]) -> float             # cost per second
+
+``p`` is the model's packed parameter vector (see ``Model.resolve``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from numba import types
+
+VECTOR = types.float64[::1]
+DYNAMICS_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR)
+COST_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR)
+DynamicsType = types.FunctionType(DYNAMICS_SIGNATURE)
+CostType = types.FunctionType(COST_SIGNATURE)
+
+
+@dataclass(frozen=True)
+class Param:
+    """One user-settable model parameter.
+
+    Attributes:
+        name: key in the job spec's ``model.params``.
+        default: value used when the spec leaves it out (number or nested list).
+        description: one line for the dashboard form and ``GET /v1/models``.
+        unit: SI unit, or "" when dimensionless.
+    """
+
+    name: str
+    default: Any
+    description: str
+    unit: str = ""
+
+
+@dataclass(frozen=True)
+class ModelInstance:
+    """A model with its parameters fixed: everything a solver needs.
+
+    Attributes:
+        name: model name.
+        state_dim: length of the state vector.
+        action_dim: length of the action vector.
+        params: (k,) packed float64 parameter vector handed to the kernels.
+        dynamics: Numba kernel with ``DYNAMICS_SIGNATURE``.
+        running_cost: Numba kernel with ``COST_SIGNATURE``.
+        state_names, state_units, action_names, action_units: labels for axes.
+        periodic: (state_dim,) axes that are angles wrapping at 2π by default.
+        values: the resolved parameter values, JSON-ready.
+    """
+
+    name: str
+    state_dim: int
+    action_dim: int
+    params: np.ndarray
+    dynamics: Callable
+    running_cost: Callable
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    action_names: tuple[str, ...]
+    action_units: tuple[str, ...]
+    periodic: tuple[bool, ...]
+    values: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A registered model: its parameters and how to turn them into a ``ModelInstance``.
+
+    Attributes:
+        name: registry key (``model.name`` in a job spec).
+        description: one paragraph for users.
+        params: the settable parameters with defaults.
+        build: ``build(values: dict) -> ModelInstance``; raises ``ValueError`` on bad values.
+    """
+
+    name: str
+    description: str
+    params: tuple[Param, ...]
+    build: Callable[[dict], ModelInstance]
+
+    def resolve(self, values: dict | None = None) -> ModelInstance:
+        """Fill defaults, reject unknown or non-finite parameters, build the instance."""
+        values = dict(values or {})
+        known = {p.name for p in self.params}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"model '{self.name}' has no parameter(s) {unknown}; "
+                             f"known: {sorted(known)}")
+        full = {p.name: values.get(p.name, p.default) for p in self.params}
+        for key, value in full.items():
+            try:
+                arr = np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"parameter '{key}' must be numeric, got {value!r}") from None
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"parameter '{key}' must be finite")
+        return self.build(full)
+
+    def describe(self) -> dict:
+        """JSON description for ``GET /v1/models``."""
+        default = self.resolve({})
+        return {
+            "name": self.name,
+            "description": self.description,
+            "state_dim": default.state_dim,
+            "action_dim": default.action_dim,
+            "state_names": list(default.state_names),
+            "state_units": list(default.state_units),
+            "action_names": list(default.action_names),
+            "action_units": list(default.action_units),
+            "periodic": list(default.periodic),
+            "params": [{"name": p.name, "default": p.default, "description": p.description,
+                        "unit": p.unit} for p in self.params],
+        }
