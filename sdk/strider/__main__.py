@@ -1,0 +1,5 @@
+import sys
+
+from strider.cli import main
+
+sys.exit(main())

@@ -1,0 +1,157 @@
+"""The strider command line: submit and inspect jobs, download results, run the service."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from strider.client import Client
+from strider.errors import StriderError
+
+SERVICE_HINT = ("the Strider service is not installed in this environment; install it "
+                "(pip install -e . in the repository root) to use 'strider {cmd}'")
+
+
+def _print_json(data) -> None:
+    print(json.dumps(data, indent=2, sort_keys=True))
+
+
+def _progress_text(job: dict) -> str:
+    prog = job.get("progress") or {}
+    if prog.get("iteration") is None:
+        return ""
+    text = f"it {prog['iteration']}"
+    if prog.get("residual") is not None:
+        text += f" res {prog['residual']:.2e}"
+    return text
+
+
+def cmd_submit(client: Client, args) -> int:
+    text = sys.stdin.read() if args.spec == "-" else Path(args.spec).read_text()
+    job = client.submit(json.loads(text))
+    print(job.id)
+    if args.wait:
+        job.wait(progress=not args.quiet, timeout=args.timeout)
+        _print_json(job.result)
+    return 0
+
+
+def cmd_jobs(client: Client, args) -> int:
+    jobs = client.jobs(status=args.status, kind=args.kind)
+    rows = [(j.id, j.data.get("kind", ""), j.data.get("status", ""), _progress_text(j.data),
+             str(j.data.get("created_at", ""))) for j in jobs]
+    header = ("ID", "KIND", "STATUS", "PROGRESS", "CREATED")
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    for row in [header, *rows]:
+        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)).rstrip())
+    return 0
+
+
+def cmd_show(client: Client, args) -> int:
+    _print_json(client.job(args.id).data)
+    return 0
+
+
+def cmd_cancel(client: Client, args) -> int:
+    job = client.job(args.id).cancel()
+    print(f"{job.id} {job.data.get('status', 'cancel requested')}")
+    return 0
+
+
+def cmd_download(client: Client, args) -> int:
+    import numpy as np
+
+    artifact = client.job(args.id).artifact(args.name)
+    out = args.output or f"{args.id}-{args.name}.npy"
+    np.save(out, artifact.array)
+    print(f"{out}: {artifact.array.dtype} {list(artifact.array.shape)}")
+    return 0
+
+
+def cmd_models(client: Client, args) -> int:
+    for model in client.models():
+        params = ", ".join(f"{p['name']}={json.dumps(p.get('default'))}"
+                           for p in model.get("params", []))
+        print(f"{model['name']}: state {model.get('state_dim')}, "
+              f"action {model.get('action_dim')}  [{params}]")
+    return 0
+
+
+def run_service(cmd: str, argv: list[str]) -> int:
+    """Hand ``strider serve|worker ...`` to the service package, imported only now."""
+    try:
+        if cmd == "serve":
+            from api.serve import main as service_main
+        else:
+            from workers.__main__ import main as service_main
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("api", "api.serve", "workers", "workers.__main__"):
+            raise  # the service is there but broken: show the real error
+        print(f"error: {SERVICE_HINT.format(cmd=cmd)} ({exc})", file=sys.stderr)
+        return 2
+    return service_main(argv) or 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="strider", description=__doc__)
+    parser.add_argument("--url", help="service address (env STRIDER_URL, "
+                        "default http://127.0.0.1:8000)")
+    parser.add_argument("--token", help="API token (env STRIDER_API_TOKEN)")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("submit", help="submit a job spec (JSON file, or - for stdin)")
+    p.add_argument("spec")
+    p.add_argument("--wait", action="store_true", help="wait and print the result summary")
+    p.add_argument("--timeout", type=float, help="seconds to wait at most")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_submit)
+
+    p = sub.add_parser("jobs", help="list jobs")
+    p.add_argument("--status", choices=["queued", "running", "succeeded", "failed", "cancelled"])
+    p.add_argument("--kind")
+    p.set_defaults(func=cmd_jobs)
+
+    p = sub.add_parser("show", help="print a job as JSON")
+    p.add_argument("id")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("cancel", help="cancel a queued or running job")
+    p.add_argument("id")
+    p.set_defaults(func=cmd_cancel)
+
+    p = sub.add_parser("download", help="save an artifact as .npy")
+    p.add_argument("id")
+    p.add_argument("name")
+    p.add_argument("-o", "--output", help="file to write (default ID-NAME.npy)")
+    p.set_defaults(func=cmd_download)
+
+    p = sub.add_parser("models", help="list the models and their parameters")
+    p.set_defaults(func=cmd_models)
+
+    for cmd in ("serve", "worker"):
+        p = sub.add_parser(cmd, add_help=False, help=f"run the service's {cmd} "
+                           "(arguments go to it; try --help)")
+        p.add_argument("args", nargs=argparse.REMAINDER)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
+    if args.command in ("serve", "worker"):
+        return run_service(args.command, args.args + rest)
+    if rest:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    try:
+        with Client(args.url, args.token) as client:
+            return args.func(client, args)
+    except StriderError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

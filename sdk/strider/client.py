@@ -1,0 +1,77 @@
+"""The HTTP client: one ``httpx.Client`` per ``Client``, errors turned into ``StriderError``."""
+
+from __future__ import annotations
+
+import os
+
+import httpx
+
+from strider.errors import StriderError, detail_message
+from strider.job import Job
+
+DEFAULT_URL = "http://127.0.0.1:8000"
+
+
+class Client:
+    """A connection to a Strider service.
+
+    Args:
+        url: base address; defaults to ``$STRIDER_URL`` or ``http://127.0.0.1:8000``.
+        token: bearer token; defaults to ``$STRIDER_API_TOKEN`` (none when unset).
+        timeout: seconds per HTTP request.
+    """
+
+    def __init__(self, url: str | None = None, token: str | None = None, timeout: float = 30.0):
+        self.url = (url or os.environ.get("STRIDER_URL") or DEFAULT_URL).rstrip("/")
+        token = token if token is not None else os.environ.get("STRIDER_API_TOKEN")
+        headers = {"Authorization": f"Bearer {token}"} if token else {}
+        self._http = httpx.Client(base_url=self.url, headers=headers, timeout=timeout)
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._http.close()
+
+    def request(self, method: str, path: str, **kwargs) -> httpx.Response:
+        """Send one request; raise ``StriderError`` with the server's message on 4xx/5xx."""
+        try:
+            response = self._http.request(method, path, **kwargs)
+        except httpx.HTTPError as exc:
+            raise StriderError(f"cannot reach {self.url}: {exc}") from exc
+        if response.status_code >= 400:
+            try:
+                body = response.json()
+            except ValueError:
+                body = response.text
+            raise StriderError(detail_message(response.status_code, body), response.status_code)
+        return response
+
+    def get_json(self, path: str, **params):
+        params = {k: v for k, v in params.items() if v is not None}
+        return self.request("GET", path, params=params).json()
+
+    def health(self) -> dict:
+        return self.get_json("/v1/health")
+
+    def models(self) -> list[dict]:
+        """The models the service can solve, with dimensions, parameters and defaults."""
+        body = self.get_json("/v1/models")
+        return body["models"] if isinstance(body, dict) and "models" in body else body
+
+    def submit(self, spec: dict) -> Job:
+        """Queue a job; the returned ``Job`` is not waited for."""
+        body = self.request("POST", "/v1/jobs", json=spec).json()
+        return Job(self, body["id"], body)
+
+    def jobs(self, status: str | None = None, kind: str | None = None) -> list[Job]:
+        """Jobs, newest first as the service lists them, optionally filtered."""
+        body = self.get_json("/v1/jobs", status=status, kind=kind)
+        items = body["jobs"] if isinstance(body, dict) and "jobs" in body else body
+        return [Job(self, item["id"], item) for item in items]
+
+    def job(self, job_id: str) -> Job:
+        return Job(self, job_id).refresh()

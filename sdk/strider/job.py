@@ -1,0 +1,169 @@
+"""A submitted job: status, waiting with a progress bar, artifacts and slices."""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from strider.errors import JobFailed, StriderError, WaitTimeout
+
+if TYPE_CHECKING:
+    from strider.client import Client
+
+TERMINAL = ("succeeded", "failed", "cancelled")
+
+
+@dataclass(frozen=True)
+class Artifact:
+    """A downloaded result array.
+
+    Attributes:
+        name: artifact name (``value``, ``policy``, ``basin``, ``time``, ...).
+        array: the whole array, shaped like the state grid (plus trailing action axes).
+        axes: one dict per grid axis: ``name``, ``unit``, ``lower``, ``upper``,
+            ``divisions``, ``periodic``.
+        meta: the job's artifact-list entry as the service gave it.
+    """
+
+    name: str
+    array: np.ndarray
+    axes: list[dict]
+    meta: dict
+
+    def coords(self, i: int) -> np.ndarray:
+        """Coordinates of the points on axis ``i`` (periodic axes exclude ``upper``)."""
+        ax = self.axes[i]
+        n = ax["divisions"]
+        if ax.get("periodic"):
+            return ax["lower"] + (ax["upper"] - ax["lower"]) * np.arange(n) / n
+        return np.linspace(ax["lower"], ax["upper"], n)
+
+
+class Job:
+    """A job on the service. ``data`` is the last fetched JSON; ``refresh()`` updates it."""
+
+    def __init__(self, client: "Client", job_id: str, data: dict | None = None):
+        self.client = client
+        self.id = job_id
+        self.data = dict(data or {})
+
+    def __repr__(self) -> str:
+        return f"Job(id={self.id!r}, status={self.data.get('status')!r})"
+
+    @property
+    def _path(self) -> str:
+        return f"/v1/jobs/{self.id}"
+
+    def refresh(self) -> "Job":
+        self.data = self.client.get_json(self._path)
+        return self
+
+    def status(self) -> str:
+        """The current status, fetched from the service."""
+        return self.refresh().data["status"]
+
+    @property
+    def progress(self) -> dict:
+        return self.data.get("progress") or {}
+
+    @property
+    def result(self) -> dict | None:
+        """The result summary (iterations, residual, wall_s, states, ...) once finished."""
+        if self.data.get("result") is None and self.data.get("status") not in TERMINAL:
+            self.refresh()
+        return self.data.get("result")
+
+    @property
+    def artifacts(self) -> list[dict]:
+        if not self.data.get("artifacts"):
+            self.refresh()
+        return self.data.get("artifacts") or []
+
+    def cancel(self) -> "Job":
+        body = self.client.request("POST", f"{self._path}/cancel").json()
+        if isinstance(body, dict) and "status" in body:
+            self.data.update(body)
+        return self
+
+    def wait(self, progress: bool = True, timeout: float | None = None,
+             poll: float = 0.5) -> "Job":
+        """Block until the job finishes; raise ``JobFailed`` unless it succeeded.
+
+        Args:
+            progress: show a tqdm bar (iterations out of ``max_iterations``, residual, ETA).
+            timeout: seconds to wait before raising ``WaitTimeout``; None waits forever.
+            poll: seconds between status requests.
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        total = (self.data.get("spec") or {}).get("max_iterations")
+        bar = tqdm(total=total, desc=f"job {self.id}", unit="it", disable=not progress,
+                   dynamic_ncols=True, leave=True)
+        try:
+            while True:
+                self.refresh()
+                _update_bar(bar, self.data)
+                if self.data["status"] in TERMINAL:
+                    break
+                if deadline is not None and time.monotonic() >= deadline:
+                    raise WaitTimeout(f"job {self.id} still {self.data['status']} "
+                                      f"after {timeout} s")
+                time.sleep(poll)
+        finally:
+            bar.close()
+        status = self.data["status"]
+        if status == "failed":
+            raise JobFailed(self, f"job {self.id} failed: {self.data.get('error') or 'no error text'}")
+        if status == "cancelled":
+            raise JobFailed(self, f"job {self.id} was cancelled")
+        return self
+
+    def _artifact_meta(self, name: str) -> dict:
+        for meta in self.artifacts:
+            if meta.get("name") == name:
+                return meta
+        known = [m.get("name") for m in self.artifacts]
+        raise StriderError(f"job {self.id} has no artifact '{name}'; it has {known}", 404)
+
+    def artifact(self, name: str) -> Artifact:
+        """Download a whole artifact as a numpy array, with its axis metadata."""
+        meta = self._artifact_meta(name)
+        response = self.client.request("GET", f"{self._path}/artifacts/{name}",
+                                       params={"format": "npy"})
+        array = np.load(io.BytesIO(response.content), allow_pickle=False)
+        return Artifact(name, array, list(meta.get("axes") or []), meta)
+
+    def slice(self, name: str, axes: Sequence[int] = (0, 1),
+              at: Sequence[float] | dict | None = None) -> dict:
+        """A 2-D slice of an artifact as the service's JSON (``values``, ``coords``, ...).
+
+        ``at`` fixes the other axes: a sequence of coordinates in axis order (one per
+        axis not in ``axes``), or a dict ``{axis_index: coordinate}``. Axes left out are
+        chosen by the service.
+        """
+        params = {"axes": ",".join(str(int(a)) for a in axes)}
+        if isinstance(at, dict):
+            at = [at[k] for k in sorted(at)]
+        if at is not None and len(at):
+            params["at"] = ",".join(repr(float(v)) for v in at)
+        return self.client.get_json(f"{self._path}/artifacts/{name}/slice", **params)
+
+
+def _update_bar(bar, data: dict) -> None:
+    prog = data.get("progress") or {}
+    iteration = prog.get("iteration")
+    if iteration is not None:
+        if bar.total is not None and iteration > bar.total:
+            bar.total = iteration
+        bar.n = iteration
+    postfix = {"status": data.get("status")}
+    if prog.get("residual") is not None:
+        postfix["residual"] = f"{prog['residual']:.2e}"
+    if prog.get("eta_s") is not None:
+        postfix["eta"] = f"{prog['eta_s']:.1f}s"
+    bar.set_postfix(postfix, refresh=False)
+    bar.refresh()
