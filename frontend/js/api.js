@@ -1,0 +1,88 @@
+// Calls to the Strider v1 API. Adds the bearer token from localStorage; a 401 asks
+// for a token (via the handler main.js installs) and retries once it is given.
+
+const TOKEN_KEY = "strider.token";
+let askForToken = async () => null;
+
+export class ApiError extends Error {
+  constructor(status, message) {
+    super(message);
+    this.status = status;
+  }
+}
+
+export function getToken() {
+  return localStorage.getItem(TOKEN_KEY) || "";
+}
+
+export function setToken(token) {
+  if (token) localStorage.setItem(TOKEN_KEY, token);
+  else localStorage.removeItem(TOKEN_KEY);
+}
+
+export function onUnauthorized(handler) {
+  askForToken = handler;
+}
+
+function headers(extra = {}) {
+  const token = getToken();
+  return token ? { ...extra, Authorization: `Bearer ${token}` } : extra;
+}
+
+// FastAPI puts the reason in `detail`: a string, or a list of pydantic errors.
+export function detailText(body, status) {
+  const detail = body && typeof body === "object" && "detail" in body ? body.detail : body;
+  if (Array.isArray(detail)) {
+    return detail.map((e) => {
+      const loc = (e.loc || []).filter((p) => p !== "body").join(".");
+      return loc ? `${loc}: ${e.msg}` : e.msg || JSON.stringify(e);
+    }).join("; ");
+  }
+  if (detail === undefined || detail === null || detail === "") return `HTTP ${status}`;
+  return typeof detail === "string" ? detail : JSON.stringify(detail);
+}
+
+export async function request(method, path, body) {
+  const init = { method, headers: headers(body ? { "Content-Type": "application/json" } : {}) };
+  if (body !== undefined) init.body = JSON.stringify(body);
+  const response = await fetch(path, init);
+  if (response.status === 401) {
+    const token = await askForToken();
+    if (token) return request(method, path, body);
+  }
+  if (!response.ok) {
+    let parsed;
+    try { parsed = await response.json(); } catch { parsed = await response.text().catch(() => ""); }
+    throw new ApiError(response.status, detailText(parsed, response.status));
+  }
+  return response;
+}
+
+export const getJson = async (path) => (await request("GET", path)).json();
+export const postJson = async (path, body) => (await request("POST", path, body)).json();
+
+export const listJobs = () => getJson("/v1/jobs").then((b) => (Array.isArray(b) ? b : b.jobs || []));
+export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);
+export const listModels = () => getJson("/v1/models").then((b) => (Array.isArray(b) ? b : b.models || []));
+export const submitJob = (spec) => postJson("/v1/jobs", spec);
+export const cancelJob = (id) => postJson(`/v1/jobs/${encodeURIComponent(id)}/cancel`);
+
+export function artifactUrl(id, name) {
+  return `/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}?format=npy`;
+}
+
+export function getSlice(id, name, axes, at) {
+  const params = new URLSearchParams({ axes: axes.join(",") });
+  if (at.length) params.set("at", at.join(","));
+  return getJson(`/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}/slice?${params}`);
+}
+
+// A plain link cannot carry the Authorization header, so with a token we fetch the bytes.
+export async function downloadWithToken(url, filename) {
+  const blob = await (await request("GET", url)).blob();
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = filename;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}

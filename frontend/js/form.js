@@ -1,0 +1,186 @@
+// The DP submission form, rebuilt from GET /v1/models whenever the model changes.
+
+import { listModels, submitJob } from "./api.js";
+
+const $ = (sel, root = document) => root.querySelector(sel);
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === "testid") node.dataset.testid = v;
+    else if (k in node && typeof v !== "string") node[k] = v;
+    else node.setAttribute(k, v);
+  }
+  node.append(...children);
+  return node;
+}
+
+const num = (name, value, attrs = {}) =>
+  el("input", { type: "number", step: "any", name, value: String(value), required: true, ...attrs });
+
+// Linear models take their dimensions from A (n×n) and B (n×m).
+function dimensions(model, params) {
+  let n = model.state_dim, m = model.action_dim;
+  try {
+    if (params.A) n = JSON.parse(params.A).length;
+    if (params.B) m = JSON.parse(params.B)[0].length;
+  } catch { /* keep the model's defaults until the JSON parses */ }
+  return [n, m];
+}
+
+function axisRows(prefix, count, names, units, defaults) {
+  const rows = [];
+  for (let i = 0; i < count; i++) {
+    const label = (names && names[i]) || `${prefix}${i}`;
+    const unit = units && units[i] ? ` [${units[i]}]` : "";
+    const d = defaults(i);
+    const cells = [
+      el("th", {}, label + unit),
+      el("td", {}, num(`${prefix}-lower-${i}`, d.lower)),
+      el("td", {}, num(`${prefix}-upper-${i}`, d.upper)),
+    ];
+    if ("divisions" in d) cells.push(el("td", {}, num(`${prefix}-divisions-${i}`, d.divisions, { min: 2, step: 1 })));
+    if ("periodic" in d) {
+      cells.push(el("td", {}, el("input", { type: "checkbox", name: `${prefix}-periodic-${i}`, checked: d.periodic })));
+    }
+    rows.push(el("tr", {}, ...cells));
+  }
+  return rows;
+}
+
+function table(headers, rows, testid) {
+  return el("table", { class: "axes", testid }, el("tr", {}, ...headers.map((h) => el("th", {}, h))), ...rows);
+}
+
+export class JobForm {
+  constructor(form, onSubmitted) {
+    this.form = form;
+    this.onSubmitted = onSubmitted;
+    this.models = [];
+    form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
+    $("[name=model]", form).addEventListener("change", () => this.renderModel());
+    $("[name=cost-type]", form).addEventListener("change", () => this.renderCost());
+    $("[name=action-mode]", form).addEventListener("change", () => this.renderActionMode());
+  }
+
+  async load() {
+    this.models = await listModels();
+    const select = $("[name=model]", this.form);
+    select.replaceChildren(...this.models.map((m) => el("option", { value: m.name }, m.name)));
+    this.renderModel();
+  }
+
+  get model() {
+    return this.models.find((m) => m.name === $("[name=model]", this.form).value);
+  }
+
+  renderModel() {
+    const model = this.model;
+    if (!model) return;
+    $("[data-testid=model-description]", this.form).textContent = model.description || "";
+    const rows = model.params.map((p) => el("label", { class: "param" },
+      el("span", {}, p.unit ? `${p.name} [${p.unit}]` : p.name),
+      el("input", { name: `param-${p.name}`, value: JSON.stringify(p.default), title: p.description || "" }),
+      el("small", {}, p.description || "")));
+    const box = $("[data-testid=model-params]", this.form);
+    box.replaceChildren(...rows);
+    box.querySelectorAll("input").forEach((i) => i.addEventListener("change", () => this.renderAxes()));
+    this.renderAxes();
+  }
+
+  paramText() {
+    const out = {};
+    this.form.querySelectorAll("[name^=param-]").forEach((i) => { out[i.name.slice(6)] = i.value; });
+    return out;
+  }
+
+  renderAxes() {
+    const model = this.model;
+    const [n, m] = dimensions(model, this.paramText());
+    const periodic = (i) => Boolean(model.periodic && model.periodic[i]);
+    const names = n === model.state_dim ? model.state_names : null;
+    const units = n === model.state_dim ? model.state_units : null;
+    const span = (i) => (periodic(i) ? { lower: -Math.PI.toFixed(6), upper: Math.PI.toFixed(6) } : { lower: -3, upper: 3 });
+    $("[data-testid=grid-axes]", this.form).replaceChildren(table(
+      ["state", "lower", "upper", "divisions", "periodic"],
+      axisRows("grid", n, names, units, (i) => ({ ...span(i), divisions: 41, periodic: periodic(i) })), "grid-table"));
+    $("[data-testid=action-axes]", this.form).replaceChildren(table(
+      ["action", "lower", "upper", "divisions"],
+      axisRows("action", m, m === model.action_dim ? model.action_names : null,
+        m === model.action_dim ? model.action_units : null,
+        () => ({ lower: -1, upper: 1, divisions: 3 })), "action-table"));
+    $("[data-testid=target-axes]", this.form).replaceChildren(table(
+      ["target", "lower", "upper"],
+      axisRows("target", n, names, units, () => ({ lower: -0.2, upper: 0.2 })), "target-table"));
+    this.stateDim = n;
+    this.actionDim = m;
+    this.renderCost();
+    this.renderActionMode();
+  }
+
+  renderCost() {
+    const type = $("[name=cost-type]", this.form).value;
+    $("[data-testid=cost-min-time]", this.form).hidden = type !== "min_time";
+    $("[data-testid=cost-discounted]", this.form).hidden = type !== "discounted";
+  }
+
+  renderActionMode() {
+    const sampled = $("[name=action-mode]", this.form).value === "sampled";
+    $("[data-testid=action-sampling]", this.form).hidden = !sampled;
+    this.form.querySelectorAll("[name^=action-divisions-]").forEach((i) => { i.disabled = sampled; });
+  }
+
+  values(prefix, field, count, parse = Number) {
+    return Array.from({ length: count }, (_, i) => {
+      const input = this.form.elements[`${prefix}-${field}-${i}`];
+      return input.type === "checkbox" ? input.checked : parse(input.value);
+    });
+  }
+
+  spec() {
+    const f = this.form.elements;
+    const params = {};
+    for (const [name, text] of Object.entries(this.paramText())) {
+      try { params[name] = JSON.parse(text); } catch { throw new Error(`parameter ${name}: not valid JSON (${text})`); }
+    }
+    const n = this.stateDim, m = this.actionDim;
+    const actions = { lower: this.values("action", "lower", m), upper: this.values("action", "upper", m) };
+    if (f["action-mode"].value === "sampled") {
+      actions.samples = Number(f["action-samples"].value);
+      actions.seed = Number(f["action-seed"].value);
+    } else {
+      actions.divisions = this.values("action", "divisions", m);
+    }
+    const cost = f["cost-type"].value === "min_time"
+      ? { type: "min_time", target: { lower: this.values("target", "lower", n), upper: this.values("target", "upper", n) } }
+      : { type: "discounted", gamma: Number(f.gamma.value) };
+    return {
+      kind: "dp",
+      model: { name: this.model.name, params },
+      grid: {
+        lower: this.values("grid", "lower", n), upper: this.values("grid", "upper", n),
+        divisions: this.values("grid", "divisions", n), periodic: this.values("grid", "periodic", n),
+      },
+      actions, cost,
+      dt: Number(f.dt.value), tolerance: Number(f.tolerance.value),
+      max_iterations: Number(f["max-iterations"].value),
+    };
+  }
+
+  async submit() {
+    const error = $("[data-testid=form-error]", this.form);
+    error.textContent = "";
+    error.hidden = true;
+    const button = $("[data-testid=submit-button]", this.form);
+    button.disabled = true;
+    try {
+      const job = await submitJob(this.spec());
+      this.onSubmitted(job);
+    } catch (e) {
+      error.textContent = e.message;
+      error.hidden = false;
+    } finally {
+      button.disabled = false;
+    }
+  }
+}

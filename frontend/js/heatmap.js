@@ -1,0 +1,128 @@
+// Draws a 2-D slice on a canvas: cells coloured by value (viridis), x/y axes with tick
+// values and "name [unit]" titles, and a colour bar. values[i][j]: i along x, j along y.
+
+const VIRIDIS = [
+  [68, 1, 84], [72, 40, 120], [62, 74, 137], [49, 104, 142], [38, 130, 142],
+  [31, 158, 137], [53, 183, 121], [109, 205, 89], [180, 222, 44], [253, 231, 37],
+];
+const MISSING = [200, 200, 200];
+const MARGIN = { left: 70, right: 90, top: 24, bottom: 56 };
+
+export function colour(t) {
+  if (!Number.isFinite(t)) return MISSING;
+  const s = Math.min(Math.max(t, 0), 1) * (VIRIDIS.length - 1);
+  const k = Math.min(Math.floor(s), VIRIDIS.length - 2);
+  const f = s - k;
+  return VIRIDIS[k].map((c, i) => Math.round(c + f * (VIRIDIS[k + 1][i] - c)));
+}
+
+export function ticks(lo, hi, count = 5) {
+  if (!(hi > lo)) return [lo];
+  return Array.from({ length: count }, (_, i) => lo + ((hi - lo) * i) / (count - 1));
+}
+
+export function formatTick(v) {
+  if (v === 0) return "0";
+  const a = Math.abs(v);
+  return a >= 1e4 || a < 1e-2 ? v.toExponential(1) : String(Number(v.toPrecision(3)));
+}
+
+export function axisTitle(axis) {
+  if (!axis) return "";
+  return axis.unit ? `${axis.name} [${axis.unit}]` : axis.name;
+}
+
+function finiteRange(values, min, max) {
+  if (Number.isFinite(min) && Number.isFinite(max)) return [min, max];
+  let lo = Infinity, hi = -Infinity;
+  for (const row of values) for (const v of row) {
+    if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  }
+  return lo <= hi ? [lo, hi] : [0, 1];
+}
+
+// slice: {values, coords: {x, y}, min, max}; xAxis / yAxis: {name, unit}.
+export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
+  const ctx = canvas.getContext("2d");
+  const { width, height } = canvas;
+  const values = slice.values;
+  const xs = slice.coords.x, ys = slice.coords.y;
+  const nx = values.length, ny = nx ? values[0].length : 0;
+  const [vmin, vmax] = finiteRange(values, slice.min, slice.max);
+  const span = vmax > vmin ? vmax - vmin : 1;
+
+  ctx.clearRect(0, 0, width, height);
+  ctx.fillStyle = "#fff";
+  ctx.fillRect(0, 0, width, height);
+  const pw = width - MARGIN.left - MARGIN.right, ph = height - MARGIN.top - MARGIN.bottom;
+
+  // Cells go into an nx×ny image first, then scale up without smoothing.
+  const image = new ImageData(Math.max(nx, 1), Math.max(ny, 1));
+  for (let i = 0; i < nx; i++) for (let j = 0; j < ny; j++) {
+    const v = values[i][j];
+    const [r, g, b] = colour(v === null ? NaN : (v - vmin) / span);
+    const p = ((ny - 1 - j) * nx + i) * 4; // y grows upwards
+    image.data.set([r, g, b, 255], p);
+  }
+  const cells = new OffscreenCanvas(image.width, image.height);
+  cells.getContext("2d").putImageData(image, 0, 0);
+  ctx.imageSmoothingEnabled = false;
+  ctx.drawImage(cells, MARGIN.left, MARGIN.top, pw, ph);
+  ctx.strokeStyle = "#333";
+  ctx.strokeRect(MARGIN.left, MARGIN.top, pw, ph);
+
+  ctx.fillStyle = "#222";
+  ctx.font = "12px system-ui, sans-serif";
+  const [x0, x1] = [xs[0], xs[xs.length - 1]], [y0, y1] = [ys[0], ys[ys.length - 1]];
+  ctx.textAlign = "center";
+  ctx.textBaseline = "top";
+  for (const t of ticks(x0, x1)) {
+    const px = MARGIN.left + (x1 > x0 ? ((t - x0) / (x1 - x0)) * pw : pw / 2);
+    ctx.fillRect(px, MARGIN.top + ph, 1, 5);
+    ctx.fillText(formatTick(t), px, MARGIN.top + ph + 7);
+  }
+  ctx.textAlign = "right";
+  ctx.textBaseline = "middle";
+  for (const t of ticks(y0, y1)) {
+    const py = MARGIN.top + ph - (y1 > y0 ? ((t - y0) / (y1 - y0)) * ph : ph / 2);
+    ctx.fillRect(MARGIN.left - 5, py, 5, 1);
+    ctx.fillText(formatTick(t), MARGIN.left - 8, py);
+  }
+
+  ctx.font = "13px system-ui, sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "bottom";
+  ctx.fillText(axisTitle(xAxis), MARGIN.left + pw / 2, height - 6);
+  ctx.save();
+  ctx.translate(16, MARGIN.top + ph / 2);
+  ctx.rotate(-Math.PI / 2);
+  ctx.textBaseline = "middle";
+  ctx.fillText(axisTitle(yAxis), 0, 0);
+  ctx.restore();
+  if (label) {
+    ctx.textBaseline = "top";
+    ctx.fillText(label, MARGIN.left + pw / 2, 4);
+  }
+
+  // colour bar
+  const bx = width - MARGIN.right + 20, bw = 16;
+  for (let k = 0; k < ph; k++) {
+    const [r, g, b] = colour(1 - k / (ph - 1));
+    ctx.fillStyle = `rgb(${r},${g},${b})`;
+    ctx.fillRect(bx, MARGIN.top + k, bw, 1);
+  }
+  ctx.strokeRect(bx, MARGIN.top, bw, ph);
+  ctx.fillStyle = "#222";
+  ctx.font = "12px system-ui, sans-serif";
+  ctx.textAlign = "left";
+  ctx.textBaseline = "middle";
+  for (const t of ticks(vmin, vmax)) {
+    const py = MARGIN.top + ph - ((t - vmin) / span) * ph;
+    ctx.fillText(formatTick(t), bx + bw + 4, py);
+  }
+
+  canvas.dataset.xLabel = axisTitle(xAxis);
+  canvas.dataset.yLabel = axisTitle(yAxis);
+  canvas.dataset.min = String(vmin);
+  canvas.dataset.max = String(vmax);
+}

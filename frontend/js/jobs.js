@@ -1,0 +1,147 @@
+// The job list (polled every second) and the detail panel of the selected job.
+
+import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs } from "./api.js";
+import { SliceView } from "./slice.js";
+
+const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
+
+function cell(text, testid) {
+  const td = document.createElement("td");
+  td.textContent = text;
+  if (testid) td.dataset.testid = testid;
+  return td;
+}
+
+function fraction(job) {
+  if (job.status === "succeeded") return 1;
+  const it = job.progress && job.progress.iteration;
+  const max = job.spec && job.spec.max_iterations;
+  return it && max ? Math.min(it / max, 1) : 0;
+}
+
+function progressText(job) {
+  const p = job.progress || {};
+  if (p.iteration === undefined || p.iteration === null) return "";
+  let text = `it ${p.iteration}`;
+  if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
+  if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) text += ` · eta ${Number(p.eta_s).toFixed(1)} s`;
+  return text;
+}
+
+function jobRow(job, selected, onSelect) {
+  const tr = document.createElement("tr");
+  tr.dataset.testid = "job-row";
+  tr.dataset.jobId = job.id;
+  tr.dataset.status = job.status;
+  if (selected) tr.classList.add("selected");
+  const model = job.spec && job.spec.model ? job.spec.model.name : job.spec && job.spec.name;
+  const status = cell(job.status, "job-status");
+  status.className = `status ${job.status}`;
+  const bar = document.createElement("progress");
+  bar.max = 1;
+  bar.value = fraction(job);
+  bar.dataset.testid = "job-progress";
+  const prog = cell("", null);
+  prog.append(bar, " ", progressText(job));
+  tr.append(cell(job.id, "job-id"), cell(job.kind), cell(model || ""), status, prog,
+    cell(job.created_at ? new Date(job.created_at).toLocaleTimeString() : ""));
+  tr.addEventListener("click", () => onSelect(job.id));
+  return tr;
+}
+
+export class JobList {
+  constructor(tbody, detail) {
+    this.tbody = tbody;
+    this.detail = detail;
+    this.selected = null;
+  }
+
+  select(id) {
+    this.selected = id;
+    this.detail.show(id);
+    this.refresh();
+  }
+
+  async refresh() {
+    const jobs = await listJobs();
+    this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id))));
+    const current = jobs.find((j) => j.id === this.selected);
+    if (current) this.detail.update(current);
+  }
+
+  poll(intervalMs = 1000) {
+    const tick = async () => {
+      try { await this.refresh(); } catch (e) { console.warn("job list:", e.message); }
+      setTimeout(tick, intervalMs);
+    };
+    tick();
+  }
+}
+
+export class JobDetail {
+  constructor(root) {
+    this.root = root;
+    this.job = null;
+    this.slice = new SliceView(root.querySelector("[data-testid=heatmap]"));
+    root.querySelector("[data-testid=cancel-button]").addEventListener("click", () => this.cancel());
+  }
+
+  async show(id) {
+    this.job = null;
+    this.update(await getJob(id));
+  }
+
+  async cancel() {
+    if (this.job) this.update({ ...this.job, ...(await cancelJob(this.job.id)) });
+  }
+
+  // Redraw only when something the panel shows changed, so polling keeps the slice view.
+  async update(job) {
+    const previous = this.job;
+    if (previous && previous.id === job.id && previous.status === job.status && TERMINAL.has(job.status)) return;
+    if (TERMINAL.has(job.status) && job.artifacts === undefined) job = await getJob(job.id);
+    this.job = job;
+    const q = (id) => this.root.querySelector(`[data-testid=${id}]`);
+    this.root.hidden = false;
+    q("detail-title").textContent = `Job ${job.id} · ${job.kind} · ${job.status}`;
+    q("cancel-button").hidden = TERMINAL.has(job.status);
+    q("job-error").textContent = job.error || "";
+    q("job-error").hidden = !job.error;
+    q("result-summary").replaceChildren(...summaryRows(job.result));
+    q("job-spec").textContent = JSON.stringify(job.spec, null, 2);
+    const artifacts = job.artifacts || [];
+    q("artifact-list").replaceChildren(...artifacts.map((a) => artifactItem(job.id, a)));
+    if (job.status === "succeeded" && artifacts.length && (!previous || previous.id !== job.id || previous.status !== job.status)) {
+      this.slice.load(job.id, artifacts);
+    } else if (job.status !== "succeeded") {
+      this.slice.clear();
+    }
+  }
+}
+
+function summaryRows(result) {
+  if (!result) return [];
+  return Object.entries(result).filter(([, v]) => typeof v !== "object" || v === null).map(([k, v]) => {
+    const tr = document.createElement("tr");
+    const value = typeof v === "number" && !Number.isInteger(v) ? Number(v.toPrecision(4)) : v;
+    tr.append(cell(k), cell(String(value)));
+    return tr;
+  });
+}
+
+function artifactItem(jobId, artifact) {
+  const li = document.createElement("li");
+  const a = document.createElement("a");
+  a.href = artifactUrl(jobId, artifact.name);
+  a.download = `${jobId}-${artifact.name}.npy`;
+  a.textContent = artifact.name;
+  a.dataset.testid = "artifact-link";
+  a.addEventListener("click", (e) => {
+    if (!getToken()) return;
+    e.preventDefault();
+    downloadWithToken(a.href, a.download);
+  });
+  const shape = artifact.shape ? ` ${artifact.dtype || ""} [${artifact.shape.join("×")}]` : "";
+  li.append(a, shape);
+  return li;
+}

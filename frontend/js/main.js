@@ -1,0 +1,51 @@
+// Wires the dashboard together: token prompt, submission form, job list and detail.
+
+import { getToken, onUnauthorized, setToken } from "./api.js";
+import { JobForm } from "./form.js";
+import { JobDetail, JobList } from "./jobs.js";
+
+const $ = (sel) => document.querySelector(sel);
+
+// Every 401 waits on the same prompt; saving a token resolves them all.
+let pending = null;
+function promptForToken() {
+  if (!pending) {
+    const form = $("[data-testid=token-form]");
+    form.hidden = false;
+    $("[data-testid=token-input]").focus();
+    pending = new Promise((resolve) => {
+      form.onsubmit = (e) => {
+        e.preventDefault();
+        setToken($("[data-testid=token-input]").value.trim());
+        form.hidden = true;
+        pending = null;
+        renderTokenState();
+        resolve(getToken());
+      };
+    });
+  }
+  return pending;
+}
+
+function renderTokenState() {
+  $("[data-testid=token-state]").hidden = !getToken();
+}
+
+async function start() {
+  onUnauthorized(promptForToken);
+  renderTokenState();
+  $("[data-testid=token-clear]").addEventListener("click", () => { setToken(""); renderTokenState(); });
+
+  const detail = new JobDetail($("[data-testid=job-detail]"));
+  const list = new JobList($("[data-testid=job-list] tbody"), detail);
+  const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
+  list.poll(1000);
+  try {
+    await form.load();
+  } catch (e) {
+    $("[data-testid=form-error]").textContent = `Could not load models: ${e.message}`;
+    $("[data-testid=form-error]").hidden = false;
+  }
+}
+
+start();

@@ -1,0 +1,111 @@
+// Heatmap controls for a finished job: which artifact, which two axes, where the others sit.
+
+import { getSlice } from "./api.js";
+import { axisTitle, drawHeatmap, formatTick } from "./heatmap.js";
+
+const PREFERRED = ["value", "time", "policy", "basin"];
+
+function option(value, text) {
+  const o = document.createElement("option");
+  o.value = value;
+  o.textContent = text;
+  return o;
+}
+
+function coordinates(axis) {
+  const n = axis.divisions;
+  const step = (axis.upper - axis.lower) / (axis.periodic ? n : n - 1);
+  return Array.from({ length: n }, (_, i) => axis.lower + i * step);
+}
+
+export class SliceView {
+  constructor(root) {
+    this.root = root;
+    this.q = (id) => root.querySelector(`[data-testid=${id}]`);
+    this.canvas = this.q("heatmap-canvas");
+    for (const id of ["heatmap-artifact", "heatmap-axis-x", "heatmap-axis-y"]) {
+      this.q(id).addEventListener("change", () => (id === "heatmap-artifact" ? this.renderAxes() : this.renderAt()));
+    }
+  }
+
+  clear() {
+    this.root.hidden = true;
+    this.jobId = null;
+  }
+
+  load(jobId, artifacts) {
+    this.jobId = jobId;
+    this.artifacts = artifacts.filter((a) => (a.axes || []).length >= 2);
+    if (!this.artifacts.length) return this.clear();
+    this.artifacts.sort((a, b) => rank(a.name) - rank(b.name));
+    this.root.hidden = false;
+    this.q("heatmap-artifact").replaceChildren(...this.artifacts.map((a) => option(a.name, a.name)));
+    this.renderAxes();
+  }
+
+  get artifact() {
+    return this.artifacts.find((a) => a.name === this.q("heatmap-artifact").value);
+  }
+
+  renderAxes() {
+    const axes = this.artifact.axes;
+    const options = () => axes.map((a, i) => option(i, axisTitle(a) || `axis ${i}`));
+    this.q("heatmap-axis-x").replaceChildren(...options());
+    this.q("heatmap-axis-y").replaceChildren(...options());
+    this.q("heatmap-axis-x").value = "0";
+    this.q("heatmap-axis-y").value = "1";
+    this.renderAt();
+  }
+
+  // One slider per axis not shown, over that axis's grid points, starting in the middle.
+  renderAt() {
+    const shown = this.shownAxes();
+    const sliders = this.artifact.axes.map((axis, i) => {
+      if (shown.includes(i)) return null;
+      const coords = coordinates(axis);
+      const label = document.createElement("label");
+      const input = document.createElement("input");
+      Object.assign(input, { type: "range", min: 0, max: coords.length - 1, step: 1, value: Math.floor(coords.length / 2) });
+      input.dataset.axis = i;
+      const text = document.createElement("span");
+      const show = () => { text.textContent = `${axisTitle(axis)} = ${formatTick(coords[input.value])}`; };
+      input.addEventListener("input", show);
+      input.addEventListener("change", () => this.draw());
+      show();
+      label.append(input, text);
+      return label;
+    }).filter(Boolean);
+    this.q("heatmap-at").replaceChildren(...sliders);
+    this.draw();
+  }
+
+  shownAxes() {
+    return [Number(this.q("heatmap-axis-x").value), Number(this.q("heatmap-axis-y").value)];
+  }
+
+  async draw() {
+    const [x, y] = this.shownAxes();
+    const message = this.q("heatmap-message");
+    if (x === y) {
+      message.textContent = "Choose two different axes.";
+      return;
+    }
+    const artifact = this.artifact;
+    const at = [...this.q("heatmap-at").querySelectorAll("input")].map((input) =>
+      coordinates(artifact.axes[Number(input.dataset.axis)])[input.value]);
+    message.textContent = "loading…";
+    try {
+      const slice = await getSlice(this.jobId, artifact.name, [x, y], at);
+      drawHeatmap(this.canvas, slice, artifact.axes[x], artifact.axes[y], artifact.name);
+      this.canvas.dataset.artifact = artifact.name;
+      message.textContent = "";
+    } catch (e) {
+      message.textContent = e.message;
+    }
+  }
+}
+
+function rank(name) {
+  const k = PREFERRED.indexOf(name);
+  return k < 0 ? PREFERRED.length : k;
+}
