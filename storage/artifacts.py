@@ -1,0 +1,126 @@
+"""Zarr v3 arrays on the artifact folder: write chunked and compressed, read whole or as a 2-D slice.
+
+Every array carries ``axes`` (one dict per grid axis: name, unit, lower, upper, divisions,
+periodic) and provenance in its attributes. Arrays may have trailing non-grid axes (a policy
+has one per action component); those are not described in ``axes``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import zarr
+from zarr.codecs import BloscCodec, BloscShuffle
+
+from core.grid import Grid
+
+CHUNK_BYTES = 1 << 20
+COMPRESSOR = BloscCodec(cname="zstd", clevel=3, shuffle=BloscShuffle.shuffle)
+
+
+def chunk_shape(shape: tuple[int, ...], itemsize: int, grid_ndim: int | None = None,
+                target_bytes: int = CHUNK_BYTES) -> tuple[int, ...]:
+    """Roughly cubic chunks of about ``target_bytes``, so a 2-D slice along any axis pair
+    touches few chunks. Trailing non-grid axes (beyond ``grid_ndim``) are kept whole."""
+    grid_ndim = len(shape) if grid_ndim is None else grid_ndim
+    trailing = int(np.prod(shape[grid_ndim:], dtype=np.int64)) or 1
+    budget = max(1, target_bytes // (itemsize * trailing))
+    chunks = [1] * grid_ndim
+    free = list(range(grid_ndim))
+    # Give every still-unbounded axis an equal share of the remaining budget; an axis shorter
+    # than its share takes its full length and hands the rest to the others.
+    while free:
+        side = max(1, int(math.floor(budget ** (1.0 / len(free)))))
+        short = [i for i in free if shape[i] <= side]
+        if not short:
+            for i in free:
+                chunks[i] = side
+            break
+        for i in short:
+            chunks[i] = shape[i]
+            budget = max(1, budget // max(1, shape[i]))
+            free.remove(i)
+    return tuple(chunks) + tuple(shape[grid_ndim:])
+
+
+def write_array(root: Path, relpath: str, array: np.ndarray, axes: list[dict],
+                attrs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Write ``array`` to ``root/relpath`` as a Zarr array; return its catalogue entry."""
+    array = np.ascontiguousarray(array)
+    store_path = root / relpath
+    store_path.parent.mkdir(parents=True, exist_ok=True)
+    z = zarr.create_array(store=str(store_path), shape=array.shape, dtype=array.dtype,
+                          chunks=chunk_shape(array.shape, array.dtype.itemsize, len(axes)),
+                          compressors=[COMPRESSOR], overwrite=True)
+    z[...] = array
+    z.attrs.update({"axes": axes, **(attrs or {})})
+    return {"path": relpath, "shape": list(array.shape), "dtype": str(array.dtype),
+            "axes": axes, "nbytes": int(array.nbytes), "attrs": attrs or {}}
+
+
+def open_array(root: Path, relpath: str) -> zarr.Array:
+    return zarr.open_array(store=str(root / relpath), mode="r")
+
+
+def read_array(root: Path, relpath: str) -> np.ndarray:
+    return open_array(root, relpath)[...]
+
+
+@dataclass
+class Slice2D:
+    """A 2-D cut through an artifact.
+
+    Attributes:
+        axes: indices (i, j) of the two free grid axes; ``values[a][b]`` is at
+            (axis i point a, axis j point b).
+        coords: coordinates of the points along axis i and axis j.
+        at: for every other grid axis, the index and the coordinate actually used.
+        values: (n_i, n_j) array.
+    """
+
+    axes: tuple[int, int]
+    coords: tuple[np.ndarray, np.ndarray]
+    at: dict[int, tuple[int, float]]
+    values: np.ndarray
+
+
+def grid_of(axes: list[dict]) -> Grid:
+    return Grid.create([a["lower"] for a in axes], [a["upper"] for a in axes],
+                       [a["divisions"] for a in axes], [a.get("periodic", False) for a in axes])
+
+
+def read_slice(root: Path, relpath: str, axes: list[dict], i: int, j: int,
+               at: dict[int, float], component: int = 0) -> Slice2D:
+    """Read the plane spanned by grid axes ``i`` and ``j`` without loading the whole array.
+
+    ``at`` gives a coordinate for each other grid axis (missing ones use the axis midpoint);
+    the nearest grid point is used and reported. ``component`` picks the entry of a trailing
+    non-grid axis (e.g. which action of a policy).
+    """
+    grid = grid_of(axes)
+    d = grid.ndim
+    if not (0 <= i < d and 0 <= j < d) or i == j:
+        raise ValueError(f"slice axes must be two different grid axes in 0..{d - 1}")
+    z = open_array(root, relpath)
+    index: list[Any] = []
+    used: dict[int, tuple[int, float]] = {}
+    for k in range(d):
+        if k in (i, j):
+            index.append(slice(None))
+            continue
+        x = at.get(k, (axes[k]["lower"] + axes[k]["upper"]) / 2)
+        n = grid.nearest_index(k, x)
+        used[k] = (n, float(grid.axis(k)[n]))
+        index.append(n)
+    for extra in z.shape[d:]:
+        if not 0 <= component < extra:
+            raise ValueError(f"component must be in 0..{extra - 1}")
+        index.append(component)
+    plane = np.asarray(z[tuple(index)])
+    if i > j:
+        plane = plane.T
+    return Slice2D((i, j), (grid.axis(i), grid.axis(j)), used, plane)

@@ -1,0 +1,135 @@
+"""Reading and changing job records: the state machine queued -> running -> terminal.
+
+Every transition is one conditional UPDATE, so concurrent workers, duplicate broker
+deliveries and a cancel racing a claim cannot both win.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime, timedelta
+from typing import Any
+
+from sqlalchemy import func, or_, select, update
+from sqlalchemy.orm import Session, selectinload
+
+from storage.models import TERMINAL_STATUSES, Artifact, Job, utcnow
+
+
+def create(session: Session, kind: str, spec: dict, spec_hash: str) -> Job:
+    job = Job(kind=kind, spec=spec, spec_hash=spec_hash, status="queued", created_at=utcnow())
+    session.add(job)
+    session.commit()
+    return job
+
+
+def get(session: Session, job_id: str) -> Job | None:
+    return session.scalar(select(Job).where(Job.id == job_id).options(selectinload(Job.artifacts)))
+
+
+def list_jobs(session: Session, status: str | None = None, kind: str | None = None,
+              limit: int = 100) -> list[Job]:
+    query = select(Job).options(selectinload(Job.artifacts)).order_by(Job.created_at.desc())
+    if status:
+        query = query.where(Job.status == status)
+    if kind:
+        query = query.where(Job.kind == kind)
+    return list(session.scalars(query.limit(limit)))
+
+
+def count(session: Session) -> int:
+    return session.scalar(select(func.count()).select_from(Job))
+
+
+def mark_enqueued(session: Session, job_id: str) -> None:
+    session.execute(update(Job).where(Job.id == job_id).values(enqueued_at=utcnow()))
+    session.commit()
+
+
+def due_for_enqueue(session: Session, older_than_s: float, stale_s: float) -> list[str]:
+    """Jobs the broker may have lost: queued and not sent recently, or running with a dead heartbeat."""
+    now = utcnow()
+    sent_before = now - timedelta(seconds=older_than_s)
+    query = select(Job.id).where(or_(
+        (Job.status == "queued") & (Job.cancel_requested.is_(False))
+        & or_(Job.enqueued_at.is_(None), Job.enqueued_at < sent_before),
+        (Job.status == "running") & (Job.heartbeat_at < now - timedelta(seconds=stale_s))
+        & or_(Job.enqueued_at.is_(None), Job.enqueued_at < sent_before),
+    ))
+    return list(session.scalars(query))
+
+
+def queued_ids(session: Session) -> list[str]:
+    return list(session.scalars(select(Job.id).where(Job.status == "queued")))
+
+
+def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s: float) -> bool:
+    """Atomically take a job: queued, or running with a heartbeat older than ``stale_s``."""
+    now = utcnow()
+    result = session.execute(
+        update(Job)
+        .where(Job.id == job_id, Job.cancel_requested.is_(False),
+               or_(Job.status == "queued",
+                   (Job.status == "running") & (Job.heartbeat_at < now - timedelta(seconds=stale_s))))
+        .values(status="running", worker=worker, code_version=code_version, heartbeat_at=now,
+                started_at=func.coalesce(Job.started_at, now), attempts=Job.attempts + 1))
+    session.commit()
+    return result.rowcount == 1
+
+
+def heartbeat(session: Session, job_id: str, worker: str, progress: dict | None) -> bool:
+    """Record progress and liveness; return whether a cancel was requested."""
+    values: dict[str, Any] = {"heartbeat_at": utcnow()}
+    if progress is not None:
+        values["progress"] = progress
+    session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
+                                      Job.status == "running").values(**values))
+    session.commit()
+    return bool(session.scalar(select(Job.cancel_requested).where(Job.id == job_id)))
+
+
+def finish(session: Session, job_id: str, worker: str, status: str, *, result: dict | None = None,
+           error: str | None = None, progress: dict | None = None) -> bool:
+    """Move a running job owned by ``worker`` to a terminal status."""
+    assert status in TERMINAL_STATUSES
+    values: dict[str, Any] = {"status": status, "finished_at": utcnow(), "heartbeat_at": utcnow(),
+                              "result": result, "error": error}
+    if progress is not None:
+        values["progress"] = progress
+    res = session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
+                                            Job.status == "running").values(**values))
+    session.commit()
+    return res.rowcount == 1
+
+
+def add_artifact(session: Session, job_id: str, name: str, entry: dict) -> None:
+    session.add(Artifact(job_id=job_id, name=name, created_at=utcnow(), **entry))
+    session.commit()
+
+
+def request_cancel(session: Session, job_id: str) -> str | None:
+    """Cancel a queued job at once, flag a running one for its worker; return the new status."""
+    now = utcnow()
+    session.execute(update(Job).where(Job.id == job_id, Job.status == "queued")
+                    .values(status="cancelled", cancel_requested=True, finished_at=now))
+    session.execute(update(Job).where(Job.id == job_id, Job.status == "running")
+                    .values(cancel_requested=True))
+    session.commit()
+    return session.scalar(select(Job.status).where(Job.id == job_id))
+
+
+def as_utc(moment: datetime | None) -> datetime | None:
+    """SQLite hands back naive datetimes; everything stored is UTC."""
+    from datetime import timezone
+    if moment is None or moment.tzinfo is not None:
+        return moment
+    return moment.replace(tzinfo=timezone.utc)
+
+
+def cancel_abandoned(session: Session, stale_s: float) -> None:
+    """A running job whose worker died after a cancel request will never be claimed again
+    (claims skip cancelled jobs); close it here."""
+    now = utcnow()
+    session.execute(update(Job).where(Job.status == "running", Job.cancel_requested.is_(True),
+                                      Job.heartbeat_at < now - timedelta(seconds=stale_s))
+                    .values(status="cancelled", finished_at=now, error="cancelled (worker gone)"))
+    session.commit()

@@ -1,0 +1,42 @@
+"""The producer side of the job queue: the API sends job ids by task name only,
+so it never imports the workers' code."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from celery import Celery
+
+RUN_JOB = "strider.run_job"
+
+
+def broker_transport_options(broker_url: str) -> dict:
+    if broker_url.startswith("sqla+sqlite"):
+        # Passed on to create_engine: wait on SQLite's lock instead of failing.
+        return {"connect_args": {"timeout": 30}}
+    return {}
+
+
+@lru_cache
+def producer(broker_url: str, queue: str) -> Celery:
+    app = Celery("strider-api", broker=broker_url, set_as_current=False)
+    app.conf.update(
+        task_default_queue=queue,
+        broker_transport_options=broker_transport_options(broker_url),
+        broker_connection_timeout=5,
+        broker_connection_retry_on_startup=False,
+    )
+    return app
+
+
+def enqueue(broker_url: str, queue: str, job_id: str) -> None:
+    """Put ``job_id`` on the queue; raises if the broker cannot be reached."""
+    producer(broker_url, queue).send_task(
+        RUN_JOB, args=[job_id], queue=queue, ignore_result=True,
+        retry=True, retry_policy={"max_retries": 2, "interval_start": 0.2, "interval_step": 0.5})
+
+
+def ping(broker_url: str, queue: str) -> None:
+    """Raise if the broker does not answer."""
+    with producer(broker_url, queue).connection_for_write() as conn:
+        conn.ensure_connection(max_retries=1, timeout=5)
