@@ -197,8 +197,8 @@ class DPResult:
     Attributes:
         value: grid.shape float32 value table (Kruzkov v for min-time).
         policy: grid.shape + (m,) float32 action per state.
-        basin: grid.shape uint8, 1 where the state reaches the target (min-time)
-            or, for discounted problems, where V is finite.
+        basin: grid.shape uint8, 1 where the target is reached in finite time
+            (v < 1 − basin_epsilon); min-time only, else None.
         time: grid.shape float32 T = −ln(1 − v), inf outside the basin (min-time only).
         iterations: sweeps run.
         residual: final max-norm change.
@@ -210,7 +210,7 @@ class DPResult:
 
     value: np.ndarray
     policy: np.ndarray
-    basin: np.ndarray
+    basin: np.ndarray | None
     time: np.ndarray | None
     iterations: int
     residual: float

@@ -1,0 +1,207 @@
+"""The value-iteration sweep and the transition cache (Numba, parallel over states).
+
+One backup, for a state x and candidate action u:
+
+    x' = RK4(x, u, dt),   c = Σ_substeps C(x_k, u)·h
+    discounted:  c + γ·I(V, x')                 (Stilman eq. 3)
+    min-time:    e^(−dt)·I(V, x') + 1 − e^(−dt) (thesis eq. 3.7); 1 if x' leaves the box (3.8)
+
+Kernels take the model's dynamics and running cost as first-class functions
+with fixed signatures, so they compile once (and are cached on disk) for every
+model. Sweeps are Jacobi: they read ``value`` and write ``value_new``.
+"""
+
+import numpy as np
+from numba import njit, prange, types
+
+from core.integration import rk4
+from core.interpolation import interpolate, locate, state_at
+from core.models.base import CostType, DynamicsType
+
+_f4 = types.float32[::1]
+_f8 = types.float64[::1]
+_i8 = types.int64[::1]
+_u1 = types.uint8[::1]
+_f8_2d = types.float64[:, ::1]
+_f4_2d = types.float32[:, ::1]
+_f4_3d = types.float32[:, :, ::1]
+
+CHUNKS_PER_THREAD = 16
+
+
+@njit(cache=True)
+def _mix(z):
+    """splitmix64 finaliser."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def uniform(seed, iteration, state, k):
+    """A uniform draw in [0, 1) that depends only on its four integer arguments."""
+    z = _mix(np.uint64(seed) + np.uint64(0x9E3779B97F4A7C15))
+    z = _mix(z ^ np.uint64(iteration))
+    z = _mix(z ^ np.uint64(state))
+    z = _mix(z ^ np.uint64(k))
+    return (z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, inline="always")
+def transition(dynamics, running_cost, p, x, u, dt, substeps, lower, spacing, n, periodic,
+               clamp, scratch, pos):
+    """Simulate one step from ``x`` under ``u``; locate the arrival point in ``pos``.
+
+    ``scratch`` is a (7, d) work array. Returns (inside, step cost).
+    """
+    h = dt / substeps
+    cur = scratch[0]
+    nxt = scratch[1]
+    for i in range(x.shape[0]):
+        cur[i] = x[i]
+    cost = 0.0
+    for _ in range(substeps):
+        cost += running_cost(cur, u, p) * h
+        rk4(dynamics, cur, u, p, h, 1, scratch[2], scratch[3], scratch[4], scratch[5], scratch[6],
+            nxt)
+        for i in range(x.shape[0]):
+            cur[i] = nxt[i]
+    inside = locate(cur, lower, spacing, n, periodic, clamp, pos)
+    return inside, cost
+
+
+@njit(cache=True, inline="always")
+def candidate_value(value, inside, pos, step_cost, min_time, gamma, outside_value, decay,
+                    n, periodic, strides):
+    """The backed-up value of one (state, action) pair whose arrival is ``pos``."""
+    if min_time:
+        if not inside:
+            return 1.0
+        return decay * interpolate(value, pos, n, periodic, strides) + 1.0 - decay
+    if not inside:
+        return step_cost + gamma * outside_value
+    return step_cost + gamma * interpolate(value, pos, n, periodic, strides)
+
+
+@njit(cache=True)
+def _chunk_bounds(size, chunks, c):
+    return c * size // chunks, (c + 1) * size // chunks
+
+
+@njit(types.float64(_f4, _f4, _f4_2d, DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _i8,
+                    _f8_2d, _f8, _f8, types.int64, types.int64, types.int64, types.int64,
+                    types.float64, types.float64, types.int64, _u1, types.float64, types.int64,
+                    types.int64),
+      parallel=True, cache=True)
+def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n, periodic,
+          strides, table, action_lower, action_upper, samples, seed, iteration, min_time, gamma,
+          outside_value, clamp, target, dt, substeps, chunks):
+    """One sweep simulating every candidate. Returns the max-norm change of the values.
+
+    Candidates: every row of ``table`` and, when ``samples`` > 0, the action the
+    state holds plus ``samples`` uniform draws in [action_lower, action_upper].
+    """
+    size = value.shape[0]
+    d = lower.shape[0]
+    m = action_lower.shape[0]
+    decay = np.exp(-dt)
+    residuals = np.zeros(chunks)
+    for c in prange(chunks):
+        start, stop = _chunk_bounds(size, chunks, c)
+        x = np.empty(d)
+        u = np.empty(m)
+        best_u = np.empty(m)
+        pos = np.empty(d)
+        scratch = np.empty((7, d))
+        worst = 0.0
+        for s in range(start, stop):
+            if target[s]:
+                value_new[s] = 0.0
+                continue
+            state_at(s, lower, spacing, n, x)
+            best = np.inf
+            for a in range(table.shape[0] + (samples + 1 if samples > 0 else 0)):
+                if a < table.shape[0]:
+                    for j in range(m):
+                        u[j] = table[a, j]
+                elif a == table.shape[0]:  # the incumbent action
+                    for j in range(m):
+                        u[j] = policy[s, j]
+                else:
+                    for j in range(m):
+                        r = uniform(seed, iteration, s, (a - table.shape[0]) * m + j)
+                        u[j] = action_lower[j] + r * (action_upper[j] - action_lower[j])
+                inside, cost = transition(dynamics, running_cost, p, x, u, dt, substeps, lower,
+                                          spacing, n, periodic, clamp, scratch, pos)
+                v = candidate_value(value, inside, pos, cost, min_time, gamma, outside_value,
+                                    decay, n, periodic, strides)
+                if v < best:
+                    best = v
+                    for j in range(m):
+                        best_u[j] = u[j]
+            value_new[s] = best
+            for j in range(m):
+                policy[s, j] = best_u[j]
+            worst = max(worst, abs(best - value[s]))
+        residuals[c] = worst
+    return residuals.max()
+
+
+@njit(types.void(DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _f8_2d, types.float64,
+                 types.int64, types.int64, _f4_3d, _f4_2d, types.int64),
+      parallel=True, cache=True)
+def fill_transitions(dynamics, running_cost, p, lower, spacing, n, periodic, table, dt, substeps,
+                     clamp, positions, costs, chunks):
+    """Cache f̂: arrival grid coordinates (NaN when outside) and step cost of every pair."""
+    size = positions.shape[0]
+    d = lower.shape[0]
+    for c in prange(chunks):
+        start, stop = _chunk_bounds(size, chunks, c)
+        x = np.empty(d)
+        pos = np.empty(d)
+        scratch = np.empty((7, d))
+        for s in range(start, stop):
+            state_at(s, lower, spacing, n, x)
+            for a in range(table.shape[0]):
+                inside, cost = transition(dynamics, running_cost, p, x, table[a], dt, substeps,
+                                          lower, spacing, n, periodic, clamp, scratch, pos)
+                for i in range(d):
+                    positions[s, a, i] = pos[i] if inside else np.nan
+                costs[s, a] = cost
+
+
+@njit(types.float64(_f4, _f4, _f4_2d, _f4_3d, _f4_2d, _f8_2d, _i8, _i8, _i8, types.int64,
+                    types.float64, types.float64, _u1, types.float64, types.int64),
+      parallel=True, cache=True)
+def sweep_cached(value, value_new, policy, positions, costs, table, n, periodic, strides,
+                 min_time, gamma, outside_value, target, dt, chunks):
+    """One sweep over the cached transitions of the exhaustive candidates."""
+    size = value.shape[0]
+    d = n.shape[0]
+    m = table.shape[1]
+    decay = np.exp(-dt)
+    residuals = np.zeros(chunks)
+    for c in prange(chunks):
+        start, stop = _chunk_bounds(size, chunks, c)
+        pos = np.empty(d)
+        worst = 0.0
+        for s in range(start, stop):
+            if target[s]:
+                value_new[s] = 0.0
+                continue
+            best = np.inf
+            best_a = 0
+            for a in range(table.shape[0]):
+                for i in range(d):
+                    pos[i] = positions[s, a, i]
+                v = candidate_value(value, not np.isnan(pos[0]), pos, costs[s, a], min_time,
+                                    gamma, outside_value, decay, n, periodic, strides)
+                if v < best:
+                    best = v
+                    best_a = a
+            value_new[s] = best
+            for j in range(m):
+                policy[s, j] = table[best_a, j]
+            worst = max(worst, abs(best - value[s]))
+        residuals[c] = worst
+    return residuals.max()

@@ -1,0 +1,182 @@
+"""Value iteration: repeat sweeps until the max-norm change falls below the tolerance."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numba
+import numpy as np
+
+from core.dp import kernels
+from core.dp.problem import (ActionSet, DPProblem, DPResult, MinTimeCost, SolveCancelled,
+                             SweepProgress)
+from core.grid import Grid
+
+CACHE_LIMIT_BYTES = 1 << 30
+
+
+def _cache_bytes(problem: DPProblem) -> int:
+    pairs = problem.grid.size * problem.actions.table().shape[0]
+    return pairs * (problem.grid.ndim + 1) * 4
+
+
+def uses_cache(problem: DPProblem) -> bool:
+    """Whether the solve caches f̂ (exhaustive actions only; by default when ≤ 1 GiB)."""
+    if problem.actions.samples:
+        return False
+    if problem.cache_transitions is None:
+        return _cache_bytes(problem) <= CACHE_LIMIT_BYTES
+    return problem.cache_transitions
+
+
+def table_bytes(problem: DPProblem) -> int:
+    """Bytes of the arrays a solve allocates: two value tables, policy, target, outputs."""
+    s = problem.grid.size
+    per_state = 4 * 2 + 4 * problem.model.action_dim + 1
+    if problem.min_time:
+        per_state += 1 + 4  # basin and time outputs
+    return s * per_state + (_cache_bytes(problem) if uses_cache(problem) else 0)
+
+
+def target_mask(grid: Grid, cost) -> np.ndarray:
+    """(size,) uint8, 1 on grid points inside the min-time target box."""
+    mask = np.ones(grid.shape, dtype=bool)
+    if not isinstance(cost, MinTimeCost):
+        return np.zeros(grid.size, dtype=np.uint8)
+    for i in range(grid.ndim):
+        ax = grid.axis(i)
+        inside = (ax >= cost.target_lower[i]) & (ax <= cost.target_upper[i])
+        shape = [1] * grid.ndim
+        shape[i] = -1
+        mask &= inside.reshape(shape)
+    return mask.ravel().astype(np.uint8)
+
+
+def _chunks(size: int) -> int:
+    return max(1, min(size, numba.get_num_threads() * kernels.CHUNKS_PER_THREAD))
+
+
+class _Eta:
+    """Estimates sweeps left from the recent geometric decay of the residual."""
+
+    def __init__(self, tolerance: float, window: int = 20):
+        self.tolerance, self.window, self.history = tolerance, window, []
+
+    def update(self, residual: float, sweep_s: float) -> float | None:
+        self.history.append(residual)
+        if len(self.history) <= self.window:
+            return None
+        old = self.history[-1 - self.window]
+        if residual <= self.tolerance:
+            return 0.0
+        if not (0 < residual < old):
+            return None
+        rate = (residual / old) ** (1.0 / self.window)
+        return math.log(self.tolerance / residual) / math.log(rate) * sweep_s
+
+
+def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None = None,
+          should_stop: Callable[[], bool] | None = None,
+          initial: tuple[np.ndarray, np.ndarray] | None = None,
+          start_iteration: int = 0) -> DPResult:
+    """Run value iteration on ``problem``.
+
+    ``progress`` is called after every sweep; when ``should_stop()`` returns
+    True the solve raises ``SolveCancelled``. ``initial`` = (value, policy)
+    resumes from a checkpoint taken after ``start_iteration`` sweeps.
+    """
+    started = time.perf_counter()
+    grid, model, actions, cost = problem.grid, problem.model, problem.actions, problem.cost
+    lower, spacing, n, periodic, strides = grid.kernel_arrays()
+    target = target_mask(grid, cost)
+    table = actions.table()
+    value, policy = _initial_tables(problem, target, initial)
+    value_new = value.copy()
+    gamma = 0.0 if problem.min_time else cost.gamma
+    outside = 0.0 if problem.min_time or cost.outside_value is None else cost.outside_value
+    clamp = 0 if problem.min_time or cost.outside_value is not None else 1
+    chunks = _chunks(grid.size)
+    cached = uses_cache(problem)
+    if cached:
+        positions = np.empty((grid.size, table.shape[0], grid.ndim), dtype=np.float32)
+        costs = np.empty((grid.size, table.shape[0]), dtype=np.float32)
+        kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower, spacing,
+                                 n, periodic, table, problem.dt, problem.substeps, clamp,
+                                 positions, costs, chunks)
+    a_lo = np.asarray(actions.lower, dtype=np.float64)
+    a_hi = np.asarray(actions.upper, dtype=np.float64)
+
+    eta = _Eta(problem.tolerance)
+    iteration, residual = start_iteration, math.inf
+    while iteration < problem.max_iterations and residual >= problem.tolerance:
+        if should_stop is not None and should_stop():
+            raise SolveCancelled(f"cancelled after {iteration} sweeps")
+        sweep_started = time.perf_counter()
+        if cached:
+            residual = kernels.sweep_cached(value, value_new, policy, positions, costs, table, n,
+                                            periodic, strides, int(problem.min_time), gamma,
+                                            outside, target, problem.dt, chunks)
+        else:
+            residual = kernels.sweep(value, value_new, policy, model.dynamics, model.running_cost,
+                                     model.params, lower, spacing, n, periodic, strides, table,
+                                     a_lo, a_hi, actions.samples, actions.seed, iteration,
+                                     int(problem.min_time), gamma, outside, clamp, target,
+                                     problem.dt, problem.substeps, chunks)
+        value, value_new = value_new, value
+        iteration += 1
+        if progress is not None:
+            now = time.perf_counter()
+            progress(SweepProgress(iteration, float(residual), now - started,
+                                   eta.update(residual, now - sweep_started), value, policy))
+
+    wall = time.perf_counter() - started
+    return _result(problem, value, policy, iteration, float(residual), wall,
+                   (iteration - start_iteration) * grid.size * actions.candidates_per_state, cached)
+
+
+def _initial_tables(problem: DPProblem, target: np.ndarray, initial):
+    size, m = problem.grid.size, problem.model.action_dim
+    if initial is not None:
+        value = np.ascontiguousarray(initial[0], dtype=np.float32).reshape(size).copy()
+        policy = np.ascontiguousarray(initial[1], dtype=np.float32).reshape(size, m).copy()
+        return value, policy
+    start = 1.0 if problem.min_time else 0.0
+    value = np.full(size, start, dtype=np.float32)
+    value[target == 1] = 0.0
+    mid = (np.asarray(problem.actions.lower) + np.asarray(problem.actions.upper)) / 2
+    policy = np.tile(mid.astype(np.float32), (size, 1))
+    return value, policy
+
+
+def _result(problem, value, policy, iterations, residual, wall, backups, cached) -> DPResult:
+    shape = problem.grid.shape
+    v = value.reshape(shape)
+    basin = time_to_target = None
+    if problem.min_time:
+        inside = v < 1.0 - problem.basin_epsilon
+        basin = inside.astype(np.uint8)
+        with np.errstate(divide="ignore"):
+            time_to_target = np.where(inside, -np.log1p(-v.astype(np.float64)), np.inf)
+        time_to_target = time_to_target.astype(np.float32)
+    return DPResult(value=v, policy=policy.reshape(shape + (problem.model.action_dim,)),
+                    basin=basin, time=time_to_target, iterations=iterations, residual=residual,
+                    converged=residual < problem.tolerance, wall_s=wall, backups=backups,
+                    cached_transitions=cached)
+
+
+def warm_up() -> None:
+    """Compile (or load from the on-disk cache) every kernel on a tiny problem per model."""
+    from core.dp.problem import DiscountedCost
+    from core.models import MODELS
+
+    for model in MODELS.values():
+        inst = model.resolve({})
+        d = inst.state_dim
+        grid = Grid.create([-1.0] * d, [1.0] * d, [3] * d)
+        for samples in (0, 2):
+            acts = ActionSet(tuple([-1.0] * inst.action_dim), tuple([1.0] * inst.action_dim),
+                             tuple([2] * inst.action_dim), samples=samples)
+            for cost in (DiscountedCost(0.9), MinTimeCost((-0.5,) * d, (0.5,) * d)):
+                solve(DPProblem(inst, grid, acts, cost, dt=0.01, max_iterations=2))
