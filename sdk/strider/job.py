@@ -100,6 +100,8 @@ class Job:
             poll: seconds between status requests.
         """
         deadline = None if timeout is None else time.monotonic() + timeout
+        if "spec" not in self.data:  # a fresh submit answers only {id, status}
+            self.refresh()
         total = (self.data.get("spec") or {}).get("max_iterations")
         bar = tqdm(total=total, desc=f"job {self.id}", unit="it", disable=not progress,
                    dynamic_ncols=True, leave=True)
@@ -108,6 +110,9 @@ class Job:
                 self.refresh()
                 _update_bar(bar, self.data)
                 if self.data["status"] in TERMINAL:
+                    if self.data["status"] == "succeeded":  # converged early: show it full
+                        bar.total = bar.n
+                        bar.refresh()
                     break
                 if deadline is not None and time.monotonic() >= deadline:
                     raise WaitTimeout(f"job {self.id} still {self.data['status']} "

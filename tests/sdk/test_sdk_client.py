@@ -1,0 +1,139 @@
+"""The Python client against a real local service."""
+
+import numpy as np
+import pytest
+
+from strider import Client, JobFailed, StriderError, WaitTimeout
+from strider.errors import detail_message
+
+
+def test_submit_wait_reports_a_converged_result(client, make_spec):
+    job = client.submit(make_spec())
+    assert job.data["status"] == "queued"
+    assert job.wait(progress=False, timeout=120) is job
+    assert job.status() == "succeeded"
+    result = job.result
+    assert result["converged"] is True
+    assert result["states"] == 41 * 41
+    assert 0 < result["iterations"] < 5000
+    assert result["residual"] <= 1e-5
+    assert job.progress["iteration"] == result["iterations"]
+
+
+def test_wait_shows_a_progress_bar(client, make_spec, capsys):
+    job = client.submit(make_spec()).wait(progress=True, timeout=120)
+    err = capsys.readouterr().err
+    assert f"job {job.id}" in err
+    assert f"{job.result['iterations']}/{job.result['iterations']}" in err  # shown full at the end
+    assert "residual=" in err
+
+
+def test_artifact_is_the_value_table_with_its_axes(client, finished_job):
+    job = client.job(finished_job["id"])
+    value = job.artifact("value")
+    assert value.array.shape == (41, 41)
+    assert value.array.dtype == np.float32
+    assert [a["divisions"] for a in value.axes] == [41, 41]
+    assert value.coords(0)[0] == -3 and value.coords(0)[-1] == 3
+    # Kruzkov-transformed minimum time: 0 on the target (the origin), at most 1 elsewhere
+    assert value.array[20, 20] == 0
+    assert np.nanmax(value.array) <= 1 and value.array.max() > 0.5
+    basin = job.artifact("basin").array
+    assert basin[20, 20] and not basin.all()
+
+
+def test_unknown_artifact_names_the_known_ones(client, finished_job):
+    with pytest.raises(StriderError, match="value"):
+        client.job(finished_job["id"]).artifact("nonsense")
+
+
+def test_slice_matches_the_downloaded_array(client, finished_job):
+    job = client.job(finished_job["id"])
+    whole = job.artifact("time").array
+    cut = job.slice("time", axes=(0, 1))
+    values = np.array(cut["values"], dtype=float)  # JSON null (infinite time) -> nan
+    assert values.shape == (41, 41)
+    np.testing.assert_allclose(values, np.where(np.isfinite(whole), whole, np.nan), rtol=1e-6)
+    assert cut["coords"]["x"][0] == -3 and len(cut["coords"]["y"]) == 41
+    transposed = np.array(job.slice("time", axes=(1, 0))["values"], dtype=float)
+    np.testing.assert_allclose(transposed, values.T, rtol=1e-6)
+
+
+def test_slice_at_fixes_the_other_axis(client, make_spec):
+    spec = make_spec(model={"name": "linear", "params": {"A": [[0, 1, 0], [0, 0, 0], [0, 0, -1]],
+                                                         "B": [[0], [1], [0]]}},
+                     grid={"lower": [-2, -2, -1], "upper": [2, 2, 1], "divisions": [11, 11, 5]},
+                     cost={"type": "min_time", "target": {"lower": [-0.5] * 3, "upper": [0.5] * 3}})
+    job = client.submit(spec).wait(progress=False, timeout=120)
+    whole = job.artifact("value").array
+    cut = job.slice("value", axes=(0, 2), at=[0.8])  # axis 1 at 0.8 -> nearest point 0.8 (index 7)
+    assert list(cut["at"].values()) == pytest.approx([0.8])
+    np.testing.assert_allclose(np.array(cut["values"], dtype=float), whole[:, 7, :], rtol=1e-6)
+    assert job.slice("value", axes=(0, 2), at={1: 0.8})["values"] == cut["values"]
+
+
+def test_bad_spec_raises_with_the_server_message(client, make_spec):
+    before = len(client.jobs())
+    with pytest.raises(StriderError) as err:
+        client.submit(make_spec(grid={"lower": [3, -3], "upper": [-3, 3], "divisions": [41, 41]}))
+    assert err.value.status == 422
+    assert "lower" in err.value.message and "upper" in err.value.message
+    with pytest.raises(StriderError, match="unknown model"):
+        client.submit(make_spec(model={"name": "no-such-model", "params": {}}))
+    assert len(client.jobs()) == before  # nothing stored
+
+
+def test_missing_job_is_a_404(client):
+    with pytest.raises(StriderError) as err:
+        client.job("no-such-job")
+    assert err.value.status == 404
+
+
+def test_unreachable_service_is_a_clear_error():
+    with pytest.raises(StriderError, match="cannot reach"):
+        Client("http://127.0.0.1:9", timeout=2).models()
+
+
+def test_cancel_stops_a_running_job(client, slow_spec):
+    job = client.submit(slow_spec)
+    with pytest.raises(WaitTimeout):
+        job.wait(progress=False, timeout=1.5, poll=0.2)
+    job.cancel()
+    with pytest.raises(JobFailed, match="cancelled") as err:
+        job.wait(progress=False, timeout=30, poll=0.2)
+    assert err.value.job.data["status"] == "cancelled"
+    assert job.data["progress"].get("iteration", 0) < slow_spec["max_iterations"]
+
+
+def test_jobs_filter_by_status_and_kind(client, finished_job):
+    succeeded = [j.id for j in client.jobs(status="succeeded")]
+    assert finished_job["id"] in succeeded
+    assert finished_job["id"] in [j.id for j in client.jobs(kind="dp")]
+    assert all(j.data["status"] == "queued" for j in client.jobs(status="queued"))
+    assert finished_job["id"] not in [j.id for j in client.jobs(status="failed")]
+
+
+def test_models_lists_parameters_and_dimensions(client):
+    models = {m["name"]: m for m in client.models()}
+    assert {"linear", "pendulum"} <= set(models)
+    assert models["pendulum"]["state_dim"] == 2 and models["pendulum"]["action_dim"] == 1
+    assert "A" in [p["name"] for p in models["linear"]["params"]]
+
+
+def test_token_from_argument_or_environment(token_service, monkeypatch):
+    monkeypatch.delenv("STRIDER_API_TOKEN", raising=False)
+    with pytest.raises(StriderError) as err:
+        Client(token_service.url).models()
+    assert err.value.status == 401
+    with pytest.raises(StriderError):
+        Client(token_service.url, token="wrong").models()
+    assert Client(token_service.url, token=token_service.token).models()
+    monkeypatch.setenv("STRIDER_API_TOKEN", token_service.token)
+    assert Client(token_service.url).models()
+
+
+def test_validation_error_lists_become_one_line():
+    body = {"detail": [{"loc": ["body", "grid", "lower"], "msg": "Field required"},
+                       {"loc": ["body", "dt"], "msg": "must be positive"}]}
+    assert detail_message(422, body) == "grid.lower: Field required; dt: must be positive"
+    assert detail_message(500, {"detail": ""}) == "HTTP 500"
