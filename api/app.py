@@ -1,0 +1,48 @@
+"""The FastAPI application: routers, bearer-token guard, the dashboard, the re-enqueue loop."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from pathlib import Path
+
+from fastapi import Depends, FastAPI
+from fastapi.staticfiles import StaticFiles
+
+from api import requeue
+from api.deps import require_token
+from api.routes import artifacts, health, jobs, models
+from storage.settings import Settings, get_settings
+
+FRONTEND_DIR = Path(__file__).resolve().parent.parent / "frontend"
+log = logging.getLogger(__name__)
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+    settings.ensure_dirs()
+
+    @contextlib.asynccontextmanager
+    async def lifespan(_app: FastAPI):
+        task = asyncio.create_task(requeue.loop(settings))
+        try:
+            yield
+        finally:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+
+    app = FastAPI(title="Strider", version="1", lifespan=lifespan,
+                  description="Control policies for legged robots: submit solve jobs, watch them, "
+                              "download value functions, policies and slices.")
+    app.state.settings = settings
+    app.include_router(health.router)
+    guarded = [Depends(require_token)]
+    for router in (models.router, jobs.router, artifacts.router):
+        app.include_router(router, dependencies=guarded)
+    if FRONTEND_DIR.is_dir():
+        app.mount("/", StaticFiles(directory=FRONTEND_DIR, html=True), name="dashboard")
+    else:
+        log.warning("no dashboard folder at %s", FRONTEND_DIR)
+    return app

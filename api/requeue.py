@@ -1,0 +1,63 @@
+"""A job is never lost: the API re-sends job ids the broker may have dropped.
+
+At startup every queued job is sent again; then, every few seconds, queued jobs not sent
+for ``reenqueue_after_s`` and running jobs whose worker stopped beating are sent again.
+Duplicates are harmless: a worker claims a job in SQL before it runs it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+
+from fastapi.concurrency import run_in_threadpool
+
+from storage import jobs
+from storage.db import session_for
+from storage.queue import enqueue
+from storage.settings import Settings
+
+log = logging.getLogger(__name__)
+
+
+def resend(settings: Settings, job_ids: list[str]) -> int:
+    sent = 0
+    for job_id in job_ids:
+        try:
+            enqueue(settings.broker_url, settings.queue, job_id)
+        except Exception as exc:  # noqa: BLE001 — the broker is down; try again next round
+            log.warning("re-enqueue of job %s failed: %s", job_id, exc)
+            return sent
+        with session_for(settings.database_url) as session:
+            jobs.mark_enqueued(session, job_id)
+        sent += 1
+    return sent
+
+
+def resend_all_queued(settings: Settings) -> int:
+    with session_for(settings.database_url) as session:
+        return resend(settings, jobs.queued_ids(session))
+
+
+def resend_due(settings: Settings) -> int:
+    with session_for(settings.database_url) as session:
+        jobs.cancel_abandoned(session, settings.heartbeat_stale_s)
+        due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
+    return resend(settings, due)
+
+
+async def loop(settings: Settings, every_s: float = 5.0) -> None:
+    try:
+        n = await run_in_threadpool(resend_all_queued, settings)
+        if n:
+            log.info("re-enqueued %d queued job(s) at startup", n)
+    except Exception:  # noqa: BLE001
+        log.exception("startup re-enqueue failed")
+    while True:
+        await asyncio.sleep(every_s)
+        try:
+            n = await run_in_threadpool(resend_due, settings)
+            if n:
+                log.info("re-enqueued %d job(s)", n)
+        except Exception:  # noqa: BLE001 — keep the loop alive through database blips
+            log.exception("periodic re-enqueue failed")

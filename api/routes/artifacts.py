@@ -1,0 +1,116 @@
+"""Artifacts of a job: the whole array (npy or JSON) and 2-D slices read chunk-wise."""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import Literal
+
+import numpy as np
+from fastapi import APIRouter, Depends, HTTPException, Query
+from fastapi.responses import Response
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from api.deps import get_session, get_settings
+from api.schemas import SliceOut
+from storage import artifacts as store
+from storage.models import Artifact, Job
+from storage.settings import Settings
+
+router = APIRouter(prefix="/v1/jobs/{job_id}/artifacts", tags=["artifacts"])
+
+MAX_JSON_ELEMENTS = 1_000_000
+
+
+def _artifact(session: Session, job_id: str, name: str) -> Artifact:
+    if session.get(Job, job_id) is None:
+        raise HTTPException(404, f"no job '{job_id}'")
+    artifact = session.scalar(select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
+    if artifact is None:
+        raise HTTPException(404, f"job '{job_id}' has no artifact '{name}'")
+    return artifact
+
+
+def _nullable(array: np.ndarray) -> list:
+    """Nested lists with non-finite entries as null (JSON has no NaN or inf)."""
+    values = array.astype(np.float64) if array.dtype.kind == "f" else array
+    out = values.astype(object)
+    if array.dtype.kind == "f":
+        out[~np.isfinite(values)] = None
+    return out.tolist()
+
+
+@router.get("/{name}", responses={200: {"content": {"application/octet-stream": {},
+                                                   "application/json": {}}}})
+def download(job_id: str, name: str, format: Literal["npy", "json"] = "npy",
+             settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
+    """The whole array: ``npy`` gives ``np.save`` bytes, ``json`` nested lists (small arrays only)."""
+    artifact = _artifact(session, job_id, name)
+    if format == "json" and math.prod(artifact.shape) > MAX_JSON_ELEMENTS:
+        raise HTTPException(413, f"'{name}' has {math.prod(artifact.shape):,} elements; JSON is limited "
+                                 f"to {MAX_JSON_ELEMENTS:,}: use format=npy or the slice endpoint")
+    array = store.read_array(settings.artifact_dir, artifact.path)
+    if format == "json":
+        return {"name": name, "shape": artifact.shape, "dtype": artifact.dtype, "axes": artifact.axes,
+                "attrs": artifact.attrs, "data": _nullable(array)}
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=False)
+    return Response(buffer.getvalue(), media_type="application/octet-stream",
+                    headers={"Content-Disposition": f'attachment; filename="{job_id}-{name}.npy"'})
+
+
+def _axis_index(token: str, axes: list[dict]) -> int:
+    token = token.strip()
+    names = [a["name"] for a in axes]
+    if token in names:
+        return names.index(token)
+    try:
+        i = int(token)
+    except ValueError:
+        raise HTTPException(422, f"axes: '{token}' is neither an axis index nor a name in {names}") from None
+    if not 0 <= i < len(axes):
+        raise HTTPException(422, f"axes: index {i} out of range 0..{len(axes) - 1}")
+    return i
+
+
+@router.get("/{name}/slice", response_model=SliceOut)
+def slice_2d(job_id: str, name: str,
+             axes: str = Query("0,1", description="two grid axes, by index or name: '0,1' or 'theta,omega'"),
+             at: str | None = Query(None, description="coordinates of the other axes in axis order, "
+                                    "comma-separated; the nearest grid point is used"),
+             component: int = Query(0, ge=0, description="entry of a trailing axis (policy action)"),
+             settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
+    artifact = _artifact(session, job_id, name)
+    grid_axes = store.grid_axes(artifact.axes)
+    tokens = axes.split(",")
+    if len(tokens) != 2:
+        raise HTTPException(422, "axes: give exactly two axes, e.g. axes=0,1")
+    i, j = (_axis_index(t, grid_axes) for t in tokens)
+    if i == j:
+        raise HTTPException(422, "axes: the two axes must differ")
+    others = [k for k in range(len(grid_axes)) if k not in (i, j)]
+    fixed: dict[int, float] = {}
+    if at:
+        try:
+            values = [float(v) for v in at.split(",")]
+        except ValueError:
+            raise HTTPException(422, f"at: '{at}' is not a comma-separated list of numbers") from None
+        if len(values) != len(others) or not all(math.isfinite(v) for v in values):
+            raise HTTPException(422, f"at: give {len(others)} finite coordinate(s), for axes "
+                                     f"{[grid_axes[k]['name'] for k in others]}")
+        fixed = dict(zip(others, values))
+    try:
+        cut = store.read_slice(settings.artifact_dir, artifact.path, grid_axes, i, j, fixed, component)
+    except ValueError as exc:
+        raise HTTPException(422, str(exc)) from None
+    finite = cut.values[np.isfinite(cut.values)] if cut.values.dtype.kind == "f" else cut.values.ravel()
+    has_trailing = len(artifact.shape) > len(grid_axes)
+    return SliceOut(
+        name=name, axes=[grid_axes[i], grid_axes[j]],
+        coords={"x": cut.coords[0].tolist(), "y": cut.coords[1].tolist()},
+        at={grid_axes[k]["name"]: x for k, (_n, x) in cut.at.items()},
+        at_index={grid_axes[k]["name"]: n for k, (n, _x) in cut.at.items()},
+        component=component if has_trailing else None,
+        values=_nullable(cut.values),
+        min=float(finite.min()) if finite.size else None, max=float(finite.max()) if finite.size else None)

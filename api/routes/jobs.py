@@ -1,0 +1,111 @@
+"""Jobs: submit, read, list, cancel, and the server-sent progress stream."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+
+from fastapi import APIRouter, Body, Depends, HTTPException, Query, Request
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse, StreamingResponse
+from sqlalchemy.orm import Session
+
+from api import validation
+from api.deps import get_session, get_settings
+from api.schemas import Accepted, JobList, JobOut, JobSpec, JobStatus
+from api.views import job_out
+from storage import jobs
+from storage.db import session_for
+from storage.models import TERMINAL_STATUSES
+from storage.queue import enqueue
+from storage.settings import Settings
+
+log = logging.getLogger(__name__)
+router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+
+EXAMPLE = {"kind": "dp", "model": {"name": "linear", "params": {"A": [[0, 1], [0, 0]], "B": [[0], [1]]}},
+           "grid": {"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]},
+           "actions": {"lower": [-1], "upper": [1], "divisions": [3]},
+           "cost": {"type": "min_time", "target": {"lower": [-0.05, -0.05], "upper": [0.05, 0.05]}},
+           "dt": 0.01, "tolerance": 1e-6, "max_iterations": 100000}
+
+
+@router.post("", status_code=202, response_model=Accepted,
+             responses={422: {"description": "invalid spec; nothing was stored"}})
+def submit(spec: JobSpec = Body(openapi_examples={"linear min-time": {"value": EXAMPLE}}),
+           settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
+    try:
+        stored = validation.check(spec, settings)
+    except validation.SpecError as exc:
+        return JSONResponse({"detail": str(exc)}, status_code=422)
+    job = jobs.create(session, stored["kind"], stored, validation.spec_hash(stored))
+    try:
+        enqueue(settings.broker_url, settings.queue, job.id)
+        jobs.mark_enqueued(session, job.id)
+    except Exception:  # noqa: BLE001 — the job of record is in SQL; the re-enqueue loop resends it
+        log.exception("enqueue of job %s failed; it stays queued and will be re-sent", job.id)
+    return Accepted(id=job.id, status="queued")
+
+
+@router.get("", response_model=JobList)
+def list_jobs(status: JobStatus | None = None, kind: str | None = None,
+              limit: int = Query(100, ge=1, le=1000), session: Session = Depends(get_session)):
+    return JobList(jobs=[job_out(j) for j in jobs.list_jobs(session, status, kind, limit)])
+
+
+def _load(session: Session, job_id: str):
+    job = jobs.get(session, job_id)
+    if job is None:
+        raise HTTPException(404, f"no job '{job_id}'")
+    return job
+
+
+@router.get("/{job_id}", response_model=JobOut)
+def get_job(job_id: str, session: Session = Depends(get_session)):
+    return job_out(_load(session, job_id))
+
+
+@router.post("/{job_id}/cancel", response_model=JobOut)
+def cancel(job_id: str, session: Session = Depends(get_session)):
+    _load(session, job_id)
+    jobs.request_cancel(session, job_id)
+    session.expire_all()
+    return job_out(_load(session, job_id))
+
+
+@router.get("/{job_id}/events", response_class=StreamingResponse,
+            responses={200: {"content": {"text/event-stream": {}}}})
+async def events(job_id: str, request: Request, settings: Settings = Depends(get_settings)):
+    """``event: progress`` with the job JSON whenever status or progress changes,
+    then ``event: end`` once the job is terminal."""
+    def snapshot():
+        with session_for(settings.database_url) as session:
+            job = jobs.get(session, job_id)
+            return None if job is None else job_out(job).model_dump(mode="json")
+
+    first = await run_in_threadpool(snapshot)
+    if first is None:
+        raise HTTPException(404, f"no job '{job_id}'")
+
+    async def stream():
+        data, last, idle = first, None, 0.0
+        while True:
+            key = (data["status"], json.dumps(data["progress"], sort_keys=True))
+            if key != last:
+                yield f"event: progress\ndata: {json.dumps(data)}\n\n"
+                last, idle = key, 0.0
+            if data["status"] in TERMINAL_STATUSES:
+                yield f"event: end\ndata: {json.dumps(data)}\n\n"
+                return
+            if idle >= 15:
+                yield ": keep-alive\n\n"
+                idle = 0.0
+            if await request.is_disconnected():
+                return
+            await asyncio.sleep(0.5)
+            idle += 0.5
+            data = await run_in_threadpool(snapshot) or data
+
+    return StreamingResponse(stream(), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})

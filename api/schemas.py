@@ -1,0 +1,196 @@
+"""Request and response shapes of the public API (v1). ``JobSpec`` is the one discriminated
+union of job kinds; the spec stored with a job is its JSON dump."""
+
+from __future__ import annotations
+
+import math
+from datetime import datetime
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+
+def reject_non_finite(value: Any, where: str = "") -> Any:
+    """Walk free-form JSON (model or recipe params) and refuse NaN / ±inf anywhere."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"{where or 'value'} must be finite, got {value}")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            reject_non_finite(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            reject_non_finite(v, f"{where}[{i}]")
+    return value
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class ModelRef(Strict):
+    name: str = Field(description="a model from GET /v1/models")
+    params: dict[str, Any] = Field(default_factory=dict, description="overrides of the model's defaults")
+
+    @field_validator("params")
+    @classmethod
+    def _finite(cls, v):
+        return reject_non_finite(v, "params")
+
+
+class Box(Strict):
+    lower: list[float] = Field(min_length=1)
+    upper: list[float] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if len(self.lower) != len(self.upper):
+            raise ValueError(f"lower has {len(self.lower)} entries but upper has {len(self.upper)}")
+        return self
+
+
+class GridSpec(Box):
+    divisions: list[int] = Field(min_length=1)
+    periodic: list[bool] | None = Field(default=None, description="default: the model's angle axes")
+
+    @model_validator(mode="after")
+    def _check(self):
+        d = len(self.lower)
+        if len(self.divisions) != d or (self.periodic is not None and len(self.periodic) != d):
+            raise ValueError("grid lower, upper, divisions (and periodic) must have the same length")
+        for i, (lo, hi, n) in enumerate(zip(self.lower, self.upper, self.divisions)):
+            if lo >= hi:
+                raise ValueError(f"grid axis {i}: lower ({lo}) must be below upper ({hi})")
+            if n < 2:
+                raise ValueError(f"grid axis {i}: divisions must be >= 2, got {n}")
+        return self
+
+
+class ActionSpec(Box):
+    divisions: list[int] | None = Field(default=None, description="exhaustive action grid")
+    samples: int = Field(default=0, ge=0, description="K random actions per state and sweep (0: grid)")
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _check(self):
+        for i, (lo, hi) in enumerate(zip(self.lower, self.upper)):
+            if lo > hi:
+                raise ValueError(f"action axis {i}: lower ({lo}) is above upper ({hi})")
+        if self.samples == 0:
+            if self.divisions is None:
+                raise ValueError("actions need 'divisions' (or 'samples' > 0 for random sampling)")
+            if len(self.divisions) != len(self.lower):
+                raise ValueError("actions: divisions must have one entry per action axis")
+            if any(n < 1 for n in self.divisions):
+                raise ValueError("action divisions must be >= 1")
+        return self
+
+
+class MinTimeCostSpec(Strict):
+    type: Literal["min_time"]
+    target: Box
+
+
+class DiscountedCostSpec(Strict):
+    type: Literal["discounted"]
+    gamma: float = Field(gt=0, lt=1, description="discount per step of dt")
+    outside_value: float | None = Field(default=None, description="value of leaving the grid; "
+                                        "null clamps arrivals onto the grid")
+
+
+CostSpec = Annotated[Union[MinTimeCostSpec, DiscountedCostSpec], Field(discriminator="type")]
+
+
+class DPJobSpec(Strict):
+    """Grid dynamic programming: semi-Lagrangian value iteration on a state grid."""
+
+    kind: Literal["dp"]
+    model: ModelRef
+    grid: GridSpec
+    actions: ActionSpec
+    cost: CostSpec
+    dt: float = Field(gt=0)
+    substeps: int = Field(default=1, ge=1)
+    tolerance: float = Field(default=1e-6, gt=0)
+    max_iterations: int = Field(default=10_000, ge=1)
+    basin_epsilon: float = Field(default=1e-4, gt=0, lt=1)
+    cache_transitions: bool | None = Field(default=None, description="cache f̂(x, u) for the action "
+                                           "grid (Stilman's cached model); null: by memory")
+
+
+class ExperimentJobSpec(Strict):
+    """A named recipe from GET /v1/experiments that runs one or more solves."""
+
+    kind: Literal["experiment"]
+    name: str
+    params: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("params")
+    @classmethod
+    def _finite(cls, v):
+        return reject_non_finite(v, "params")
+
+
+JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec], Field(discriminator="kind")]
+
+JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+
+
+class Accepted(BaseModel):
+    id: str
+    status: JobStatus
+
+
+class Progress(BaseModel):
+    model_config = ConfigDict(extra="allow")
+    iteration: int | None = None
+    residual: float | None = None
+    elapsed_s: float | None = None
+    eta_s: float | None = None
+
+
+class ArtifactInfo(BaseModel):
+    name: str
+    shape: list[int]
+    dtype: str
+    nbytes: int
+    axes: list[dict[str, Any]]
+    attrs: dict[str, Any]
+    url: str
+    slice_url: str
+
+
+class JobOut(BaseModel):
+    id: str
+    kind: str
+    status: JobStatus
+    spec: dict[str, Any]
+    spec_hash: str
+    progress: Progress | None
+    result: dict[str, Any] | None
+    error: str | None
+    cancel_requested: bool
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+    heartbeat_at: datetime | None
+    worker: str | None
+    code_version: str | None
+    attempts: int
+    artifacts: list[ArtifactInfo]
+
+
+class JobList(BaseModel):
+    jobs: list[JobOut]
+
+
+class SliceOut(BaseModel):
+    name: str
+    axes: list[dict[str, Any]] = Field(description="the two free axes; values[a][b] is at "
+                                       "(axes[0] point a, axes[1] point b)")
+    coords: dict[str, list[float]] = Field(description="x: coordinates along axes[0], y: along axes[1]")
+    at: dict[str, float] = Field(description="coordinate actually used for every other axis, by name")
+    at_index: dict[str, int]
+    component: int | None
+    values: list[list[float | None]] = Field(description="non-finite entries are null")
+    min: float | None
+    max: float | None

@@ -1,0 +1,66 @@
+"""The embedded launcher (``python -m api.serve``, ``strider serve``): migrate the database,
+start N worker processes, serve the API, stop the workers on exit."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import subprocess
+import sys
+
+log = logging.getLogger("strider.serve")
+
+
+def start_workers(n: int) -> list[subprocess.Popen]:
+    procs = []
+    for k in range(n):
+        env = {**os.environ, "STRIDER_WORKER_NAME": f"worker-{k + 1}@{os.getpid()}"}
+        procs.append(subprocess.Popen([sys.executable, "-m", "workers"], env=env))
+    return procs
+
+
+def stop_workers(procs: list[subprocess.Popen], grace_s: float = 10.0) -> None:
+    # SIGTERM lets a worker finish its current sweep loop politely; a solve that does not end
+    # within the grace period is killed and, having been acked late, resumes from its checkpoint.
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="strider serve", description=__doc__)
+    parser.add_argument("--host", help="default: STRIDER_HOST (127.0.0.1)")
+    parser.add_argument("--port", type=int, help="default: STRIDER_PORT (8000)")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes to start (0: none)")
+    parser.add_argument("--log-level", default="info")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+
+    import uvicorn
+
+    from api.app import create_app
+    from storage.migrate import upgrade
+    from storage.settings import get_settings
+
+    settings = get_settings()
+    settings.ensure_dirs()
+    upgrade(settings.database_url)
+    host, port = args.host or settings.host, args.port or settings.port
+    procs = start_workers(args.workers)
+    log.info("Strider on http://%s:%d (database %s, broker %s, %d worker(s))", host, port,
+             settings.database_url.split("@")[-1], settings.broker_url.split("@")[-1], len(procs))
+    try:
+        uvicorn.run(create_app(settings), host=host, port=port, log_level=args.log_level)
+    finally:
+        stop_workers(procs)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,40 @@
+"""The worker-side Celery app. One job per worker process (solo pool); Numba threads inside."""
+
+from __future__ import annotations
+
+import logging
+
+from celery import Celery
+from celery.signals import worker_init
+
+from storage.queue import broker_transport_options
+from storage.settings import get_settings
+
+log = logging.getLogger(__name__)
+
+
+def make_app() -> Celery:
+    settings = get_settings()
+    app = Celery("strider-worker", broker=settings.broker_url, include=["workers.tasks"])
+    app.conf.update(
+        task_default_queue=settings.queue,
+        task_acks_late=True,
+        task_reject_on_worker_lost=True,
+        worker_prefetch_multiplier=1,
+        task_ignore_result=True,
+        worker_hijack_root_logger=False,
+        broker_transport_options=broker_transport_options(settings.broker_url),
+        broker_connection_retry_on_startup=True,
+    )
+    return app
+
+
+app = make_app()
+
+
+@worker_init.connect
+def _warm_up(**_kwargs) -> None:
+    # Compile (or load from Numba's cache) every kernel before the first job arrives.
+    from core.dp.solver import warm_up
+    log.info("warming up the solver kernels")
+    warm_up()

@@ -1,0 +1,124 @@
+"""The task ``strider.run_job(job_id)``: claim the job in SQL, run it, record the outcome."""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from storage import artifacts, jobs
+from storage.db import session_for
+from storage.queue import RUN_JOB
+from storage.settings import Settings, get_settings
+from workers import checkpoint
+from workers.celery_app import app
+from workers.monitor import JobMonitor
+from workers.provenance import code_version
+
+log = logging.getLogger(__name__)
+
+
+def worker_name() -> str:
+    return os.environ.get("STRIDER_WORKER_NAME") or f"{socket.gethostname()}:{os.getpid()}"
+
+
+@app.task(name=RUN_JOB, ignore_result=True)
+def run_job(job_id: str) -> str:
+    """Run one job. Returns the terminal status, or "skipped" when another delivery owns it."""
+    return execute(get_settings(), job_id, worker_name())
+
+
+def execute(settings: Settings, job_id: str, worker: str) -> str:
+    with session_for(settings.database_url) as session:
+        if not jobs.claim(session, job_id, worker, code_version(), settings.heartbeat_stale_s):
+            log.info("job %s not claimable (done, cancelled, unknown or owned); skipping", job_id)
+            return "skipped"
+        job = jobs.get(session, job_id)
+        kind, spec, spec_hash = job.kind, job.spec, job.spec_hash
+
+    with JobMonitor(settings.database_url, job_id, worker) as monitor:
+        status, result, error = "failed", None, None
+        try:
+            run = run_dp if kind == "dp" else run_experiment
+            summary, arrays = run(settings, job_id, spec, monitor)
+            provenance = {"job_id": job_id, "spec_hash": spec_hash, "code_version": code_version(),
+                          "seed": seed_of(spec)}
+            write_artifacts(settings, job_id, arrays, provenance)
+            result, status = {**summary, **provenance}, "succeeded"
+        except Exception as exc:  # noqa: BLE001 — every failure is recorded, the worker stays up
+            from core.dp.problem import SolveCancelled
+            if isinstance(exc, SolveCancelled):
+                status, error = "cancelled", str(exc) or "cancelled"
+            else:
+                log.error("job %s failed:\n%s", job_id, traceback.format_exc())
+                error = f"{type(exc).__name__}: {exc}"
+    with session_for(settings.database_url) as session:
+        if not jobs.finish(session, job_id, worker, status, result=result, error=error,
+                           progress=monitor.latest):
+            log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
+    if status != "cancelled":
+        checkpoint.remove(checkpoint.path_for(settings.artifact_dir, job_id))
+    return status
+
+
+def seed_of(spec: dict):
+    if spec.get("kind") == "dp":
+        return (spec.get("actions") or {}).get("seed")
+    return (spec.get("params") or {}).get("seed")
+
+
+def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
+    from core.dp.solver import solve
+    from core.dp.spec import problem_from_spec, result_artifacts
+
+    problem = problem_from_spec(spec)
+    ckpt_path = checkpoint.path_for(settings.artifact_dir, job_id)
+    initial, start, resumed = None, 0, None
+    saved = checkpoint.load(ckpt_path)
+    if saved is not None and saved[1].size == problem.grid.size:
+        start, value, policy = saved
+        initial, resumed = (value, policy), start
+        log.info("job %s resumes from its checkpoint at sweep %d", job_id, start)
+    last_save = [time.monotonic()]
+
+    def progress(p) -> None:
+        monitor.report(p)
+        if time.monotonic() - last_save[0] >= settings.checkpoint_every_s:
+            checkpoint.save(ckpt_path, p.iteration, np.array(p.value), np.array(p.policy))
+            last_save[0] = time.monotonic()
+
+    result = solve(problem, progress=progress, should_stop=monitor.should_stop,
+                   initial=initial, start_iteration=start)
+    summary = {"iterations": result.iterations, "residual": finite_or_none(result.residual),
+               "converged": bool(result.converged), "wall_s": result.wall_s,
+               "states": problem.grid.size, "backups": int(result.backups),
+               "backups_per_s": result.backups_per_s,
+               "cached_transitions": bool(result.cached_transitions), "resumed_from": resumed}
+    return summary, result_artifacts(problem, result)
+
+
+def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
+    from core.experiments import get_experiment
+
+    experiment = get_experiment(spec["name"])
+    params = experiment.validate(spec.get("params") or {})
+    outcome = experiment.run(params, progress=monitor.report, should_stop=monitor.should_stop)
+    return dict(outcome.summary), outcome.artifacts
+
+
+def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: dict) -> None:
+    root = Path(settings.artifact_dir)
+    for name, (array, axes, extra) in arrays.items():
+        entry = artifacts.write_array(root, f"{job_id}/{name}.zarr", np.asarray(array), axes,
+                                      {**(extra or {}), **provenance})
+        with session_for(settings.database_url) as session:
+            jobs.add_artifact(session, job_id, name, entry)
+
+
+def finite_or_none(x: float):
+    return float(x) if np.isfinite(x) else None
