@@ -169,6 +169,13 @@ class DPProblem:
     def min_time(self) -> bool:
         return isinstance(self.cost, MinTimeCost)
 
+    def backup_constants(self) -> tuple[int, float, float, int]:
+        """(min_time, gamma, outside_value, clamp) as the kernels take them."""
+        if self.min_time:
+            return 1, 0.0, 0.0, 0
+        outside = self.cost.outside_value
+        return 0, self.cost.gamma, 0.0 if outside is None else outside, int(outside is None)
+
 
 @dataclass
 class SweepProgress:

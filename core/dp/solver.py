@@ -88,15 +88,13 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
     resumes from a checkpoint taken after ``start_iteration`` sweeps.
     """
     started = time.perf_counter()
-    grid, model, actions, cost = problem.grid, problem.model, problem.actions, problem.cost
+    grid, model, actions = problem.grid, problem.model, problem.actions
     lower, spacing, n, periodic, strides = grid.kernel_arrays()
-    target = target_mask(grid, cost)
+    target = target_mask(grid, problem.cost)
     table = actions.table()
     value, policy = _initial_tables(problem, target, initial)
     value_new = value.copy()
-    gamma = 0.0 if problem.min_time else cost.gamma
-    outside = 0.0 if problem.min_time or cost.outside_value is None else cost.outside_value
-    clamp = 0 if problem.min_time or cost.outside_value is not None else 1
+    min_time, gamma, outside, clamp = problem.backup_constants()
     chunks = _chunks(grid.size)
     cached = uses_cache(problem)
     if cached:
@@ -116,13 +114,13 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
         sweep_started = time.perf_counter()
         if cached:
             residual = kernels.sweep_cached(value, value_new, policy, positions, costs, table, n,
-                                            periodic, strides, int(problem.min_time), gamma,
+                                            periodic, strides, min_time, gamma,
                                             outside, target, problem.dt, chunks)
         else:
             residual = kernels.sweep(value, value_new, policy, model.dynamics, model.running_cost,
                                      model.params, lower, spacing, n, periodic, strides, table,
                                      a_lo, a_hi, actions.samples, actions.seed, iteration,
-                                     int(problem.min_time), gamma, outside, clamp, target,
+                                     min_time, gamma, outside, clamp, target,
                                      problem.dt, problem.substeps, chunks)
         value, value_new = value_new, value
         iteration += 1

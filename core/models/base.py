@@ -40,6 +40,29 @@ class Param:
     unit: str = ""
 
 
+def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> dict:
+    """``values`` with defaults filled in; unknown, non-numeric or non-finite ones rejected."""
+    values = dict(values or {})
+    known = {p.name for p in params}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"{owner} has no parameter(s) {unknown}; known: {sorted(known)}")
+    full = {p.name: values.get(p.name, p.default) for p in params}
+    for key, value in full.items():
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{owner}: parameter '{key}' must be numeric, got {value!r}") from None
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{owner}: parameter '{key}' must be finite")
+    return full
+
+
+def describe_params(params: tuple[Param, ...]) -> list[dict]:
+    return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit}
+            for p in params]
+
+
 @dataclass(frozen=True)
 class ModelInstance:
     """A model with its parameters fixed: everything a solver needs.
@@ -88,21 +111,7 @@ class Model:
 
     def resolve(self, values: dict | None = None) -> ModelInstance:
         """Fill defaults, reject unknown or non-finite parameters, build the instance."""
-        values = dict(values or {})
-        known = {p.name for p in self.params}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"model '{self.name}' has no parameter(s) {unknown}; "
-                             f"known: {sorted(known)}")
-        full = {p.name: values.get(p.name, p.default) for p in self.params}
-        for key, value in full.items():
-            try:
-                arr = np.asarray(value, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"parameter '{key}' must be numeric, got {value!r}") from None
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"parameter '{key}' must be finite")
-        return self.build(full)
+        return self.build(fill_params(f"model '{self.name}'", self.params, values))
 
     def describe(self) -> dict:
         """JSON description for ``GET /v1/models``."""
@@ -117,6 +126,5 @@ class Model:
             "action_names": list(default.action_names),
             "action_units": list(default.action_units),
             "periodic": list(default.periodic),
-            "params": [{"name": p.name, "default": p.default, "description": p.description,
-                        "unit": p.unit} for p in self.params],
+            "params": describe_params(self.params),
         }

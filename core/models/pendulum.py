@@ -30,6 +30,7 @@ def dynamics(x, u, p, dx):
 
 @njit(cache=True)
 def energy(theta, omega, p):
+    """E(θ, θ̇) of eq. 4; works on scalars and on NumPy arrays alike."""
     return 0.5 * p[INERTIA] * omega * omega - p[MASS] * p[GRAVITY] * p[COM] * np.cos(theta)
 
 

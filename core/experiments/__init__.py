@@ -1,0 +1,16 @@
+"""The experiment registry. Adding a recipe: a module with ``EXPERIMENT``, listed here."""
+
+from core.experiments import stilman2005_pendulum
+from core.experiments.base import Experiment, ExperimentResult
+
+EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (stilman2005_pendulum.EXPERIMENT,)}
+
+
+def get_experiment(name: str) -> Experiment:
+    try:
+        return EXPERIMENTS[name]
+    except KeyError:
+        raise ValueError(f"unknown experiment '{name}'; known: {sorted(EXPERIMENTS)}") from None
+
+
+__all__ = ["EXPERIMENTS", "Experiment", "ExperimentResult", "get_experiment"]

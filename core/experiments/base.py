@@ -1,0 +1,52 @@
+"""A named, parameterised recipe that runs one or more solves and summarises them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+from core.models.base import Param, describe_params, fill_params
+
+
+@dataclass
+class ExperimentResult:
+    """What a recipe returns.
+
+    Attributes:
+        summary: JSON-ready figures (the job's result summary).
+        artifacts: name -> (array, axes metadata, extra attributes).
+    """
+
+    summary: dict
+    artifacts: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A registered recipe.
+
+    Attributes:
+        name: registry key (``name`` in an experiment job spec).
+        description: what it reproduces, citing the paper.
+        params: settable parameters with defaults.
+        run: ``run(values, progress, should_stop) -> ExperimentResult``; ``progress``
+            and ``should_stop`` are handed to every solve the recipe makes.
+        check: optional ``check(values)`` raising ValueError for bad combinations.
+    """
+
+    name: str
+    description: str
+    params: tuple[Param, ...]
+    run: Callable[..., ExperimentResult]
+    check: Callable[[dict], None] | None = None
+
+    def validate(self, values: dict | None) -> dict:
+        """Defaults filled in; unknown, non-numeric or non-finite values rejected."""
+        full = fill_params(f"experiment '{self.name}'", self.params, values)
+        if self.check is not None:
+            self.check(full)
+        return full
+
+    def describe(self) -> dict:
+        return {"name": self.name, "description": self.description,
+                "params": describe_params(self.params)}
