@@ -1,0 +1,119 @@
+"""The strider command line, run as a subprocess (the installed console script)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from strider import cli
+
+REPO = Path(__file__).resolve().parents[2]
+STRIDER = Path(sys.executable).with_name("strider")
+
+
+def run(*args, url=None, env=None, check=True):
+    full_env = {k: v for k, v in os.environ.items() if not k.startswith("STRIDER_")}
+    full_env.update(env or {})
+    cmd = [str(STRIDER), *(["--url", url] if url else []), *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=full_env, timeout=180)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{cmd} exited {proc.returncode}:\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+@pytest.fixture
+def spec_file(tmp_path, make_spec):
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(make_spec()))
+    return path
+
+
+def test_submit_wait_prints_id_then_result(service, spec_file):
+    out = run("submit", str(spec_file), "--wait", "--quiet", url=service.url).stdout
+    job_id, _, rest = out.partition("\n")
+    result = json.loads(rest)
+    assert result["converged"] is True and result["states"] == 41 * 41
+    shown = json.loads(run("show", job_id, url=service.url).stdout)
+    assert shown["id"] == job_id and shown["status"] == "succeeded"
+
+
+def test_submit_wait_draws_a_progress_bar(service, spec_file):
+    proc = run("submit", str(spec_file), "--wait", url=service.url)
+    assert "residual=" in proc.stderr and "it/s" in proc.stderr
+
+
+def test_jobs_lists_and_filters(service, finished_job):
+    url = service.url
+    listing = run("jobs", url=url).stdout.splitlines()
+    assert listing[0].split()[:3] == ["ID", "KIND", "STATUS"]
+    row = next(line for line in listing if line.startswith(finished_job["id"]))
+    assert row.split()[1:3] == ["dp", "succeeded"]
+    assert finished_job["id"] in run("jobs", "--status", "succeeded", "--kind", "dp", url=url).stdout
+    assert finished_job["id"] not in run("jobs", "--status", "failed", url=url).stdout
+
+
+def test_url_from_environment(service, finished_job):
+    out = run("show", finished_job["id"], env={"STRIDER_URL": service.url}).stdout
+    assert json.loads(out)["status"] == "succeeded"
+
+
+def test_download_writes_the_npy(service, finished_job, tmp_path):
+    target = tmp_path / "value.npy"
+    out = run("download", finished_job["id"], "value", "-o", str(target), url=service.url).stdout
+    assert "float32 [41, 41]" in out
+    array = np.load(target)
+    assert array.shape == (41, 41) and array[20, 20] == 0
+
+
+def test_models_lists_both(service):
+    out = run("models", url=service.url).stdout
+    assert out.startswith("pendulum:") or "\npendulum:" in out
+    assert "linear: state 2, action 1" in out
+
+
+def test_cancel_a_running_job(service, tmp_path, slow_spec):
+    path = tmp_path / "slow.json"
+    path.write_text(json.dumps(slow_spec))
+    job_id = run("submit", str(path), url=service.url).stdout.strip()
+    run("cancel", job_id, url=service.url)
+    proc = run("submit", str(path), "--wait", "--timeout", "0.5", "--quiet", url=service.url, check=False)
+    assert proc.returncode == 1 and "after 0.5 s" in proc.stderr
+    run("cancel", proc.stdout.strip(), url=service.url)
+    for _ in range(100):
+        status = json.loads(run("show", job_id, url=service.url).stdout)["status"]
+        if status == "cancelled":
+            break
+    assert status == "cancelled"
+
+
+def test_bad_spec_exits_1_with_the_server_message(service, tmp_path, make_spec):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(make_spec(model={"name": "no-such-model", "params": {}})))
+    proc = run("submit", str(path), url=service.url, check=False)
+    assert proc.returncode == 1
+    assert "422" in proc.stderr and "unknown model 'no-such-model'" in proc.stderr
+
+
+def test_token_flag_and_environment(token_service):
+    url = token_service.url
+    refused = run("models", url=url, check=False)
+    assert refused.returncode == 1 and "401" in refused.stderr
+    assert "linear" in run("--token", token_service.token, "models", url=url).stdout
+    assert "linear" in run("models", url=url, env={"STRIDER_API_TOKEN": token_service.token}).stdout
+
+
+def test_serve_hands_its_arguments_to_the_service():
+    proc = run("serve", "--help", env={"PYTHONPATH": str(REPO)})
+    assert "--port" in proc.stdout and "--workers" in proc.stdout
+    proc = run("worker", "--help", env={"PYTHONPATH": str(REPO)})
+    assert "strider worker" in proc.stdout and "--name" in proc.stdout
+
+
+def test_serve_without_the_service_says_so(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "api", None)  # as if the service were not installed
+    assert cli.main(["serve"]) == 2
+    assert "not installed" in capsys.readouterr().err
