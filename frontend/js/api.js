@@ -71,9 +71,10 @@ export function artifactUrl(id, name) {
   return `/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}?format=npy`;
 }
 
-export function getSlice(id, name, axes, at) {
+export function getSlice(id, name, axes, at, component = 0) {
   const params = new URLSearchParams({ axes: axes.join(",") });
   if (at.length) params.set("at", at.join(","));
+  if (component) params.set("component", String(component));
   return getJson(`/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}/slice?${params}`);
 }
 

@@ -12,11 +12,13 @@ function cell(text, testid) {
   return td;
 }
 
+// Solves usually converge long before max_iterations, so the worker's ETA is the better guide.
 function fraction(job) {
   if (job.status === "succeeded") return 1;
-  const it = job.progress && job.progress.iteration;
+  const p = job.progress || {};
+  if (p.elapsed_s > 0 && p.eta_s !== null && p.eta_s !== undefined) return p.elapsed_s / (p.elapsed_s + p.eta_s);
   const max = job.spec && job.spec.max_iterations;
-  return it && max ? Math.min(it / max, 1) : 0;
+  return p.iteration && max ? Math.min(p.iteration / max, 1) : 0;
 }
 
 function progressText(job) {
@@ -43,7 +45,9 @@ function jobRow(job, selected, onSelect) {
   bar.dataset.testid = "job-progress";
   const prog = cell("", null);
   prog.append(bar, " ", progressText(job));
-  tr.append(cell(job.id, "job-id"), cell(job.kind), cell(model || ""), status, prog,
+  const id = cell(job.id.slice(0, 8), "job-id");
+  id.title = job.id;
+  tr.append(id, cell(job.kind), cell(model || ""), status, prog,
     cell(job.created_at ? new Date(job.created_at).toLocaleTimeString() : ""));
   tr.addEventListener("click", () => onSelect(job.id));
   return tr;
@@ -123,8 +127,10 @@ function summaryRows(result) {
   if (!result) return [];
   return Object.entries(result).filter(([, v]) => typeof v !== "object" || v === null).map(([k, v]) => {
     const tr = document.createElement("tr");
-    const value = typeof v === "number" && !Number.isInteger(v) ? Number(v.toPrecision(4)) : v;
-    tr.append(cell(k), cell(String(value)));
+    const value = String(typeof v === "number" && !Number.isInteger(v) ? Number(v.toPrecision(4)) : v);
+    const shown = cell(value.length > 20 ? `${value.slice(0, 12)}…` : value);
+    shown.title = value;
+    tr.append(cell(k), shown);
     return tr;
   });
 }

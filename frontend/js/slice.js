@@ -26,6 +26,7 @@ export class SliceView {
     for (const id of ["heatmap-artifact", "heatmap-axis-x", "heatmap-axis-y"]) {
       this.q(id).addEventListener("change", () => (id === "heatmap-artifact" ? this.renderAxes() : this.renderAt()));
     }
+    this.q("heatmap-component").addEventListener("change", () => this.draw());
   }
 
   clear() {
@@ -54,6 +55,11 @@ export class SliceView {
     this.q("heatmap-axis-y").replaceChildren(...options());
     this.q("heatmap-axis-x").value = "0";
     this.q("heatmap-axis-y").value = "1";
+    // A policy has a trailing axis (one entry per action component) beyond the grid axes.
+    const shape = this.artifact.shape || [];
+    const components = shape.length > axes.length ? shape[shape.length - 1] : 1;
+    this.q("heatmap-component").replaceChildren(...Array.from({ length: components }, (_, k) => option(k, `component ${k}`)));
+    this.q("heatmap-component-label").hidden = components < 2;
     this.renderAt();
   }
 
@@ -95,7 +101,8 @@ export class SliceView {
       coordinates(artifact.axes[Number(input.dataset.axis)])[input.value]);
     message.textContent = "loading…";
     try {
-      const slice = await getSlice(this.jobId, artifact.name, [x, y], at);
+      const component = Number(this.q("heatmap-component").value || 0);
+      const slice = await getSlice(this.jobId, artifact.name, [x, y], at, component);
       drawHeatmap(this.canvas, slice, artifact.axes[x], artifact.axes[y], artifact.name);
       this.canvas.dataset.artifact = artifact.name;
       message.textContent = "";

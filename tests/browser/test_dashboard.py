@@ -1,0 +1,174 @@
+"""The dashboard in real headless Chromium: job list, submission form, heatmap, token prompt."""
+
+import re
+
+import pytest
+from playwright.sync_api import expect
+
+from strider import Client
+
+SCREENSHOT = "/tmp/strider-dashboard.png"
+
+
+def row(page, job_id):
+    return page.locator(f"[data-testid=job-row][data-job-id='{job_id}']")
+
+
+def open_dashboard(page, url):
+    page.goto(url + "/")
+    expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
+
+
+def test_job_list_follows_a_job_to_succeeded(page, service, client, spec):
+    open_dashboard(page, service.url)
+    # big enough to be seen queued or running before it finishes
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [301, 301]}, dt=0.01, tolerance=1e-6)
+    job = client.submit(spec)
+    job_row = row(page, job.id)
+    expect(job_row).to_have_count(1, timeout=5000)
+    seen = page.evaluate("""id => new Promise(resolve => {
+        const seen = [];
+        const look = () => {
+          const r = document.querySelector(`[data-testid=job-row][data-job-id='${id}']`);
+          const s = r && r.dataset.status;
+          if (s && seen[seen.length - 1] !== s) seen.push(s);
+          if (s === "succeeded" || s === "failed") resolve(seen); else setTimeout(look, 50);
+        };
+        look();
+    })""", job.id)
+    assert seen[-1] == "succeeded"
+    assert len(seen) >= 2 and set(seen[:-1]) <= {"queued", "running"}
+    expect(job_row.get_by_test_id("job-status")).to_have_text("succeeded")
+    assert job_row.get_by_test_id("job-progress").evaluate("p => p.value / p.max") == 1
+    iterations = job.wait(progress=False).result["iterations"]
+    expect(job_row).to_contain_text(f"it {iterations}")
+
+
+def test_form_submits_a_job(page, service, client):
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=model-select]", "linear")
+    page.fill("[name=grid-divisions-0]", "31")
+    page.fill("[name=grid-divisions-1]", "21")
+    page.select_option("[data-testid=cost-type]", "discounted")
+    page.fill("[name=gamma]", "0.95")
+    before = {j.id for j in client.jobs()}
+    page.click("[data-testid=submit-button]")
+    detail = page.get_by_test_id("job-detail")
+    expect(detail).to_be_visible()
+    expect(page.get_by_test_id("detail-title")).to_have_text(re.compile(r"Job \S+ · dp · succeeded"), timeout=60000)
+    created = [j for j in client.jobs() if j.id not in before]
+    assert len(created) == 1
+    stored = created[0].data["spec"]
+    assert stored["grid"]["divisions"] == [31, 21]
+    assert stored["cost"]["type"] == "discounted" and stored["cost"]["gamma"] == pytest.approx(0.95)
+    assert stored["model"]["params"]["A"] == [[0, 1], [0, 0]]
+    expect(row(page, created[0].id)).to_have_count(1)
+
+
+def test_bad_input_shows_the_server_error(page, service, client):
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=model-select]", "linear")
+    page.fill("[name=grid-lower-0]", "5")  # above upper (3)
+    before = len(client.jobs())
+    page.click("[data-testid=submit-button]")
+    error = page.get_by_test_id("form-error")
+    expect(error).to_be_visible()
+    expect(error).to_contain_text("lower (5.0) must be below upper (3.0)")
+    assert len(client.jobs()) == before
+    page.fill("[name=grid-lower-0]", "-3")
+    page.click("[data-testid=submit-button]")
+    expect(error).to_be_hidden()
+
+
+def test_form_follows_the_chosen_model(page, service, client):
+    open_dashboard(page, service.url)
+    pendulum = next(m for m in client.models() if m["name"] == "pendulum")
+    page.select_option("[data-testid=model-select]", "pendulum")
+    expect(page.get_by_test_id("grid-table")).to_contain_text(
+        f"{pendulum['state_names'][0]} [{pendulum['state_units'][0]}]")
+    assert page.is_checked("[name=grid-periodic-0]") == pendulum["periodic"][0]
+    params = page.locator("[data-testid=model-params] input")
+    expect(params).to_have_count(len(pendulum["params"]))
+    first = pendulum["params"][0]
+    assert params.first.input_value() == str(first["default"])
+    page.select_option("[data-testid=model-select]", "linear")
+    page.fill("[name=param-A]", "[[0,1,0],[0,0,1],[0,0,0]]")
+    page.dispatch_event("[name=param-A]", "change")
+    expect(page.locator("[name^=grid-lower-]")).to_have_count(3)
+
+
+def canvas_stats(page):
+    """Distinct colours in the plot area, and whether the margins hold dark (text) pixels."""
+    return page.get_by_test_id("heatmap-canvas").evaluate("""c => {
+        const ctx = c.getContext("2d");
+        const plot = ctx.getImageData(80, 40, c.width - 180, c.height - 110).data;
+        const colours = new Set();
+        for (let k = 0; k < plot.length; k += 4 * 7) colours.add(`${plot[k]},${plot[k+1]},${plot[k+2]}`);
+        const dark = (x, y, w, h) => {
+          const d = ctx.getImageData(x, y, w, h).data;
+          for (let k = 0; k < d.length; k += 4) if (d[k] < 100 && d[k+1] < 100 && d[k+2] < 100) return true;
+          return false;
+        };
+        return {colours: colours.size, xTicks: dark(70, c.height - 50, c.width - 160, 45),
+                yTicks: dark(0, 24, 66, c.height - 80), bar: dark(c.width - 60, 24, 60, c.height - 80)};
+    }""")
+
+
+def test_heatmap_of_a_finished_job(page, service, client, spec):
+    job = client.submit(spec).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text("succeeded")
+    canvas = page.get_by_test_id("heatmap-canvas")
+    expect(canvas).to_have_attribute("data-artifact", "value")
+    expect(canvas).to_have_attribute("data-x-label", "x0")
+    expect(canvas).to_have_attribute("data-y-label", "x1")
+    stats = canvas_stats(page)
+    assert stats["colours"] > 10, stats  # a value function, not a flat fill
+    assert stats["xTicks"] and stats["yTicks"] and stats["bar"], stats
+    summary = page.get_by_test_id("result-summary")
+    expect(summary).to_contain_text("iterations")
+    expect(summary).to_contain_text(str(job.result["iterations"]))
+    links = page.get_by_test_id("artifact-link")
+    expect(links).to_have_count(len(job.data["artifacts"]))
+    href = page.locator("[data-testid=artifact-link]", has_text="value").get_attribute("href")
+    assert href == f"/v1/jobs/{job.id}/artifacts/value?format=npy"
+    assert page.request.get(service.url + href).body()[:6] == b"\x93NUMPY"
+    page.screenshot(path=SCREENSHOT, full_page=True)
+
+    page.select_option("[data-testid=heatmap-artifact]", "basin")
+    expect(canvas).to_have_attribute("data-artifact", "basin")
+    assert canvas.get_attribute("data-max") == "1"
+
+
+def test_heatmap_swaps_axes_and_slices_a_3d_table(page, service, client, spec):
+    spec.update(model={"name": "linear", "params": {"A": [[0, 1, 0], [0, 0, 0], [0, 0, -1]], "B": [[0], [1], [0]]}},
+                grid={"lower": [-2, -2, -1], "upper": [2, 2, 1], "divisions": [11, 11, 5]},
+                cost={"type": "min_time", "target": {"lower": [-0.5] * 3, "upper": [0.5] * 3}})
+    job = client.submit(spec).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    canvas = page.get_by_test_id("heatmap-canvas")
+    expect(canvas).to_have_attribute("data-artifact", "value")
+    sliders = page.locator("[data-testid=heatmap-at] input")
+    expect(sliders).to_have_count(1)
+    expect(page.get_by_test_id("heatmap-at")).to_contain_text("x2 = 0")
+    page.select_option("[data-testid=heatmap-axis-y]", "2")
+    expect(canvas).to_have_attribute("data-y-label", "x2")
+    expect(page.get_by_test_id("heatmap-at")).to_contain_text("x1 = 0")
+
+
+def test_token_prompt(page, token_service, spec):
+    page.goto(token_service.url + "/")
+    prompt = page.get_by_test_id("token-form")
+    expect(prompt).to_be_visible()
+    page.fill("[data-testid=token-input]", token_service.token)
+    page.click("[data-testid=token-save]")
+    expect(prompt).to_be_hidden()
+    expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
+    assert page.evaluate("localStorage.getItem('strider.token')") == token_service.token
+    job = Client(token_service.url, token=token_service.token).submit(spec)
+    expect(row(page, job.id)).to_have_attribute("data-status", "succeeded", timeout=60000)
+    page.reload()  # the stored token is used without asking again
+    expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
+    expect(prompt).to_be_hidden()
