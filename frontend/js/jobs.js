@@ -123,9 +123,16 @@ export class JobDetail {
   }
 }
 
+// Scalars of the result, with one nested level (an experiment's `summary`) as "summary.key".
+function flatten(result) {
+  return Object.entries(result).flatMap(([k, v]) => (v && typeof v === "object" && !Array.isArray(v)
+    ? Object.entries(v).map(([k2, v2]) => [`${k}.${k2}`, v2])
+    : [[k, v]])).filter(([, v]) => typeof v !== "object" || v === null);
+}
+
 function summaryRows(result) {
   if (!result) return [];
-  return Object.entries(result).filter(([, v]) => typeof v !== "object" || v === null).map(([k, v]) => {
+  return flatten(result).map(([k, v]) => {
     const tr = document.createElement("tr");
     const value = String(typeof v === "number" && !Number.isInteger(v) ? Number(v.toPrecision(4)) : v);
     const shown = cell(value.length > 20 ? `${value.slice(0, 12)}…` : value);

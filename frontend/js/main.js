@@ -11,6 +11,9 @@ let pending = null;
 function promptForToken() {
   if (!pending) {
     const form = $("[data-testid=token-form]");
+    $("[data-testid=token-message]").textContent = getToken()
+      ? "The service rejected the token; enter another."
+      : "This service needs an API token.";
     form.hidden = false;
     $("[data-testid=token-input]").focus();
     pending = new Promise((resolve) => {

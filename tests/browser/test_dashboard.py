@@ -172,3 +172,27 @@ def test_token_prompt(page, token_service, spec):
     page.reload()  # the stored token is used without asking again
     expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
     expect(prompt).to_be_hidden()
+
+
+def test_rejected_token_asks_again(page, token_service):
+    page.add_init_script("localStorage.setItem('strider.token', 'wrong')")
+    page.goto(token_service.url + "/")
+    expect(page.get_by_test_id("token-message")).to_contain_text("rejected")
+    page.fill("[data-testid=token-input]", token_service.token)
+    page.click("[data-testid=token-save]")
+    expect(page.get_by_test_id("token-form")).to_be_hidden()
+    expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
+
+
+def test_cancel_button_stops_a_running_job(page, service, client, spec):
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [401, 401]},
+                dt=0.01, tolerance=1e-12, max_iterations=100000)
+    job = client.submit(spec)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    cancel = page.get_by_test_id("cancel-button")
+    expect(cancel).to_be_visible()
+    cancel.click()
+    expect(row(page, job.id)).to_have_attribute("data-status", "cancelled", timeout=30000)
+    expect(cancel).to_be_hidden()
+    assert job.status() == "cancelled"
