@@ -14,17 +14,21 @@ def locate(x, lower, spacing, n, periodic, clamp, pos):
     """Write the fractional grid coordinates of ``x`` into ``pos``.
 
     Returns False when ``x`` lies outside a non-periodic axis and ``clamp`` is
-    0; with ``clamp`` 1 such coordinates are moved onto the boundary instead.
+    0 (with ``clamp`` 1 such coordinates are moved onto the boundary instead),
+    and always when a coordinate is not finite.
     """
     inside = True
     for i in range(x.shape[0]):
         k = (x[i] - lower[i]) / spacing[i]
-        if periodic[i]:
+        if not np.isfinite(k):  # a simulation that diverged never lands on the grid
+            inside = False
+            k = 0.0
+        elif periodic[i]:
             k = k - n[i] * np.floor(k / n[i])
             if k >= n[i]:  # rounding of a value just below a multiple of n
                 k = 0.0
         elif k < 0.0 or k > n[i] - 1:
-            if not clamp or not np.isfinite(k):
+            if not clamp:
                 inside = False
             k = min(max(k, 0.0), n[i] - 1.0)
         pos[i] = k

@@ -77,6 +77,10 @@ class ModelInstance:
         state_names, state_units, action_names, action_units: labels for axes.
         periodic: (state_dim,) axes that are angles wrapping at 2π by default.
         values: the resolved parameter values, JSON-ready.
+        reference_dynamics: plain NumPy float64 ``f(X, U) -> dX/dt`` on (k, d) and (k, m)
+            arrays, written from the equations independently of the kernel; the
+            tests' oracle and the benchmarks' baseline.
+        reference_cost: plain NumPy ``C(X, U) -> (k,)``, likewise.
     """
 
     name: str
@@ -91,6 +95,8 @@ class ModelInstance:
     action_units: tuple[str, ...]
     periodic: tuple[bool, ...]
     values: dict = field(default_factory=dict)
+    reference_dynamics: Callable | None = None
+    reference_cost: Callable | None = None
 
 
 @dataclass(frozen=True)

@@ -73,7 +73,9 @@ def _build(v: dict) -> ModelInstance:
         dynamics=dynamics, running_cost=running_cost,
         state_names=tuple(f"x{i}" for i in range(n)), state_units=("",) * n,
         action_names=tuple(f"u{i}" for i in range(m)), action_units=("",) * m,
-        periodic=(False,) * n, values=values)
+        periodic=(False,) * n, values=values,
+        reference_dynamics=lambda x, u: x @ a.T + u @ b.T,
+        reference_cost=lambda x, u: np.einsum("ki,ij,kj->k", x, q, x) + np.einsum("ki,ij,kj->k", u, r, u))
 
 
 MODEL = Model(

@@ -51,12 +51,23 @@ def _build(v: dict) -> ModelInstance:
         raise ValueError("pendulum parameters 'damping' and 'alpha' must be non-negative")
     params = np.array([v["mass"], v["com_length"], v["inertia"], v["gravity"], v["damping"],
                        v["alpha"], v["energy_desired"]], dtype=np.float64)
+    m, l, inertia, g, b = v["mass"], v["com_length"], v["inertia"], v["gravity"], v["damping"]
+
+    def reference_dynamics(x, u):
+        acc = (u[:, 0] - m * g * l * np.sin(x[:, 0]) - b * x[:, 1]) / inertia
+        return np.stack([x[:, 1], acc], axis=1)
+
+    def reference_cost(x, u):
+        e = 0.5 * inertia * x[:, 1] ** 2 - m * g * l * np.cos(x[:, 0])
+        return v["alpha"] * (e - v["energy_desired"]) ** 2 + u[:, 0] ** 2
+
     return ModelInstance(
         name="pendulum", state_dim=2, action_dim=1, params=params,
         dynamics=dynamics, running_cost=running_cost,
         state_names=("theta", "theta_dot"), state_units=("rad", "rad/s"),
         action_names=("hip_torque",), action_units=("N*m",),
-        periodic=(True, False), values=dict(v))
+        periodic=(True, False), values=dict(v),
+        reference_dynamics=reference_dynamics, reference_cost=reference_cost)
 
 
 MODEL = Model(

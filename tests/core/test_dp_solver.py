@@ -1,0 +1,133 @@
+"""Value iteration against problems with known answers, and the solver's controls."""
+
+import numba
+import numpy as np
+import pytest
+
+from core.dp.problem import ActionSet, DiscountedCost, DPProblem, MinTimeCost, SolveCancelled
+from core.dp.solver import solve, table_bytes, uses_cache
+from core.grid import Grid
+from core.models import get_model
+
+
+def _double_integrator(n=81, dt=0.05, **kw):
+    grid = Grid.create([-2, -2], [2, 2], [n, n])
+    return DPProblem(get_model("linear").resolve({}), grid, ActionSet((-1.0,), (1.0,), (3,)),
+                     MinTimeCost((-0.1, -0.1), (0.1, 0.1)), dt=dt, tolerance=1e-6,
+                     max_iterations=20000, **kw)
+
+
+def _bang_bang_time(x, v):
+    """Minimum time to the origin of ẍ = u, |u| ≤ 1."""
+    above = x + v * np.abs(v) / 2 > 0
+    return np.where(above, v + 2 * np.sqrt(np.maximum(0.5 * v * v + x, 0)),
+                    -v + 2 * np.sqrt(np.maximum(0.5 * v * v - x, 0)))
+
+
+def test_min_time_double_integrator_matches_bang_bang_solution():
+    problem = _double_integrator()
+    result = solve(problem)
+    assert result.converged and result.residual < 1e-6
+    pts = problem.grid.points()
+    exact = _bang_bang_time(pts[:, 0], pts[:, 1]).reshape(problem.grid.shape)
+    region = (exact < 2.5) & (np.abs(pts[:, 0]).reshape(problem.grid.shape) < 1.5)
+    error = np.abs(result.time - exact)[region]
+    assert np.median(error) < 0.1 and error.mean() < 0.15
+    # Kruzkov transform and basin are consistent
+    finite = np.isfinite(result.time)
+    np.testing.assert_allclose(result.time[finite], -np.log1p(-result.value[finite].astype(float)), rtol=1e-5)
+    assert np.array_equal(result.basin == 1, result.value < 1 - problem.basin_epsilon)
+    # far from the target, states that leave the box have v = 1 and no finite time
+    assert result.value[0, 0] == pytest.approx(1.0, abs=1e-3) and result.basin[0, 0] == 0
+    # the policy pushes towards the origin: u = −1 above the switching curve
+    i, j = problem.grid.nearest_index(0, 1.0), problem.grid.nearest_index(1, 0.5)
+    assert result.policy[i, j, 0] == -1.0
+
+
+def test_discounted_linear_quadratic_matches_riccati():
+    a, rho = 0.5, 0.5
+    inst = get_model("linear").resolve({"A": [[a]], "B": [[1.0]]})
+    errors = []
+    for n, dt in [(81, 0.05), (161, 0.025)]:
+        grid = Grid.create([-2], [2], [n])
+        problem = DPProblem(inst, grid, ActionSet((-4.0,), (4.0,), (161,)),
+                            DiscountedCost(float(np.exp(-rho * dt))), dt=dt, tolerance=1e-6,
+                            max_iterations=50000)
+        result = solve(problem)
+        p = ((2 * a - rho) + np.sqrt((2 * a - rho) ** 2 + 4)) / 2  # 2aP − ρP + 1 − P² = 0
+        x = grid.axis(0)
+        inner = np.abs(x) <= 1.0
+        errors.append(np.max(np.abs(result.value[inner] - p * x[inner] ** 2)))
+        np.testing.assert_allclose(result.policy[inner, 0], -p * x[inner], atol=0.06)
+    assert errors[1] < errors[0] < 0.1  # and it converges as the grid is refined
+
+
+def test_random_sampling_is_reproducible_and_independent_of_threads():
+    def run(seed, threads):
+        numba.set_num_threads(threads)
+        try:
+            problem = DPProblem(get_model("pendulum").resolve({}),
+                                Grid.create([-np.pi, -8], [np.pi, 8], [31, 31], [True, False]),
+                                ActionSet((-1.8,), (1.8,), samples=2, seed=seed),
+                                DiscountedCost(0.95), dt=0.05, max_iterations=30)
+            return solve(problem)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+    a, b, c = run(1, numba.config.NUMBA_NUM_THREADS), run(1, 1), run(2, 1)
+    assert np.array_equal(a.value, b.value) and np.array_equal(a.policy, b.policy)
+    assert not np.array_equal(a.policy, c.policy)
+    assert a.backups == 30 * 31 * 31 * 3  # two draws plus the held action
+
+
+def test_sampling_approaches_the_exhaustive_solution():
+    base = _double_integrator(n=41, dt=0.1)
+    exhaustive = solve(base)
+    sampled = solve(DPProblem(base.model, base.grid, ActionSet((-1.0,), (1.0,), samples=4, seed=3),
+                              base.cost, dt=0.1, tolerance=1e-6, max_iterations=20000))
+    both = (exhaustive.basin == 1) & (sampled.basin == 1)
+    assert both.sum() > 0.9 * exhaustive.basin.sum()
+    assert np.median(np.abs(sampled.time[both] - exhaustive.time[both])) < 0.1
+
+
+def test_progress_is_reported_every_sweep_and_cancel_stops_the_solve():
+    seen = []
+    problem = _double_integrator(n=41, dt=0.1)
+    result = solve(problem, progress=seen.append)
+    assert [p.iteration for p in seen] == list(range(1, result.iterations + 1))
+    assert seen[-1].residual == result.residual
+    assert all(b.elapsed_s >= a.elapsed_s for a, b in zip(seen, seen[1:]))
+    assert any(p.eta_s is not None for p in seen)
+
+    calls = []
+    with pytest.raises(SolveCancelled):
+        solve(problem, should_stop=lambda: calls.append(1) or len(calls) > 5)
+    assert len(calls) == 6
+
+
+def test_resuming_from_a_checkpoint_gives_the_uninterrupted_result():
+    problem = _double_integrator(n=41, dt=0.1)
+    full = solve(problem)
+    snapshot = {}
+
+    def keep(p):
+        if p.iteration == 10:
+            snapshot.update(value=p.value.copy(), policy=p.policy.copy())
+
+    solve(problem, progress=keep)
+    resumed = solve(problem, initial=(snapshot["value"], snapshot["policy"]), start_iteration=10)
+    assert resumed.iterations == full.iterations
+    np.testing.assert_array_equal(resumed.value, full.value)
+
+
+def test_cache_choice_and_memory_estimate():
+    problem = _double_integrator(n=41)
+    assert uses_cache(problem)
+    no_cache = DPProblem(problem.model, problem.grid, problem.actions, problem.cost, dt=0.05,
+                         cache_transitions=False)
+    per_state = 4 * 2 + 4 + 1 + 1 + 4
+    assert table_bytes(no_cache) == 41 * 41 * per_state
+    assert table_bytes(problem) == 41 * 41 * (per_state + 3 * 3 * 4)
+    a, b = solve(problem), solve(no_cache)
+    assert a.cached_transitions and not b.cached_transitions
+    np.testing.assert_allclose(a.value, b.value, atol=1e-4)

@@ -1,0 +1,31 @@
+"""The experiment recipes, on small settings."""
+
+import pytest
+
+from core.experiments import EXPERIMENTS, get_experiment
+
+
+def test_stilman_pendulum_trajectories_settle_on_the_constant_energy_cycle():
+    exp = get_experiment("stilman2005_pendulum")
+    params = exp.validate({"theta_divisions": 61, "velocity_divisions": 61, "torque_divisions": 11,
+                           "rollouts_theta": 4, "rollouts_velocity": 4, "duration_s": 8.0})
+    result = exp.run(params)
+    s = result.summary
+    assert s["solve_converged"] and s["trajectories"] == 16
+    assert s["converged_fraction"] >= 0.9
+    assert s["energy_error_final"] < 0.05
+    assert 50 < s["limit_cycle_amplitude_deg"] < 70  # E_des is the energy of a 60° swing
+    assert result.artifacts["rollout_energy"][0].shape == (16, 401)
+
+
+def test_experiment_params_are_validated():
+    exp = get_experiment("stilman2005_pendulum")
+    with pytest.raises(ValueError, match="no parameter"):
+        exp.validate({"speed": 1})
+    with pytest.raises(ValueError, match="gamma"):
+        exp.validate({"gamma": 1.5})
+    with pytest.raises(ValueError, match="integer"):
+        exp.validate({"theta_divisions": 10.5})
+    with pytest.raises(ValueError, match="unknown experiment"):
+        get_experiment("nope")
+    assert all(e.describe()["params"] for e in EXPERIMENTS.values())
