@@ -7,7 +7,9 @@ import contextlib
 import logging
 from pathlib import Path
 
-from fastapi import Depends, FastAPI
+from fastapi import Depends, FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from api import requeue
@@ -17,6 +19,14 @@ from storage.settings import Settings, get_settings
 
 FRONTEND_DIR = Path(__file__).resolve().parent.parent / "frontend"
 log = logging.getLogger(__name__)
+
+
+async def validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    """422 listing each bad field. The offending input is left out: it may be NaN or inf,
+    which JSON cannot carry back."""
+    errors = [{"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
+              for e in exc.errors()]
+    return JSONResponse({"detail": errors}, status_code=422)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -37,6 +47,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Control policies for legged robots: submit solve jobs, watch them, "
                               "download value functions, policies and slices.")
     app.state.settings = settings
+    app.add_exception_handler(RequestValidationError, validation_error)
     app.include_router(health.router)
     guarded = [Depends(require_token)]
     for router in (models.router, jobs.router, artifacts.router):

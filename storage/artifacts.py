@@ -47,14 +47,20 @@ def chunk_shape(shape: tuple[int, ...], itemsize: int, grid_ndim: int | None = N
     return tuple(chunks) + tuple(shape[grid_ndim:])
 
 
+def grid_axes(axes: list[dict]) -> list[dict]:
+    """The axes that lie on the state grid (a policy's trailing action axis has no bounds)."""
+    return [a for a in axes if "lower" in a and "upper" in a]
+
+
 def write_array(root: Path, relpath: str, array: np.ndarray, axes: list[dict],
-                attrs: dict[str, Any] | None = None) -> dict[str, Any]:
+                attrs: dict[str, Any] | None = None, chunk_bytes: int = CHUNK_BYTES) -> dict[str, Any]:
     """Write ``array`` to ``root/relpath`` as a Zarr array; return its catalogue entry."""
     array = np.ascontiguousarray(array)
     store_path = root / relpath
     store_path.parent.mkdir(parents=True, exist_ok=True)
     z = zarr.create_array(store=str(store_path), shape=array.shape, dtype=array.dtype,
-                          chunks=chunk_shape(array.shape, array.dtype.itemsize, len(axes)),
+                          chunks=chunk_shape(array.shape, array.dtype.itemsize,
+                                             len(grid_axes(axes)), chunk_bytes),
                           compressors=[COMPRESSOR], overwrite=True)
     z[...] = array
     z.attrs.update({"axes": axes, **(attrs or {})})
@@ -101,6 +107,7 @@ def read_slice(root: Path, relpath: str, axes: list[dict], i: int, j: int,
     the nearest grid point is used and reported. ``component`` picks the entry of a trailing
     non-grid axis (e.g. which action of a policy).
     """
+    axes = grid_axes(axes)
     grid = grid_of(axes)
     d = grid.ndim
     if not (0 <= i < d and 0 <= j < d) or i == j:

@@ -8,6 +8,7 @@ started as subprocesses on a free port with a temporary data folder.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 import subprocess
@@ -55,6 +56,15 @@ class Service:
     def database_url(self) -> str:
         return (self.env.get("STRIDER_DATABASE_URL")
                 or f"sqlite:///{self.data_dir.resolve() / 'strider.sqlite'}")
+
+    @property
+    def broker_url(self) -> str:
+        return (self.env.get("STRIDER_BROKER_URL")
+                or f"sqla+sqlite:///{self.data_dir.resolve() / 'broker.sqlite'}")
+
+    @property
+    def queue(self) -> str:
+        return self.env.get("STRIDER_QUEUE", "strider")
 
     def client(self, token: str | None = None) -> httpx.Client:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
@@ -143,18 +153,26 @@ def postgres_or_skip() -> None:
         pytest.skip(f"Postgres/Redis not reachable ({exc}); .ci/run starts them")
 
 
-@pytest.fixture(scope="session")
-def pg_schema():
-    """A fresh, empty schema in db ``test``; returns a SQLAlchemy URL that uses it."""
+@contextlib.contextmanager
+def fresh_pg_schema():
+    """A new, empty schema in db ``test``, dropped afterwards; yields a SQLAlchemy URL using it."""
     postgres_or_skip()
     import psycopg
     name = f"strider_test_{uuid.uuid4().hex[:10]}"
     with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
         conn.execute(f'CREATE SCHEMA "{name}"')
     url = PG_ADMIN_URL.replace("postgresql://", "postgresql+psycopg://", 1)
-    yield f"{url}?options=-csearch_path%3D{name}"
-    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
-        conn.execute(f'DROP SCHEMA "{name}" CASCADE')
+    try:
+        yield f"{url}?options=-csearch_path%3D{name}"
+    finally:
+        with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
+            conn.execute(f'DROP SCHEMA "{name}" CASCADE')
+
+
+@pytest.fixture(scope="session")
+def pg_schema():
+    with fresh_pg_schema() as url:
+        yield url
 
 
 @pytest.fixture(scope="session")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
+from typing import Annotated
 
 from fastapi import APIRouter, Body, Depends, HTTPException, Query, Request
 from fastapi.concurrency import run_in_threadpool
@@ -33,7 +34,7 @@ EXAMPLE = {"kind": "dp", "model": {"name": "linear", "params": {"A": [[0, 1], [0
 
 @router.post("", status_code=202, response_model=Accepted,
              responses={422: {"description": "invalid spec; nothing was stored"}})
-def submit(spec: JobSpec = Body(openapi_examples={"linear min-time": {"value": EXAMPLE}}),
+def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"value": EXAMPLE}})],
            settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     try:
         stored = validation.check(spec, settings)

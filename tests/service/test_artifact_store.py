@@ -1,0 +1,66 @@
+"""Zarr artifacts: chunking, round trip, and 2-D slices that need only the chunks they cut."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from storage import artifacts
+
+
+def axes_for(shape):
+    return [{"name": f"q{k}", "unit": "rad", "lower": -1.0, "upper": 1.0, "divisions": n,
+             "periodic": False} for k, n in enumerate(shape)]
+
+
+def test_chunks_are_about_a_mebibyte_and_roughly_cubic():
+    chunks = artifacts.chunk_shape((300, 300, 300), 4)
+    assert max(chunks) - min(chunks) <= 1
+    assert 0.5 < np.prod(chunks) * 4 / 2**20 <= 1.0
+    assert artifacts.chunk_shape((10, 3000, 3000), 4)[0] == 10  # a short axis is kept whole
+    assert artifacts.chunk_shape((50, 60, 2), 4, grid_ndim=2) == (50, 60, 2)
+
+
+def test_round_trip_keeps_values_and_metadata(tmp_path):
+    array = np.random.default_rng(0).random((20, 30, 2)).astype(np.float32)
+    axes = axes_for((20, 30)) + [{"name": "action", "divisions": 2}]
+    entry = artifacts.write_array(tmp_path, "job/policy.zarr", array, axes, {"spec_hash": "abc"})
+    assert entry["shape"] == [20, 30, 2] and entry["nbytes"] == array.nbytes
+    np.testing.assert_array_equal(artifacts.read_array(tmp_path, "job/policy.zarr"), array)
+    attrs = artifacts.open_array(tmp_path, "job/policy.zarr").attrs.asdict()
+    assert attrs["spec_hash"] == "abc" and attrs["axes"][0]["name"] == "q0"
+    cut = artifacts.read_slice(tmp_path, "job/policy.zarr", axes, 0, 1, {}, component=1)
+    np.testing.assert_array_equal(cut.values, array[:, :, 1])
+
+
+def chunk_files(root: Path) -> list[Path]:
+    return [p for p in root.rglob("*") if p.is_file() and "c" in p.relative_to(root).parts]
+
+
+def test_slice_reads_only_the_chunks_it_cuts(tmp_path):
+    shape = (24, 24, 24, 8)
+    array = np.arange(np.prod(shape), dtype=np.float32).reshape(shape)
+    axes = axes_for(shape)
+    artifacts.write_array(tmp_path, "a.zarr", array, axes, chunk_bytes=4096)  # many small chunks
+    z = artifacts.open_array(tmp_path, "a.zarr")
+    chunks = z.chunks
+    at = {1: 0.1, 3: -1.0}
+    i1 = int(round((0.1 + 1) / (2 / 23)))
+    keep = {(c0, i1 // chunks[1], c2, 0) for c0 in range(-(-24 // chunks[0]))
+            for c2 in range(-(-24 // chunks[2]))}
+    files = chunk_files(tmp_path / "a.zarr")
+    assert len(files) > len(keep) * 4
+    for f in files:  # delete every chunk the slice should not need
+        key = tuple(int(p) for p in f.relative_to(tmp_path / "a.zarr").parts[1:])
+        if key not in keep:
+            f.unlink()
+    cut = artifacts.read_slice(tmp_path, "a.zarr", axes, 2, 0, at)
+    np.testing.assert_array_equal(cut.values, array[:, i1, :, 0].T)
+    assert cut.at == {1: (i1, pytest.approx(-1 + i1 * 2 / 23)), 3: (0, -1.0)}
+    np.testing.assert_allclose(cut.coords[0], np.linspace(-1, 1, 24))
+
+
+def test_slice_rejects_bad_axes(tmp_path):
+    artifacts.write_array(tmp_path, "b.zarr", np.zeros((4, 5), np.float32), axes_for((4, 5)))
+    with pytest.raises(ValueError):
+        artifacts.read_slice(tmp_path, "b.zarr", axes_for((4, 5)), 0, 0, {})

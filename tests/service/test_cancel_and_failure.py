@@ -1,0 +1,68 @@
+"""Cancelling a running solve stops it within seconds; a job that fails is recorded as failed
+and the worker keeps serving."""
+
+import time
+
+from storage import jobs
+from storage.db import session_for
+from storage.queue import enqueue
+from tests.conftest import LINEAR_MIN_TIME, wait_status
+
+# Slow to converge on purpose: γ close to 1 and a tight tolerance mean ~10⁵ sweeps.
+LONG_SOLVE = {**LINEAR_MIN_TIME,
+              "grid": {"lower": [-3, -3], "upper": [3, 3], "divisions": [301, 301]},
+              "cost": {"type": "discounted", "gamma": 0.99995}, "dt": 0.01,
+              "tolerance": 1e-12, "max_iterations": 10_000_000}
+
+
+def test_cancel_running_solve(service):
+    with service.client() as http:
+        job_id = http.post("/v1/jobs", json=LONG_SOLVE).json()["id"]
+        deadline = time.monotonic() + 60
+        while True:
+            job = http.get(f"/v1/jobs/{job_id}").json()
+            if job["status"] == "running" and (job["progress"] or {}).get("iteration", 0) > 5:
+                break
+            assert job["status"] in ("queued", "running"), job
+            assert time.monotonic() < deadline, f"never got running: {job}"
+            time.sleep(0.2)
+        cancelled_at = time.monotonic()
+        response = http.post(f"/v1/jobs/{job_id}/cancel")
+        assert response.status_code == 200 and response.json()["cancel_requested"] is True
+        job = wait_status(http, job_id, {"cancelled", "succeeded", "failed"}, timeout=15)
+        assert job["status"] == "cancelled", job
+        assert time.monotonic() - cancelled_at < 5
+        assert job["finished_at"] is not None and job["progress"]["iteration"] > 5
+
+        # The same worker takes the next job.
+        again = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        assert wait_status(http, again, {"succeeded", "failed"})["status"] == "succeeded"
+
+
+def test_cancel_queued_job_is_immediate(sqlite_service):
+    with sqlite_service.client() as http:
+        blocker = http.post("/v1/jobs", json=LONG_SOLVE).json()["id"]
+        queued = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        job = http.post(f"/v1/jobs/{queued}/cancel").json()
+        assert job["status"] == "cancelled"
+        http.post(f"/v1/jobs/{blocker}/cancel")
+        assert wait_status(http, blocker, {"cancelled", "failed", "succeeded"}, 30)["status"] == "cancelled"
+        assert http.get(f"/v1/jobs/{queued}").json()["started_at"] is None
+        assert http.post("/v1/jobs/does-not-exist/cancel").status_code == 404
+
+
+def test_failing_job_is_marked_failed_and_service_stays_up(service):
+    # A spec that was valid when stored but no longer runs: its model was removed from the
+    # code between submit and run (a rollback). The worker must record the error and go on.
+    spec = {**LINEAR_MIN_TIME, "model": {"name": "retired_model", "params": {}}}
+    with session_for(service.database_url) as session:
+        job = jobs.create(session, "dp", spec, "0" * 64)
+    enqueue(service.broker_url, service.queue, job.id)
+    with service.client() as http:
+        failed = wait_status(http, job.id, {"failed", "succeeded"})
+        assert failed["status"] == "failed"
+        assert "retired_model" in failed["error"] and "ValueError" in failed["error"]
+        assert failed["artifacts"] == []
+        assert http.get("/v1/health").status_code == 200
+        ok = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        assert wait_status(http, ok, {"succeeded", "failed"})["status"] == "succeeded"

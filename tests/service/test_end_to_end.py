@@ -1,0 +1,69 @@
+"""The issue's linear min-time example, submitted over HTTP and solved by a real worker,
+on both backends: embedded (SQLite + SQL broker) and Postgres + Redis."""
+
+import io
+
+import numpy as np
+
+from tests.conftest import LINEAR_MIN_TIME, wait_status
+
+
+def test_linear_min_time_end_to_end(service):
+    with service.client() as http:
+        response = http.post("/v1/jobs", json=LINEAR_MIN_TIME)
+        assert response.status_code == 202, response.text
+        accepted = response.json()
+        assert accepted["status"] == "queued"
+        job = wait_status(http, accepted["id"], {"succeeded", "failed"})
+        assert job["status"] == "succeeded", job["error"]
+
+        progress = job["progress"]
+        assert progress["iteration"] == job["result"]["iterations"] > 1
+        assert progress["residual"] < LINEAR_MIN_TIME["tolerance"]
+        result = job["result"]
+        assert result["converged"] is True
+        assert result["states"] == 41 * 41
+        assert result["backups_per_s"] > 0 and result["wall_s"] > 0
+        assert result["spec_hash"] == job["spec_hash"] and result["code_version"]
+        assert {a["name"] for a in job["artifacts"]} == {"value", "policy", "basin", "time"}
+
+        raw = http.get(f"/v1/jobs/{job['id']}/artifacts/value", params={"format": "npy"})
+        assert raw.headers["content-type"] == "application/octet-stream"
+        value = np.load(io.BytesIO(raw.content))
+        assert value.shape == (41, 41) and value.dtype == np.float32
+        # Kruzkov value: 0 on the target at the origin, strictly between 0 and 1 in the basin.
+        assert value[20, 20] == 0.0
+        assert 0.0 < value[30, 20] < 1.0
+
+        cut = http.get(f"/v1/jobs/{job['id']}/artifacts/value/slice", params={"axes": "1,0"}).json()
+        assert len(cut["values"]) == 41 and len(cut["values"][0]) == 41
+        np.testing.assert_array_equal(np.array(cut["values"], dtype=np.float32), value.T)
+        np.testing.assert_allclose(cut["coords"]["x"], np.linspace(-3, 3, 41))
+        assert cut["min"] == float(value.min()) and cut["max"] == float(value.max())
+
+        as_json = http.get(f"/v1/jobs/{job['id']}/artifacts/basin", params={"format": "json"}).json()
+        basin = np.load(io.BytesIO(http.get(f"/v1/jobs/{job['id']}/artifacts/basin").content))
+        np.testing.assert_array_equal(np.array(as_json["data"]), basin)
+        assert basin[20, 20] == 1
+
+        listed = http.get("/v1/jobs", params={"status": "succeeded", "kind": "dp"}).json()["jobs"]
+        assert job["id"] in [j["id"] for j in listed]
+        queued = http.get("/v1/jobs", params={"status": "queued"}).json()["jobs"]
+        assert job["id"] not in [j["id"] for j in queued]
+
+
+def test_slice_of_policy_by_axis_names(sqlite_service):
+    with sqlite_service.client() as http:
+        job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        job = wait_status(http, job_id, {"succeeded", "failed"})
+        assert job["status"] == "succeeded", job["error"]
+        names = [a["name"] for a in job["artifacts"][0]["axes"]]
+        policy = np.load(io.BytesIO(http.get(f"/v1/jobs/{job_id}/artifacts/policy").content))
+        assert policy.shape == (41, 41, 1)
+        cut = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice",
+                       params={"axes": f"{names[0]},{names[1]}"}).json()
+        np.testing.assert_array_equal(np.array(cut["values"], dtype=np.float32), policy[:, :, 0])
+        assert set(np.unique(policy)) <= {-1.0, 0.0, 1.0}
+        bad = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice", params={"axes": "0,nope"})
+        assert bad.status_code == 422 and "nope" in bad.text
+        assert http.get(f"/v1/jobs/{job_id}/artifacts/nothing").status_code == 404

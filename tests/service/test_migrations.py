@@ -1,0 +1,45 @@
+"""The Alembic migration creates (and drops) both tables on SQLite and Postgres."""
+
+from sqlalchemy import create_engine, inspect
+
+from storage.migrate import upgrade
+from storage.models import Base
+from tests.conftest import fresh_pg_schema
+
+
+def check_schema(url: str) -> None:
+    upgrade(url)
+    engine = create_engine(url)
+    inspector = inspect(engine)
+    assert {"jobs", "artifacts", "alembic_version"} <= set(inspector.get_table_names())
+    for table in ("jobs", "artifacts"):
+        # The migration and the ORM agree column for column.
+        migrated = {c["name"] for c in inspector.get_columns(table)}
+        assert migrated == set(Base.metadata.tables[table].columns.keys())
+    fks = inspector.get_foreign_keys("artifacts")
+    assert fks and fks[0]["referred_table"] == "jobs"
+    upgrade(url)  # idempotent: a restart runs it again
+    engine.dispose()
+
+
+def test_sqlite(tmp_path):
+    check_schema(f"sqlite:///{tmp_path / 'fresh.sqlite'}")
+
+
+def test_postgres():
+    with fresh_pg_schema() as url:
+        engine = create_engine(url)
+        assert inspect(engine).get_table_names() == []
+        engine.dispose()
+        check_schema(url)
+
+
+def test_downgrade_removes_tables(tmp_path):
+    from alembic import command
+
+    from storage.migrate import alembic_config
+
+    url = f"sqlite:///{tmp_path / 'down.sqlite'}"
+    upgrade(url)
+    command.downgrade(alembic_config(url), "base")
+    assert not {"jobs", "artifacts"} & set(inspect(create_engine(url)).get_table_names())

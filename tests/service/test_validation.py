@@ -1,0 +1,90 @@
+"""Bad specs get a clear 4xx naming the problem, and nothing is stored or enqueued."""
+
+import copy
+import json
+
+import pytest
+
+from storage import jobs
+from storage.db import session_for
+from tests.conftest import LINEAR_MIN_TIME
+
+
+def spec_with(**changes):
+    spec = copy.deepcopy(LINEAR_MIN_TIME)
+    for path, value in changes.items():
+        node = spec
+        keys = path.split("__")
+        for key in keys[:-1]:
+            node = node[key]
+        node[keys[-1]] = value
+    return spec
+
+
+CASES = {
+    "wrong type": (spec_with(grid__divisions=["many", 41]), "divisions"),
+    "lower above upper": (spec_with(grid__lower=[3, -3], grid__upper=[-3, 3]), "lower"),
+    "grid dims do not match model": (spec_with(grid__lower=[-3, -3, -3], grid__upper=[3, 3, 3],
+                                               grid__divisions=[11, 11, 11]), "3"),
+    "action dims do not match model": (spec_with(actions__lower=[-1, -1], actions__upper=[1, 1],
+                                                 actions__divisions=[3, 3]), "action"),
+    "unknown model": (spec_with(model__name="hexapod"), "hexapod"),
+    "unknown kind": ({**LINEAR_MIN_TIME, "kind": "ddp"}, "ddp"),
+    "unknown experiment": ({"kind": "experiment", "name": "no_such_recipe"}, "no_such_recipe"),
+    "bad gamma": (spec_with(cost={"type": "discounted", "gamma": 1.5}), "gamma"),
+    "target outside grid": (spec_with(cost__target={"lower": [10, 10], "upper": [11, 11]}), "target"),
+    "unknown field": ({**LINEAR_MIN_TIME, "tolerence": 1e-3}, "tolerence"),
+    "negative dt": (spec_with(dt=-0.1), "dt"),
+}
+
+RAW_CASES = {
+    "NaN literal": (json.dumps(LINEAR_MIN_TIME).replace('"dt": 0.05', '"dt": NaN'), "dt"),
+    "Infinity in grid": (json.dumps(LINEAR_MIN_TIME).replace("[3, 3]", "[3, Infinity]", 1), "upper"),
+    "overflow to inf": (json.dumps(LINEAR_MIN_TIME).replace('"dt": 0.05', '"dt": 1e999'), "dt"),
+    "NaN in model params": (json.dumps(LINEAR_MIN_TIME).replace("[[0, 1], [0, 0]]", "[[0, NaN], [0, 0]]"),
+                            "params"),
+    "not JSON": ("{kind: dp", "json"),
+}
+
+
+def job_count(service) -> int:
+    with session_for(service.database_url) as session:
+        return jobs.count(session)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_spec_is_refused_and_not_stored(sqlite_service, case):
+    spec, mentioned = CASES[case]
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=spec)
+    assert response.status_code == 422, response.text
+    assert mentioned.lower() in response.text.lower()
+    assert job_count(sqlite_service) == before
+
+
+@pytest.mark.parametrize("case", sorted(RAW_CASES))
+def test_non_finite_or_malformed_json_is_refused(sqlite_service, case):
+    body, mentioned = RAW_CASES[case]
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", content=body, headers={"content-type": "application/json"})
+    assert response.status_code == 422, response.text
+    assert mentioned.lower() in response.text.lower()
+    assert job_count(sqlite_service) == before
+
+
+def test_memory_budget_names_need_and_budget(sqlite_service):
+    spec = {"kind": "dp", "model": {"name": "linear", "params": {
+                "A": [[0.0] * 6 for _ in range(6)], "B": [[1.0] for _ in range(6)]}},
+            "grid": {"lower": [-1] * 6, "upper": [1] * 6, "divisions": [201] * 6},
+            "actions": {"lower": [-1], "upper": [1], "divisions": [3]},
+            "cost": {"type": "discounted", "gamma": 0.99}, "dt": 0.01}
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=spec)
+    assert response.status_code == 422, response.text
+    detail = response.json()["detail"]
+    assert "201^6" in detail and "GiB" in detail and "STRIDER_MAX_TABLE_BYTES" in detail
+    assert "budget 4.0 GiB" in detail
+    assert job_count(sqlite_service) == before
