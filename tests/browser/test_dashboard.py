@@ -21,27 +21,32 @@ def open_dashboard(page, url):
 
 def test_job_list_follows_a_job_to_succeeded(page, service, client, spec):
     open_dashboard(page, service.url)
-    # big enough to be seen queued or running before it finishes
-    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [301, 301]}, dt=0.01, tolerance=1e-6)
+    # a few seconds of sweeps: the tolerance is out of reach, max_iterations ends it
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
+                tolerance=1e-12, max_iterations=2000)
     job = client.submit(spec)
     job_row = row(page, job.id)
     expect(job_row).to_have_count(1, timeout=5000)
+    # every distinct (status, progress text) the row shows, until it finishes
     seen = page.evaluate("""id => new Promise(resolve => {
         const seen = [];
         const look = () => {
           const r = document.querySelector(`[data-testid=job-row][data-job-id='${id}']`);
-          const s = r && r.dataset.status;
-          if (s && seen[seen.length - 1] !== s) seen.push(s);
-          if (s === "succeeded" || s === "failed") resolve(seen); else setTimeout(look, 50);
+          const now = r && [r.dataset.status, r.cells[4].textContent.trim()];
+          const last = seen[seen.length - 1];
+          if (now && (!last || last[0] !== now[0] || last[1] !== now[1])) seen.push(now);
+          if (now && ["succeeded", "failed", "cancelled"].includes(now[0])) resolve(seen);
+          else setTimeout(look, 50);
         };
         look();
     })""", job.id)
-    assert seen[-1] == "succeeded"
-    assert len(seen) >= 2 and set(seen[:-1]) <= {"queued", "running"}
+    statuses = [status for status, _ in seen]
+    assert statuses[-1] == "succeeded", seen
+    running = {text for status, text in seen if status == "running" and text.startswith("it ")}
+    assert len(running) >= 2, seen  # the progress moved while it ran
     expect(job_row.get_by_test_id("job-status")).to_have_text("succeeded")
     assert job_row.get_by_test_id("job-progress").evaluate("p => p.value / p.max") == 1
-    iterations = job.wait(progress=False).result["iterations"]
-    expect(job_row).to_contain_text(f"it {iterations}")
+    expect(job_row).to_contain_text("it 2000")
 
 
 def test_form_submits_a_job(page, service, client):
