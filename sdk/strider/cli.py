@@ -39,7 +39,7 @@ def cmd_submit(client: Client, args) -> int:
 
 
 def cmd_jobs(client: Client, args) -> int:
-    jobs = client.jobs(status=args.status, kind=args.kind)
+    jobs = client.jobs(status=args.status, kind=args.kind, limit=args.limit)
     rows = [(j.id, j.data.get("kind", ""), j.data.get("status", ""), _progress_text(j.data),
              str(j.data.get("created_at", ""))) for j in jobs]
     header = ("ID", "KIND", "STATUS", "PROGRESS", "CREATED")
@@ -111,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("jobs", help="list jobs")
     p.add_argument("--status", choices=["queued", "running", "succeeded", "failed", "cancelled"])
     p.add_argument("--kind")
+    p.add_argument("--limit", type=int, help="at most this many (the service's default: 100)")
     p.set_defaults(func=cmd_jobs)
 
     p = sub.add_parser("show", help="print a job as JSON")

@@ -67,9 +67,10 @@ class Client:
         body = self.request("POST", "/v1/jobs", json=spec).json()
         return Job(self, body["id"], body)
 
-    def jobs(self, status: str | None = None, kind: str | None = None) -> list[Job]:
-        """Jobs, newest first as the service lists them, optionally filtered."""
-        body = self.get_json("/v1/jobs", status=status, kind=kind)
+    def jobs(self, status: str | None = None, kind: str | None = None,
+             limit: int | None = None) -> list[Job]:
+        """Jobs in the service's order (newest first), optionally filtered."""
+        body = self.get_json("/v1/jobs", status=status, kind=kind, limit=limit)
         items = body["jobs"] if isinstance(body, dict) and "jobs" in body else body
         return [Job(self, item["id"], item) for item in items]
 

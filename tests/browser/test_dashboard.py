@@ -177,6 +177,14 @@ def test_token_prompt(page, token_service, spec):
     page.reload()  # the stored token is used without asking again
     expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
     expect(prompt).to_be_hidden()
+    row(page, job.id).click()
+    expect(page.get_by_test_id("heatmap-canvas")).to_have_attribute("data-artifact", "value")
+    # a plain link cannot send the bearer header; the page fetches the bytes itself
+    with page.expect_download() as download:
+        page.locator("[data-testid=artifact-link]", has_text="value").click()
+    assert download.value.suggested_filename == f"{job.id}-value.npy"
+    with open(download.value.path(), "rb") as f:
+        assert f.read(6) == b"\x93NUMPY"
 
 
 def test_rejected_token_asks_again(page, token_service):

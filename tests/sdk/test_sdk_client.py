@@ -111,6 +111,7 @@ def test_jobs_filter_by_status_and_kind(client, finished_job):
     assert finished_job["id"] in [j.id for j in client.jobs(kind="dp")]
     assert all(j.data["status"] == "queued" for j in client.jobs(status="queued"))
     assert finished_job["id"] not in [j.id for j in client.jobs(status="failed")]
+    assert len(client.jobs(limit=1)) == 1
 
 
 def test_models_lists_parameters_and_dimensions(client):
