@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
+from typing import Iterator
 
 import httpx
 
@@ -42,13 +44,21 @@ class Client:
             response = self._http.request(method, path, **kwargs)
         except httpx.HTTPError as exc:
             raise StriderError(f"cannot reach {self.url}: {exc}") from exc
-        if response.status_code >= 400:
-            try:
-                body = response.json()
-            except ValueError:
-                body = response.text
-            raise StriderError(detail_message(response.status_code, body), response.status_code)
+        _raise_for(response)
         return response
+
+    @contextmanager
+    def stream(self, method: str, path: str, **kwargs) -> Iterator[httpx.Response]:
+        """A streamed response (no read timeout), with the same error handling as ``request``."""
+        try:
+            with self._http.stream(method, path, timeout=httpx.Timeout(30.0, read=None),
+                                   **kwargs) as response:
+                if response.status_code >= 400:
+                    response.read()
+                    _raise_for(response)
+                yield response
+        except httpx.HTTPError as exc:
+            raise StriderError(f"cannot reach {self.url}: {exc}") from exc
 
     def get_json(self, path: str, **params):
         params = {k: v for k, v in params.items() if v is not None}
@@ -76,3 +86,13 @@ class Client:
 
     def job(self, job_id: str) -> Job:
         return Job(self, job_id).refresh()
+
+
+def _raise_for(response: httpx.Response) -> None:
+    if response.status_code < 400:
+        return
+    try:
+        body = response.json()
+    except ValueError:
+        body = response.text
+    raise StriderError(detail_message(response.status_code, body), response.status_code)

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import io
+import json
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Iterator, Sequence
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -126,6 +127,22 @@ class Job:
         if status == "cancelled":
             raise JobFailed(self, f"job {self.id} was cancelled")
         return self
+
+    def events(self) -> Iterator[dict]:
+        """The server-sent progress stream: one job dict per change, ending when it finishes."""
+        with self.client.stream("GET", f"{self._path}/events") as response:
+            event, data = "message", []
+            for line in response.iter_lines():
+                if line.startswith("event:"):
+                    event = line[6:].strip()
+                elif line.startswith("data:"):
+                    data.append(line[5:].strip())
+                elif not line and data:
+                    self.data = json.loads("\n".join(data))
+                    if event == "end":
+                        return
+                    yield self.data
+                    event, data = "message", []
 
     def _artifact_meta(self, name: str) -> dict:
         for meta in self.artifacts:

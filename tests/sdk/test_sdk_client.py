@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from strider import Client, JobFailed, StriderError, WaitTimeout
+from strider import Client, Job, JobFailed, StriderError, WaitTimeout
 from strider.errors import detail_message
 
 
@@ -138,3 +138,17 @@ def test_validation_error_lists_become_one_line():
                        {"loc": ["body", "dt"], "msg": "must be positive"}]}
     assert detail_message(422, body) == "grid.lower: Field required; dt: must be positive"
     assert detail_message(500, {"detail": ""}) == "HTTP 500"
+
+
+def test_events_stream_progress_until_the_end(client, make_spec):
+    job = client.submit(make_spec(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [101, 101]},
+                                  dt=0.01, tolerance=1e-12, max_iterations=1500))
+    events = list(job.events())
+    assert events and all(e["id"] == job.id for e in events)
+    iterations = [(e["progress"] or {}).get("iteration") or 0 for e in events]
+    assert iterations == sorted(iterations) and len(set(iterations)) >= 2
+    assert job.data["status"] == "succeeded"  # the closing event updates the job
+    assert job.data["progress"]["iteration"] == 1500
+    with pytest.raises(StriderError) as err:
+        list(Job(client, "no-such-job").events())
+    assert err.value.status == 404
