@@ -16,20 +16,32 @@ export function colour(t) {
   return VIRIDIS[k].map((c, i) => Math.round(c + f * (VIRIDIS[k + 1][i] - c)));
 }
 
+// Round tick values (1, 2 or 5 × 10^k apart) inside [lo, hi].
 export function ticks(lo, hi, count = 5) {
   if (!(hi > lo)) return [lo];
-  return Array.from({ length: count }, (_, i) => lo + ((hi - lo) * i) / (count - 1));
+  const raw = (hi - lo) / (count - 1);
+  const power = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 5, 10].map((m) => m * power).find((s) => s >= raw);
+  const out = [];
+  for (let t = Math.ceil(lo / step - 1e-9) * step; t <= hi + step * 1e-9; t += step) out.push(Math.abs(t) < step * 1e-9 ? 0 : t);
+  return out;
 }
 
 export function formatTick(v) {
   if (v === 0) return "0";
   const a = Math.abs(v);
-  return a >= 1e4 || a < 1e-2 ? v.toExponential(1) : String(Number(v.toPrecision(3)));
+  return a >= 1e4 || a < 1e-2 ? v.toExponential(1) : String(Number(v.toPrecision(4)));
 }
 
 export function axisTitle(axis) {
   if (!axis) return "";
   return axis.unit ? `${axis.name} [${axis.unit}]` : axis.name;
+}
+
+function extent(coords) {
+  const n = coords.length;
+  const half = n > 1 ? (coords[n - 1] - coords[0]) / (n - 1) / 2 : 0.5;
+  return [coords[0] - half, coords[n - 1] + half];
 }
 
 function finiteRange(values, min, max) {
@@ -73,18 +85,19 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
 
   ctx.fillStyle = "#222";
   ctx.font = "12px system-ui, sans-serif";
-  const [x0, x1] = [xs[0], xs[xs.length - 1]], [y0, y1] = [ys[0], ys[ys.length - 1]];
+  // The plot box spans half a cell beyond the first and last points (cells are centred on them).
+  const [xa, xb] = extent(xs), [ya, yb] = extent(ys);
   ctx.textAlign = "center";
   ctx.textBaseline = "top";
-  for (const t of ticks(x0, x1)) {
-    const px = MARGIN.left + (x1 > x0 ? ((t - x0) / (x1 - x0)) * pw : pw / 2);
+  for (const t of ticks(xs[0], xs[xs.length - 1])) {
+    const px = Math.round(MARGIN.left + ((t - xa) / (xb - xa)) * pw);
     ctx.fillRect(px, MARGIN.top + ph, 1, 5);
     ctx.fillText(formatTick(t), px, MARGIN.top + ph + 7);
   }
   ctx.textAlign = "right";
   ctx.textBaseline = "middle";
-  for (const t of ticks(y0, y1)) {
-    const py = MARGIN.top + ph - (y1 > y0 ? ((t - y0) / (y1 - y0)) * ph : ph / 2);
+  for (const t of ticks(ys[0], ys[ys.length - 1])) {
+    const py = Math.round(MARGIN.top + ph - ((t - ya) / (yb - ya)) * ph);
     ctx.fillRect(MARGIN.left - 5, py, 5, 1);
     ctx.fillText(formatTick(t), MARGIN.left - 8, py);
   }
@@ -121,6 +134,7 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
     ctx.fillText(formatTick(t), bx + bw + 4, py);
   }
 
+  canvas.dataset.title = label;
   canvas.dataset.xLabel = axisTitle(xAxis);
   canvas.dataset.yLabel = axisTitle(yAxis);
   canvas.dataset.min = String(vmin);

@@ -109,6 +109,8 @@ export class JobDetail {
     this.root.hidden = false;
     q("detail-title").textContent = `Job ${job.id} · ${job.kind} · ${job.status}`;
     q("cancel-button").hidden = TERMINAL.has(job.status);
+    q("detail-progress-bar").value = fraction(job);
+    q("detail-progress").textContent = detailProgress(job);
     q("job-error").textContent = job.error || "";
     q("job-error").hidden = !job.error;
     q("result-summary").replaceChildren(...summaryRows(job.result));
@@ -128,6 +130,16 @@ function flatten(result) {
   return Object.entries(result).flatMap(([k, v]) => (v && typeof v === "object" && !Array.isArray(v)
     ? Object.entries(v).map(([k2, v2]) => [`${k}.${k2}`, v2])
     : [[k, v]])).filter(([, v]) => typeof v !== "object" || v === null);
+}
+
+function detailProgress(job) {
+  const p = job.progress || {};
+  const parts = [];
+  if (p.iteration !== undefined && p.iteration !== null) parts.push(`iteration ${p.iteration}`);
+  if (p.residual !== undefined && p.residual !== null) parts.push(`residual ${Number(p.residual).toExponential(2)}`);
+  if (p.elapsed_s !== undefined && p.elapsed_s !== null) parts.push(`elapsed ${Number(p.elapsed_s).toFixed(1)} s`);
+  if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) parts.push(`ETA ${Number(p.eta_s).toFixed(1)} s`);
+  return parts.join(" · ") || job.status;
 }
 
 function summaryRows(result) {

@@ -12,6 +12,10 @@ function option(value, text) {
   return o;
 }
 
+// A policy's axes end with a component axis ({name, labels, units}) that has no bounds.
+const isGridAxis = (axis) => Number.isFinite(axis.lower) && Number.isFinite(axis.upper);
+const gridAxes = (artifact) => (artifact.axes || []).filter(isGridAxis);
+
 function coordinates(axis) {
   const n = axis.divisions;
   const step = (axis.upper - axis.lower) / (axis.periodic ? n : n - 1);
@@ -36,7 +40,7 @@ export class SliceView {
 
   load(jobId, artifacts) {
     this.jobId = jobId;
-    this.artifacts = artifacts.filter((a) => (a.axes || []).length >= 2);
+    this.artifacts = artifacts.filter((a) => gridAxes(a).length >= 2);
     if (!this.artifacts.length) return this.clear();
     this.artifacts.sort((a, b) => rank(a.name) - rank(b.name));
     this.root.hidden = false;
@@ -49,24 +53,35 @@ export class SliceView {
   }
 
   renderAxes() {
-    const axes = this.artifact.axes;
+    const axes = gridAxes(this.artifact);
     const options = () => axes.map((a, i) => option(i, axisTitle(a) || `axis ${i}`));
     this.q("heatmap-axis-x").replaceChildren(...options());
     this.q("heatmap-axis-y").replaceChildren(...options());
     this.q("heatmap-axis-x").value = "0";
     this.q("heatmap-axis-y").value = "1";
-    // A policy has a trailing axis (one entry per action component) beyond the grid axes.
     const shape = this.artifact.shape || [];
     const components = shape.length > axes.length ? shape[shape.length - 1] : 1;
-    this.q("heatmap-component").replaceChildren(...Array.from({ length: components }, (_, k) => option(k, `component ${k}`)));
+    const extra = (this.artifact.axes || []).find((a) => !isGridAxis(a)) || {};
+    const names = Array.from({ length: components }, (_, k) => axisTitle({
+      name: (extra.labels && extra.labels[k]) || `component ${k}`, unit: extra.units && extra.units[k] }));
+    this.q("heatmap-component").replaceChildren(...names.map((n, k) => option(k, n)));
     this.q("heatmap-component-label").hidden = components < 2;
+    this.componentNames = components > 1 || extra.labels ? names : null;
     this.renderAt();
   }
 
   // One slider per axis not shown, over that axis's grid points, starting in the middle.
+  // "time [s]", "policy: hip_torque [N*m]": what the colours mean.
+  title(component) {
+    const artifact = this.artifact;
+    if (this.componentNames) return `${artifact.name}: ${this.componentNames[component]}`;
+    const unit = artifact.attrs && artifact.attrs.unit;
+    return unit ? `${artifact.name} [${unit}]` : artifact.name;
+  }
+
   renderAt() {
     const shown = this.shownAxes();
-    const sliders = this.artifact.axes.map((axis, i) => {
+    const sliders = gridAxes(this.artifact).map((axis, i) => {
       if (shown.includes(i)) return null;
       const coords = coordinates(axis);
       const label = document.createElement("label");
@@ -97,13 +112,14 @@ export class SliceView {
       return;
     }
     const artifact = this.artifact;
+    const axes = gridAxes(artifact);
     const at = [...this.q("heatmap-at").querySelectorAll("input")].map((input) =>
-      coordinates(artifact.axes[Number(input.dataset.axis)])[input.value]);
+      coordinates(axes[Number(input.dataset.axis)])[input.value]);
     message.textContent = "loading…";
     try {
       const component = Number(this.q("heatmap-component").value || 0);
       const slice = await getSlice(this.jobId, artifact.name, [x, y], at, component);
-      drawHeatmap(this.canvas, slice, artifact.axes[x], artifact.axes[y], artifact.name);
+      drawHeatmap(this.canvas, slice, axes[x], axes[y], this.title(component));
       this.canvas.dataset.artifact = artifact.name;
       message.textContent = "";
     } catch (e) {

@@ -27,7 +27,8 @@ class Artifact:
         name: artifact name (``value``, ``policy``, ``basin``, ``time``, ...).
         array: the whole array, shaped like the state grid (plus trailing action axes).
         axes: one dict per grid axis: ``name``, ``unit``, ``lower``, ``upper``,
-            ``divisions``, ``periodic``.
+            ``divisions``, ``periodic``; a policy adds one for its trailing action axis
+            (``name``, ``labels``, ``units``, no bounds).
         meta: the job's artifact-list entry as the service gave it.
     """
 
@@ -35,6 +36,11 @@ class Artifact:
     array: np.ndarray
     axes: list[dict]
     meta: dict
+
+    @property
+    def grid_axes(self) -> list[dict]:
+        """The state-grid axes only (those with bounds)."""
+        return [a for a in self.axes if "lower" in a and "upper" in a]
 
     def coords(self, i: int) -> np.ndarray:
         """Coordinates of the points on axis ``i`` (periodic axes exclude ``upper``)."""

@@ -144,6 +144,14 @@ def test_heatmap_of_a_finished_job(page, service, client, spec):
     page.select_option("[data-testid=heatmap-artifact]", "basin")
     expect(canvas).to_have_attribute("data-artifact", "basin")
     assert canvas.get_attribute("data-max") == "1"
+    page.select_option("[data-testid=heatmap-artifact]", "time")
+    expect(canvas).to_have_attribute("data-title", "time [s]")
+    # a policy's trailing action axis is a component, not a third grid axis to slide along
+    page.select_option("[data-testid=heatmap-artifact]", "policy")
+    expect(canvas).to_have_attribute("data-title", "policy: u0")
+    expect(page.locator("[data-testid=heatmap-at] input")).to_have_count(0)
+    assert canvas_stats(page)["colours"] >= 3  # the three actions -1, 0, 1
+    expect(page.get_by_test_id("heatmap-message")).to_have_text("")
 
 
 def test_heatmap_swaps_axes_and_slices_a_3d_table(page, service, client, spec):
@@ -205,6 +213,7 @@ def test_cancel_button_stops_a_running_job(page, service, client, spec):
     row(page, job.id).click()
     cancel = page.get_by_test_id("cancel-button")
     expect(cancel).to_be_visible()
+    expect(page.get_by_test_id("detail-progress")).to_contain_text("iteration", timeout=30000)
     cancel.click()
     expect(row(page, job.id)).to_have_attribute("data-status", "cancelled", timeout=30000)
     expect(cancel).to_be_hidden()

@@ -40,6 +40,9 @@ def test_artifact_is_the_value_table_with_its_axes(client, finished_job):
     assert np.nanmax(value.array) <= 1 and value.array.max() > 0.5
     basin = job.artifact("basin").array
     assert basin[20, 20] and not basin.all()
+    policy = job.artifact("policy")
+    assert policy.array.shape == (41, 41, 1) and len(policy.grid_axes) == 2
+    assert set(np.unique(policy.array)) <= {-1.0, 0.0, 1.0}
 
 
 def test_unknown_artifact_names_the_known_ones(client, finished_job):

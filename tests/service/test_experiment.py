@@ -1,0 +1,40 @@
+"""An experiment job runs a named recipe in the worker and stores its JSON summary."""
+
+import io
+
+import numpy as np
+
+from tests.conftest import wait_status
+
+
+def test_stilman_pendulum_recipe(sqlite_service):
+    with sqlite_service.client() as http:
+        listed = {e["name"]: e for e in http.get("/v1/experiments").json()["experiments"]}
+        assert listed["stilman2005_pendulum"]["params"]
+        response = http.post("/v1/jobs", json={"kind": "experiment", "name": "stilman2005_pendulum",
+                                               "params": {}})
+        assert response.status_code == 202, response.text
+        job = wait_status(http, response.json()["id"], {"succeeded", "failed"}, timeout=300)
+        assert job["status"] == "succeeded", job["error"]
+        assert job["kind"] == "experiment"
+        # The stored spec holds every parameter, defaults filled in.
+        assert set(job["spec"]["params"]) == {p["name"] for p in listed["stilman2005_pendulum"]["params"]}
+        summary = job["result"]
+        assert summary["solve_wall_s"] > 0
+        assert 0.0 <= summary["converged_fraction"] <= 1.0
+        assert summary["energy_error_final"] >= 0
+        assert summary["spec_hash"] == job["spec_hash"]
+        assert job["progress"]["iteration"] > 0
+        for artifact in job["artifacts"]:
+            array = np.load(io.BytesIO(http.get(f"/v1/jobs/{job['id']}/artifacts/{artifact['name']}").content))
+            assert list(array.shape) == artifact["shape"]
+
+
+def test_bad_recipe_params_are_refused(sqlite_service):
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json={"kind": "experiment", "name": "stilman2005_pendulum",
+                                               "params": {"gamma": 2.0}})
+        assert response.status_code == 422 and "gamma" in response.text
+        response = http.post("/v1/jobs", json={"kind": "experiment", "name": "stilman2005_pendulum",
+                                               "params": {"no_such_param": 1}})
+        assert response.status_code == 422 and "no_such_param" in response.text

@@ -1,0 +1,68 @@
+"""A worker that dies or is stopped mid-solve loses nothing: the job is claimed again and
+resumes from its checkpoint on another worker."""
+
+import os
+import signal
+import time
+
+import pytest
+
+from tests.conftest import LINEAR_MIN_TIME, start_service, wait_status
+
+# About 3500 sweeps (~7 s) of a 201² grid: long enough to be interrupted, short enough to finish.
+MEDIUM_SOLVE = {**LINEAR_MIN_TIME,
+                "grid": {"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]},
+                "dt": 0.002, "tolerance": 1e-7, "max_iterations": 1_000_000}
+
+
+@pytest.fixture(scope="module")
+def fast_recovery(tmp_path_factory):
+    service = start_service(tmp_path_factory.mktemp("strider-resume"), workers=0, env={
+        "STRIDER_HEARTBEAT_STALE_S": "3", "STRIDER_CHECKPOINT_EVERY_S": "0.5",
+        "STRIDER_REENQUEUE_AFTER_S": "2"})
+    yield service
+    service.stop()
+
+
+def run_until_checkpointed(service, http):
+    worker = service.start_worker()
+    job_id = http.post("/v1/jobs", json=MEDIUM_SOLVE).json()["id"]
+    checkpoint = service.data_dir / "artifacts" / job_id / "checkpoint.npz"
+    deadline = time.monotonic() + 90
+    while not checkpoint.exists():
+        job = http.get(f"/v1/jobs/{job_id}").json()
+        assert job["status"] in ("queued", "running"), job
+        assert time.monotonic() < deadline, "no checkpoint written"
+        time.sleep(0.2)
+    time.sleep(0.3)
+    return worker, job_id
+
+
+def finish_on_a_new_worker(service, http, job_id, first_worker_name):
+    service.start_worker()
+    job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"}, timeout=120)
+    assert job["status"] == "succeeded", job
+    assert job["result"]["resumed_from"] > 0
+    assert job["attempts"] == 2 and job["worker"] != first_worker_name
+    assert job["result"]["converged"] is True
+    assert not (service.data_dir / "artifacts" / job_id / "checkpoint.npz").exists()
+
+
+def test_killed_worker_job_resumes_from_checkpoint(fast_recovery):
+    with fast_recovery.client() as http:
+        worker, job_id = run_until_checkpointed(fast_recovery, http)
+        first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
+        os.kill(worker.pid, signal.SIGKILL)
+        worker.wait()
+        assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "running"  # until the heartbeat goes stale
+        finish_on_a_new_worker(fast_recovery, http, job_id, first)
+
+
+def test_stopped_worker_hands_its_job_back(fast_recovery):
+    with fast_recovery.client() as http:
+        worker, job_id = run_until_checkpointed(fast_recovery, http)
+        first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
+        worker.terminate()  # SIGTERM: Celery's warm shutdown
+        assert worker.wait(timeout=15) == 0
+        assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
+        finish_on_a_new_worker(fast_recovery, http, job_id, first)
