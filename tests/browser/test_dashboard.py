@@ -70,6 +70,23 @@ def test_form_submits_a_job(page, service, client):
     expect(row(page, created[0].id)).to_have_count(1)
 
 
+def test_form_submits_sampled_actions(page, service, client):
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=model-select]", "linear")
+    page.select_option("[data-testid=action-mode]", "sampled")
+    expect(page.get_by_test_id("action-sampling")).to_be_visible()
+    assert page.is_disabled("[name=action-divisions-0]")
+    page.fill("[name=action-samples]", "5")
+    page.fill("[name=action-seed]", "7")
+    page.fill("[name=grid-divisions-0]", "21")
+    page.click("[data-testid=submit-button]")
+    expect(page.get_by_test_id("detail-title")).to_have_text(re.compile(r"succeeded$"), timeout=60000)
+    job_id = page.get_by_test_id("detail-title").text_content().split()[1]
+    actions = client.job(job_id).data["spec"]["actions"]
+    assert (actions["samples"], actions["seed"]) == (5, 7)
+    assert actions.get("divisions") is None
+
+
 def test_bad_input_shows_the_server_error(page, service, client):
     open_dashboard(page, service.url)
     page.select_option("[data-testid=model-select]", "linear")
