@@ -73,9 +73,15 @@ export class JobList {
     if (current) this.detail.update(current);
   }
 
-  poll(intervalMs = 1000) {
+  // onError(message or null) tells the page whether the last poll reached the service.
+  poll(intervalMs = 1000, onError = () => {}) {
     const tick = async () => {
-      try { await this.refresh(); } catch (e) { console.warn("job list:", e.message); }
+      try {
+        await this.refresh();
+        onError(null);
+      } catch (e) {
+        onError(e.message);
+      }
       setTimeout(tick, intervalMs);
     };
     tick();

@@ -42,7 +42,11 @@ async function start() {
   const detail = new JobDetail($("[data-testid=job-detail]"));
   const list = new JobList($("[data-testid=job-list] tbody"), detail);
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
-  list.poll(1000);
+  const connection = $("[data-testid=connection]");
+  list.poll(1000, (message) => {
+    connection.hidden = !message;
+    connection.title = message || "";
+  });
   try {
     await form.load();
   } catch (e) {

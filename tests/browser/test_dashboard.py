@@ -1,11 +1,15 @@
 """The dashboard in real headless Chromium: job list, submission form, heatmap, token prompt."""
 
 import re
+from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
 from strider import Client
+from strider.local import LocalService
+
+REPO = Path(__file__).resolve().parents[2]
 
 SCREENSHOT = "/tmp/strider-dashboard.png"
 
@@ -235,3 +239,11 @@ def test_cancel_button_stops_a_running_job(page, service, client, spec):
     expect(row(page, job.id)).to_have_attribute("data-status", "cancelled", timeout=30000)
     expect(cancel).to_be_hidden()
     assert job.status() == "cancelled"
+
+
+def test_lost_connection_is_shown(page):
+    with LocalService(cwd=REPO) as own:
+        open_dashboard(page, own.url)
+        banner = page.get_by_test_id("connection")
+        expect(banner).to_be_hidden()
+    expect(banner).to_be_visible(timeout=10000)
