@@ -28,10 +28,11 @@ function dimensions(model, params) {
   return [n, m];
 }
 
+// Input names are `${prefix}-${field}-${i}`; rows without model names read x0, x1 / u0, u1.
 function axisRows(prefix, count, names, units, defaults) {
   const rows = [];
   for (let i = 0; i < count; i++) {
-    const label = (names && names[i]) || `${prefix}${i}`;
+    const label = (names && names[i]) || `${prefix === "action" ? "u" : "x"}${i}`;
     const unit = units && units[i] ? ` [${units[i]}]` : "";
     const d = defaults(i);
     const cells = [

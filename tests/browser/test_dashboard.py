@@ -121,6 +121,7 @@ def test_form_follows_the_chosen_model(page, service, client):
     page.fill("[name=param-A]", "[[0,1,0],[0,0,1],[0,0,0]]")
     page.dispatch_event("[name=param-A]", "change")
     expect(page.locator("[name^=grid-lower-]")).to_have_count(3)
+    expect(page.get_by_test_id("grid-table")).to_contain_text("x2")
 
 
 def canvas_stats(page):
