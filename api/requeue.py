@@ -46,7 +46,8 @@ def resend_due(settings: Settings) -> int:
     return resend(settings, due)
 
 
-async def loop(settings: Settings, every_s: float = 5.0) -> None:
+async def loop(settings: Settings) -> None:
+    every_s = max(0.5, min(5.0, settings.reenqueue_after_s / 2))
     try:
         n = await run_in_threadpool(resend_all_queued, settings)
         if n:

@@ -101,7 +101,21 @@ def finish(session: Session, job_id: str, worker: str, status: str, *, result: d
     return res.rowcount == 1
 
 
+def release(session: Session, job_id: str, worker: str) -> bool:
+    """Hand a running job back to the queue (its worker is shutting down); its checkpoint stays."""
+    res = session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
+                                            Job.status == "running")
+                          .values(status="queued", worker=None, enqueued_at=None))
+    session.commit()
+    return res.rowcount == 1
+
+
 def add_artifact(session: Session, job_id: str, name: str, entry: dict) -> None:
+    """Register (or, for a job run again after its worker died, replace) an artifact."""
+    old = session.scalar(select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
+    if old is not None:
+        session.delete(old)
+        session.flush()
     session.add(Artifact(job_id=job_id, name=name, created_at=utcnow(), **entry))
     session.commit()
 

@@ -91,6 +91,19 @@ class Service:
         self.extra.append(proc)
         return proc
 
+    def stop_workers(self) -> None:
+        """Stop the workers started with ``start_worker``."""
+        for proc in self.extra:
+            if proc.poll() is None:
+                proc.terminate()
+        for proc in self.extra:
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        self.extra.clear()
+
     def log(self) -> str:
         text = self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
         return text[-8000:]

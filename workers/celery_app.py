@@ -5,10 +5,11 @@ from __future__ import annotations
 import logging
 
 from celery import Celery
-from celery.signals import worker_init
+from celery.signals import worker_init, worker_shutting_down
 
 from storage.queue import broker_transport_options
 from storage.settings import get_settings
+from workers.monitor import SHUTTING_DOWN
 
 log = logging.getLogger(__name__)
 
@@ -38,3 +39,8 @@ def _warm_up(**_kwargs) -> None:
     from core.dp.solver import warm_up
     log.info("warming up the solver kernels")
     warm_up()
+
+
+@worker_shutting_down.connect
+def _stop_running_job(**_kwargs) -> None:
+    SHUTTING_DOWN.set()

@@ -16,6 +16,10 @@ from storage.db import session_for
 
 log = logging.getLogger(__name__)
 
+# Set when the worker process is asked to stop: the running solve stops at its next sweep
+# and its job goes back to the queue to be resumed elsewhere.
+SHUTTING_DOWN = threading.Event()
+
 
 def progress_dict(progress) -> dict:
     """JSON-ready progress from a core ``SweepProgress`` (or a recipe's dict)."""
@@ -56,6 +60,10 @@ class JobMonitor:
             return self._latest
 
     def should_stop(self) -> bool:
+        return self._cancel.is_set() or SHUTTING_DOWN.is_set()
+
+    @property
+    def cancelled(self) -> bool:
         return self._cancel.is_set()
 
     def _run(self) -> None:

@@ -17,7 +17,7 @@ from storage.queue import RUN_JOB
 from storage.settings import Settings, get_settings
 from workers import checkpoint
 from workers.celery_app import app
-from workers.monitor import JobMonitor
+from workers.monitor import SHUTTING_DOWN, JobMonitor
 from workers.provenance import code_version
 
 log = logging.getLogger(__name__)
@@ -34,6 +34,9 @@ def run_job(job_id: str) -> str:
 
 
 def execute(settings: Settings, job_id: str, worker: str) -> str:
+    if SHUTTING_DOWN.is_set():  # a delivery that arrived while stopping: leave it queued in SQL
+        log.info("shutting down; leaving job %s for another worker", job_id)
+        return "skipped"
     with session_for(settings.database_url) as session:
         if not jobs.claim(session, job_id, worker, code_version(), settings.heartbeat_stale_s):
             log.info("job %s not claimable (done, cancelled, unknown or owned); skipping", job_id)
@@ -52,14 +55,28 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             result, status = {**summary, **provenance}, "succeeded"
         except Exception as exc:  # noqa: BLE001 — every failure is recorded, the worker stays up
             from core.dp.problem import SolveCancelled
-            if isinstance(exc, SolveCancelled):
+            if isinstance(exc, SolveCancelled) and not monitor.cancelled:
+                status = "interrupted"
+            elif isinstance(exc, SolveCancelled):
                 status, error = "cancelled", str(exc) or "cancelled"
             else:
                 log.error("job %s failed:\n%s", job_id, traceback.format_exc())
                 error = f"{type(exc).__name__}: {exc}"
     with session_for(settings.database_url) as session:
-        if not jobs.finish(session, job_id, worker, status, result=result, error=error,
-                           progress=monitor.latest):
+        if status == "interrupted":
+            jobs.release(session, job_id, worker)
+            log.info("worker shutting down: job %s handed back to the queue", job_id)
+            return status
+        try:
+            owned = jobs.finish(session, job_id, worker, status, result=jsonable(result),
+                                error=error, progress=monitor.latest)
+        except Exception as exc:  # noqa: BLE001 — e.g. a summary the database cannot store
+            session.rollback()
+            log.exception("recording the outcome of job %s failed", job_id)
+            status = "failed"
+            owned = jobs.finish(session, job_id, worker, status,
+                                error=f"recording the result failed: {type(exc).__name__}: {exc}")
+        if not owned:
             log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
     if status != "cancelled":
         checkpoint.remove(checkpoint.path_for(settings.artifact_dir, job_id))
@@ -73,6 +90,7 @@ def seed_of(spec: dict):
 
 
 def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
+    from core.dp.problem import SolveCancelled
     from core.dp.solver import solve
     from core.dp.spec import problem_from_spec, result_artifacts
 
@@ -84,16 +102,22 @@ def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
         start, value, policy = saved
         initial, resumed = (value, policy), start
         log.info("job %s resumes from its checkpoint at sweep %d", job_id, start)
-    last_save = [time.monotonic()]
+    last_save, last = [time.monotonic()], [None]
 
     def progress(p) -> None:
         monitor.report(p)
+        last[0] = p
         if time.monotonic() - last_save[0] >= settings.checkpoint_every_s:
-            checkpoint.save(ckpt_path, p.iteration, np.array(p.value), np.array(p.policy))
+            checkpoint.save(ckpt_path, p.iteration, p.value, p.policy)
             last_save[0] = time.monotonic()
 
-    result = solve(problem, progress=progress, should_stop=monitor.should_stop,
-                   initial=initial, start_iteration=start)
+    try:
+        result = solve(problem, progress=progress, should_stop=monitor.should_stop,
+                       initial=initial, start_iteration=start)
+    except SolveCancelled:
+        if last[0] is not None and not monitor.cancelled:  # shutting down: keep the newest tables
+            checkpoint.save(ckpt_path, last[0].iteration, last[0].value, last[0].policy)
+        raise
     summary = {"iterations": result.iterations, "residual": finite_or_none(result.residual),
                "converged": bool(result.converged), "wall_s": result.wall_s,
                "states": problem.grid.size, "backups": int(result.backups),
@@ -122,3 +146,18 @@ def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: d
 
 def finite_or_none(x: float):
     return float(x) if np.isfinite(x) else None
+
+
+def jsonable(value):
+    """Plain JSON from a recipe's summary: numpy scalars and arrays unwrapped, non-finite -> None."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value

@@ -15,8 +15,5 @@ def list_models() -> dict:
 
 @router.get("/v1/experiments")
 def list_experiments() -> dict:
-    try:
-        from core.experiments import EXPERIMENTS
-    except ImportError:
-        return {"experiments": []}
+    from core.experiments import EXPERIMENTS
     return {"experiments": [experiment.describe() for experiment in EXPERIMENTS.values()]}

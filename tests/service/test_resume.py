@@ -24,6 +24,12 @@ def fast_recovery(tmp_path_factory):
     service.stop()
 
 
+@pytest.fixture
+def recovery(fast_recovery):
+    yield fast_recovery
+    fast_recovery.stop_workers()  # each test starts from a service without workers
+
+
 def run_until_checkpointed(service, http):
     worker = service.start_worker()
     job_id = http.post("/v1/jobs", json=MEDIUM_SOLVE).json()["id"]
@@ -48,21 +54,21 @@ def finish_on_a_new_worker(service, http, job_id, first_worker_name):
     assert not (service.data_dir / "artifacts" / job_id / "checkpoint.npz").exists()
 
 
-def test_killed_worker_job_resumes_from_checkpoint(fast_recovery):
-    with fast_recovery.client() as http:
-        worker, job_id = run_until_checkpointed(fast_recovery, http)
+def test_killed_worker_job_resumes_from_checkpoint(recovery):
+    with recovery.client() as http:
+        worker, job_id = run_until_checkpointed(recovery, http)
         first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
         os.kill(worker.pid, signal.SIGKILL)
         worker.wait()
         assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "running"  # until the heartbeat goes stale
-        finish_on_a_new_worker(fast_recovery, http, job_id, first)
+        finish_on_a_new_worker(recovery, http, job_id, first)
 
 
-def test_stopped_worker_hands_its_job_back(fast_recovery):
-    with fast_recovery.client() as http:
-        worker, job_id = run_until_checkpointed(fast_recovery, http)
+def test_stopped_worker_hands_its_job_back(recovery):
+    with recovery.client() as http:
+        worker, job_id = run_until_checkpointed(recovery, http)
         first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
         worker.terminate()  # SIGTERM: Celery's warm shutdown
         assert worker.wait(timeout=15) == 0
         assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
-        finish_on_a_new_worker(fast_recovery, http, job_id, first)
+        finish_on_a_new_worker(recovery, http, job_id, first)
