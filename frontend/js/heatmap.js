@@ -21,7 +21,7 @@ export function ticks(lo, hi, count = 5) {
   if (!(hi > lo)) return [lo];
   const raw = (hi - lo) / (count - 1);
   const power = 10 ** Math.floor(Math.log10(raw));
-  const step = [1, 2, 5, 10].map((m) => m * power).find((s) => s >= raw);
+  const step = [1, 2, 2.5, 5, 10].map((m) => m * power).find((s) => s >= raw);
   const out = [];
   for (let t = Math.ceil(lo / step - 1e-9) * step; t <= hi + step * 1e-9; t += step) out.push(Math.abs(t) < step * 1e-9 ? 0 : t);
   return out;
@@ -70,8 +70,10 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
 
   // Cells go into an nx×ny image first, then scale up without smoothing.
   const image = new ImageData(Math.max(nx, 1), Math.max(ny, 1));
+  let missing = false;
   for (let i = 0; i < nx; i++) for (let j = 0; j < ny; j++) {
     const v = values[i][j];
+    if (v === null) missing = true;
     const [r, g, b] = colour(v === null ? NaN : (v - vmin) / span);
     const p = ((ny - 1 - j) * nx + i) * 4; // y grows upwards
     image.data.set([r, g, b, 255], p);
@@ -132,6 +134,13 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
   for (const t of ticks(vmin, vmax)) {
     const py = MARGIN.top + ph - ((t - vmin) / span) * ph;
     ctx.fillText(formatTick(t), bx + bw + 4, py);
+  }
+
+  if (missing) { // null: not finite (e.g. infinite time outside the basin)
+    ctx.fillStyle = `rgb(${MISSING.join(",")})`;
+    ctx.fillRect(bx, MARGIN.top + ph + 12, bw, 12);
+    ctx.fillStyle = "#222";
+    ctx.fillText("none", bx + bw + 4, MARGIN.top + ph + 18);
   }
 
   canvas.dataset.title = label;
