@@ -248,3 +248,11 @@ def test_lost_connection_is_shown(page):
         banner = page.get_by_test_id("connection")
         expect(banner).to_be_hidden()
     expect(banner).to_be_visible(timeout=10000)
+
+
+def test_failed_job_shows_its_error(page, service, failing_job):
+    open_dashboard(page, service.url)
+    expect(row(page, failing_job)).to_have_attribute("data-status", "failed", timeout=60000)
+    row(page, failing_job).click()
+    expect(page.get_by_test_id("job-error")).to_contain_text("retired_model")
+    expect(page.get_by_test_id("heatmap")).to_be_hidden()

@@ -155,3 +155,11 @@ def test_events_stream_progress_until_the_end(client, make_spec):
     with pytest.raises(StriderError) as err:
         list(Job(client, "no-such-job").events())
     assert err.value.status == 404
+
+
+def test_wait_raises_with_the_error_of_a_failed_job(client, failing_job):
+    job = client.job(failing_job)
+    with pytest.raises(JobFailed, match="retired_model") as err:
+        job.wait(progress=False, timeout=60)
+    assert err.value.job.data["status"] == "failed"
+    assert "retired_model" in job.data["error"]
