@@ -98,23 +98,34 @@ class Job:
         return self
 
     def wait(self, progress: bool = True, timeout: float | None = None,
-             poll: float = 0.5) -> "Job":
+             poll: float = 0.5, outage: float = 60.0) -> "Job":
         """Block until the job finishes; raise ``JobFailed`` unless it succeeded.
 
         Args:
             progress: show a tqdm bar (iterations out of ``max_iterations``, residual, ETA).
             timeout: seconds to wait before raising ``WaitTimeout``; None waits forever.
             poll: seconds between status requests.
+            outage: seconds the service may stay unreachable (or answer 5xx) before the
+                error is raised; jobs live in the service's database and survive restarts.
         """
         deadline = None if timeout is None else time.monotonic() + timeout
-        if "spec" not in self.data:  # a fresh submit answers only {id, status}
-            self.refresh()
-        total = (self.data.get("spec") or {}).get("max_iterations")
-        bar = tqdm(total=total, desc=f"job {self.id}", unit="it", disable=not progress,
+        bar = tqdm(total=None, desc=f"job {self.id}", unit="it", disable=not progress,
                    dynamic_ncols=True, leave=True)
+        down_since = None
         try:
             while True:
-                self.refresh()
+                try:
+                    self.refresh()
+                    down_since = None
+                except StriderError as exc:
+                    if exc.status is not None and exc.status < 500:
+                        raise
+                    down_since = down_since or time.monotonic()
+                    if time.monotonic() - down_since > outage:
+                        raise
+                    bar.set_postfix({"status": "service unreachable"}, refresh=True)
+                    time.sleep(poll)
+                    continue
                 _update_bar(bar, self.data)
                 if self.data["status"] in TERMINAL:
                     if self.data["status"] == "succeeded":  # converged early: show it full
@@ -182,6 +193,8 @@ class Job:
 
 
 def _update_bar(bar, data: dict) -> None:
+    if bar.total is None:  # known once the job's spec has been fetched
+        bar.total = (data.get("spec") or {}).get("max_iterations")
     prog = data.get("progress") or {}
     iteration = prog.get("iteration")
     if iteration is not None:

@@ -30,14 +30,17 @@ class LocalService:
         token: sets ``STRIDER_API_TOKEN`` for the service.
         args: extra arguments for ``api.serve``.
         startup_s: how long to wait for the health check.
+        cwd: working folder of the service (the repository root when it is not installed).
+        port: where to listen; a free one when None.
     """
 
     def __init__(self, data_dir: str | Path | None = None, token: str | None = None,
-                 args: tuple[str, ...] = (), startup_s: float = 120.0, cwd: str | Path | None = None):
+                 args: tuple[str, ...] = (), startup_s: float = 120.0, cwd: str | Path | None = None,
+                 port: int | None = None):
         self._tmp = None if data_dir else tempfile.TemporaryDirectory(prefix="strider-")
         self.data_dir = Path(data_dir or self._tmp.name)
         self.token = token
-        self.port = free_port()
+        self.port = port or free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.args = list(args)
         self.startup_s = startup_s

@@ -1,10 +1,17 @@
 """The Python client against a real local service."""
 
+import threading
+import time
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from strider import Client, Job, JobFailed, StriderError, WaitTimeout
 from strider.errors import detail_message
+from strider.local import LocalService
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_submit_wait_reports_a_converged_result(client, make_spec):
@@ -163,3 +170,32 @@ def test_wait_raises_with_the_error_of_a_failed_job(client, failing_job):
         job.wait(progress=False, timeout=60)
     assert err.value.job.data["status"] == "failed"
     assert "retired_model" in job.data["error"]
+
+
+def test_wait_rides_out_a_service_restart(tmp_path, make_spec):
+    """The job of record is in SQL: a waiting client sees it finish on the restarted service."""
+    spec = make_spec(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [101, 101]},
+                     dt=0.01, tolerance=1e-12, max_iterations=300)
+    with LocalService(data_dir=tmp_path, cwd=REPO) as first:
+        port = first.port
+        client = Client(first.url, token="")
+        job = client.submit(spec)
+    # the service is down now; wait() keeps polling while a new one starts on the same port
+    result = {}
+    waiter = threading.Thread(target=lambda: result.update(job=job.wait(progress=False, poll=0.2)))
+    waiter.start()
+    time.sleep(1.0)
+    assert waiter.is_alive()
+    with LocalService(data_dir=tmp_path, cwd=REPO, port=port):
+        waiter.join(timeout=120)
+        assert not waiter.is_alive()
+    assert result["job"].data["status"] == "succeeded"
+    assert result["job"].result["iterations"] == 300
+
+
+def test_wait_gives_up_after_the_outage_allowance(make_spec):
+    job = Job(Client("http://127.0.0.1:9", timeout=1), "some-id", {"spec": make_spec()})
+    started = time.monotonic()
+    with pytest.raises(StriderError, match="cannot reach"):
+        job.wait(progress=False, poll=0.1, outage=1.0)
+    assert 1.0 <= time.monotonic() - started < 10
