@@ -6,18 +6,32 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import subprocess
 import sys
 
 log = logging.getLogger("strider.serve")
 
 
+def _die_with_parent() -> None:
+    # Runs in the child before exec: if the launcher is killed outright (SIGKILL), Linux
+    # sends the worker SIGTERM instead of leaving it orphaned.
+    if sys.platform.startswith("linux"):
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
 def start_workers(n: int) -> list[subprocess.Popen]:
     procs = []
     for k in range(n):
         env = {**os.environ, "STRIDER_WORKER_NAME": f"worker-{k + 1}@{os.getpid()}"}
-        procs.append(subprocess.Popen([sys.executable, "-m", "workers"], env=env))
+        procs.append(subprocess.Popen([sys.executable, "-m", "workers"], env=env,
+                                      preexec_fn=_die_with_parent))
     return procs
+
+
+def _exit(signum, _frame) -> None:
+    raise SystemExit(128 + signum)
 
 
 def stop_workers(procs: list[subprocess.Popen], grace_s: float = 10.0) -> None:
@@ -53,6 +67,9 @@ def main(argv: list[str] | None = None) -> None:
     settings.ensure_dirs()
     upgrade(settings.database_url)
     host, port = args.host or settings.host, args.port or settings.port
+    # uvicorn re-raises the signal that stopped it once it is done; with this handler in place
+    # that becomes SystemExit, so the finally below still stops the workers.
+    signal.signal(signal.SIGTERM, _exit)
     procs = start_workers(args.workers)
     log.info("Strider on http://%s:%d (database %s, broker %s, %d worker(s))", host, port,
              settings.database_url.split("@")[-1], settings.broker_url.split("@")[-1], len(procs))

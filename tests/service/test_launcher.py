@@ -1,0 +1,41 @@
+"""`python -m api.serve` owns its worker processes: they stop when it stops, even when it is killed."""
+
+import os
+import signal
+import sys
+import time
+
+import pytest
+
+from tests.conftest import start_service
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+
+
+def children(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children") as f:
+        return [int(p) for p in f.read().split()]
+
+
+def alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL])
+def test_workers_end_with_the_launcher(tmp_path, how):
+    service = start_service(tmp_path / "launcher", workers=2)
+    try:
+        workers = children(service.proc.pid)
+        assert len(workers) == 2 and all(alive(p) for p in workers)
+        service.proc.send_signal(how)
+        service.proc.wait(timeout=30)
+        deadline = time.monotonic() + 20
+        while any(alive(p) for p in workers):
+            assert time.monotonic() < deadline, f"workers outlived the launcher ({how!r})"
+            time.sleep(0.2)
+    finally:
+        service.stop()
