@@ -13,7 +13,7 @@ import sys
 log = logging.getLogger("strider.serve")
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     # Runs in the child before exec: if the launcher is killed outright (SIGKILL), Linux
     # sends the worker SIGTERM instead of leaving it orphaned.
     if sys.platform.startswith("linux"):
@@ -26,7 +26,7 @@ def start_workers(n: int) -> list[subprocess.Popen]:
     for k in range(n):
         env = {**os.environ, "STRIDER_WORKER_NAME": f"worker-{k + 1}@{os.getpid()}"}
         procs.append(subprocess.Popen([sys.executable, "-m", "workers"], env=env,
-                                      preexec_fn=_die_with_parent))
+                                      preexec_fn=die_with_parent))
     return procs
 
 

@@ -21,6 +21,8 @@ from pathlib import Path
 import httpx
 import pytest
 
+from api.serve import die_with_parent
+
 ROOT = Path(__file__).resolve().parent.parent
 PG_ADMIN_URL = os.environ.get("STRIDER_TEST_PG", "postgresql://postgres@127.0.0.1:5432/test")
 REDIS_URL = os.environ.get("STRIDER_TEST_REDIS", "redis://127.0.0.1:6379/0")
@@ -70,13 +72,13 @@ class Service:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         return httpx.Client(base_url=self.url, timeout=30, headers=headers)
 
-    def wait_healthy(self, timeout: float = 120) -> None:
+    def wait_healthy(self, timeout: float = 120, statuses=(200,)) -> None:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if self.proc is not None and self.proc.poll() is not None:
                 raise RuntimeError(f"service exited ({self.proc.returncode}):\n{self.log()}")
             try:
-                if httpx.get(f"{self.url}/v1/health", timeout=5).status_code == 200:
+                if httpx.get(f"{self.url}/v1/health", timeout=10).status_code in statuses:
                     return
             except httpx.HTTPError:
                 pass
@@ -87,7 +89,7 @@ class Service:
         """An extra ``python -m workers`` process on the same settings."""
         log = open(self.data_dir / f"worker-{len(self.extra)}.log", "ab")
         proc = subprocess.Popen([sys.executable, "-m", "workers"], cwd=ROOT, env=self.env,
-                                stdout=log, stderr=subprocess.STDOUT)
+                                stdout=log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
         self.extra.append(proc)
         return proc
 
@@ -122,7 +124,9 @@ class Service:
                 proc.wait()
 
 
-def start_service(data_dir: Path, env: dict | None = None, workers: int = 1) -> Service:
+def start_service(data_dir: Path, env: dict | None = None, workers: int = 1,
+                  healthy: bool = True) -> Service:
+    """Start ``python -m api.serve``; wait until health answers (200, or anything if not ``healthy``)."""
     data_dir.mkdir(parents=True, exist_ok=True)
     port = free_port()
     inherited = {k: v for k, v in os.environ.items() if not k.startswith("STRIDER_")}
@@ -132,9 +136,10 @@ def start_service(data_dir: Path, env: dict | None = None, workers: int = 1) -> 
     log = open(service.log_path, "ab")
     service.proc = subprocess.Popen([sys.executable, "-m", "api.serve", "--workers", str(workers),
                                      "--log-level", "warning"],
-                                    cwd=ROOT, env=full_env, stdout=log, stderr=subprocess.STDOUT)
+                                    cwd=ROOT, env=full_env, stdout=log, stderr=subprocess.STDOUT,
+                                    preexec_fn=die_with_parent)
     try:
-        service.wait_healthy()
+        service.wait_healthy(statuses=(200,) if healthy else (200, 503))
     except Exception:
         service.stop()
         raise

@@ -28,3 +28,29 @@ def test_queued_job_in_sql_is_picked_up_by_a_late_worker(tmp_path):
             assert job["attempts"] == 1
     finally:
         service.stop()
+
+
+def test_job_submitted_while_the_broker_is_down_runs_once_it_is_back(tmp_path):
+    data = tmp_path / "brokerless"
+    dead_broker = {"STRIDER_BROKER_URL": "redis://127.0.0.1:9/0"}  # nothing listens on port 9
+    service = start_service(data, dead_broker, workers=0, healthy=False)
+    try:
+        with service.client() as http:
+            health = http.get("/v1/health")
+            assert health.status_code == 503
+            assert health.json()["database"] == "ok" and health.json()["broker"].startswith("error")
+            response = http.post("/v1/jobs", json=LINEAR_MIN_TIME)
+            assert response.status_code == 202
+            job_id = response.json()["id"]
+            job = http.get(f"/v1/jobs/{job_id}").json()
+            assert job["status"] == "queued"
+    finally:
+        service.stop()
+
+    service = start_service(data, workers=1)  # same database, the embedded broker reachable
+    try:
+        with service.client() as http:
+            job = wait_status(http, job_id, {"succeeded", "failed"}, timeout=120)
+            assert job["status"] == "succeeded", job["error"]
+    finally:
+        service.stop()
