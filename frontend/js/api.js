@@ -61,7 +61,10 @@ export async function request(method, path, body) {
 export const getJson = async (path) => (await request("GET", path)).json();
 export const postJson = async (path, body) => (await request("POST", path, body)).json();
 
-export const listJobs = () => getJson("/v1/jobs").then((b) => (Array.isArray(b) ? b : b.jobs || []));
+export function listJobs(status = "") {
+  const query = status ? `?status=${encodeURIComponent(status)}` : "";
+  return getJson(`/v1/jobs${query}`).then((b) => (Array.isArray(b) ? b : b.jobs || []));
+}
 export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);
 export const listModels = () => getJson("/v1/models").then((b) => (Array.isArray(b) ? b : b.models || []));
 export const submitJob = (spec) => postJson("/v1/jobs", spec);

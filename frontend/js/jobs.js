@@ -54,10 +54,12 @@ function jobRow(job, selected, onSelect) {
 }
 
 export class JobList {
-  constructor(tbody, detail) {
+  constructor(tbody, detail, filter) {
     this.tbody = tbody;
     this.detail = detail;
+    this.filter = filter;
     this.selected = null;
+    filter.addEventListener("change", () => this.refresh());
   }
 
   select(id) {
@@ -67,7 +69,7 @@ export class JobList {
   }
 
   async refresh() {
-    const jobs = await listJobs();
+    const jobs = await listJobs(this.filter.value);
     this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id))));
     const current = jobs.find((j) => j.id === this.selected);
     if (current) this.detail.update(current);

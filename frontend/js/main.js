@@ -40,7 +40,7 @@ async function start() {
   $("[data-testid=token-clear]").addEventListener("click", () => { setToken(""); renderTokenState(); });
 
   const detail = new JobDetail($("[data-testid=job-detail]"));
-  const list = new JobList($("[data-testid=job-list] tbody"), detail);
+  const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const connection = $("[data-testid=connection]");
   list.poll(1000, (message) => {

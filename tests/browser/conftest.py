@@ -5,7 +5,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import sync_playwright
+from playwright.sync_api import expect, sync_playwright
 
 from strider import Client
 from strider.local import LocalService
@@ -15,6 +15,10 @@ CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
 TOKEN = "browser-test-token"
+
+# CI machines can be slow and busy; assertions retry until these limits (ms).
+expect.set_options(timeout=15_000)
+PAGE_TIMEOUT_MS = 30_000
 
 SPEC = {"kind": "dp", "model": {"name": "linear", "params": {"A": [[0, 1], [0, 0]], "B": [[0], [1]]}},
         "grid": {"lower": [-3, -3], "upper": [3, 3], "divisions": [41, 41]},
@@ -61,6 +65,7 @@ def page(browser):
     """A fresh context per test (own localStorage); page errors fail the test."""
     context = browser.new_context(viewport={"width": 1400, "height": 1100})
     page = context.new_page()
+    page.set_default_timeout(PAGE_TIMEOUT_MS)
     errors = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     yield page

@@ -30,7 +30,7 @@ def test_job_list_follows_a_job_to_succeeded(page, service, client, spec):
                 tolerance=1e-12, max_iterations=2000)
     job = client.submit(spec)
     job_row = row(page, job.id)
-    expect(job_row).to_have_count(1, timeout=5000)
+    expect(job_row).to_have_count(1)
     # every distinct (status, progress text) the row shows, until it finishes
     seen = page.evaluate("""id => new Promise(resolve => {
         const seen = [];
@@ -256,3 +256,17 @@ def test_failed_job_shows_its_error(page, service, failing_job):
     row(page, failing_job).click()
     expect(page.get_by_test_id("job-error")).to_contain_text("retired_model")
     expect(page.get_by_test_id("heatmap")).to_be_hidden()
+
+
+def test_status_filter(page, service, client, spec, failing_job):
+    ok = client.submit(spec).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    expect(row(page, ok.id)).to_have_count(1)
+    expect(row(page, failing_job)).to_have_attribute("data-status", "failed", timeout=60000)
+    page.select_option("[data-testid=status-filter]", "failed")
+    expect(row(page, ok.id)).to_have_count(0)
+    expect(row(page, failing_job)).to_have_count(1)
+    statuses = page.locator("[data-testid=job-row]").evaluate_all("rows => rows.map(r => r.dataset.status)")
+    assert set(statuses) == {"failed"}
+    page.select_option("[data-testid=status-filter]", "")
+    expect(row(page, ok.id)).to_have_count(1)
