@@ -7,7 +7,11 @@ from storage.models import Base
 from storage.settings import Settings
 
 config = context.config
-url = config.attributes.get("database_url") or Settings().database_url
+url = config.attributes.get("database_url")
+if not url:  # the alembic CLI: use the service's settings
+    settings = Settings()
+    settings.ensure_dirs()
+    url = settings.database_url
 
 
 def run_offline() -> None:

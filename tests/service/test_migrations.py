@@ -43,3 +43,13 @@ def test_downgrade_removes_tables(tmp_path):
     upgrade(url)
     command.downgrade(alembic_config(url), "base")
     assert not {"jobs", "artifacts"} & set(inspect(create_engine(url)).get_table_names())
+
+
+def test_orm_and_migration_agree(tmp_path):
+    from alembic import command
+
+    from storage.migrate import alembic_config
+
+    url = f"sqlite:///{tmp_path / 'check.sqlite'}"
+    upgrade(url)
+    command.check(alembic_config(url))  # raises when autogenerate would emit operations
