@@ -91,14 +91,14 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
   const [xa, xb] = extent(xs), [ya, yb] = extent(ys);
   ctx.textAlign = "center";
   ctx.textBaseline = "top";
-  for (const t of ticks(xs[0], xs[xs.length - 1])) {
+  for (const t of ticks(xs[0], xs[xs.length - 1], 7)) {
     const px = Math.round(MARGIN.left + ((t - xa) / (xb - xa)) * pw);
     ctx.fillRect(px, MARGIN.top + ph, 1, 5);
     ctx.fillText(formatTick(t), px, MARGIN.top + ph + 7);
   }
   ctx.textAlign = "right";
   ctx.textBaseline = "middle";
-  for (const t of ticks(ys[0], ys[ys.length - 1])) {
+  for (const t of ticks(ys[0], ys[ys.length - 1], 7)) {
     const py = Math.round(MARGIN.top + ph - ((t - ya) / (yb - ya)) * ph);
     ctx.fillRect(MARGIN.left - 5, py, 5, 1);
     ctx.fillText(formatTick(t), MARGIN.left - 8, py);
