@@ -35,6 +35,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI):
+        import core.dp.spec  # noqa: F401 — load the models' kernels now, not on the first submit
         task = asyncio.create_task(requeue.loop(settings))
         try:
             yield

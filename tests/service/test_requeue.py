@@ -54,3 +54,22 @@ def test_job_submitted_while_the_broker_is_down_runs_once_it_is_back(tmp_path):
             assert job["status"] == "succeeded", job["error"]
     finally:
         service.stop()
+
+
+def test_duplicate_deliveries_run_a_job_once(tmp_path):
+    from storage.queue import enqueue
+
+    service = start_service(tmp_path / "dupes", workers=2)
+    try:
+        with session_for(service.database_url) as session:
+            job_id = jobs.create(session, "dp", LINEAR_MIN_TIME, "d" * 64).id
+        for _ in range(4):  # two workers race for the same id
+            enqueue(service.broker_url, service.queue, job_id)
+        with service.client() as http:
+            job = wait_status(http, job_id, {"succeeded", "failed"}, timeout=120)
+            time.sleep(3)  # let the losing deliveries be consumed
+            job = http.get(f"/v1/jobs/{job_id}").json()
+        assert job["status"] == "succeeded" and job["attempts"] == 1
+        assert service.log_path.read_text().count("not claimable") == 3
+    finally:
+        service.stop()
