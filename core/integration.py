@@ -3,7 +3,7 @@
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def rk4(dynamics, x, u, p, h, substeps, k1, k2, k3, k4, tmp, out):
     """Integrate ẋ = dynamics(x, u) over ``substeps`` steps of ``h``; result in ``out``.
 

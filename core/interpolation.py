@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def locate(x, lower, spacing, n, periodic, clamp, pos):
     """Write the fractional grid coordinates of ``x`` into ``pos``.
 
@@ -35,7 +35,7 @@ def locate(x, lower, spacing, n, periodic, clamp, pos):
     return inside
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def interpolate(table, pos, n, periodic, strides):
     """Multilinear interpolation of the flat C-ordered ``table`` at grid coordinates ``pos``."""
     d = pos.shape[0]
@@ -62,7 +62,7 @@ def interpolate(table, pos, n, periodic, strides):
     return value
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def state_at(flat_index, lower, spacing, n, x):
     """Write the coordinates of grid point ``flat_index`` (C order) into ``x``."""
     rest = flat_index

@@ -29,7 +29,7 @@ _f4_3d = types.float32[:, :, ::1]
 CHUNKS_PER_THREAD = 16
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _mix(z):
     """splitmix64 finaliser."""
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -37,7 +37,7 @@ def _mix(z):
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def uniform(seed, iteration, state, k):
     """A uniform draw in [0, 1) that depends only on its four integer arguments."""
     z = _mix(np.uint64(seed) + np.uint64(0x9E3779B97F4A7C15))
@@ -47,7 +47,7 @@ def uniform(seed, iteration, state, k):
     return (z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def transition(dynamics, running_cost, p, x, u, dt, substeps, lower, spacing, n, periodic,
                clamp, scratch, pos):
     """Simulate one step from ``x`` under ``u``; locate the arrival point in ``pos``.
@@ -70,7 +70,7 @@ def transition(dynamics, running_cost, p, x, u, dt, substeps, lower, spacing, n,
     return inside, cost
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def candidate_value(value, inside, pos, step_cost, min_time, gamma, outside_value, decay,
                     n, periodic, strides):
     """The backed-up value of one (state, action) pair whose arrival is ``pos``."""
@@ -83,7 +83,7 @@ def candidate_value(value, inside, pos, step_cost, min_time, gamma, outside_valu
     return step_cost + gamma * interpolate(value, pos, n, periodic, strides)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _chunk_bounds(size, chunks, c):
     return c * size // chunks, (c + 1) * size // chunks
 
@@ -92,7 +92,7 @@ def _chunk_bounds(size, chunks, c):
                     _f8_2d, _f8, _f8, types.int64, types.int64, types.int64, types.int64,
                     types.float64, types.float64, types.int64, _u1, types.float64, types.int64,
                     types.int64),
-      parallel=True, cache=True)
+      parallel=True, cache=True, error_model="numpy")
 def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n, periodic,
           strides, table, action_lower, action_upper, samples, seed, iteration, min_time, gamma,
           outside_value, clamp, target, dt, substeps, chunks):
@@ -149,7 +149,7 @@ def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n
 
 @njit(types.void(DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _f8_2d, types.float64,
                  types.int64, types.int64, _f4_3d, _f4_2d, types.int64),
-      parallel=True, cache=True)
+      parallel=True, cache=True, error_model="numpy")
 def fill_transitions(dynamics, running_cost, p, lower, spacing, n, periodic, table, dt, substeps,
                      clamp, positions, costs, chunks):
     """Cache f̂: arrival grid coordinates (NaN when outside) and step cost of every pair."""
@@ -172,7 +172,7 @@ def fill_transitions(dynamics, running_cost, p, lower, spacing, n, periodic, tab
 
 @njit(types.float64(_f4, _f4, _f4_2d, _f4_3d, _f4_2d, _f8_2d, _i8, _i8, _i8, types.int64,
                     types.float64, types.float64, _u1, types.float64, types.int64),
-      parallel=True, cache=True)
+      parallel=True, cache=True, error_model="numpy")
 def sweep_cached(value, value_new, policy, positions, costs, table, n, periodic, strides,
                  min_time, gamma, outside_value, target, dt, chunks):
     """One sweep over the cached transitions of the exhaustive candidates."""

@@ -47,7 +47,7 @@ class Rollout:
 @njit(types.void(_f4, DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _i8, _f8_2d,
                  types.int64, types.float64, types.float64, types.int64, types.float64,
                  types.int64, _f8_3d, _f8_3d, _f8_2d),
-      parallel=True, cache=True)
+      parallel=True, cache=True, error_model="numpy")
 def _greedy_rollouts(value, dynamics, running_cost, p, lower, spacing, n, periodic, strides,
                      table, min_time, gamma, outside_value, clamp, dt, substeps, states, actions,
                      costs):

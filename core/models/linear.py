@@ -11,7 +11,7 @@ from core.grid import MAX_DIMENSIONS
 from core.models.base import COST_SIGNATURE, DYNAMICS_SIGNATURE, Model, ModelInstance, Param
 
 
-@njit(DYNAMICS_SIGNATURE, cache=True)
+@njit(DYNAMICS_SIGNATURE, cache=True, error_model="numpy")
 def dynamics(x, u, p, dx):
     n = int(p[0])
     m = int(p[1])
@@ -26,7 +26,7 @@ def dynamics(x, u, p, dx):
         dx[i] = s
 
 
-@njit(COST_SIGNATURE, cache=True)
+@njit(COST_SIGNATURE, cache=True, error_model="numpy")
 def running_cost(x, u, p):
     n = int(p[0])
     m = int(p[1])

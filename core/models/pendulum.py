@@ -22,19 +22,19 @@ from core.models.base import COST_SIGNATURE, DYNAMICS_SIGNATURE, Model, ModelIns
 MASS, COM, INERTIA, GRAVITY, DAMPING, ALPHA, E_DES = range(7)
 
 
-@njit(DYNAMICS_SIGNATURE, cache=True)
+@njit(DYNAMICS_SIGNATURE, cache=True, error_model="numpy")
 def dynamics(x, u, p, dx):
     dx[0] = x[1]
     dx[1] = (u[0] - p[MASS] * p[GRAVITY] * p[COM] * np.sin(x[0]) - p[DAMPING] * x[1]) / p[INERTIA]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def energy(theta, omega, p):
     """E(θ, θ̇) of eq. 4; works on scalars and on NumPy arrays alike."""
     return 0.5 * p[INERTIA] * omega * omega - p[MASS] * p[GRAVITY] * p[COM] * np.cos(theta)
 
 
-@njit(COST_SIGNATURE, cache=True)
+@njit(COST_SIGNATURE, cache=True, error_model="numpy")
 def running_cost(x, u, p):
     e = energy(x[0], x[1], p) - p[E_DES]
     return p[ALPHA] * e * e + u[0] * u[0]
