@@ -66,6 +66,11 @@ def main(argv: list[str] | None = None) -> None:
     settings = get_settings()
     settings.ensure_dirs()
     upgrade(settings.database_url)
+    if args.workers:
+        # Compile the kernels once here (seconds when Numba's cache is warm, ~30 s on a fresh
+        # checkout) so the workers load them from the cache instead of each compiling them.
+        from core.dp.solver import warm_up
+        warm_up()
     host, port = args.host or settings.host, args.port or settings.port
     # uvicorn re-raises the signal that stopped it once it is done; with this handler in place
     # that becomes SystemExit, so the finally below still stops the workers.

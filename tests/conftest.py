@@ -72,7 +72,7 @@ class Service:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         return httpx.Client(base_url=self.url, timeout=30, headers=headers)
 
-    def wait_healthy(self, timeout: float = 120, statuses=(200,)) -> None:
+    def wait_healthy(self, timeout: float = 300, statuses=(200,)) -> None:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if self.proc is not None and self.proc.poll() is not None:
@@ -146,7 +146,7 @@ def start_service(data_dir: Path, env: dict | None = None, workers: int = 1,
     return service
 
 
-def wait_status(client: httpx.Client, job_id: str, statuses, timeout: float = 120) -> dict:
+def wait_status(client: httpx.Client, job_id: str, statuses, timeout: float = 240) -> dict:
     statuses = {statuses} if isinstance(statuses, str) else set(statuses)
     deadline = time.monotonic() + timeout
     while True:

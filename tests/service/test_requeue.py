@@ -23,7 +23,7 @@ def test_queued_job_in_sql_is_picked_up_by_a_late_worker(tmp_path):
             time.sleep(2)
             assert http.get(f"/v1/jobs/{orphan}").json()["status"] == "queued"
             service.start_worker()
-            job = wait_status(http, orphan, {"succeeded", "failed"}, timeout=120)
+            job = wait_status(http, orphan, {"succeeded", "failed"})
             assert job["status"] == "succeeded", job["error"]
             assert job["attempts"] == 1
     finally:
@@ -50,7 +50,7 @@ def test_job_submitted_while_the_broker_is_down_runs_once_it_is_back(tmp_path):
     service = start_service(data, workers=1)  # same database, the embedded broker reachable
     try:
         with service.client() as http:
-            job = wait_status(http, job_id, {"succeeded", "failed"}, timeout=120)
+            job = wait_status(http, job_id, {"succeeded", "failed"})
             assert job["status"] == "succeeded", job["error"]
     finally:
         service.stop()
@@ -66,7 +66,7 @@ def test_duplicate_deliveries_run_a_job_once(tmp_path):
         for _ in range(4):  # two workers race for the same id
             enqueue(service.broker_url, service.queue, job_id)
         with service.client() as http:
-            job = wait_status(http, job_id, {"succeeded", "failed"}, timeout=120)
+            job = wait_status(http, job_id, {"succeeded", "failed"})
             time.sleep(3)  # let the losing deliveries be consumed
             job = http.get(f"/v1/jobs/{job_id}").json()
         assert job["status"] == "succeeded" and job["attempts"] == 1

@@ -46,7 +46,7 @@ def run_until_checkpointed(service, http):
 
 def finish_on_a_new_worker(service, http, job_id, first_worker_name):
     service.start_worker()
-    job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"}, timeout=120)
+    job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"})
     assert job["status"] == "succeeded", job
     assert job["result"]["resumed_from"] > 0
     assert job["attempts"] == 2 and job["worker"] != first_worker_name
