@@ -1,0 +1,85 @@
+"""The job state machine in SQL (storage/jobs.py) on both databases, without a service."""
+
+from datetime import timedelta
+
+import pytest
+from sqlalchemy import update
+
+from storage import jobs
+from storage.db import session_for
+from storage.migrate import upgrade
+from storage.models import Job, utcnow
+from tests.conftest import fresh_pg_schema
+
+
+@pytest.fixture(params=["sqlite", "postgres"])
+def session(request, tmp_path):
+    if request.param == "sqlite":
+        url = f"sqlite:///{tmp_path / 'states.sqlite'}"
+        upgrade(url)
+        with session_for(url) as s:
+            yield s
+        return
+    with fresh_pg_schema() as url:
+        upgrade(url)
+        with session_for(url) as s:
+            yield s
+
+
+def age_heartbeat(session, job_id, seconds):
+    session.execute(update(Job).where(Job.id == job_id)
+                    .values(heartbeat_at=utcnow() - timedelta(seconds=seconds)))
+    session.commit()
+
+
+def test_one_claim_wins_and_a_stale_job_can_be_taken_over(session):
+    job_id = jobs.create(session, "dp", {}, "h").id
+    assert jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    assert not jobs.claim(session, job_id, "b", "v1", stale_s=60)  # a is alive
+    age_heartbeat(session, job_id, 120)
+    assert jobs.claim(session, job_id, "b", "v1", stale_s=60)
+    assert not jobs.finish(session, job_id, "a", "succeeded")  # a lost the job
+    assert jobs.finish(session, job_id, "b", "succeeded", result={"x": 1})
+    job = jobs.get(session, job_id)
+    session.refresh(job)
+    assert (job.status, job.worker, job.attempts, job.result) == ("succeeded", "b", 2, {"x": 1})
+    assert not jobs.claim(session, job_id, "c", "v1", stale_s=0)  # terminal stays terminal
+
+
+def test_cancel_queued_is_final_and_running_is_flagged(session):
+    queued = jobs.create(session, "dp", {}, "h").id
+    assert jobs.request_cancel(session, queued) == "cancelled"
+    assert not jobs.claim(session, queued, "a", "v1", stale_s=60)
+
+    running = jobs.create(session, "dp", {}, "h").id
+    assert jobs.claim(session, running, "a", "v1", stale_s=60)
+    assert jobs.request_cancel(session, running) == "running"
+    assert jobs.heartbeat(session, running, "a", {"iteration": 3}) is True
+
+
+def test_due_for_enqueue_finds_what_the_broker_may_have_lost(session):
+    never_sent = jobs.create(session, "dp", {}, "h").id
+    just_sent = jobs.create(session, "dp", {}, "h").id
+    jobs.mark_enqueued(session, just_sent)
+    abandoned = jobs.create(session, "dp", {}, "h").id
+    jobs.claim(session, abandoned, "a", "v1", stale_s=60)
+    alive = jobs.create(session, "dp", {}, "h").id
+    jobs.claim(session, alive, "b", "v1", stale_s=60)
+    age_heartbeat(session, abandoned, 120)
+    due = set(jobs.due_for_enqueue(session, older_than_s=30, stale_s=60))
+    assert due == {never_sent, abandoned}
+
+
+def test_release_puts_a_job_back_and_cancel_abandoned_closes_it(session):
+    job_id = jobs.create(session, "dp", {}, "h").id
+    jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    assert not jobs.release(session, job_id, "b")
+    assert jobs.release(session, job_id, "a")
+    assert jobs.get(session, job_id).status == "queued"
+    jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    jobs.request_cancel(session, job_id)
+    age_heartbeat(session, job_id, 120)
+    jobs.cancel_abandoned(session, stale_s=60)
+    job = jobs.get(session, job_id)
+    session.refresh(job)
+    assert job.status == "cancelled"
