@@ -114,6 +114,9 @@ def test_serve_hands_its_arguments_to_the_service():
 
 
 def test_serve_without_the_service_says_so(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "api", None)  # as if the service were not installed
+    for name in ("api", "api.serve", "workers", "workers.__main__"):
+        monkeypatch.setitem(sys.modules, name, None)  # as if the service were not installed
     assert cli.main(["serve"]) == 2
     assert "not installed" in capsys.readouterr().err
+    assert cli.main(["worker", "--name", "w"]) == 2
+    assert "strider worker" in capsys.readouterr().err
