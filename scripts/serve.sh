@@ -4,13 +4,7 @@
 # (--port, --host, --workers N).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/venv.sh
 
-if [ ! -x .venv/bin/python ]; then
-    python3.11 -m venv .venv 2>/dev/null || python3 -m venv .venv
-fi
-.venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet -e .
-if [ -f sdk/pyproject.toml ]; then
-    .venv/bin/python -m pip install --quiet -e ./sdk
-fi
+ensure_venv
 exec .venv/bin/python -m api.serve "$@"
