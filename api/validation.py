@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 
 from api.schemas import DPJobSpec, ExperimentJobSpec
 from storage.settings import Settings
 
-GIB = 1024 ** 3
+GIB = 1 << 30
 
 
 class SpecError(ValueError):
@@ -34,20 +35,39 @@ def check(spec: DPJobSpec | ExperimentJobSpec, settings: Settings) -> dict:
     return stored
 
 
+# Two float32 value tables per state: no solve needs less. Checked before the core builds the
+# problem, because building it allocates per-state arrays (the min-time target mask).
+MIN_BYTES_PER_STATE = 8
+
+
 def check_dp(stored: dict, settings: Settings) -> None:
     from core.dp.spec import problem_from_spec, table_bytes
 
+    divisions = stored["grid"]["divisions"]
+    states = math.prod(divisions)
+    if states * MIN_BYTES_PER_STATE > settings.max_table_bytes:
+        raise SpecError(budget_message(states * MIN_BYTES_PER_STATE, divisions, settings, "at least "))
     try:
         problem = problem_from_spec(stored)
     except ValueError as exc:
         raise SpecError(str(exc)) from None
     need = table_bytes(problem)
     if need > settings.max_table_bytes:
-        dims = problem.grid.shape
-        states = (f"{dims[0]}^{len(dims)}" if len(set(dims)) == 1 else "×".join(map(str, dims)))
-        raise SpecError(f"grid too large: needs {need / GIB:.1f} GiB of tables ({states} = "
-                        f"{problem.grid.size:,} states); budget {settings.max_table_bytes / GIB:.1f} GiB "
-                        f"(STRIDER_MAX_TABLE_BYTES)")
+        raise SpecError(budget_message(need, divisions, settings))
+
+
+def budget_message(need: int, divisions: list[int], settings: Settings, qualifier: str = "") -> str:
+    shape = (f"{divisions[0]}^{len(divisions)}" if len(set(divisions)) == 1
+             else "×".join(map(str, divisions)))
+    return (f"grid too large: needs {qualifier}{size(need)} of tables ({shape} = "
+            f"{math.prod(divisions):,} states); budget {size(settings.max_table_bytes)} "
+            f"(STRIDER_MAX_TABLE_BYTES)")
+
+
+def size(n: int) -> str:
+    for unit, scale in (("GiB", GIB), ("MiB", 1 << 20), ("KiB", 1 << 10)):
+        if n >= scale or unit == "KiB":
+            return f"{n / scale:,.1f} {unit}"
 
 
 def check_experiment(spec: ExperimentJobSpec) -> dict:

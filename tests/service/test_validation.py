@@ -88,3 +88,31 @@ def test_memory_budget_names_need_and_budget(sqlite_service):
     assert "201^6" in detail and "GiB" in detail and "STRIDER_MAX_TABLE_BYTES" in detail
     assert "budget 4.0 GiB" in detail
     assert job_count(sqlite_service) == before
+
+
+def test_budget_counts_what_the_core_allocates_beyond_the_value_tables():
+    from api.schemas import DPJobSpec
+    from api.validation import SpecError, check
+    from storage.settings import Settings
+
+    # 181² states: the two value tables (256 KiB) fit 1 MiB, the cached transitions do not.
+    spec = DPJobSpec.model_validate(spec_with(grid__divisions=[181, 181]))
+    assert check(spec, Settings(max_table_bytes=64 << 20))["grid"]["divisions"] == [181, 181]
+    with pytest.raises(SpecError, match=r"needs 1\.\d MiB of tables \(181\^2 = 32,761 states\); "
+                                         r"budget 1\.0 MiB"):
+        check(spec, Settings(max_table_bytes=1 << 20))
+
+
+def test_huge_min_time_grid_is_refused_without_allocating(sqlite_service):
+    spec = {"kind": "dp", "model": {"name": "linear", "params": {
+                "A": [[0.0] * 6 for _ in range(6)], "B": [[1.0] for _ in range(6)]}},
+            "grid": {"lower": [-1] * 6, "upper": [1] * 6, "divisions": [201] * 6},
+            "actions": {"lower": [-1], "upper": [1], "divisions": [3]},
+            "cost": {"type": "min_time", "target": {"lower": [-0.1] * 6, "upper": [0.1] * 6}},
+            "dt": 0.01}
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=spec)
+    assert response.status_code == 422, response.text
+    assert "201^6" in response.json()["detail"] and "STRIDER_MAX_TABLE_BYTES" in response.json()["detail"]
+    assert job_count(sqlite_service) == before
