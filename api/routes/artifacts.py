@@ -13,7 +13,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings
-from api.schemas import SliceOut
+from api.schemas import ArtifactInfo, SliceOut
+from api.views import job_out
 from storage import artifacts as store
 from storage.models import Artifact, Job
 from storage.settings import Settings
@@ -39,6 +40,15 @@ def _nullable(array: np.ndarray) -> list:
     if array.dtype.kind == "f":
         out[~np.isfinite(values)] = None
     return out.tolist()
+
+
+@router.get("", response_model=list[ArtifactInfo])
+def list_artifacts(job_id: str, session: Session = Depends(get_session)):
+    """The arrays a job produced, with shapes and axis metadata (also part of the job)."""
+    job = session.get(Job, job_id)
+    if job is None:
+        raise HTTPException(404, f"no job '{job_id}'")
+    return job_out(job).artifacts
 
 
 @router.get("/{name}", responses={200: {"content": {"application/octet-stream": {},

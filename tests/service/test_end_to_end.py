@@ -67,4 +67,6 @@ def test_slice_of_policy_by_axis_names(sqlite_service):
         bad = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice", params={"axes": "0,nope"})
         assert bad.status_code == 422 and "nope" in bad.text
         assert http.get(f"/v1/jobs/{job_id}/artifacts/nothing").status_code == 404
+        listed = http.get(f"/v1/jobs/{job_id}/artifacts").json()
+        assert [a["name"] for a in listed] == [a["name"] for a in job["artifacts"]]
 
