@@ -207,6 +207,9 @@ def postgres_service(tmp_path_factory, pg_schema):
     service = start_service(tmp_path_factory.mktemp("strider-pg"), env)
     yield service
     service.stop()
+    import redis
+    client = redis.Redis.from_url(REDIS_URL)
+    client.delete(env["STRIDER_QUEUE"], *client.keys(f"_kombu.binding*.{env['STRIDER_QUEUE']}"))
 
 
 @pytest.fixture(params=["sqlite", "postgres"])
