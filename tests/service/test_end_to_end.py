@@ -46,6 +46,15 @@ def test_linear_min_time_end_to_end(service):
         np.testing.assert_array_equal(np.array(as_json["data"]), basin)
         assert basin[20, 20] == 1
 
+        # Time to the target is infinite outside the basin: null in JSON, inf in the npy.
+        time_npy = np.load(io.BytesIO(http.get(f"/v1/jobs/{job['id']}/artifacts/time").content))
+        time_cut = http.get(f"/v1/jobs/{job['id']}/artifacts/time/slice").json()
+        nulls = np.array([[v is None for v in row] for row in time_cut["values"]])
+        assert nulls.any() and not nulls.all()
+        np.testing.assert_array_equal(nulls, ~np.isfinite(time_npy))
+        np.testing.assert_array_equal(nulls, basin == 0)
+        assert time_cut["max"] == float(time_npy[np.isfinite(time_npy)].max())
+
         listed = http.get("/v1/jobs", params={"status": "succeeded", "kind": "dp"}).json()["jobs"]
         assert job["id"] in [j["id"] for j in listed]
         queued = http.get("/v1/jobs", params={"status": "queued"}).json()["jobs"]
