@@ -23,8 +23,12 @@ def die_with_parent() -> None:
 
 def start_workers(n: int) -> list[subprocess.Popen]:
     procs = []
+    threads = {}
+    if n > 1 and "NUMBA_NUM_THREADS" not in os.environ:
+        # N workers on one machine share its cores instead of each starting one thread per core.
+        threads = {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // n))}
     for k in range(n):
-        env = {**os.environ, "STRIDER_WORKER_NAME": f"worker-{k + 1}@{os.getpid()}"}
+        env = {**os.environ, **threads, "STRIDER_WORKER_NAME": f"worker-{k + 1}@{os.getpid()}"}
         procs.append(subprocess.Popen([sys.executable, "-m", "workers"], env=env,
                                       preexec_fn=die_with_parent))
     return procs
