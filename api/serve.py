@@ -83,7 +83,9 @@ def main(argv: list[str] | None = None) -> None:
     log.info("Strider on http://%s:%d (database %s, broker %s, %d worker(s))", host, port,
              settings.database_url.split("@")[-1], settings.broker_url.split("@")[-1], len(procs))
     try:
-        uvicorn.run(create_app(settings), host=host, port=port, log_level=args.log_level)
+        # Bounded: open event streams would otherwise hold the shutdown until their jobs end.
+        uvicorn.run(create_app(settings), host=host, port=port, log_level=args.log_level,
+                    timeout_graceful_shutdown=5)
     finally:
         stop_workers(procs)
 

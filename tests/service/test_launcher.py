@@ -39,3 +39,32 @@ def test_workers_end_with_the_launcher(tmp_path, how):
             time.sleep(0.2)
     finally:
         service.stop()
+
+
+def test_open_event_stream_does_not_hold_the_shutdown(tmp_path):
+    import threading
+
+    from tests.service.test_cancel_and_failure import LONG_SOLVE
+
+    service = start_service(tmp_path / "streaming", workers=1)
+    try:
+        http = service.client()
+        job_id = http.post("/v1/jobs", json=LONG_SOLVE).json()["id"]
+        opened = threading.Event()
+
+        def listen():
+            try:
+                with http.stream("GET", f"/v1/jobs/{job_id}/events", timeout=60) as response:
+                    for _line in response.iter_lines():
+                        opened.set()
+            except Exception:  # noqa: BLE001 — the server going away ends the stream
+                pass
+
+        threading.Thread(target=listen, daemon=True).start()
+        assert opened.wait(30)
+        started = time.monotonic()
+        service.proc.send_signal(signal.SIGTERM)
+        service.proc.wait(timeout=40)
+        assert time.monotonic() - started < 25
+    finally:
+        service.stop()
