@@ -15,6 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from api import requeue
 from api.deps import require_token
 from api.routes import artifacts, health, jobs, models
+from storage.artifacts import ArtifactMissing
 from storage.settings import Settings, get_settings
 
 FRONTEND_DIR = Path(__file__).resolve().parent.parent / "frontend"
@@ -27,6 +28,10 @@ async def validation_error(_request: Request, exc: RequestValidationError) -> JS
     errors = [{"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
               for e in exc.errors()]
     return JSONResponse({"detail": errors}, status_code=422)
+
+
+async def artifact_missing(_request: Request, exc: ArtifactMissing) -> JSONResponse:
+    return JSONResponse({"detail": str(exc)}, status_code=410)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -49,6 +54,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                               "download value functions, policies and slices.")
     app.state.settings = settings
     app.add_exception_handler(RequestValidationError, validation_error)
+    app.add_exception_handler(ArtifactMissing, artifact_missing)
     app.include_router(health.router)
     guarded = [Depends(require_token)]
     for router in (models.router, jobs.router, artifacts.router):

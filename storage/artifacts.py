@@ -68,8 +68,15 @@ def write_array(root: Path, relpath: str, array: np.ndarray, axes: list[dict],
             "axes": axes, "nbytes": int(array.nbytes), "attrs": attrs or {}}
 
 
+class ArtifactMissing(FileNotFoundError):
+    """The catalogue lists an array whose files are gone from the artifact folder."""
+
+
 def open_array(root: Path, relpath: str) -> zarr.Array:
-    return zarr.open_array(store=str(root / relpath), mode="r")
+    try:
+        return zarr.open_array(store=str(root / relpath), mode="r")
+    except FileNotFoundError:
+        raise ArtifactMissing(f"the data of {relpath} is missing from the artifact folder") from None
 
 
 def read_array(root: Path, relpath: str) -> np.ndarray:

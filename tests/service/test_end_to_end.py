@@ -79,3 +79,10 @@ def test_slice_of_policy_by_axis_names(sqlite_service):
         listed = http.get(f"/v1/jobs/{job_id}/artifacts").json()
         assert [a["name"] for a in listed] == [a["name"] for a in job["artifacts"]]
 
+        # Files deleted behind the catalogue's back: a clear 410, not a server error.
+        import shutil
+        shutil.rmtree(sqlite_service.data_dir / "artifacts" / job_id / "basin.zarr")
+        gone = http.get(f"/v1/jobs/{job_id}/artifacts/basin/slice")
+        assert gone.status_code == 410 and "missing" in gone.json()["detail"]
+        assert http.get(f"/v1/jobs/{job_id}/artifacts/basin").status_code == 410
+
