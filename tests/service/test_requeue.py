@@ -66,8 +66,11 @@ def test_duplicate_deliveries_run_a_job_once(tmp_path):
         for _ in range(4):  # two workers race for the same id
             enqueue(service.broker_url, service.queue, job_id)
         with service.client() as http:
-            job = wait_status(http, job_id, {"succeeded", "failed"})
-            time.sleep(3)  # let the losing deliveries be consumed
+            wait_status(http, job_id, {"succeeded", "failed"})
+            deadline = time.monotonic() + 60  # the losing deliveries are consumed and skipped
+            while service.log_path.read_text().count("not claimable") < 3:
+                assert time.monotonic() < deadline, service.log()
+                time.sleep(0.3)
             job = http.get(f"/v1/jobs/{job_id}").json()
         assert job["status"] == "succeeded" and job["attempts"] == 1
         assert service.log_path.read_text().count("not claimable") == 3
