@@ -148,15 +148,17 @@ def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n
 
 
 @njit(types.void(DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _f8_2d, types.float64,
-                 types.int64, types.int64, _f4_3d, _f4_2d, types.int64),
+                 types.int64, types.int64, _f4_3d, _f4_2d, types.int64, types.int64, types.int64),
       parallel=True, cache=True, error_model="numpy")
 def fill_transitions(dynamics, running_cost, p, lower, spacing, n, periodic, table, dt, substeps,
-                     clamp, positions, costs, chunks):
-    """Cache f̂: arrival grid coordinates (NaN when outside) and step cost of every pair."""
-    size = positions.shape[0]
+                     clamp, positions, costs, first, last, chunks):
+    """Cache f̂ for states [first, last): arrival grid coordinates (NaN when outside) and
+    step cost of every pair."""
     d = lower.shape[0]
     for c in prange(chunks):
-        start, stop = _chunk_bounds(size, chunks, c)
+        start, stop = _chunk_bounds(last - first, chunks, c)
+        start += first
+        stop += first
         x = np.empty(d)
         pos = np.empty(d)
         scratch = np.empty((7, d))

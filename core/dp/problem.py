@@ -233,3 +233,7 @@ class DPResult:
 
 class SolveCancelled(Exception):
     """Raised by ``solve`` when its ``should_stop`` callback returns True."""
+
+
+class SolveDiverged(ArithmeticError):
+    """Raised by ``solve`` when a value becomes infinite or NaN."""

@@ -11,10 +11,11 @@ import numpy as np
 
 from core.dp import kernels
 from core.dp.problem import (ActionSet, DPProblem, DPResult, MinTimeCost, SolveCancelled,
-                             SweepProgress)
+                             SolveDiverged, SweepProgress)
 from core.grid import Grid
 
 CACHE_LIMIT_BYTES = 1 << 30
+CACHE_BLOCK_STATES = 4096
 
 
 def _cache_bytes(problem: DPProblem) -> int:
@@ -98,19 +99,14 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
     chunks = _chunks(grid.size)
     cached = uses_cache(problem)
     if cached:
-        positions = np.empty((grid.size, table.shape[0], grid.ndim), dtype=np.float32)
-        costs = np.empty((grid.size, table.shape[0]), dtype=np.float32)
-        kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower, spacing,
-                                 n, periodic, table, problem.dt, problem.substeps, clamp,
-                                 positions, costs, chunks)
+        positions, costs = _cached_transitions(problem, table, clamp, chunks, should_stop)
     a_lo = np.asarray(actions.lower, dtype=np.float64)
     a_hi = np.asarray(actions.upper, dtype=np.float64)
 
     eta = _Eta(problem.tolerance)
     iteration, residual = start_iteration, math.inf
     while iteration < problem.max_iterations and residual >= problem.tolerance:
-        if should_stop is not None and should_stop():
-            raise SolveCancelled(f"cancelled after {iteration} sweeps")
+        _check_stop(should_stop, f"cancelled after {iteration} sweeps")
         sweep_started = time.perf_counter()
         if cached:
             residual = kernels.sweep_cached(value, value_new, policy, positions, costs, table, n,
@@ -124,6 +120,10 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
                                      problem.dt, problem.substeps, chunks)
         value, value_new = value_new, value
         iteration += 1
+        if not math.isfinite(residual):
+            raise SolveDiverged(f"the value table became infinite or NaN in sweep {iteration}: "
+                                "the dynamics or the cost overflow on this grid (try a smaller dt, "
+                                "tighter bounds or an outside_value)")
         if progress is not None:
             now = time.perf_counter()
             progress(SweepProgress(iteration, float(residual), now - started,
@@ -132,6 +132,29 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
     wall = time.perf_counter() - started
     return _result(problem, value, policy, iteration, float(residual), wall,
                    (iteration - start_iteration) * grid.size * actions.candidates_per_state, cached)
+
+
+def _check_stop(should_stop, message: str) -> None:
+    if should_stop is not None and should_stop():
+        raise SolveCancelled(message)
+
+
+def _cached_transitions(problem: DPProblem, table: np.ndarray, clamp: int, chunks: int,
+                        should_stop) -> tuple[np.ndarray, np.ndarray]:
+    """Arrival positions and step costs of every (state, candidate), filled in blocks so
+    that a cancel is noticed while caching."""
+    grid, model = problem.grid, problem.model
+    lower, spacing, n, periodic, _ = grid.kernel_arrays()
+    positions = np.empty((grid.size, table.shape[0], grid.ndim), dtype=np.float32)
+    costs = np.empty((grid.size, table.shape[0]), dtype=np.float32)
+    block = max(CACHE_BLOCK_STATES, grid.size // 64)
+    for first in range(0, grid.size, block):
+        _check_stop(should_stop, "cancelled while caching transitions")
+        last = min(grid.size, first + block)
+        kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower, spacing,
+                                 n, periodic, table, problem.dt, problem.substeps, clamp,
+                                 positions, costs, first, last, min(chunks, last - first))
+    return positions, costs
 
 
 def _initial_tables(problem: DPProblem, target: np.ndarray, initial):

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem, DPResult, MinTimeCost
-from core.dp.solver import table_bytes, target_mask
+from core.dp.solver import table_bytes
 from core.grid import Grid
 from core.models import get_model
 
@@ -76,10 +78,12 @@ def _cost(spec: dict, grid: Grid):
         target = spec.get("target") or {}
         lo = _floats("cost.target.lower", target.get("lower"), grid.ndim)
         hi = _floats("cost.target.upper", target.get("upper"), grid.ndim)
-        cost = MinTimeCost(lo, hi)
-        if not target_mask(grid, cost).any():
-            raise ValueError("the target box holds no grid point: enlarge it or refine the grid")
-        return cost
+        for i in range(grid.ndim):  # per axis: a full mask of a huge grid would not fit
+            ax = grid.axis(i)
+            if not np.any((ax >= lo[i]) & (ax <= hi[i])):
+                raise ValueError(f"the target box holds no grid point on axis {i}: "
+                                 "enlarge it or refine the grid")
+        return MinTimeCost(lo, hi)
     raise ValueError(f"unknown cost type {kind!r}; use 'discounted' or 'min_time'")
 
 

@@ -4,7 +4,8 @@ import numba
 import numpy as np
 import pytest
 
-from core.dp.problem import ActionSet, DiscountedCost, DPProblem, MinTimeCost, SolveCancelled
+from core.dp.problem import (ActionSet, DiscountedCost, DPProblem, MinTimeCost, SolveCancelled,
+                             SolveDiverged)
 from core.dp.solver import solve, table_bytes, uses_cache
 from core.grid import Grid
 from core.models import get_model
@@ -131,3 +132,19 @@ def test_cache_choice_and_memory_estimate():
     a, b = solve(problem), solve(no_cache)
     assert a.cached_transitions and not b.cached_transitions
     np.testing.assert_allclose(a.value, b.value, atol=1e-4)
+
+
+def test_cancel_is_noticed_while_transitions_are_cached():
+    problem = _double_integrator(n=201)
+    calls = []
+    with pytest.raises(SolveCancelled, match="caching"):
+        solve(problem, should_stop=lambda: calls.append(1) or len(calls) > 3)
+    assert len(calls) == 4
+
+
+def test_a_diverging_solve_raises_instead_of_succeeding():
+    inst = get_model("linear").resolve({"A": [[1e300]], "B": [[1.0]]})
+    problem = DPProblem(inst, Grid.create([-1], [1], [11]), ActionSet((-1.0,), (1.0,), (3,)),
+                        DiscountedCost(0.9), dt=0.1, substeps=2)
+    with pytest.raises(SolveDiverged, match="infinite or NaN"):
+        solve(problem)

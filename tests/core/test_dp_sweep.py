@@ -49,9 +49,11 @@ def test_exhaustive_sweep_matches_reference(name, problem, cached):
     if cached:
         positions = np.empty((grid.size, len(table), grid.ndim), dtype=np.float32)
         costs = np.empty((grid.size, len(table)), dtype=np.float32)
-        kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower, spacing,
-                                 n, periodic, table, problem.dt, problem.substeps, clamp,
-                                 positions, costs, 5)
+        half = grid.size // 2  # filled in two blocks, as the solver does
+        for first, last in ((0, half), (half, grid.size)):
+            kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower,
+                                     spacing, n, periodic, table, problem.dt, problem.substeps,
+                                     clamp, positions, costs, first, last, 5)
         residual = kernels.sweep_cached(value, new, policy, positions, costs, table, n, periodic,
                                         strides, min_time, gamma, outside, target, problem.dt, 5)
     else:
