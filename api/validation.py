@@ -35,18 +35,10 @@ def check(spec: DPJobSpec | ExperimentJobSpec, settings: Settings) -> dict:
     return stored
 
 
-# Two float32 value tables per state: no solve needs less. Checked before the core builds the
-# problem, because building it allocates per-state arrays (the min-time target mask).
-MIN_BYTES_PER_STATE = 8
-
-
 def check_dp(stored: dict, settings: Settings) -> None:
     from core.dp.spec import problem_from_spec, table_bytes
 
     divisions = stored["grid"]["divisions"]
-    states = math.prod(divisions)
-    if states * MIN_BYTES_PER_STATE > settings.max_table_bytes:
-        raise SpecError(budget_message(states * MIN_BYTES_PER_STATE, divisions, settings, "at least "))
     try:
         problem = problem_from_spec(stored)
     except ValueError as exc:
@@ -56,10 +48,10 @@ def check_dp(stored: dict, settings: Settings) -> None:
         raise SpecError(budget_message(need, divisions, settings))
 
 
-def budget_message(need: int, divisions: list[int], settings: Settings, qualifier: str = "") -> str:
+def budget_message(need: int, divisions: list[int], settings: Settings) -> str:
     shape = (f"{divisions[0]}^{len(divisions)}" if len(set(divisions)) == 1
              else "×".join(map(str, divisions)))
-    return (f"grid too large: needs {qualifier}{size(need)} of tables ({shape} = "
+    return (f"grid too large: needs {size(need)} of tables ({shape} = "
             f"{math.prod(divisions):,} states); budget {size(settings.max_table_bytes)} "
             f"(STRIDER_MAX_TABLE_BYTES)")
 

@@ -60,6 +60,24 @@ def _initial_states(v: dict) -> np.ndarray:
     return np.array([[a, b] for a in theta for b in omega])
 
 
+def valley_energy_error(problem: DPProblem, value: np.ndarray, energy_desired: float) -> float:
+    """Mean |E − E_des| along the bottom of the value function's valley (Fig. 2).
+
+    For each hip angle the swing at E_des can reach, take the positive velocity where V is
+    lowest: if the valley is the constant-energy cycle, its energy is E_des.
+    """
+    theta, omega = problem.grid.axis(0), problem.grid.axis(1)
+    positive = omega > 0
+    errors = []
+    for i, th in enumerate(theta):
+        j = np.argmin(value[i, positive])
+        e = energy(th, omega[positive][j], problem.model.params)
+        reachable = energy(th, 0.0, problem.model.params) < energy_desired
+        if reachable:
+            errors.append(abs(e - energy_desired))
+    return float(np.mean(errors)) if errors else float("nan")
+
+
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     problem = _problem(v)
     result = solve(problem, progress=progress, should_stop=should_stop)
@@ -85,6 +103,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
         "energy_error_final_max": float(error.max()),
         "energy_desired": float(v["energy_desired"]),
         "limit_cycle_amplitude_deg": float(np.median(amplitude[settled])) if settled.any() else None,
+        "valley_energy_error": valley_energy_error(problem, result.value, v["energy_desired"]),
     }
     axes = problem.grid.describe(list(problem.model.state_names), list(problem.model.state_units))
     traj_axes = [{"name": "trajectory", "unit": "", "divisions": len(settled)},

@@ -81,6 +81,8 @@ class ModelInstance:
             arrays, written from the equations independently of the kernel; the
             tests' oracle and the benchmarks' baseline.
         reference_cost: plain NumPy ``C(X, U) -> (k,)``, likewise.
+        state_bounds, action_bounds: ((lower...), (upper...)) of a sensible first grid
+            and action box, offered as defaults by the dashboard.
     """
 
     name: str
@@ -97,6 +99,8 @@ class ModelInstance:
     values: dict = field(default_factory=dict)
     reference_dynamics: Callable | None = None
     reference_cost: Callable | None = None
+    state_bounds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    action_bounds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
 
 @dataclass(frozen=True)
@@ -132,5 +136,11 @@ class Model:
             "action_names": list(default.action_names),
             "action_units": list(default.action_units),
             "periodic": list(default.periodic),
+            "state_bounds": _bounds(default.state_bounds),
+            "action_bounds": _bounds(default.action_bounds),
             "params": describe_params(self.params),
         }
+
+
+def _bounds(bounds) -> dict | None:
+    return None if bounds is None else {"lower": list(bounds[0]), "upper": list(bounds[1])}

@@ -75,7 +75,8 @@ def _build(v: dict) -> ModelInstance:
         action_names=tuple(f"u{i}" for i in range(m)), action_units=("",) * m,
         periodic=(False,) * n, values=values,
         reference_dynamics=lambda x, u: x @ a.T + u @ b.T,
-        reference_cost=lambda x, u: np.einsum("ki,ij,kj->k", x, q, x) + np.einsum("ki,ij,kj->k", u, r, u))
+        reference_cost=lambda x, u: np.einsum("ki,ij,kj->k", x, q, x) + np.einsum("ki,ij,kj->k", u, r, u),
+        state_bounds=((-3.0,) * n, (3.0,) * n), action_bounds=((-1.0,) * m, (1.0,) * m))
 
 
 MODEL = Model(

@@ -67,7 +67,8 @@ def _build(v: dict) -> ModelInstance:
         state_names=("theta", "theta_dot"), state_units=("rad", "rad/s"),
         action_names=("hip_torque",), action_units=("N*m",),
         periodic=(True, False), values=dict(v),
-        reference_dynamics=reference_dynamics, reference_cost=reference_cost)
+        reference_dynamics=reference_dynamics, reference_cost=reference_cost,
+        state_bounds=((-np.pi, -12.0), (np.pi, 12.0)), action_bounds=((-1.8,), (1.8,)))
 
 
 MODEL = Model(

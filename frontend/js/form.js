@@ -101,7 +101,11 @@ export class JobForm {
     const periodic = (i) => Boolean(model.periodic && model.periodic[i]);
     const names = n === model.state_dim ? model.state_names : null;
     const units = n === model.state_dim ? model.state_units : null;
-    const span = (i) => (periodic(i) ? { lower: -Math.PI.toFixed(6), upper: Math.PI.toFixed(6) } : { lower: -3, upper: 3 });
+    // The model's suggested box when the dimensions are the described ones, else ±3 (±π if periodic).
+    const given = (b, k, i) => (b && b.lower.length === k ? { lower: b.lower[i], upper: b.upper[i] } : null);
+    const round = (b) => ({ lower: Number(b.lower.toFixed(6)), upper: Number(b.upper.toFixed(6)) });
+    const span = (i) => round(given(model.state_bounds, n, i)
+      || (periodic(i) ? { lower: -Math.PI, upper: Math.PI } : { lower: -3, upper: 3 }));
     $("[data-testid=grid-axes]", this.form).replaceChildren(table(
       ["state", "lower", "upper", "divisions", "periodic"],
       axisRows("grid", n, names, units, (i) => ({ ...span(i), divisions: 41, periodic: periodic(i) })), "grid-table"));
@@ -109,7 +113,8 @@ export class JobForm {
       ["action", "lower", "upper", "divisions"],
       axisRows("action", m, m === model.action_dim ? model.action_names : null,
         m === model.action_dim ? model.action_units : null,
-        () => ({ lower: -1, upper: 1, divisions: 3 })), "action-table"));
+        (i) => ({ ...round(given(model.action_bounds, m, i) || { lower: -1, upper: 1 }), divisions: 3 })),
+      "action-table"));
     $("[data-testid=target-axes]", this.form).replaceChildren(table(
       ["target", "lower", "upper"],
       axisRows("target", n, names, units, () => ({ lower: -0.2, upper: 0.2 })), "target-table"));

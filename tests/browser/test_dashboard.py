@@ -117,6 +117,9 @@ def test_form_follows_the_chosen_model(page, service, client):
     expect(params).to_have_count(len(pendulum["params"]))
     first = pendulum["params"][0]
     assert params.first.input_value() == str(first["default"])
+    # the model's suggested boxes become the grid and action defaults
+    assert float(page.input_value("[name=grid-upper-1]")) == pendulum["state_bounds"]["upper"][1]
+    assert float(page.input_value("[name=action-lower-0]")) == pendulum["action_bounds"]["lower"][0]
     page.select_option("[data-testid=model-select]", "linear")
     page.fill("[name=param-A]", "[[0,1,0],[0,0,1],[0,0,0]]")
     page.dispatch_event("[name=param-A]", "change")

@@ -15,6 +15,7 @@ def test_stilman_pendulum_trajectories_settle_on_the_constant_energy_cycle():
     assert s["converged_fraction"] >= 0.9
     assert s["energy_error_final"] < 0.05
     assert 50 < s["limit_cycle_amplitude_deg"] < 70  # E_des is the energy of a 60° swing
+    assert s["valley_energy_error"] < 0.1  # Fig. 2: the valley of V is the constant-energy cycle
     assert result.artifacts["rollout_energy"][0].shape == (16, 401)
 
 
