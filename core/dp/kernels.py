@@ -6,17 +6,15 @@ One backup, for a state x and candidate action u:
     discounted:  c + γ·I(V, x')                 (Stilman eq. 3)
     min-time:    e^(−dt)·I(V, x') + 1 − e^(−dt) (thesis eq. 3.7); 1 if x' leaves the box (3.8)
 
-Kernels take the model's dynamics and running cost as first-class functions
-with fixed signatures, so they compile once (and are cached on disk) for every
-model. Sweeps are Jacobi: they read ``value`` and write ``value_new``.
+Kernels take the model's ``step`` as a first-class function with a fixed
+signature, so they compile once (and are cached on disk) for every model. Sweeps are Jacobi: they read ``value`` and write ``value_new``.
 """
 
 import numpy as np
 from numba import njit, prange, types
 
-from core.integration import rk4
 from core.interpolation import interpolate, locate, state_at
-from core.models.base import CostType, DynamicsType
+from core.models.base import StepType
 
 _f4 = types.float32[::1]
 _f8 = types.float64[::1]
@@ -48,26 +46,14 @@ def uniform(seed, iteration, state, k):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def transition(dynamics, running_cost, p, x, u, dt, substeps, lower, spacing, n, periodic,
-               clamp, scratch, pos):
-    """Simulate one step from ``x`` under ``u``; locate the arrival point in ``pos``.
+def transition(step, p, x, u, dt, substeps, lower, spacing, n, periodic, clamp, work, arrival,
+               pos):
+    """Simulate one step from ``x`` under ``u`` into ``arrival``; locate it in ``pos``.
 
-    ``scratch`` is a (7, d) work array. Returns (inside, step cost).
+    ``work`` is the model's (6, d) scratch. Returns (inside, step cost).
     """
-    h = dt / substeps
-    cur = scratch[0]
-    nxt = scratch[1]
-    for i in range(x.shape[0]):
-        cur[i] = x[i]
-    cost = 0.0
-    for _ in range(substeps):
-        cost += running_cost(cur, u, p) * h
-        rk4(dynamics, cur, u, p, h, 1, scratch[2], scratch[3], scratch[4], scratch[5], scratch[6],
-            nxt)
-        for i in range(x.shape[0]):
-            cur[i] = nxt[i]
-    inside = locate(cur, lower, spacing, n, periodic, clamp, pos)
-    return inside, cost
+    cost = step(x, u, p, dt, substeps, work, arrival)
+    return locate(arrival, lower, spacing, n, periodic, clamp, pos), cost
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -88,12 +74,12 @@ def _chunk_bounds(size, chunks, c):
     return c * size // chunks, (c + 1) * size // chunks
 
 
-@njit(types.float64(_f4, _f4, _f4_2d, DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _i8,
+@njit(types.float64(_f4, _f4, _f4_2d, StepType, _f8, _f8, _f8, _i8, _i8, _i8,
                     _f8_2d, _f8, _f8, types.int64, types.int64, types.int64, types.int64,
                     types.float64, types.float64, types.int64, _u1, types.float64, types.int64,
                     types.int64),
       parallel=True, cache=True, error_model="numpy")
-def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n, periodic,
+def sweep(value, value_new, policy, step, p, lower, spacing, n, periodic,
           strides, table, action_lower, action_upper, samples, seed, iteration, min_time, gamma,
           outside_value, clamp, target, dt, substeps, chunks):
     """One sweep simulating every candidate. Returns the max-norm change of the values.
@@ -112,7 +98,8 @@ def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n
         u = np.empty(m)
         best_u = np.empty(m)
         pos = np.empty(d)
-        scratch = np.empty((7, d))
+        work = np.empty((6, d))
+        arrival = np.empty(d)
         worst = 0.0
         for s in range(start, stop):
             if target[s]:
@@ -131,8 +118,8 @@ def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n
                     for j in range(m):
                         r = uniform(seed, iteration, s, (a - table.shape[0]) * m + j)
                         u[j] = action_lower[j] + r * (action_upper[j] - action_lower[j])
-                inside, cost = transition(dynamics, running_cost, p, x, u, dt, substeps, lower,
-                                          spacing, n, periodic, clamp, scratch, pos)
+                inside, cost = transition(step, p, x, u, dt, substeps, lower,
+                                          spacing, n, periodic, clamp, work, arrival, pos)
                 v = candidate_value(value, inside, pos, cost, min_time, gamma, outside_value,
                                     decay, n, periodic, strides)
                 if v < best:
@@ -147,10 +134,10 @@ def sweep(value, value_new, policy, dynamics, running_cost, p, lower, spacing, n
     return residuals.max()
 
 
-@njit(types.void(DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _f8_2d, types.float64,
+@njit(types.void(StepType, _f8, _f8, _f8, _i8, _i8, _f8_2d, types.float64,
                  types.int64, types.int64, _f4_3d, _f4_2d, types.int64, types.int64, types.int64),
       parallel=True, cache=True, error_model="numpy")
-def fill_transitions(dynamics, running_cost, p, lower, spacing, n, periodic, table, dt, substeps,
+def fill_transitions(step, p, lower, spacing, n, periodic, table, dt, substeps,
                      clamp, positions, costs, first, last, chunks):
     """Cache f̂ for states [first, last): arrival grid coordinates (NaN when outside) and
     step cost of every pair."""
@@ -161,12 +148,13 @@ def fill_transitions(dynamics, running_cost, p, lower, spacing, n, periodic, tab
         stop += first
         x = np.empty(d)
         pos = np.empty(d)
-        scratch = np.empty((7, d))
+        work = np.empty((6, d))
+        arrival = np.empty(d)
         for s in range(start, stop):
             state_at(s, lower, spacing, n, x)
             for a in range(table.shape[0]):
-                inside, cost = transition(dynamics, running_cost, p, x, table[a], dt, substeps,
-                                          lower, spacing, n, periodic, clamp, scratch, pos)
+                inside, cost = transition(step, p, x, table[a], dt, substeps,
+                                          lower, spacing, n, periodic, clamp, work, arrival, pos)
                 for i in range(d):
                     positions[s, a, i] = pos[i] if inside else np.nan
                 costs[s, a] = cost

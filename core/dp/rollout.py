@@ -15,8 +15,7 @@ from numba import njit, prange, types
 
 from core.dp.kernels import candidate_value, transition
 from core.dp.problem import ActionSet, DPProblem
-from core.integration import rk4
-from core.models.base import CostType, DynamicsType
+from core.models.base import StepType
 
 LOOKAHEAD_DIVISIONS = 21
 
@@ -35,7 +34,7 @@ class Rollout:
         time: (steps + 1,) seconds.
         states: (k, steps + 1, d) states along each trajectory.
         actions: (k, steps, m) actions applied.
-        costs: (k, steps) running cost · dt of each step.
+        costs: (k, steps) running cost integrated over each step.
     """
 
     time: np.ndarray
@@ -44,26 +43,26 @@ class Rollout:
     costs: np.ndarray
 
 
-@njit(types.void(_f4, DynamicsType, CostType, _f8, _f8, _f8, _i8, _i8, _i8, _f8_2d,
+@njit(types.void(_f4, StepType, _f8, _f8, _f8, _i8, _i8, _i8, _f8_2d,
                  types.int64, types.float64, types.float64, types.int64, types.float64,
                  types.int64, _f8_3d, _f8_3d, _f8_2d),
       parallel=True, cache=True, error_model="numpy")
-def _greedy_rollouts(value, dynamics, running_cost, p, lower, spacing, n, periodic, strides,
+def _greedy_rollouts(value, step, p, lower, spacing, n, periodic, strides,
                      table, min_time, gamma, outside_value, clamp, dt, substeps, states, actions,
                      costs):
     d = lower.shape[0]
     m = table.shape[1]
     decay = np.exp(-dt)
-    h = dt / substeps
     for k in prange(states.shape[0]):
         pos = np.empty(d)
-        scratch = np.empty((7, d))
+        work = np.empty((6, d))
+        arrival = np.empty(d)
         for t in range(actions.shape[1]):
             x = states[k, t]
             best, best_a = np.inf, 0
             for a in range(table.shape[0]):
-                inside, c = transition(dynamics, running_cost, p, x, table[a], dt, substeps,
-                                       lower, spacing, n, periodic, clamp, scratch, pos)
+                inside, c = transition(step, p, x, table[a], dt, substeps, lower, spacing, n,
+                                       periodic, clamp, work, arrival, pos)
                 v = candidate_value(value, inside, pos, c, min_time, gamma, outside_value, decay,
                                     n, periodic, strides)
                 if v < best:
@@ -71,9 +70,7 @@ def _greedy_rollouts(value, dynamics, running_cost, p, lower, spacing, n, period
             u = table[best_a]
             for j in range(m):
                 actions[k, t, j] = u[j]
-            costs[k, t] = running_cost(x, u, p) * dt
-            rk4(dynamics, x, u, p, h, substeps, scratch[2], scratch[3], scratch[4], scratch[5],
-                scratch[6], states[k, t + 1])
+            costs[k, t] = step(x, u, p, dt, substeps, work, states[k, t + 1])
 
 
 def lookahead_actions(actions: ActionSet) -> np.ndarray:
@@ -100,8 +97,7 @@ def rollout(problem: DPProblem, value: np.ndarray, initial_states: np.ndarray,
     lower, spacing, n, periodic, strides = problem.grid.kernel_arrays()
     min_time, gamma, outside, clamp = problem.backup_constants()
     flat = np.ascontiguousarray(value, dtype=np.float32).ravel()
-    _greedy_rollouts(flat, problem.model.dynamics, problem.model.running_cost,
-                     problem.model.params, lower, spacing, n, periodic, strides,
+    _greedy_rollouts(flat, problem.model.step, problem.model.params, lower, spacing, n, periodic, strides,
                      lookahead_actions(problem.actions), min_time, gamma, outside,
                      clamp, problem.dt, problem.substeps, states, actions, costs)
     return Rollout(np.arange(steps + 1) * problem.dt, states, actions, costs)

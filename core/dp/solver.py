@@ -113,8 +113,7 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
                                             periodic, strides, min_time, gamma,
                                             outside, target, problem.dt, chunks)
         else:
-            residual = kernels.sweep(value, value_new, policy, model.dynamics, model.running_cost,
-                                     model.params, lower, spacing, n, periodic, strides, table,
+            residual = kernels.sweep(value, value_new, policy, model.step, model.params, lower, spacing, n, periodic, strides, table,
                                      a_lo, a_hi, actions.samples, actions.seed, iteration,
                                      min_time, gamma, outside, clamp, target,
                                      problem.dt, problem.substeps, chunks)
@@ -151,8 +150,7 @@ def _cached_transitions(problem: DPProblem, table: np.ndarray, clamp: int, chunk
     for first in range(0, grid.size, block):
         _check_stop(should_stop, "cancelled while caching transitions")
         last = min(grid.size, first + block)
-        kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower, spacing,
-                                 n, periodic, table, problem.dt, problem.substeps, clamp,
+        kernels.fill_transitions(model.step, model.params, lower, spacing, n, periodic, table, problem.dt, problem.substeps, clamp,
                                  positions, costs, first, last, min(chunks, last - first))
     return positions, costs
 

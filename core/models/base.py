@@ -1,11 +1,20 @@
-"""What every model is: data (parameters, names, defaults) plus two Numba kernels.
+"""What every model is: data (parameters, names, defaults) plus Numba kernels.
 
-Kernels have fixed signatures so that one compiled solver serves every model:
+A model defines two kernels from its equations,
 
     dynamics(x: f8[::1], u: f8[::1], p: f8[::1], dx: f8[::1]) -> None   # writes dx/dt
     running_cost(x: f8[::1], u: f8[::1], p: f8[::1]) -> float             # cost per second
 
-``p`` is the model's packed parameter vector (see ``Model.resolve``).
+and the one the solvers call, ``step``, which is always the same three lines
+(``core.integration.integrate`` over its own two kernels):
+
+    step(x, u, p, dt: f8, substeps: i8, work: f8[:, ::1], out: f8[::1]) -> float   # ∫C dt
+
+Solvers take ``step`` as a first-class function of this fixed signature, so one
+compiled (and disk-cached) solver serves every model. It is one indirect call
+per backup: Numba cannot inline through a function pointer, and an indirect
+call per RK4 stage cost three times the arithmetic. ``p`` is the model's packed
+parameter vector (see ``Model.resolve``).
 """
 
 from __future__ import annotations
@@ -19,8 +28,9 @@ from numba import types
 VECTOR = types.float64[::1]
 DYNAMICS_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR)
 COST_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR)
-DynamicsType = types.FunctionType(DYNAMICS_SIGNATURE)
-CostType = types.FunctionType(COST_SIGNATURE)
+STEP_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR, types.float64, types.int64,
+                                types.float64[:, ::1], VECTOR)
+StepType = types.FunctionType(STEP_SIGNATURE)
 
 
 @dataclass(frozen=True)
@@ -74,6 +84,7 @@ class ModelInstance:
         params: (k,) packed float64 parameter vector handed to the kernels.
         dynamics: Numba kernel with ``DYNAMICS_SIGNATURE``.
         running_cost: Numba kernel with ``COST_SIGNATURE``.
+        step: Numba kernel with ``STEP_SIGNATURE`` (RK4 over dt, returns ∫C dt).
         state_names, state_units, action_names, action_units: labels for axes.
         periodic: (state_dim,) axes that are angles wrapping at 2π by default.
         values: the resolved parameter values, JSON-ready.
@@ -91,6 +102,7 @@ class ModelInstance:
     params: np.ndarray
     dynamics: Callable
     running_cost: Callable
+    step: Callable
     state_names: tuple[str, ...]
     state_units: tuple[str, ...]
     action_names: tuple[str, ...]

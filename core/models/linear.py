@@ -8,7 +8,9 @@ import numpy as np
 from numba import njit
 
 from core.grid import MAX_DIMENSIONS
-from core.models.base import COST_SIGNATURE, DYNAMICS_SIGNATURE, Model, ModelInstance, Param
+from core.integration import integrate
+from core.models.base import (COST_SIGNATURE, DYNAMICS_SIGNATURE, STEP_SIGNATURE, Model,
+                               ModelInstance, Param)
 
 
 @njit(DYNAMICS_SIGNATURE, cache=True, error_model="numpy")
@@ -42,6 +44,11 @@ def running_cost(x, u, p):
     return c
 
 
+@njit(STEP_SIGNATURE, cache=True, error_model="numpy")
+def step(x, u, p, dt, substeps, work, out):
+    return integrate(dynamics, running_cost, x, u, p, dt, substeps, work, out)
+
+
 def _matrix(name: str, value, shape=None) -> np.ndarray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim != 2:
@@ -70,7 +77,7 @@ def _build(v: dict) -> ModelInstance:
     values = {"A": a.tolist(), "B": b.tolist(), "Q": q.tolist(), "R": r.tolist()}
     return ModelInstance(
         name="linear", state_dim=n, action_dim=m, params=params,
-        dynamics=dynamics, running_cost=running_cost,
+        dynamics=dynamics, running_cost=running_cost, step=step,
         state_names=tuple(f"x{i}" for i in range(n)), state_units=("",) * n,
         action_names=tuple(f"u{i}" for i in range(m)), action_units=("",) * m,
         periodic=(False,) * n, values=values,

@@ -16,7 +16,9 @@ job's action bounds. E_des defaults to the energy of a 60° swing.
 import numpy as np
 from numba import njit
 
-from core.models.base import COST_SIGNATURE, DYNAMICS_SIGNATURE, Model, ModelInstance, Param
+from core.integration import integrate
+from core.models.base import (COST_SIGNATURE, DYNAMICS_SIGNATURE, STEP_SIGNATURE, Model,
+                               ModelInstance, Param)
 
 # packed parameter layout
 MASS, COM, INERTIA, GRAVITY, DAMPING, ALPHA, E_DES = range(7)
@@ -38,6 +40,11 @@ def energy(theta, omega, p):
 def running_cost(x, u, p):
     e = energy(x[0], x[1], p) - p[E_DES]
     return p[ALPHA] * e * e + u[0] * u[0]
+
+
+@njit(STEP_SIGNATURE, cache=True, error_model="numpy")
+def step(x, u, p, dt, substeps, work, out):
+    return integrate(dynamics, running_cost, x, u, p, dt, substeps, work, out)
 
 
 _DEFAULT_MGL = 0.86 * 9.81 * 0.154
@@ -63,7 +70,7 @@ def _build(v: dict) -> ModelInstance:
 
     return ModelInstance(
         name="pendulum", state_dim=2, action_dim=1, params=params,
-        dynamics=dynamics, running_cost=running_cost,
+        dynamics=dynamics, running_cost=running_cost, step=step,
         state_names=("theta", "theta_dot"), state_units=("rad", "rad/s"),
         action_names=("hip_torque",), action_units=("N*m",),
         periodic=(True, False), values=dict(v),

@@ -51,14 +51,13 @@ def test_exhaustive_sweep_matches_reference(name, problem, cached):
         costs = np.empty((grid.size, len(table)), dtype=np.float32)
         half = grid.size // 2  # filled in two blocks, as the solver does
         for first, last in ((0, half), (half, grid.size)):
-            kernels.fill_transitions(model.dynamics, model.running_cost, model.params, lower,
+            kernels.fill_transitions(model.step, model.params, lower,
                                      spacing, n, periodic, table, problem.dt, problem.substeps,
                                      clamp, positions, costs, first, last, 5)
         residual = kernels.sweep_cached(value, new, policy, positions, costs, table, n, periodic,
                                         strides, min_time, gamma, outside, target, problem.dt, 5)
     else:
-        residual = kernels.sweep(value, new, policy, model.dynamics, model.running_cost,
-                                 model.params, lower, spacing, n, periodic, strides, table,
+        residual = kernels.sweep(value, new, policy, model.step, model.params, lower, spacing, n, periodic, strides, table,
                                  np.asarray(problem.actions.lower), np.asarray(problem.actions.upper),
                                  0, 0, 0, min_time, gamma, outside, clamp, target, problem.dt,
                                  problem.substeps, 5)
@@ -90,7 +89,7 @@ def test_random_sampling_sweep_matches_reference_with_the_same_draws():
     lower, spacing, n, periodic, strides = grid.kernel_arrays()
     new = np.empty_like(value)
     policy = held.copy()
-    kernels.sweep(value, new, policy, inst.dynamics, inst.running_cost, inst.params, lower, spacing,
+    kernels.sweep(value, new, policy, inst.step, inst.params, lower, spacing,
                   n, periodic, strides, np.zeros((0, 1)), np.array([-1.8]), np.array([1.8]), 3, 42,
                   iteration, 0, 0.95, 0.0, 1, target_mask(grid, problem.cost), 0.05, 1, 4)
     np.testing.assert_allclose(new, expected, rtol=2e-5, atol=2e-5)

@@ -36,6 +36,25 @@ def test_dynamics_cost_and_rk4_match_reference(inst):
         np.testing.assert_allclose(out, x_ref[k], rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("inst", list(_instances()), ids=lambda i: f"{i.name}{i.state_dim}")
+def test_step_integrates_state_and_cost_like_the_reference(inst):
+    rng = np.random.default_rng(2)
+    x = rng.uniform(-2, 2, (50, inst.state_dim))
+    u = rng.uniform(-1, 1, (50, inst.action_dim))
+    dt, substeps = 0.04, 4
+    h = dt / substeps
+    xs, cost = x, np.zeros(len(x))
+    for _ in range(substeps):
+        cost += inst.reference_cost(xs, u) * h
+        xs = ref.rk4(inst.reference_dynamics, xs, u, h, 1)
+    out = np.empty(inst.state_dim)
+    work = np.empty((6, inst.state_dim))
+    for k in range(len(x)):
+        c = inst.step(x[k], u[k], inst.params, dt, substeps, work, out)
+        np.testing.assert_allclose(out, xs[k], rtol=1e-12, atol=1e-12)
+        assert c == pytest.approx(cost[k], rel=1e-12)
+
+
 def test_rk4_is_fourth_order_on_the_pendulum():
     inst = get_model("pendulum").resolve({})
     x0 = np.array([[1.0, 0.5]])
