@@ -18,7 +18,7 @@ import numpy as np
 
 from core.dp import numpy_reference
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem, MinTimeCost
-from core.dp.solver import solve, warm_up
+from core.dp.solver import solve, uses_cache, warm_up
 from core.grid import Grid
 from core.models import get_model
 
@@ -94,8 +94,9 @@ def main() -> None:
     for name, mode, problem in cases(args.quick):
         fast, setup = numba_rate(problem, args.sweeps)
         slow = numpy_rate(problem, max(1, args.sweeps // 10))
+        caching = f"{setup:.2f}" if uses_cache(problem) else "—"
         print(f"| {name} | {mode} | {fast / 1e6:.1f} M | {slow / 1e6:.2f} M | {fast / slow:.0f}x | "
-              f"{setup:.2f} |", flush=True)
+              f"{caching} |", flush=True)
 
 
 if __name__ == "__main__":

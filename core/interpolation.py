@@ -36,29 +36,34 @@ def locate(x, lower, spacing, n, periodic, clamp, pos):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def interpolate(table, pos, n, periodic, strides):
-    """Multilinear interpolation of the flat C-ordered ``table`` at grid coordinates ``pos``."""
+def interpolate(table, pos, n, periodic, strides, frac, offsets):
+    """Multilinear interpolation of the flat C-ordered ``table`` at grid coordinates ``pos``.
+
+    ``frac`` (float, d) and ``offsets`` (int, d) are scratch: the cell is found
+    once per axis, then each of the 2^d corners only multiplies and adds.
+    """
     d = pos.shape[0]
+    index = 0
+    for i in range(d):
+        base = int(np.floor(pos[i]))
+        if not periodic[i] and base >= n[i] - 1:
+            base = n[i] - 2
+        frac[i] = pos[i] - base
+        index += base * strides[i]
+        # the upper neighbour, wrapping from the last point to the first on a periodic axis
+        offsets[i] = strides[i] if base + 1 < n[i] else -base * strides[i]
     value = 0.0
     for corner in range(1 << d):
         weight = 1.0
-        index = 0
+        k = index
         for i in range(d):
-            base = int(np.floor(pos[i]))
-            if not periodic[i] and base >= n[i] - 1:
-                base = n[i] - 2
-            frac = pos[i] - base
             if (corner >> i) & 1:
-                weight *= frac
-                k = base + 1
-                if k >= n[i]:
-                    k -= n[i]
+                weight *= frac[i]
+                k += offsets[i]
             else:
-                weight *= 1.0 - frac
-                k = base
-            index += k * strides[i]
+                weight *= 1.0 - frac[i]
         if weight != 0.0:
-            value += weight * table[index]
+            value += weight * table[k]
     return value
 
 

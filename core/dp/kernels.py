@@ -58,15 +58,15 @@ def transition(step, p, x, u, dt, substeps, lower, spacing, n, periodic, clamp, 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def candidate_value(value, inside, pos, step_cost, min_time, gamma, outside_value, decay,
-                    n, periodic, strides):
+                    n, periodic, strides, frac, offsets):
     """The backed-up value of one (state, action) pair whose arrival is ``pos``."""
     if min_time:
         if not inside:
             return 1.0
-        return decay * interpolate(value, pos, n, periodic, strides) + 1.0 - decay
+        return decay * interpolate(value, pos, n, periodic, strides, frac, offsets) + 1.0 - decay
     if not inside:
         return step_cost + gamma * outside_value
-    return step_cost + gamma * interpolate(value, pos, n, periodic, strides)
+    return step_cost + gamma * interpolate(value, pos, n, periodic, strides, frac, offsets)
 
 
 @njit(cache=True, error_model="numpy")
@@ -98,6 +98,8 @@ def sweep(value, value_new, policy, step, p, lower, spacing, n, periodic,
         u = np.empty(m)
         best_u = np.empty(m)
         pos = np.empty(d)
+        frac = np.empty(d)
+        offsets = np.empty(d, dtype=np.int64)
         work = np.empty((6, d))
         arrival = np.empty(d)
         worst = 0.0
@@ -121,7 +123,7 @@ def sweep(value, value_new, policy, step, p, lower, spacing, n, periodic,
                 inside, cost = transition(step, p, x, u, dt, substeps, lower,
                                           spacing, n, periodic, clamp, work, arrival, pos)
                 v = candidate_value(value, inside, pos, cost, min_time, gamma, outside_value,
-                                    decay, n, periodic, strides)
+                                    decay, n, periodic, strides, frac, offsets)
                 if v < best:
                     best = v
                     for j in range(m):
@@ -174,6 +176,8 @@ def sweep_cached(value, value_new, policy, positions, costs, table, n, periodic,
     for c in prange(chunks):
         start, stop = _chunk_bounds(size, chunks, c)
         pos = np.empty(d)
+        frac = np.empty(d)
+        offsets = np.empty(d, dtype=np.int64)
         worst = 0.0
         for s in range(start, stop):
             if target[s]:
@@ -185,7 +189,8 @@ def sweep_cached(value, value_new, policy, positions, costs, table, n, periodic,
                 for i in range(d):
                     pos[i] = positions[s, a, i]
                 v = candidate_value(value, not np.isnan(pos[0]), pos, costs[s, a], min_time,
-                                    gamma, outside_value, decay, n, periodic, strides)
+                                    gamma, outside_value, decay, n, periodic, strides, frac,
+                                    offsets)
                 if v < best:
                     best = v
                     best_a = a

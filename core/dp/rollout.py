@@ -55,6 +55,8 @@ def _greedy_rollouts(value, step, p, lower, spacing, n, periodic, strides,
     decay = np.exp(-dt)
     for k in prange(states.shape[0]):
         pos = np.empty(d)
+        frac = np.empty(d)
+        offsets = np.empty(d, dtype=np.int64)
         work = np.empty((6, d))
         arrival = np.empty(d)
         for t in range(actions.shape[1]):
@@ -64,7 +66,7 @@ def _greedy_rollouts(value, step, p, lower, spacing, n, periodic, strides,
                 inside, c = transition(step, p, x, table[a], dt, substeps, lower, spacing, n,
                                        periodic, clamp, work, arrival, pos)
                 v = candidate_value(value, inside, pos, c, min_time, gamma, outside_value, decay,
-                                    n, periodic, strides)
+                                    n, periodic, strides, frac, offsets)
                 if v < best:
                     best, best_a = v, a
             u = table[best_a]

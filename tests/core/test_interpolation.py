@@ -8,6 +8,10 @@ from core.grid import Grid
 from core.interpolation import interpolate, locate
 
 
+def _scratch(d):
+    return np.empty(d), np.empty(d, dtype=np.int64)
+
+
 def _random_grid(rng, d):
     lower = rng.uniform(-2, 0, d)
     upper = lower + rng.uniform(0.5, 3, d)
@@ -29,7 +33,7 @@ def test_interpolation_matches_reference_on_random_points(d):
     for k in range(len(x)):
         assert locate(x[k], lower, spacing, n, periodic, 1, pos)
         np.testing.assert_allclose(pos, expected_pos[k], atol=1e-12)
-        got = interpolate(table.ravel(), pos, n, periodic, strides)
+        got = interpolate(table.ravel(), pos, n, periodic, strides, *_scratch(grid.ndim))
         assert got == pytest.approx(expected[k], abs=1e-5)
 
 
@@ -41,7 +45,7 @@ def test_interpolation_is_exact_on_grid_points_and_linear_between():
     pos = np.empty(2)
     for x in [(0.0, -1.0), (1.0, 1.0), (0.5, 0.0), (0.3, 0.77), (0.99, -0.42)]:
         locate(np.array(x), lower, spacing, n, periodic, 0, pos)
-        assert interpolate(table.ravel(), pos, n, periodic, strides) == pytest.approx(
+        assert interpolate(table.ravel(), pos, n, periodic, strides, *_scratch(grid.ndim)) == pytest.approx(
             2 * x[0] - 3 * x[1] + 0.5, abs=1e-12)
 
 
@@ -52,7 +56,7 @@ def test_periodic_axis_wraps_between_last_and_first_point():
     pos = np.empty(1)
     # halfway between the last point (π/2) and the first (−π ≡ π)
     assert locate(np.array([0.75 * np.pi]), lower, spacing, n, periodic, 0, pos)
-    assert interpolate(table, pos, n, periodic, strides) == pytest.approx(1.5, abs=1e-12)
+    assert interpolate(table, pos, n, periodic, strides, *_scratch(1)) == pytest.approx(1.5, abs=1e-12)
     assert locate(np.array([2 * np.pi]), lower, spacing, n, periodic, 0, pos)  # ≡ 0, point 2
     assert pos[0] == pytest.approx(2.0)
 
