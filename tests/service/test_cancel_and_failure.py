@@ -66,3 +66,17 @@ def test_failing_job_is_marked_failed_and_service_stays_up(service):
         assert http.get("/v1/health").status_code == 200
         ok = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
         assert wait_status(http, ok, {"succeeded", "failed"})["status"] == "succeeded"
+
+
+def test_a_diverging_solve_submitted_over_http_fails_with_its_reason(sqlite_service):
+    # Valid on every check the API can make, but the values overflow in the first sweeps.
+    spec = {**LINEAR_MIN_TIME, "model": {"name": "linear", "params": {"A": [[1e300, 0], [0, 0]],
+                                                                        "B": [[0], [1]]}},
+            "cost": {"type": "discounted", "gamma": 0.9}, "substeps": 2}
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=spec)
+        assert response.status_code == 202, response.text
+        failed = wait_status(http, response.json()["id"], {"failed", "succeeded"})
+        assert failed["status"] == "failed"
+        assert "SolveDiverged" in failed["error"] and "infinite or NaN" in failed["error"]
+        assert failed["artifacts"] == []
