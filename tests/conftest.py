@@ -36,6 +36,20 @@ LINEAR_MIN_TIME = {
     "dt": 0.05, "tolerance": 1e-6, "max_iterations": 5000,
 }
 
+# Passes every check the API makes, but its values overflow in the first sweeps: the worker
+# records the job as failed with SolveDiverged.
+DIVERGING = {**LINEAR_MIN_TIME,
+             "model": {"name": "linear", "params": {"A": [[1e300, 0], [0, 0]], "B": [[0], [1]]}},
+             "cost": {"type": "discounted", "gamma": 0.9}, "substeps": 2}
+
+
+@pytest.fixture
+def failing_job(service) -> str:
+    """Id of a job, submitted over HTTP to whichever ``service`` the test uses, that fails."""
+    response = httpx.post(f"{service.url}/v1/jobs", json=DIVERGING, timeout=30)
+    assert response.status_code == 202, response.text
+    return response.json()["id"]
+
 
 def free_port() -> int:
     with socket.socket() as s:

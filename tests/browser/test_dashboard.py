@@ -257,7 +257,7 @@ def test_failed_job_shows_its_error(page, service, failing_job):
     open_dashboard(page, service.url)
     expect(row(page, failing_job)).to_have_attribute("data-status", "failed", timeout=60000)
     row(page, failing_job).click()
-    expect(page.get_by_test_id("job-error")).to_contain_text("retired_model")
+    expect(page.get_by_test_id("job-error")).to_contain_text("infinite or NaN")
     expect(page.get_by_test_id("heatmap")).to_be_hidden()
 
 

@@ -63,19 +63,3 @@ def finished_job(service):
     with Client(service.url, token="") as c:
         job = c.submit(SPEC).wait(progress=False, timeout=120)
     return job.data
-
-
-@pytest.fixture
-def failing_job(service):
-    """Store and enqueue a job whose model no longer exists (as after a code rollback), the
-    way only a direct write can: the API would refuse it. Returns its id; the worker fails it."""
-    from storage import jobs
-    from storage.db import session_for
-    from storage.queue import enqueue
-
-    data = service.data_dir.resolve()
-    spec = {**copy.deepcopy(SPEC), "model": {"name": "retired_model", "params": {}}}
-    with session_for(f"sqlite:///{data / 'strider.sqlite'}") as session:
-        job_id = jobs.create(session, "dp", spec, "0" * 64).id
-    enqueue(f"sqla+sqlite:///{data / 'broker.sqlite'}", "strider", job_id)
-    return job_id

@@ -166,10 +166,10 @@ def test_events_stream_progress_until_the_end(client, make_spec):
 
 def test_wait_raises_with_the_error_of_a_failed_job(client, failing_job):
     job = client.job(failing_job)
-    with pytest.raises(JobFailed, match="retired_model") as err:
+    with pytest.raises(JobFailed, match="infinite or NaN") as err:
         job.wait(progress=False, timeout=60)
     assert err.value.job.data["status"] == "failed"
-    assert "retired_model" in job.data["error"]
+    assert "SolveDiverged" in job.data["error"]
 
 
 def test_wait_rides_out_a_service_restart(tmp_path, make_spec):

@@ -6,7 +6,7 @@ import time
 from storage import jobs
 from storage.db import session_for
 from storage.queue import enqueue
-from tests.conftest import LINEAR_MIN_TIME, wait_status
+from tests.conftest import DIVERGING, LINEAR_MIN_TIME, wait_status
 
 # Slow to converge on purpose: γ close to 1 and a tight tolerance mean ~10⁵ sweeps.
 LONG_SOLVE = {**LINEAR_MIN_TIME,
@@ -68,13 +68,10 @@ def test_failing_job_is_marked_failed_and_service_stays_up(service):
         assert wait_status(http, ok, {"succeeded", "failed"})["status"] == "succeeded"
 
 
+
 def test_a_diverging_solve_submitted_over_http_fails_with_its_reason(sqlite_service):
-    # Valid on every check the API can make, but the values overflow in the first sweeps.
-    spec = {**LINEAR_MIN_TIME, "model": {"name": "linear", "params": {"A": [[1e300, 0], [0, 0]],
-                                                                        "B": [[0], [1]]}},
-            "cost": {"type": "discounted", "gamma": 0.9}, "substeps": 2}
     with sqlite_service.client() as http:
-        response = http.post("/v1/jobs", json=spec)
+        response = http.post("/v1/jobs", json=DIVERGING)
         assert response.status_code == 202, response.text
         failed = wait_status(http, response.json()["id"], {"failed", "succeeded"})
         assert failed["status"] == "failed"
