@@ -45,9 +45,9 @@ def with_actions(problem: DPProblem, **kw) -> DPProblem:
 def numba_rate(problem: DPProblem, sweeps: int) -> tuple[float, float]:
     """(backups/s over the sweeps, seconds spent caching f̂ beforehand)."""
     times = []
-    result = solve(with_actions(problem, max_iterations=sweeps, tolerance=1e-30,
-                                cache_transitions=problem.cache_transitions),
-                   progress=lambda p: times.append(p.elapsed_s))
+    solve(with_actions(problem, max_iterations=sweeps, tolerance=1e-30,
+                       cache_transitions=problem.cache_transitions),
+          progress=lambda p: times.append(p.elapsed_s))
     sweep_s = (times[-1] - times[0]) / (len(times) - 1)
     setup_s = times[0] - sweep_s
     return problem.grid.size * problem.actions.candidates_per_state / sweep_s, setup_s

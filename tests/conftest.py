@@ -51,6 +51,25 @@ def failing_job(service) -> str:
     return response.json()["id"]
 
 
+@pytest.fixture(scope="session")
+def local_service():
+    """The embedded service as a user starts it (``strider.local.LocalService``), shared by the
+    SDK and browser suites."""
+    from strider.local import LocalService
+
+    with LocalService(cwd=ROOT) as svc:
+        yield svc
+
+
+@pytest.fixture(scope="session")
+def token_service():
+    """Another embedded service, with STRIDER_API_TOKEN set."""
+    from strider.local import LocalService
+
+    with LocalService(cwd=ROOT, token="test-token") as svc:
+        yield svc
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -2,30 +2,20 @@
 
 import copy
 import shutil
-from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect, sync_playwright
 
 from strider import Client
-from strider.local import LocalService
+from tests.conftest import LINEAR_MIN_TIME as SPEC  # 41×41 double integrator: well under a second
 
-REPO = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
-TOKEN = "browser-test-token"
 
 # CI machines can be slow and busy; assertions retry until these limits (ms).
 expect.set_options(timeout=15_000)
 PAGE_TIMEOUT_MS = 30_000
-
-SPEC = {"kind": "dp", "model": {"name": "linear", "params": {"A": [[0, 1], [0, 0]], "B": [[0], [1]]}},
-        "grid": {"lower": [-3, -3], "upper": [3, 3], "divisions": [41, 41]},
-        "actions": {"lower": [-1], "upper": [1], "divisions": [3]},
-        "cost": {"type": "min_time", "target": {"lower": [-0.2, -0.2], "upper": [0.2, 0.2]}},
-        "dt": 0.05, "tolerance": 1e-5, "max_iterations": 5000}
-
 
 @pytest.fixture
 def spec():
@@ -33,15 +23,8 @@ def spec():
 
 
 @pytest.fixture(scope="session")
-def service():
-    with LocalService(cwd=REPO) as svc:
-        yield svc
-
-
-@pytest.fixture(scope="session")
-def token_service():
-    with LocalService(cwd=REPO, token=TOKEN) as svc:
-        yield svc
+def service(local_service):
+    return local_service
 
 
 @pytest.fixture

@@ -5,7 +5,7 @@ import pytest
 
 from core.dp import kernels, numpy_reference as ref
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem, MinTimeCost
-from core.dp.solver import solve, target_mask
+from core.dp.solver import target_mask
 from core.grid import Grid
 from core.models import get_model
 

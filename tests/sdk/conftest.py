@@ -1,22 +1,11 @@
 """A real local service (API + Celery worker, SQLite, temp data folder) for the SDK tests."""
 
 import copy
-from pathlib import Path
 
 import pytest
 
 from strider import Client
-from strider.local import LocalService
-
-REPO = Path(__file__).resolve().parents[2]
-TOKEN = "sdk-test-token"
-
-# A 41×41 minimum-time double integrator: converges in well under a second.
-SPEC = {"kind": "dp", "model": {"name": "linear", "params": {"A": [[0, 1], [0, 0]], "B": [[0], [1]]}},
-        "grid": {"lower": [-3, -3], "upper": [3, 3], "divisions": [41, 41]},
-        "actions": {"lower": [-1], "upper": [1], "divisions": [3]},
-        "cost": {"type": "min_time", "target": {"lower": [-0.2, -0.2], "upper": [0.2, 0.2]}},
-        "dt": 0.05, "tolerance": 1e-5, "max_iterations": 5000}
+from tests.conftest import LINEAR_MIN_TIME as SPEC  # 41×41 double integrator: well under a second
 
 
 def _spec(**changes) -> dict:
@@ -39,15 +28,8 @@ def slow_spec():
 
 
 @pytest.fixture(scope="session")
-def service():
-    with LocalService(cwd=REPO) as svc:
-        yield svc
-
-
-@pytest.fixture(scope="session")
-def token_service():
-    with LocalService(cwd=REPO, token=TOKEN) as svc:
-        yield svc
+def service(local_service):
+    return local_service
 
 
 @pytest.fixture

@@ -1,6 +1,5 @@
 """`python -m api.serve` owns its worker processes: they stop when it stops, even when it is killed."""
 
-import os
 import signal
 import sys
 import time
