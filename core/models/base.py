@@ -82,8 +82,9 @@ class ModelInstance:
         state_dim: length of the state vector.
         action_dim: length of the action vector.
         params: (k,) packed float64 parameter vector handed to the kernels.
-        dynamics: Numba kernel with ``DYNAMICS_SIGNATURE``.
-        running_cost: Numba kernel with ``COST_SIGNATURE``.
+        dynamics: Numba kernel with ``DYNAMICS_SIGNATURE``; None for a model defined by a
+            discrete map alone (``core/models/slip_apex.py``: one step is one stride).
+        running_cost: Numba kernel with ``COST_SIGNATURE``; None likewise.
         step: Numba kernel with ``STEP_SIGNATURE`` (RK4 over dt, returns ∫C dt).
         state_names, state_units, action_names, action_units: labels for axes.
         periodic: (state_dim,) axes that are angles wrapping at 2π by default.
@@ -100,8 +101,8 @@ class ModelInstance:
     state_dim: int
     action_dim: int
     params: np.ndarray
-    dynamics: Callable
-    running_cost: Callable
+    dynamics: Callable | None
+    running_cost: Callable | None
     step: Callable
     state_names: tuple[str, ...]
     state_units: tuple[str, ...]

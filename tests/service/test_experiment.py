@@ -38,3 +38,19 @@ def test_bad_recipe_params_are_refused(sqlite_service):
         response = http.post("/v1/jobs", json={"kind": "experiment", "name": "stilman2005_pendulum",
                                                "params": {"no_such_param": 1}})
         assert response.status_code == 422 and "no_such_param" in response.text
+
+
+def test_fig3_4_experiment_runs_as_a_job_with_its_summary_keys(sqlite_service):
+    params = {"speed": 5.0, "apex_height": 1.0, "mass": 80.0, "leg_length": 1.0,
+              "stiffness": 20000.0, "apex_divisions": 11, "angle_divisions": 99}
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fig3_4",
+                                               "params": params})
+        assert response.status_code == 202, response.text
+        job = wait_status(http, response.json()["id"], {"succeeded", "failed"})
+        assert job["status"] == "succeeded", job["error"]
+        assert job["result"]["mean_abs_deg"] < 0.59 and job["result"]["sd_abs_deg"] < 0.38
+        assert {a["name"] for a in job["artifacts"]} == {"value", "dp_angle_deg", "deadbeat_angle_deg"}
+        bad = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fig3_4",
+                                          "params": {"apex_low": 1.5}})
+        assert bad.status_code == 422 and "between" in bad.text
