@@ -6,7 +6,10 @@ conserved energy), the leg lands at angle α measured from the ground
 (touchdown event l0·sin α − z = 0), the stance phase runs until the leg is
 back at l0 (takeoff event |r| − l0 = 0, located to 1e-9 s by bisection of
 the last RK4 step), and the next apex height is where the ballistic flight
-peaks. One ``step`` is one such stride: state (y,), action (α,), and the
+peaks. Stance uses the shared RK4 of ``core.integration``; its one-leg
+right-hand side is written out here because the bipedal model's general one
+(``core.models.smm``), looping over its stance legs, made the Fig. 3.4 solve 3.5×
+slower. One ``step`` is one such stride: state (y,), action (α,), and the
 step cost is the squared miss of the target apex height, (y' − y*)².
 
 A stride that cannot happen — an apex below the touchdown height, a mass
@@ -20,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from core.integration import rk4
 from core.models.base import STEP_SIGNATURE, ModelInstance
 
 # packed parameter layout
@@ -28,8 +32,8 @@ EVENT_TOLERANCE_S = 1e-9
 
 
 @njit(cache=True, error_model="numpy")
-def _stance_rhs(s, p, out):
-    """s = (x, z, ẋ, ż) relative to the foot; writes ds/dt."""
+def _stance_rhs(s, u, p, out):
+    """s = (x, z, ẋ, ż) relative to the foot; writes ds/dt (the leg takes no action u)."""
     length = np.sqrt(s[0] * s[0] + s[1] * s[1])
     force = p[STIFFNESS] * (p[LEG] - length) / (p[MASS] * length)
     out[0] = s[2]
@@ -39,19 +43,8 @@ def _stance_rhs(s, p, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _rk4(s, h, p, out, k1, k2, k3, k4, tmp):
-    _stance_rhs(s, p, k1)
-    for i in range(4):
-        tmp[i] = s[i] + 0.5 * h * k1[i]
-    _stance_rhs(tmp, p, k2)
-    for i in range(4):
-        tmp[i] = s[i] + 0.5 * h * k2[i]
-    _stance_rhs(tmp, p, k3)
-    for i in range(4):
-        tmp[i] = s[i] + h * k3[i]
-    _stance_rhs(tmp, p, k4)
-    for i in range(4):
-        out[i] = s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+def _step(s, p, h, work, out):
+    rk4(_stance_rhs, s, work[5], p, h, 1, work[0], work[1], work[2], work[3], work[4], out)
 
 
 @njit(cache=True, error_model="numpy")
@@ -63,13 +56,13 @@ def stance(x, z, vx, vz, p, out):
     back to l0 within the time limit.
     """
     s = np.array([x, z, vx, vz])
-    nxt = np.empty(4)
-    k1, k2, k3, k4, tmp = np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    work = np.empty((7, 4))
+    nxt = work[6]
     h = p[STANCE_STEP]
     t = 0.0
     compressed = False
     while t < p[MAX_STANCE]:
-        _rk4(s, h, p, nxt, k1, k2, k3, k4, tmp)
+        _step(s, p, h, work, nxt)
         length = np.sqrt(nxt[0] * nxt[0] + nxt[1] * nxt[1])
         if nxt[1] <= 0.0:
             return -1.0
@@ -80,12 +73,12 @@ def stance(x, z, vx, vz, p, out):
             lo, hi = 0.0, h
             while hi - lo > EVENT_TOLERANCE_S:
                 mid = 0.5 * (lo + hi)
-                _rk4(s, mid, p, nxt, k1, k2, k3, k4, tmp)
+                _step(s, p, mid, work, nxt)
                 if np.sqrt(nxt[0] * nxt[0] + nxt[1] * nxt[1]) < p[LEG]:
                     lo = mid
                 else:
                     hi = mid
-            _rk4(s, hi, p, out, k1, k2, k3, k4, tmp)
+            _step(s, p, hi, work, out)
             return t + hi
         for i in range(4):
             s[i] = nxt[i]
