@@ -124,7 +124,7 @@ class DPProblem:
         grid: state grid; its dimension equals ``model.state_dim``.
         actions: candidate actions; their dimension equals ``model.action_dim``.
         cost: discounted or minimum-time.
-        dt: step of every backup, seconds.
+        dt: step of every backup, seconds (the thesis's Δt by default).
         substeps: RK4 sub-steps inside one dt.
         tolerance: stop when max |V_new − V_old| falls below it.
         max_iterations: stop after this many sweeps even if not converged.
@@ -137,7 +137,7 @@ class DPProblem:
     grid: Grid
     actions: ActionSet
     cost: Cost
-    dt: float
+    dt: float = 0.01
     substeps: int = 1
     tolerance: float = 1e-6
     max_iterations: int = 10_000

@@ -19,7 +19,7 @@ CACHE_BLOCK_STATES = 4096
 
 
 def _cache_bytes(problem: DPProblem) -> int:
-    pairs = problem.grid.size * problem.actions.table().shape[0]
+    pairs = problem.grid.size * (0 if problem.actions.samples else problem.actions.candidates_per_state)
     return pairs * (problem.grid.ndim + 1) * 4
 
 
@@ -43,9 +43,9 @@ def table_bytes(problem: DPProblem) -> int:
 
 def target_mask(grid: Grid, cost) -> np.ndarray:
     """(size,) uint8, 1 on grid points inside the min-time target box."""
-    mask = np.ones(grid.shape, dtype=bool)
     if not isinstance(cost, MinTimeCost):
         return np.zeros(grid.size, dtype=np.uint8)
+    mask = np.ones(grid.shape, dtype=bool)
     for i in range(grid.ndim):
         ax = grid.axis(i)
         inside = (ax >= cost.target_lower[i]) & (ax <= cost.target_upper[i])
@@ -113,8 +113,8 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
                                             periodic, strides, min_time, gamma,
                                             outside, target, problem.dt, chunks)
         else:
-            residual = kernels.sweep(value, value_new, policy, model.step, model.params, lower, spacing, n, periodic, strides, table,
-                                     a_lo, a_hi, actions.samples, actions.seed, iteration,
+            residual = kernels.sweep(value, value_new, policy, model.step, model.params, lower,
+                                     spacing, n, periodic, strides, table, a_lo, a_hi, actions.samples, actions.seed, iteration,
                                      min_time, gamma, outside, clamp, target,
                                      problem.dt, problem.substeps, chunks)
         value, value_new = value_new, value
@@ -150,8 +150,9 @@ def _cached_transitions(problem: DPProblem, table: np.ndarray, clamp: int, chunk
     for first in range(0, grid.size, block):
         _check_stop(should_stop, "cancelled while caching transitions")
         last = min(grid.size, first + block)
-        kernels.fill_transitions(model.step, model.params, lower, spacing, n, periodic, table, problem.dt, problem.substeps, clamp,
-                                 positions, costs, first, last, min(chunks, last - first))
+        kernels.fill_transitions(model.step, model.params, lower, spacing, n, periodic, table,
+                                 problem.dt, problem.substeps, clamp, positions, costs, first,
+                                 last, min(chunks, last - first))
     return positions, costs
 
 

@@ -101,16 +101,16 @@ def _problem(spec: dict) -> DPProblem:
     grid = _grid(spec.get("grid") or {}, model)
     actions = _actions(spec.get("actions") or {}, model.action_dim)
     cost = _cost(spec.get("cost") or {}, grid)
-    return DPProblem(model=model, grid=grid, actions=actions, cost=cost,
-                     dt=_number(spec, "dt", 0.01), substeps=int(_number(spec, "substeps", 1)),
-                     tolerance=_number(spec, "tolerance", 1e-6),
-                     max_iterations=int(_number(spec, "max_iterations", 10_000)),
-                     basin_epsilon=_number(spec, "basin_epsilon", 1e-4),
+    numbers = {key: _floats(key, [spec[key]])[0] for key in _NUMBERS if key in spec}
+    for key in ("substeps", "max_iterations"):
+        if key in numbers:
+            numbers[key] = int(numbers[key])
+    return DPProblem(model=model, grid=grid, actions=actions, cost=cost, **numbers,
                      cache_transitions=spec.get("cache_transitions"))
 
 
-def _number(spec: dict, key: str, default: float) -> float:
-    return _floats(key, [spec.get(key, default)])[0]
+# DPProblem's numeric fields; those a spec leaves out keep DPProblem's defaults
+_NUMBERS = ("dt", "substeps", "tolerance", "max_iterations", "basin_epsilon")
 
 
 def result_artifacts(problem: DPProblem, result: DPResult) -> dict:

@@ -5,7 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
+
 from core.models.base import Param, describe_params, fill_params
+
+
+def require_integers(values: dict, keys, minimum: int) -> None:
+    """Raise ValueError unless every ``values[key]`` is a whole number >= ``minimum``."""
+    for key in keys:
+        v = values[key]
+        if np.ndim(v) != 0 or int(v) != v or v < minimum:
+            raise ValueError(f"'{key}' must be an integer >= {minimum}")
 
 
 @dataclass

@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem
 from core.dp.solver import solve
-from core.experiments.base import Experiment, ExperimentResult
+from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.grid import Grid
 from core.models import slip_apex
 from core.models.base import Param
@@ -28,9 +28,7 @@ def _check(v: dict) -> None:
         raise ValueError("'apex_height' must lie between 'apex_low' and 'apex_high'")
     if not 0 < v["angle_low_deg"] < v["angle_high_deg"] < 90:
         raise ValueError("landing angles must satisfy 0 < angle_low_deg < angle_high_deg < 90")
-    for key in ("apex_divisions", "angle_divisions"):
-        if int(v[key]) != v[key] or v[key] < 3:
-            raise ValueError(f"'{key}' must be an integer >= 3")
+    require_integers(v, ("apex_divisions", "angle_divisions"), 3)
     if v["apex_divisions"] * v["angle_divisions"] > 5_000_000:
         raise ValueError("apex_divisions × angle_divisions may be at most 5,000,000 strides")
     if not 0 < v["gamma"] < 1:

@@ -15,7 +15,7 @@ import numpy as np
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem
 from core.dp.rollout import rollout
 from core.dp.solver import solve
-from core.experiments.base import Experiment, ExperimentResult
+from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.grid import Grid
 from core.models import get_model
 from core.models.base import Param
@@ -25,10 +25,8 @@ _DEFAULT_E_DES = next(p.default for p in PENDULUM.params if p.name == "energy_de
 
 
 def _check(v: dict) -> None:
-    for key in ("theta_divisions", "velocity_divisions", "torque_divisions", "rollouts_theta",
-                "rollouts_velocity"):
-        if int(v[key]) != v[key] or v[key] < 2:
-            raise ValueError(f"'{key}' must be an integer >= 2")
+    require_integers(v, ("theta_divisions", "velocity_divisions", "torque_divisions",
+                         "rollouts_theta", "rollouts_velocity"), 2)
     for key in ("velocity_limit", "torque_limit", "dt", "duration_s", "settle_window_s",
                 "energy_tolerance", "tolerance"):
         if v[key] <= 0:
