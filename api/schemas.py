@@ -50,7 +50,7 @@ class Box(Strict):
 
 class GridSpec(Box):
     divisions: list[int] = Field(min_length=1)
-    periodic: list[bool] | None = Field(default=None, description="default: the model's angle axes")
+    periodic: list[bool] | None = Field(default=None, description="default: the model's angle axes, when the grid spans one full turn")
 
     @model_validator(mode="after")
     def _check(self):

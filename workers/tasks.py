@@ -7,7 +7,6 @@ import os
 import socket
 import time
 import traceback
-from pathlib import Path
 
 import numpy as np
 
@@ -76,10 +75,10 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             status = "failed"
             owned = jobs.finish(session, job_id, worker, status,
                                 error=f"recording the result failed: {type(exc).__name__}: {exc}")
-        if not owned:
+        if not owned:  # the checkpoint now belongs to the worker that took the job over
             log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
-    if status != "cancelled":
-        checkpoint.remove(checkpoint.path_for(settings.artifact_dir, job_id))
+            return status
+    checkpoint.remove(checkpoint.path_for(settings.artifact_dir, job_id))
     return status
 
 
@@ -136,11 +135,11 @@ def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMoni
 
 
 def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: dict) -> None:
-    root = Path(settings.artifact_dir)
-    for name, (array, axes, extra) in arrays.items():
-        entry = artifacts.write_array(root, f"{job_id}/{name}.zarr", np.asarray(array), axes,
-                                      {**(extra or {}), **provenance})
-        with session_for(settings.database_url) as session:
+    entries = {name: artifacts.write_array(settings.artifact_dir, f"{job_id}/{name}.zarr",
+                                           np.asarray(array), axes, {**(extra or {}), **provenance})
+               for name, (array, axes, extra) in arrays.items()}
+    with session_for(settings.database_url) as session:
+        for name, entry in entries.items():
             jobs.add_artifact(session, job_id, name, entry)
 
 

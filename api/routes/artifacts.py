@@ -84,11 +84,38 @@ def _axis_index(token: str, axes: list[dict]) -> int:
     return i
 
 
+def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dict[int, float]:
+    """Parse ``at``: positional coordinates for every other axis, or axis:value pairs."""
+    tokens = [t.strip() for t in at.split(",")]
+    pairs = [t.rpartition(":") if ":" in t else ("", "", t) for t in tokens]
+    named = [key for key, _, _ in pairs]
+    if any(named) and not all(named):
+        raise HTTPException(422, "at: give either every coordinate in axis order or axis:value pairs")
+    try:
+        values = [float(v) for _, _, v in pairs]
+    except ValueError:
+        raise HTTPException(422, f"at: '{at}' holds something that is not a number") from None
+    if not all(math.isfinite(v) for v in values):
+        raise HTTPException(422, "at: coordinates must be finite")
+    if not any(named):
+        if len(values) != len(others):
+            raise HTTPException(422, f"at: give {len(others)} coordinate(s), for axes "
+                                     f"{[grid_axes[k]['name'] for k in others]}")
+        return dict(zip(others, values))
+    fixed = {_axis_index(key, grid_axes): v for key, v in zip(named, values)}
+    if not set(fixed) <= set(others):
+        raise HTTPException(422, f"at: only the axes not sliced can be fixed: "
+                                 f"{[grid_axes[k]['name'] for k in others]}")
+    return fixed
+
+
 @router.get("/{name}/slice", response_model=SliceOut)
 def slice_2d(job_id: str, name: str,
              axes: str = Query("0,1", description="two grid axes, by index or name: '0,1' or 'theta,omega'"),
-             at: str | None = Query(None, description="coordinates of the other axes in axis order, "
-                                    "comma-separated; the nearest grid point is used"),
+             at: str | None = Query(None, description="coordinates of the other axes: all of them "
+                                    "in axis order ('0.5,1.2'), or some as axis:value pairs "
+                                    "('theta:0.5' or '2:0.5'; the rest take their midpoint); "
+                                    "the nearest grid point is used"),
              component: int = Query(0, ge=0, description="entry of a trailing axis (policy action)"),
              settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     artifact = _artifact(session, job_id, name)
@@ -100,16 +127,7 @@ def slice_2d(job_id: str, name: str,
     if i == j:
         raise HTTPException(422, "axes: the two axes must differ")
     others = [k for k in range(len(grid_axes)) if k not in (i, j)]
-    fixed: dict[int, float] = {}
-    if at:
-        try:
-            values = [float(v) for v in at.split(",")]
-        except ValueError:
-            raise HTTPException(422, f"at: '{at}' is not a comma-separated list of numbers") from None
-        if len(values) != len(others) or not all(math.isfinite(v) for v in values):
-            raise HTTPException(422, f"at: give {len(others)} finite coordinate(s), for axes "
-                                     f"{[grid_axes[k]['name'] for k in others]}")
-        fixed = dict(zip(others, values))
+    fixed = _fixed_coordinates(at, grid_axes, others) if at else {}
     try:
         cut = store.read_slice(settings.artifact_dir, artifact.path, grid_axes, i, j, fixed, component)
     except ValueError as exc:

@@ -162,10 +162,11 @@ class Job:
                     event, data = "message", []
 
     def _artifact_meta(self, name: str) -> dict:
-        for meta in self.artifacts:
+        metas = self.artifacts  # may fetch the job: read it once
+        for meta in metas:
             if meta.get("name") == name:
                 return meta
-        known = [m.get("name") for m in self.artifacts]
+        known = [m.get("name") for m in metas]
         raise StriderError(f"job {self.id} has no artifact '{name}'; it has {known}", 404)
 
     def artifact(self, name: str) -> Artifact:
@@ -181,13 +182,13 @@ class Job:
         """A 2-D slice of an artifact as the service's JSON (``values``, ``coords``, ...).
 
         ``at`` fixes the other axes: a sequence of coordinates in axis order (one per
-        axis not in ``axes``), or a dict ``{axis_index: coordinate}``. Axes left out are
-        chosen by the service.
+        axis not in ``axes``), or a dict ``{axis index or name: coordinate}`` for some of
+        them; the service puts the rest at their midpoint.
         """
         params = {"axes": ",".join(str(int(a)) for a in axes)}
         if isinstance(at, dict):
-            at = [at[k] for k in sorted(at)]
-        if at is not None and len(at):
+            params["at"] = ",".join(f"{k}:{float(v)!r}" for k, v in at.items())
+        elif at is not None and len(at):
             params["at"] = ",".join(repr(float(v)) for v in at)
         return self.client.get_json(f"{self._path}/artifacts/{name}/slice", **params)
 

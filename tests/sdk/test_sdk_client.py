@@ -80,6 +80,14 @@ def test_slice_at_fixes_the_other_axis(client, make_spec):
     assert list(cut["at"].values()) == pytest.approx([0.8])
     np.testing.assert_allclose(np.array(cut["values"], dtype=float), whole[:, 7, :], rtol=1e-6)
     assert job.slice("value", axes=(0, 2), at={1: 0.8})["values"] == cut["values"]
+    assert job.slice("value", axes=(0, 2), at={"x1": 0.8})["values"] == cut["values"]
+    # an empty dict: the free axis takes its midpoint (x2 = 0, index 2)
+    mid = job.slice("value", axes=(0, 1), at={})
+    np.testing.assert_allclose(np.array(mid["values"], dtype=float), whole[:, :, 2], rtol=1e-6)
+    by_name = job.slice("value", axes=(1, 2), at={"x0": -1.2})
+    np.testing.assert_allclose(np.array(by_name["values"], dtype=float), whole[2], rtol=1e-6)  # x0 = -1.2
+    with pytest.raises(StriderError, match="not sliced"):
+        job.slice("value", axes=(0, 2), at={0: 0.5})
 
 
 def test_bad_spec_raises_with_the_server_message(client, make_spec):
