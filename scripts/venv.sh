@@ -21,9 +21,17 @@ ensure_venv() {
         # A fresh Debian ships python3 without ensurepip; python3-venv provides it.
         "$py" -m venv .venv 2>/dev/null || { rm -rf .venv; apt_install python3-venv && "$py" -m venv .venv; }
     fi
+    # Installs are editable, so only a change of the pinned requirements needs pip again;
+    # skipping it also lets the service start without a network once installed.
+    local stamp=".venv/.strider-installed" want
+    want="$(cat pyproject.toml sdk/pyproject.toml 2>/dev/null | sha256sum | cut -d' ' -f1) ${extras}"
+    if [ -f "$stamp" ] && grep -qxF -- "$want" "$stamp"; then
+        return 0
+    fi
     .venv/bin/python -m pip install --quiet --upgrade pip
     .venv/bin/python -m pip install --quiet -e ".${extras:+[$extras]}"
     if [ -f sdk/pyproject.toml ]; then
         .venv/bin/python -m pip install --quiet -e ./sdk
     fi
+    echo "$want" >> "$stamp"
 }
