@@ -9,6 +9,8 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from storage.models import JOB_STATUSES
+
 
 def reject_non_finite(value: Any, where: str = "") -> Any:
     """Walk free-form JSON (model or recipe params) and refuse NaN / ±inf anywhere."""
@@ -132,7 +134,7 @@ class ExperimentJobSpec(Strict):
 
 JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec], Field(discriminator="kind")]
 
-JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+JobStatus = Literal[JOB_STATUSES]
 
 
 class Accepted(BaseModel):

@@ -117,7 +117,7 @@ def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
         if last[0] is not None and not monitor.cancelled:  # shutting down: keep the newest tables
             checkpoint.save(ckpt_path, last[0].iteration, last[0].value, last[0].policy)
         raise
-    summary = {"iterations": result.iterations, "residual": finite_or_none(result.residual),
+    summary = {"iterations": result.iterations, "residual": result.residual,
                "converged": bool(result.converged), "wall_s": result.wall_s,
                "states": problem.grid.size, "backups": int(result.backups),
                "backups_per_s": result.backups_per_s,
@@ -141,10 +141,6 @@ def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: d
     with session_for(settings.database_url) as session:
         for name, entry in entries.items():
             jobs.add_artifact(session, job_id, name, entry)
-
-
-def finite_or_none(x: float):
-    return float(x) if np.isfinite(x) else None
 
 
 def jsonable(value):
