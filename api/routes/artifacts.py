@@ -66,7 +66,7 @@ def download(job_id: str, name: str, format: Literal["npy", "json"] = "npy",
                 "attrs": artifact.attrs, "data": _nullable(array)}
     buffer = io.BytesIO()
     np.save(buffer, array, allow_pickle=False)
-    return Response(buffer.getvalue(), media_type="application/octet-stream",
+    return Response(buffer.getbuffer(), media_type="application/octet-stream",
                     headers={"Content-Disposition": f'attachment; filename="{job_id}-{name}.npy"'})
 
 
