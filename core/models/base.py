@@ -42,12 +42,14 @@ class Param:
         default: value used when the spec leaves it out (number or nested list).
         description: one line for the dashboard form and ``GET /v1/models``.
         unit: SI unit, or "" when dimensionless.
+        choices: for a named option (a string), the values it accepts.
     """
 
     name: str
     default: Any
     description: str
     unit: str = ""
+    choices: tuple[str, ...] | None = None
 
 
 def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> dict:
@@ -58,7 +60,13 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
     if unknown:
         raise ValueError(f"{owner} has no parameter(s) {unknown}; known: {sorted(known)}")
     full = {p.name: values.get(p.name, p.default) for p in params}
-    for key, value in full.items():
+    for p in params:
+        key, value = p.name, full[p.name]
+        if p.choices is not None:
+            if value not in p.choices:
+                raise ValueError(f"{owner}: parameter '{key}' must be one of {list(p.choices)}, "
+                                 f"got {value!r}")
+            continue
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
@@ -69,8 +77,8 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
 
 
 def describe_params(params: tuple[Param, ...]) -> list[dict]:
-    return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit}
-            for p in params]
+    return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit,
+             **({"choices": list(p.choices)} if p.choices else {})} for p in params]
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,8 @@ from core.models.smm.dynamics import (DAMPING, DEFAULT_DT, DEFAULT_SUBSTEPS, DOU
                                       EVENT_TOLERANCE_S, FALLEN, FLIGHT, GRAVITY,
                                       LANDING_ANGLE, LEG, MASS, MAX_EVENTS, PLACE_TIME, SINGLE,
                                       STIFF_0, STIFF_1, TOUCHDOWN, dynamics, event_value,
-                                      leg_force, simulate)
+                                      leg_force)
+from core.models.smm.simulation import advance, simulate
 from core.models.smm.encoding import ENCODING_DIM, decode, encode, feasible
 
 
@@ -24,7 +25,7 @@ def params(mass: float = 80.0, leg_length: float = 1.0, gravity: float = 9.81,
     return np.array([mass, leg_length, gravity, damping], dtype=np.float64)
 
 
-__all__ = ["DAMPING", "DEFAULT_DT", "DEFAULT_SUBSTEPS", "DOUBLE", "ENCODING_DIM",
+__all__ = ["advance", "DAMPING", "DEFAULT_DT", "DEFAULT_SUBSTEPS", "DOUBLE", "ENCODING_DIM",
            "EVENT_TOLERANCE_S", "FALLEN", "FLIGHT", "GRAVITY", "LANDING_ANGLE", "LEG", "MASS",
            "MAX_EVENTS", "PLACE_TIME", "SINGLE", "STIFF_0", "STIFF_1", "TOUCHDOWN", "decode",
            "dynamics", "encode", "event_value", "feasible", "leg_force", "params", "simulate"]

@@ -36,7 +36,7 @@ MAX_EVENTS = 4
 DEFAULT_DT, DEFAULT_SUBSTEPS = 0.010, 10  # the thesis's horizon (Sec. 3.5.1), 1 ms RK4 steps
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def leg_force(dx, z, vx, vz, k, p):
     """Force along a stance leg (positive pushes the mass away from the foot); Δx = x − foot."""
     length = np.sqrt(dx * dx + z * z)
@@ -45,7 +45,7 @@ def leg_force(dx, z, vx, vz, k, p):
     return k * compression + p[DAMPING] * compression * rate
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def dynamics(s, c, p, ds):
     """ds/dt of s = (x, z, ẋ, ż) with the stance legs of contact vector ``c`` (5,)."""
     ax = 0.0
@@ -62,7 +62,7 @@ def dynamics(s, c, p, ds):
     ds[3] = az
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def event_value(event, s, c, alpha, p):
     """The event function: takeoff of slot ``event`` (0, 1) or TOUCHDOWN; fires at ≥ 0."""
     if event == TOUCHDOWN:
@@ -71,18 +71,18 @@ def event_value(event, s, c, alpha, p):
     return dx * dx + s[1] * s[1] - p[LEG] * p[LEG]
 
 
-@njit(cache=True, error_model="numpy")
-def _rk4_step(s, c, p, h, work, out):
+@njit(cache=True, inline="always", error_model="numpy")
+def rk4_step(s, c, p, h, work, out):
     rk4(dynamics, s, c, p, h, 1, work[0], work[1], work[2], work[3], work[4], out)
 
 
 @njit(cache=True, error_model="numpy")
-def _locate(event, s, c, alpha, p, h, work, probe):
+def locate_event(event, s, c, alpha, p, h, work, probe):
     """Step length in (0, h] at which ``event`` fires, to EVENT_TOLERANCE_S (its upper end)."""
     lo, hi = 0.0, h
     while hi - lo > EVENT_TOLERANCE_S:
         mid = 0.5 * (lo + hi)
-        _rk4_step(s, c, p, mid, work, probe)
+        rk4_step(s, c, p, mid, work, probe)
         if event_value(event, probe, c, alpha, p) >= 0.0:
             hi = mid
         else:
@@ -91,7 +91,7 @@ def _locate(event, s, c, alpha, p, h, work, probe):
 
 
 @njit(cache=True, error_model="numpy")
-def _take_off(c, slot):
+def take_off(c, slot):
     if slot == 0:
         c[1] = c[2]
         c[3] = c[4]
@@ -99,77 +99,8 @@ def _take_off(c, slot):
 
 
 @njit(cache=True, error_model="numpy")
-def _touch_down(c, foot, k):
+def touch_down(c, foot, k):
     n = int(c[0])
     c[1 + n] = foot
     c[3 + n] = k
     c[0] += 1.0
-
-
-@njit(cache=True, error_model="numpy")
-def simulate(phase, s, feet, u, p, dt, substeps, out, out_feet, log):
-    """Advance the biped from ``phase`` and state ``s`` over ``dt``; return the new phase.
-
-    s: (4,) Cartesian (x, z, ẋ, ż); feet: (2,) foot x of the stance slots (unused ones are
-    ignored); u: (4,) controls (k_0, k_1, α, t_place): the stiffness of each stance slot at the
-    start, then of a landing leg in the next slot; the swing leg (only when phase < DOUBLE)
-    may touch down at landing angle α once, from t_place (s) after the start on; t_place ≥ dt
-    keeps it in the air. A leg placed while the mass is already below l0 sin α lands at once,
-    compressed, on the ground point of its ray at angle α. RK4 steps of dt / substeps.
-    Writes the state and the stance feet (NaN for free slots) into ``out`` (4,) and
-    ``out_feet`` (2,), and the events into ``log`` (MAX_EVENTS, 2) as (time, code) rows, NaN
-    after the last. A mass that reaches the ground returns FALLEN with a NaN state.
-    """
-    work = np.empty((7, 4))
-    probe = work[6]
-    c = np.array([float(phase), feet[0], feet[1], u[0], u[1]])
-    cur = work[5]
-    for i in range(4):
-        cur[i] = s[i]
-    log[:] = np.nan
-    n_events = 0
-    swing = phase < DOUBLE
-    new_k = u[phase] if swing else 0.0
-    alpha = u[LANDING_ANGLE]
-    h_nominal = dt / substeps
-    t = 0.0
-    while t < dt * (1.0 - 1e-12):
-        if swing and u[PLACE_TIME] <= t and event_value(TOUCHDOWN, cur, c, alpha, p) >= 0.0:
-            _touch_down(c, cur[0] + cur[1] / np.tan(alpha), new_k)
-            log[n_events, 0], log[n_events, 1] = t, TOUCHDOWN
-            n_events += 1
-            swing = False
-        h = min(h_nominal, dt - t)
-        if swing and t < u[PLACE_TIME] < t + h:
-            h = u[PLACE_TIME] - t  # the swing leg becomes available on a step boundary
-        _rk4_step(cur, c, p, h, work, out)
-        first, when = -1, h
-        for event in range(3):
-            active = (event == TOUCHDOWN and swing and u[PLACE_TIME] <= t) or event < c[0]
-            if active and event_value(event, out, c, alpha, p) >= 0.0:
-                at = _locate(event, cur, c, alpha, p, h, work, probe)
-                if first < 0 or at < when:
-                    first, when = event, at
-        if first >= 0:
-            _rk4_step(cur, c, p, when, work, out)
-            if first == TOUCHDOWN:
-                _touch_down(c, out[0] + p[LEG] * np.cos(alpha), new_k)
-                swing = False
-            else:
-                _take_off(c, first)
-            log[n_events, 0], log[n_events, 1] = t + when, first
-            n_events += 1
-            h = when
-        for i in range(4):
-            cur[i] = out[i]
-        t += h
-        if cur[1] <= 0.0:
-            out[:] = np.nan
-            out_feet[:] = np.nan
-            return FALLEN
-    for i in range(4):
-        out[i] = cur[i]
-    n = int(c[0])
-    for i in range(2):
-        out_feet[i] = c[1 + i] if i < n else np.nan
-    return n

@@ -1,0 +1,138 @@
+"""Rounds of one improvement sweep and ``evaluation_sweeps`` policy evaluations until the
+mean absolute change of a round falls below the tolerance."""
+
+from __future__ import annotations
+
+import math
+import resource
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numba
+import numpy as np
+
+from core.biped import kernels
+from core.biped.problem import PHASES, BipedProblem
+from core.dp.problem import SolveCancelled, SolveDiverged, SweepProgress
+from core.models.smm.encoding import ENCODING_DIM
+
+CHUNKS_PER_THREAD = 64
+
+
+@dataclass
+class BipedResult:
+    """Per-phase tables (shaped like each phase's grid) and the solve's figures.
+
+    ``time`` is T = −ln(1 − v) for the minimum-time cost (inf outside the basin);
+    ``policy`` holds the stance-leg stiffnesses in m g / l0 (trailing, leading in double
+    support; slot 1 is unused in single support, both in flight).
+    """
+
+    value: tuple[np.ndarray, ...]
+    policy: tuple[np.ndarray, ...]
+    basin: tuple[np.ndarray, ...]
+    time: tuple[np.ndarray, ...] | None
+    rounds: int
+    mean_change: float
+    max_change: float
+    converged: bool
+    wall_s: float
+    samples: int
+    peak_rss_bytes: int
+
+    @property
+    def samples_per_s(self) -> float:
+        return self.samples / self.wall_s if self.wall_s > 0 else math.inf
+
+    def basin_sizes(self) -> dict[str, int]:
+        return {name: int(b.sum()) for name, b in zip(PHASES, self.basin)}
+
+
+def _chunks(size: int) -> int:
+    return max(1, min(size, numba.get_num_threads() * CHUNKS_PER_THREAD))
+
+
+def initial_tables(problem: BipedProblem, target: np.ndarray):
+    value = np.full(problem.size, problem.fail_value, dtype=np.float32)
+    value[target == 1] = 0.0
+    mid = 0.5 * (problem.stiffness[0] + problem.stiffness[1])
+    policy = np.full((problem.size, 2), mid, dtype=np.float32)
+    return value, policy
+
+
+def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | None = None,
+          should_stop: Callable[[], bool] | None = None,
+          initial: tuple[np.ndarray, np.ndarray] | None = None,
+          start_round: int = 0) -> BipedResult:
+    """Solve ``problem``; ``initial`` = (value, policy) resumes after ``start_round`` rounds."""
+    started = time.perf_counter()
+    target = problem.target_mask()
+    if initial is None:
+        value, policy = initial_tables(problem, target)
+    else:
+        value = np.ascontiguousarray(initial[0], dtype=np.float32).reshape(problem.size).copy()
+        policy = np.ascontiguousarray(initial[1], dtype=np.float32).reshape(problem.size, 2).copy()
+    value_new = value.copy()
+    arr_phase = np.full(problem.size, kernels.NO_ARRIVAL, dtype=np.int8)
+    arr_pos = np.zeros((problem.size, 5), dtype=np.float32)
+    arr_cost = np.zeros(problem.size, dtype=np.float32)
+    arr_decay = np.zeros(problem.size, dtype=np.float32)
+    lowers, spacings, ns, strides = problem.kernel_arrays()
+    offsets = problem.offsets
+    chunks = _chunks(problem.size)
+    draws = problem.sizes[1] + problem.sizes[2]
+    per_round = problem.sizes[0] * 2 + problem.sizes[1] + draws * problem.samples
+    k_lo, k_hi = problem.stiffness
+
+    rounds, mean_change, max_change, samples = start_round, math.inf, math.inf, 0
+    while rounds < problem.max_rounds and mean_change >= problem.tolerance:
+        if should_stop is not None and should_stop():
+            raise SolveCancelled(f"cancelled after {rounds} rounds")
+        before = value.copy()
+        kernels.improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay,
+                        problem.params, problem.cost, lowers, spacings, ns, strides, offsets,
+                        target, k_lo, k_hi, problem.stiffness_scale(), problem.samples,
+                        problem.seed, rounds, rounds == start_round and initial is not None,
+                        problem.switch_threshold, chunks, problem.dt, problem.fail_value,
+                        problem.substeps)
+        value, value_new = value_new, value
+        for _ in range(problem.evaluation_sweeps):
+            kernels.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns,
+                             strides, offsets, target, chunks)
+            value, value_new = value_new, value
+        rounds += 1
+        samples += per_round
+        change = np.abs(value - before)
+        mean_change, max_change = float(change.mean()), float(change.max())
+        if not math.isfinite(mean_change):
+            raise SolveDiverged(f"the value table became NaN in round {rounds}")
+        if progress is not None:
+            progress(SweepProgress(rounds, mean_change, time.perf_counter() - started, None,
+                                   value, policy))
+    return _result(problem, value, policy, rounds, mean_change, max_change,
+                   time.perf_counter() - started, samples)
+
+
+def split(problem: BipedProblem, flat: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The per-phase views of a flat (size, ...) table, shaped like each phase's grid."""
+    o = problem.offsets
+    return tuple(flat[o[q]:o[q + 1]].reshape(g.shape + flat.shape[1:])
+                 for q, g in enumerate(problem.grids))
+
+
+def _result(problem, value, policy, rounds, mean_change, max_change, wall, samples):
+    basin = value < problem.fail_value * (1 - problem.basin_epsilon)
+    time_to_target = None
+    if int(problem.cost[0]) == 0:
+        with np.errstate(divide="ignore"):
+            t = -np.log1p(-value.astype(np.float64)) / problem.cost[1]
+        time_to_target = split(problem, np.where(basin, t, np.inf).astype(np.float32))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return BipedResult(split(problem, value), split(problem, policy),
+                       split(problem, basin.astype(np.uint8)), time_to_target, rounds,
+                       mean_change, max_change, mean_change < problem.tolerance, wall, samples,
+                       peak)
+
+
+__all__ = ["BipedResult", "ENCODING_DIM", "initial_tables", "solve", "split"]

@@ -1,0 +1,112 @@
+"""Experiment parameters shared by the biped DP recipes, and the problem they describe."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.biped import BipedProblem, Target, table_3_1_grids
+from core.biped.problem import PHASES, AXES, UNITS
+from core.experiments.base import require_integers
+from core.models import smm
+from core.models.base import Param
+from core.models.smm import costs
+
+# (name, lower, upper, divisions, unit): thesis Table 3.1 (the flight heights are ours)
+GRID_AXES = (("flight_z", 0.6, 1.2, 31, "m"), ("alpha_deg", 40.0, 140.0, 51, "deg"),
+             ("leg", 0.8, 1.0, 21, "m"), ("step", 0.25, 1.30, 36, "m"),
+             ("x_dot", -1.0, 4.0, 26, "m/s"), ("z_dot", -2.0, 2.0, 21, "m/s"))
+
+GRID_PARAMS = tuple(
+    p for name, lo, hi, n, unit in GRID_AXES for p in (
+        Param(f"{name}_low", lo, f"lowest {name} on the grid", unit),
+        Param(f"{name}_high", hi, f"highest {name} on the grid", unit),
+        Param(f"{name}_divisions", n, f"grid points along {name}")))
+
+MODEL_PARAMS = (
+    Param("mass", 80.0, "point mass m", "kg"),
+    Param("leg_length", 1.0, "leg rest length l0", "m"),
+    Param("gravity", 9.81, "gravitational acceleration", "m/s²"),
+    Param("stiffness_low", 10.0, "softest leg stiffness sampled (Table 3.1)", "m g / l0"),
+    Param("stiffness_high", 90.0, "stiffest leg stiffness sampled (Table 3.1)", "m g / l0"),
+)
+
+SOLVER_PARAMS = (
+    Param("dt", smm.DEFAULT_DT, "control horizon Δt (Sec. 3.5.1)", "s"),
+    Param("substeps", 2, "RK4 steps per horizon"),
+    Param("samples", 1, "random stiffness draws per state and improvement sweep (Algorithm 1)"),
+    Param("seed", 0, "seed of the random draws"),
+    Param("evaluation_sweeps", 10, "policy-evaluation sweeps after each improvement sweep"),
+    Param("switch_threshold", 0.0, "value a foot placement must gain (anti-chatter, Sec. 3.4.4)"),
+    Param("min_phase_time", 0.05, "rollouts: least time between phase changes (Sec. 3.4.4)", "s"),
+    Param("tolerance", 1e-5, "convergence threshold on a round's mean absolute value change"),
+    Param("max_rounds", 1500, "limit on improvement sweeps"),
+    Param("target_tol_z", 0.03, "target box half-width in z", "m"),
+    Param("target_tol_x_dot", 0.1, "target box half-width in ẋ", "m/s"),
+    Param("target_tol_z_dot", 0.1, "target box half-width in ż", "m/s"),
+)
+
+COST_PARAMS = (
+    Param("cost", "time", "running cost: minimum time (eq. 3.10), force (3.11) or positive "
+          "power (3.12)", choices=tuple(costs.KINDS)),
+    Param("mu_t", 1.0, "μ_t, the time scale of the discount", "1/s"),
+    Param("mu_force", 1e-3, "μ_F (force cost)", "1/N"),
+    Param("mu_power", 1e-3, "μ_power (power cost)", "1/W"),
+    Param("mu_x_dot", 1.0, "μ_ẋ, weight of the desired-speed term", "s/m"),
+    Param("fail_value", 1.0, "value of leaving the grid or falling (eq. 3.8)"),
+)
+
+
+def check(v: dict) -> None:
+    """Reject bad combinations by building the problem (bounds, triangle inequality, target)."""
+    require_integers(v, [f"{a[0]}_divisions" for a in GRID_AXES], 2)
+    require_integers(v, ("substeps", "samples", "max_rounds"), 1)
+    require_integers(v, ("seed", "evaluation_sweeps"), 0)
+    for target in targets_of(v):
+        problem(v, target)
+
+
+def grids(v: dict):
+    axis = {name: (v[f"{name}_low"], v[f"{name}_high"], int(v[f"{name}_divisions"]))
+            for name, *_ in GRID_AXES}
+    for name, (lo, hi, _) in axis.items():
+        if not lo < hi:
+            raise ValueError(f"'{name}_low' must be below '{name}_high'")
+    return table_3_1_grids(axis["flight_z"], axis["alpha_deg"], axis["leg"], axis["step"],
+                           axis["x_dot"], axis["z_dot"])
+
+
+def problem(v: dict, target: Target) -> BipedProblem:
+    weights = costs.weights(v.get("cost", "time"), v.get("mu_t", 1.0), v.get("mu_force", 0.0),
+                            v.get("mu_x_dot", 0.0), v.get("mu_power", 0.0), target.x_dot)
+    return BipedProblem(
+        smm.params(v["mass"], v["leg_length"], v["gravity"]), grids(v), target, weights,
+        (v["stiffness_low"], v["stiffness_high"]), dt=v["dt"], substeps=int(v["substeps"]),
+        samples=int(v["samples"]), seed=int(v["seed"]),
+        evaluation_sweeps=int(v["evaluation_sweeps"]), switch_threshold=v["switch_threshold"],
+        fail_value=v.get("fail_value", 1.0), tolerance=v["tolerance"],
+        max_rounds=int(v["max_rounds"]))
+
+
+def target(v: dict, z: float, x_dot: float, z_dot: float) -> Target:
+    return Target(z, x_dot, z_dot, v["target_tol_z"], v["target_tol_x_dot"], v["target_tol_z_dot"])
+
+
+def targets_of(v: dict) -> list[Target]:
+    """The targets a recipe solves for: its own target_* values, or walking and running."""
+    if "target_z" in v:
+        return [target(v, v["target_z"], v["target_x_dot"], v["target_z_dot"])]
+    return [target(v, 0.92, 1.2, 0.4), target(v, 0.95, 3.0, -1.0)]
+
+
+def phase_axes(problem_: BipedProblem, q: int) -> list[dict]:
+    names, units = list(AXES[q]), list(UNITS[q])
+    return problem_.grids[q].describe(names, units)
+
+
+def alpha_index(problem_: BipedProblem, alpha_deg: float = 90.0) -> int:
+    angles = np.degrees(problem_.grids[1].axis(0))
+    return int(np.argmin(np.abs(angles - alpha_deg)))
+
+
+__all__ = ["COST_PARAMS", "GRID_PARAMS", "MODEL_PARAMS", "PHASES", "SOLVER_PARAMS", "alpha_index",
+           "check", "grids", "phase_axes", "problem", "target", "targets_of"]
