@@ -31,7 +31,7 @@ def check(spec: DPJobSpec | ExperimentJobSpec, settings: Settings) -> dict:
     if isinstance(spec, DPJobSpec):
         check_dp(stored, settings)
     else:
-        stored["params"] = check_experiment(spec)
+        stored["params"] = check_experiment(spec, settings)
     return stored
 
 
@@ -62,11 +62,16 @@ def size(n: int) -> str:
             return f"{n / scale:,.1f} {unit}"
 
 
-def check_experiment(spec: ExperimentJobSpec) -> dict:
+def check_experiment(spec: ExperimentJobSpec, settings: Settings) -> dict:
     from core.experiments import get_experiment
 
     try:
         experiment = get_experiment(spec.name)
-        return experiment.validate(dict(spec.params))
+        params = experiment.validate(dict(spec.params))
     except ValueError as exc:
         raise SpecError(str(exc)) from None
+    need = experiment.memory(params) if experiment.memory else 0
+    if need > settings.max_table_bytes:
+        raise SpecError(f"experiment too large: needs {size(need)} of tables; budget "
+                        f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
+    return params

@@ -5,8 +5,8 @@ from __future__ import annotations
 import logging
 import os
 import socket
-import time
 import traceback
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -78,7 +78,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
         if not owned:  # the checkpoint now belongs to the worker that took the job over
             log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
             return status
-    checkpoint.remove(checkpoint.path_for(settings.artifact_dir, job_id))
+    checkpoint.remove_all(settings.artifact_dir, job_id)
     return status
 
 
@@ -89,39 +89,21 @@ def seed_of(spec: dict):
 
 
 def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
-    from core.dp.problem import SolveCancelled
     from core.dp.solver import solve
     from core.dp.spec import problem_from_spec, result_artifacts
 
     problem = problem_from_spec(spec)
-    ckpt_path = checkpoint.path_for(settings.artifact_dir, job_id)
-    initial, start, resumed = None, 0, None
-    saved = checkpoint.load(ckpt_path)
-    if saved is not None and saved[1].size == problem.grid.size:
-        start, value, policy = saved
-        initial, resumed = (value, policy), start
-        log.info("job %s resumes from its checkpoint at sweep %d", job_id, start)
-    last_save, last = [time.monotonic()], [None]
-
-    def progress(p) -> None:
-        monitor.report(p)
-        last[0] = p
-        if time.monotonic() - last_save[0] >= settings.checkpoint_every_s:
-            checkpoint.save(ckpt_path, p.iteration, p.value, p.policy)
-            last_save[0] = time.monotonic()
-
-    try:
-        result = solve(problem, progress=progress, should_stop=monitor.should_stop,
+    ckpts = _checkpoints(settings, job_id, monitor)
+    initial, start = ckpts.resume("", problem.grid.size)
+    with _saving_on_shutdown(ckpts, monitor):
+        result = solve(problem, progress=ckpts.progress(""), should_stop=monitor.should_stop,
                        initial=initial, start_iteration=start)
-    except SolveCancelled:
-        if last[0] is not None and not monitor.cancelled:  # shutting down: keep the newest tables
-            checkpoint.save(ckpt_path, last[0].iteration, last[0].value, last[0].policy)
-        raise
     summary = {"iterations": result.iterations, "residual": result.residual,
                "converged": bool(result.converged), "wall_s": result.wall_s,
                "states": problem.grid.size, "backups": int(result.backups),
                "backups_per_s": result.backups_per_s,
-               "cached_transitions": bool(result.cached_transitions), "resumed_from": resumed}
+               "cached_transitions": bool(result.cached_transitions),
+               "resumed_from": start if initial is not None else None}
     return summary, result_artifacts(problem, result)
 
 
@@ -130,8 +112,32 @@ def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMoni
 
     experiment = get_experiment(spec["name"])
     params = experiment.validate(spec.get("params") or {})
-    outcome = experiment.run(params, progress=monitor.report, should_stop=monitor.should_stop)
+    extra = {}
+    ckpts = _checkpoints(settings, job_id, monitor)
+    if experiment.resumable:
+        extra["checkpoints"] = ckpts
+    with _saving_on_shutdown(ckpts, monitor):
+        outcome = experiment.run(params, progress=monitor.report, should_stop=monitor.should_stop,
+                                 **extra)
     return dict(outcome.summary), outcome.artifacts
+
+
+def _checkpoints(settings: Settings, job_id: str, monitor: JobMonitor) -> checkpoint.Checkpoints:
+    return checkpoint.Checkpoints(settings.artifact_dir, job_id, monitor.report,
+                                  settings.checkpoint_every_s)
+
+
+@contextmanager
+def _saving_on_shutdown(ckpts: checkpoint.Checkpoints, monitor: JobMonitor):
+    """A solve stopped because the worker shuts down keeps its newest tables."""
+    from core.dp.problem import SolveCancelled
+
+    try:
+        yield
+    except SolveCancelled:
+        if not monitor.cancelled:
+            ckpts.save_latest()
+        raise
 
 
 def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: dict) -> None:

@@ -18,6 +18,20 @@ def require_integers(values: dict, keys, minimum: int) -> None:
             raise ValueError(f"'{key}' must be an integer >= {minimum}")
 
 
+class NoCheckpoints:
+    """The ``checkpoints`` of a resumable recipe run outside a worker: start fresh, report
+    to ``progress``."""
+
+    def __init__(self, progress=None):
+        self._progress = progress
+
+    def resume(self, key: str, size: int):
+        return None, 0
+
+    def progress(self, key: str = ""):
+        return self._progress
+
+
 @dataclass
 class ExperimentResult:
     """What a recipe returns.
@@ -42,6 +56,12 @@ class Experiment:
         run: ``run(values, progress, should_stop) -> ExperimentResult``; ``progress``
             and ``should_stop`` are handed to every solve the recipe makes.
         check: optional ``check(values)`` raising ValueError for bad combinations.
+        resumable: ``run`` also takes ``checkpoints``, an object with
+            ``resume(key, size) -> (initial tables or None, start iteration)`` and
+            ``progress(key) -> callback``, one key per solve, so that a job re-claimed after
+            its worker died resumes its solves (the worker supplies it).
+        memory: optional ``memory(values)``, the bytes of tables a run holds at its peak,
+            checked against the service's table budget before the job is queued.
     """
 
     name: str
@@ -49,6 +69,8 @@ class Experiment:
     params: tuple[Param, ...]
     run: Callable[..., ExperimentResult]
     check: Callable[[dict], None] | None = None
+    resumable: bool = False
+    memory: Callable[[dict], int] | None = None
 
     def validate(self, values: dict | None) -> dict:
         """Defaults filled in; unknown, non-numeric or non-finite values rejected."""

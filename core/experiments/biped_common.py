@@ -1,6 +1,8 @@
-"""Experiment parameters shared by the biped DP recipes, and the problem they describe."""
+"""What the biped DP recipes share: parameters, the problem they describe, their artifacts."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -65,6 +67,13 @@ def check(v: dict) -> None:
         problem(v, target)
 
 
+def memory(v: dict) -> int:
+    """Peak table bytes: one solve's working arrays plus every finished solve's results."""
+    one = problem(v, targets_of(v)[0])
+    results_per_state = 4 + 8 + 1 + 4  # value, policy, basin, time
+    return one.table_bytes() + (len(targets_of(v)) - 1) * results_per_state * one.size
+
+
 def grids(v: dict):
     axis = {name: (v[f"{name}_low"], v[f"{name}_high"], int(v[f"{name}_divisions"]))
             for name, *_ in GRID_AXES}
@@ -108,5 +117,69 @@ def alpha_index(problem_: BipedProblem, alpha_deg: float = 90.0) -> int:
     return int(np.argmin(np.abs(angles - alpha_deg)))
 
 
+def start_state(phase: str, z: float, x_dot: float, z_dot: float) -> tuple[int, np.ndarray]:
+    """A rollout start: flight at height z, or single support with the leg vertical (l = z)."""
+    if phase == "flight":
+        return smm.FLIGHT, np.array([z, x_dot, z_dot])
+    return smm.SINGLE, np.array([np.pi / 2, z, x_dot, z_dot])
+
+
+def solve_summary(problem, result) -> dict:
+    times = (np.concatenate([t[np.isfinite(t)] for t in result.time]) if result.time
+             else np.zeros(0))
+    return {"basin_per_phase": result.basin_sizes(), "rounds": result.rounds,
+            "converged": bool(result.converged), "mean_change": result.mean_change,
+            "max_change": result.max_change, "wall_s": round(result.wall_s, 3),
+            "samples": int(result.samples), "samples_per_s": result.samples_per_s,
+            "target_states": int(problem.target_mask().sum()),
+            "median_time_s": float(np.median(times)) if times.size else None,
+            "peak_rss_bytes": result.peak_rss_bytes}
+
+
+def tables(gait: str, problem, result) -> dict:
+    out = {}
+    for q, phase in enumerate(PHASES):
+        axes = phase_axes(problem, q)
+        out[f"{gait}_value_{phase}"] = (result.value[q], axes, {"quantity": "value",
+                                                               "target": gait})
+        if q > 0:
+            out[f"{gait}_stiffness_{phase}"] = (
+                result.policy[q], axes + [{"name": "leg", "unit": "m g / l0", "divisions": 2,
+                                           "labels": ["trailing", "leading"] if q == 2
+                                           else ["stance", "unused"]}],
+                {"quantity": "stiffness"})
+    a = alpha_index(problem)
+    alpha = {"alpha_deg": float(np.degrees(problem.grids[1].axis(0)[a]))}
+    out[f"{gait}_value_alpha90"] = (result.value[1][a], phase_axes(problem, 1)[1:],
+                                    {"quantity": "value", "target": gait, **alpha})
+    if result.time is None:
+        return out
+    out[f"{gait}_time_alpha90"] = (result.time[1][a], phase_axes(problem, 1)[1:],
+                                   {"quantity": "time_to_target", "unit": "s", "target": gait,
+                                    **alpha})
+    return out
+
+
+def rollout_table(r) -> tuple:
+    table = np.column_stack([r.time, r.state, r.phase, r.leg_force, r.feet]).astype(np.float64)
+    axes = [{"name": "sample", "unit": "", "divisions": len(table)},
+            {"name": "column", "unit": "", "divisions": len(ROLLOUT_COLUMNS),
+             "labels": ROLLOUT_COLUMNS}]
+    reached = r.reached_at if math.isfinite(r.reached_at) else None
+    return table, axes, {"quantity": "rollout", "reached_at_s": reached}
+
+
+ROLLOUT_COLUMNS = ["time", "x", "z", "x_dot", "z_dot", "phase", "force_0", "force_1", "foot_0",
+                   "foot_1"]
+
+
+def rollout_artifacts(name: str, r) -> dict:
+    events_axes = [{"name": "event", "unit": "", "divisions": len(r.events)},
+                   {"name": "field", "unit": "", "divisions": 3,
+                    "labels": ["time", "kind (0 touchdown, 1 takeoff)", "foot_x"]}]
+    return {name: rollout_table(r), f"{name}_events": (r.events.astype(np.float64), events_axes, {})}
+
+
 __all__ = ["COST_PARAMS", "GRID_PARAMS", "MODEL_PARAMS", "PHASES", "SOLVER_PARAMS", "alpha_index",
-           "check", "grids", "phase_axes", "problem", "target", "targets_of"]
+           "check", "grids", "memory", "phase_axes", "problem", "rollout_artifacts", "solve_summary",
+           "start_state", "tables", "target", "targets_of"]
