@@ -54,3 +54,41 @@ def test_fig3_4_experiment_runs_as_a_job_with_its_summary_keys(sqlite_service):
         bad = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fig3_4",
                                           "params": {"apex_low": 1.5}})
         assert bad.status_code == 422 and "between" in bad.text
+
+
+BIPED_COARSE = {"flight_z_divisions": 7, "alpha_deg_divisions": 11, "leg_divisions": 5,
+                "step_divisions": 8, "x_dot_low": 0.0, "x_dot_divisions": 21,
+                "z_dot_divisions": 21, "max_rounds": 25, "tolerance": 1e-4}
+
+
+def test_biped_basins_run_through_a_worker_and_their_alpha_90_slice_can_be_read(sqlite_service):
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_basins",
+                                               "params": BIPED_COARSE})
+        assert response.status_code == 202, response.text
+        job = wait_status(http, response.json()["id"], {"succeeded", "failed"}, timeout=600)
+        assert job["status"] == "succeeded", job["error"]
+        summary = job["result"]
+        for key in ("walking_basin_states", "running_basin_states", "overlap_states"):
+            assert summary[key] > 0
+        assert 0 < summary["overlap_fraction"] <= 1
+        names = {a["name"] for a in job["artifacts"]}
+        assert {"running_time_alpha90", "walking_value_double", "walk_to_run"} <= names
+        sliced = http.get(f"/v1/jobs/{job['id']}/artifacts/running_time_alpha90/slice",
+                          params={"axes": "x_dot,z_dot"})
+        assert sliced.status_code == 200, sliced.text
+        body = sliced.json()
+        assert len(body["values"]) == 21 and len(body["values"][0]) == 21
+
+
+def test_bad_biped_specs_get_a_4xx_with_the_reason(sqlite_service):
+    cases = [({"step_low": 0.1}, "triangle inequality"), ({"leg_high": 1.05}, "rest length"),
+             ({"x_dot_high": 2.5}, "outside the grid"),
+             ({"x_dot_divisions": 2000, "z_dot_divisions": 2000}, "too large")]
+    with sqlite_service.client() as http:
+        for params, reason in cases:
+            response = http.post("/v1/jobs", json={"kind": "experiment",
+                                                   "name": "martin2019_basins",
+                                                   "params": {**BIPED_COARSE, **params}})
+            assert response.status_code == 422, (params, response.text)
+            assert reason in response.text, response.text
