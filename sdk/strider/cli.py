@@ -38,6 +38,30 @@ def cmd_submit(client: Client, args) -> int:
     return 0
 
 
+def cmd_experiment(client: Client, args) -> int:
+    """``strider experiment NAME key=value ...``: values are JSON (numbers) or plain strings."""
+    if args.name is None:
+        for e in client.experiments():
+            print(f"{e['name']}: {e['description']}")
+        return 0
+    params = {}
+    for item in args.params:
+        key, sep, raw = item.partition("=")
+        if not sep:
+            print(f"error: parameter '{item}' must be key=value", file=sys.stderr)
+            return 2
+        try:
+            params[key] = json.loads(raw)
+        except json.JSONDecodeError:
+            params[key] = raw
+    job = client.run_experiment(args.name, **params)
+    print(job.id)
+    if args.wait:
+        job.wait(progress=not args.quiet, timeout=args.timeout)
+        _print_json(job.result)
+    return 0
+
+
 def cmd_jobs(client: Client, args) -> int:
     jobs = client.jobs(status=args.status, kind=args.kind, limit=args.limit)
     rows = [(j.id, j.data.get("kind", ""), j.data.get("status", ""), _progress_text(j.data),
@@ -107,6 +131,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, help="seconds to wait at most")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_submit)
+
+    p = sub.add_parser("experiment", help="run a named experiment (no name: list them)")
+    p.add_argument("name", nargs="?")
+    p.add_argument("params", nargs="*", help="parameters as key=value")
+    p.add_argument("--wait", action="store_true", help="wait and print the result summary")
+    p.add_argument("--timeout", type=float, help="seconds to wait at most")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("jobs", help="list jobs")
     p.add_argument("--status", choices=["queued", "running", "succeeded", "failed", "cancelled"])

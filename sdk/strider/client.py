@@ -72,6 +72,14 @@ class Client:
         body = self.get_json("/v1/models")
         return body["models"] if isinstance(body, dict) and "models" in body else body
 
+    def experiments(self) -> list[dict]:
+        """The named recipes (``GET /v1/experiments``) with their parameters and defaults."""
+        return self.get_json("/v1/experiments")["experiments"]
+
+    def run_experiment(self, name: str, **params) -> Job:
+        """Queue the experiment ``name`` with ``params`` (the rest take their defaults)."""
+        return self.submit({"kind": "experiment", "name": name, "params": params})
+
     def submit(self, spec: dict) -> Job:
         """Queue a job; the returned ``Job`` is not waited for."""
         body = self.request("POST", "/v1/jobs", json=spec).json()

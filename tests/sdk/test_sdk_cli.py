@@ -120,3 +120,15 @@ def test_serve_without_the_service_says_so(monkeypatch, capsys):
     assert "not installed" in capsys.readouterr().err
     assert cli.main(["worker", "--name", "w"]) == 2
     assert "strider worker" in capsys.readouterr().err
+
+
+def test_experiment_command_lists_recipes_and_runs_one_with_key_value_params(service):
+    listed = run("experiment", url=service.url).stdout
+    assert "martin2019_basins" in listed and "martin2019_fig3_4" in listed
+    out = run("experiment", "martin2019_fig3_4", "apex_divisions=11", "angle_divisions=99",
+              "--wait", "--quiet", url=service.url).stdout
+    job_id, _, rest = out.partition("\n")
+    result = json.loads(rest)
+    assert result["states"] == 11 and result["mean_abs_deg"] < 0.59
+    bad = run("experiment", "martin2019_basins", "leg_high=1.05", url=service.url, check=False)
+    assert bad.returncode != 0 and "rest length" in bad.stderr

@@ -207,3 +207,13 @@ def test_wait_gives_up_after_the_outage_allowance(make_spec):
     with pytest.raises(StriderError, match="cannot reach"):
         job.wait(progress=False, poll=0.1, outage=1.0)
     assert 1.0 <= time.monotonic() - started < 10
+
+
+def test_run_experiment_fills_defaults_and_lists_choices(client):
+    recipes = {e["name"]: e for e in client.experiments()}
+    cost = next(p for p in recipes["martin2019_biped_policy"]["params"] if p["name"] == "cost")
+    assert cost["choices"] == ["time", "force", "power"]
+    job = client.run_experiment("martin2019_fig3_4", apex_divisions=11, angle_divisions=99)
+    job.wait(timeout=300)
+    assert job.data["spec"]["params"]["speed"] == 5.0  # a default, filled in by the service
+    assert job.result["states"] == 11
