@@ -72,3 +72,33 @@ def test_stopped_worker_hands_its_job_back(recovery):
         assert worker.wait(timeout=15) == 0
         assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
         finish_on_a_new_worker(recovery, http, job_id, first)
+
+
+# A biped policy solve of ~60 rounds on a coarse grid (~0.3 s a round): each experiment solve
+# checkpoints under its own key.
+BIPED_SOLVE = {"kind": "experiment", "name": "martin2019_biped_policy", "params": {
+    "flight_z_divisions": 7, "alpha_deg_divisions": 11, "leg_divisions": 5, "step_divisions": 8,
+    "x_dot_low": 0.0, "x_dot_divisions": 21, "z_dot_divisions": 21, "max_rounds": 60,
+    "tolerance": 1e-9, "rollout_duration": 0.5}}
+
+
+def test_killed_worker_biped_experiment_resumes_its_solve(recovery):
+    with recovery.client() as http:
+        worker = recovery.start_worker()
+        job_id = http.post("/v1/jobs", json=BIPED_SOLVE).json()["id"]
+        checkpoint = recovery.data_dir / "artifacts" / job_id / "checkpoint-policy.npz"
+        deadline = time.monotonic() + 120
+        while not checkpoint.exists():
+            assert http.get(f"/v1/jobs/{job_id}").json()["status"] in ("queued", "running")
+            assert time.monotonic() < deadline, "no checkpoint written"
+            time.sleep(0.2)
+        time.sleep(0.5)
+        first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
+        os.kill(worker.pid, signal.SIGKILL)
+        worker.wait()
+        recovery.start_worker()
+        job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"}, timeout=300)
+        assert job["status"] == "succeeded", job
+        assert job["worker"] != first and job["attempts"] == 2
+        assert 0 < job["result"]["resumed_from"] < 60 and job["result"]["rounds"] == 60
+        assert not checkpoint.exists()
