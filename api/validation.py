@@ -25,13 +25,14 @@ def spec_hash(spec: dict) -> str:
     return hashlib.sha256(json.dumps(spec, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
-def check(spec: DPJobSpec | ExperimentJobSpec, settings: Settings) -> dict:
-    """Return the spec to store, or raise ``SpecError``."""
+def check(spec: DPJobSpec | ExperimentJobSpec, settings: Settings, session=None) -> dict:
+    """Return the spec to store, or raise ``SpecError``. ``session`` (SQL) lets a recipe that
+    reads another job's arrays be checked against that job."""
     stored = canonical(spec)
     if isinstance(spec, DPJobSpec):
         check_dp(stored, settings)
     else:
-        stored["params"] = check_experiment(spec, settings)
+        stored["params"] = check_experiment(spec, settings, session)
     return stored
 
 
@@ -62,7 +63,7 @@ def size(n: int) -> str:
             return f"{n / scale:,.1f} {unit}"
 
 
-def check_experiment(spec: ExperimentJobSpec, settings: Settings) -> dict:
+def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) -> dict:
     from core.experiments import get_experiment
 
     try:
@@ -74,4 +75,21 @@ def check_experiment(spec: ExperimentJobSpec, settings: Settings) -> dict:
     if need > settings.max_table_bytes:
         raise SpecError(f"experiment too large: needs {size(need)} of tables; budget "
                         f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
+    if experiment.inputs is not None and session is not None:
+        check_inputs(session, *experiment.inputs(params))
     return params
+
+
+def check_inputs(session, source: str, names: list[str]) -> None:
+    """The job a recipe reads must exist, have succeeded and hold the arrays it needs."""
+    from storage import jobs
+
+    job = jobs.get(session, source)
+    if job is None:
+        raise SpecError(f"job {source} does not exist")
+    if job.status != "succeeded":
+        raise SpecError(f"job {source} is {job.status}; it must have succeeded")
+    missing = sorted(set(names) - {a.name for a in job.artifacts})
+    if missing:
+        raise SpecError(f"job {source} has no artifact(s) {missing} (is it a biped DP job "
+                        f"with that gait?)")

@@ -116,10 +116,24 @@ def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMoni
     ckpts = _checkpoints(settings, job_id, monitor)
     if experiment.resumable:
         extra["checkpoints"] = ckpts
+    if experiment.inputs is not None:
+        extra["inputs"] = load_inputs(settings, *experiment.inputs(params))
     with _saving_on_shutdown(ckpts, monitor):
         outcome = experiment.run(params, progress=monitor.report, should_stop=monitor.should_stop,
                                  **extra)
     return dict(outcome.summary), outcome.artifacts
+
+
+def load_inputs(settings: Settings, source: str, names: list[str]) -> dict:
+    """{name: (array, axes)} of a finished job's artifacts, for a recipe that reads them."""
+    with session_for(settings.database_url) as session:
+        job = jobs.get(session, source)
+        found = {a.name: (a.path, a.axes) for a in job.artifacts} if job is not None else {}
+    missing = [n for n in names if n not in found]
+    if missing:
+        raise ValueError(f"job {source} has no artifact(s) {missing}")
+    return {n: (artifacts.read_array(settings.artifact_dir, found[n][0]), found[n][1])
+            for n in names}
 
 
 def _checkpoints(settings: Settings, job_id: str, monitor: JobMonitor) -> checkpoint.Checkpoints:

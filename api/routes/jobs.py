@@ -37,7 +37,7 @@ EXAMPLE = {"kind": "dp", "model": {"name": "linear", "params": {"A": [[0, 1], [0
 def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"value": EXAMPLE}})],
            settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     try:
-        stored = validation.check(spec, settings)
+        stored = validation.check(spec, settings, session)
     except validation.SpecError as exc:
         return JSONResponse({"detail": str(exc)}, status_code=422)
     job = jobs.create(session, stored["kind"], stored, validation.spec_hash(stored))

@@ -62,6 +62,9 @@ class Experiment:
             its worker died resumes its solves (the worker supplies it).
         memory: optional ``memory(values)``, the bytes of tables a run holds at its peak,
             checked against the service's table budget before the job is queued.
+        inputs: optional ``inputs(values) -> (job id, artifact names)``: arrays of another,
+            finished job that ``run`` reads; the worker passes them as
+            ``inputs={name: (array, axes)}`` (core itself opens no files).
     """
 
     name: str
@@ -71,6 +74,7 @@ class Experiment:
     check: Callable[[dict], None] | None = None
     resumable: bool = False
     memory: Callable[[dict], int] | None = None
+    inputs: Callable[[dict], tuple[str, list[str]]] | None = None
 
     def validate(self, values: dict | None) -> dict:
         """Defaults filled in; unknown, non-numeric or non-finite values rejected."""

@@ -43,6 +43,7 @@ class Param:
         description: one line for the dashboard form and ``GET /v1/models``.
         unit: SI unit, or "" when dimensionless.
         choices: for a named option (a string), the values it accepts.
+        text: a free string (an id), not a number.
     """
 
     name: str
@@ -50,6 +51,7 @@ class Param:
     description: str
     unit: str = ""
     choices: tuple[str, ...] | None = None
+    text: bool = False
 
 
 def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> dict:
@@ -62,6 +64,10 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
     full = {p.name: values.get(p.name, p.default) for p in params}
     for p in params:
         key, value = p.name, full[p.name]
+        if p.text:
+            if not isinstance(value, str) or not value.strip():
+                raise ValueError(f"{owner}: parameter '{key}' must be a non-empty string")
+            continue
         if p.choices is not None:
             if value not in p.choices:
                 raise ValueError(f"{owner}: parameter '{key}' must be one of {list(p.choices)}, "

@@ -71,3 +71,41 @@ def test_memory_estimate_grows_with_the_grid():
     small = experiment.memory(experiment.validate(COARSE))
     full = experiment.memory(experiment.validate({}))
     assert 400 * 2**20 < full < 1 << 30 and full > 50 * small
+
+
+@pytest.mark.parametrize("quantity", ["stiffness", "value"])
+def test_fits_of_a_solved_policy_give_r2_tables_with_one_best_subset_per_size(basins, quantity):
+    experiment = get_experiment("martin2019_fit")
+    v = experiment.validate({"job": "local", "gait": "running", "max_terms": 3, "samples": 5000,
+                             "quantity": quantity})
+    _, names = experiment.inputs(v)
+    inputs = {n: (basins.artifacts[n][0], basins.artifacts[n][1]) for n in names}
+    out = experiment.run(v, inputs=inputs).summary
+    for phase in ("single", "double"):
+        table = out[phase]["table"]
+        assert [row["size"] for row in table] == [1, 2, 3]
+        r2 = [row["r2"] for row in table]
+        assert all(0 <= a <= b <= 1 for a, b in zip(r2, r2[1:]))  # nested best subsets
+        assert 0 < out[phase]["kept"] <= out[phase]["samples"] <= 5000
+        assert set(table[-1]["weights"]) == {"1", *table[-1]["terms"]}
+
+
+def test_a_value_fit_recovers_a_table_built_from_its_own_basis():
+    """Give the recipe a value table that is exactly 0.3 + 0.2 z − 0.05 ẋ² in flight."""
+    from core.experiments import martin2019_fit
+    axes = [{"name": n, "lower": lo, "upper": hi, "divisions": k}
+            for n, lo, hi, k in (("z", 0.6, 1.2, 13), ("x_dot", -1, 4, 26), ("z_dot", -2, 2, 21))]
+    s = martin2019_fit.state_variables("flight", axes, 1.0)
+    value = 0.3 + 0.2 * s["z"] - 0.05 * s["xd"] ** 2
+    flight = martin2019_fit.fit_value_function(s, value, list(martin2019_fit.COM_BASIS), 2)
+    best = flight.table[1]
+    assert set(best.terms) == {"z", "xd^2"} and best.r2 == pytest.approx(1.0)
+    assert best.weights["z"] == pytest.approx(0.2) and best.weights["xd^2"] == pytest.approx(-0.05)
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"max_terms": 8}, "least-squares fits"), ({"samples": 60000}, "at most 50,000"),
+    ({"job": ""}, "non-empty string"), ({"gait": "hopping"}, "must be one of")])
+def test_bad_fit_specs_are_refused(params, message):
+    with pytest.raises(ValueError, match=message):
+        get_experiment("martin2019_fit").validate({"job": "x", **params})

@@ -80,6 +80,19 @@ def test_biped_basins_run_through_a_worker_and_their_alpha_90_slice_can_be_read(
         body = sliced.json()
         assert len(body["values"]) == 21 and len(body["values"][0]) == 21
 
+        fit = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fit",
+                                          "params": {"job": job["id"], "gait": "walking",
+                                                     "max_terms": 2, "samples": 2000}})
+        assert fit.status_code == 202, fit.text
+        fitted = wait_status(http, fit.json()["id"], {"succeeded", "failed"}, timeout=300)
+        assert fitted["status"] == "succeeded", fitted["error"]
+        assert [row["size"] for row in fitted["result"]["double"]["table"]] == [1, 2]
+        for params, reason in (({"job": "no-such-job"}, "does not exist"),
+                               ({"job": job["id"], "gait": "policy"}, "has no artifact")):
+            bad = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fit",
+                                              "params": params})
+            assert bad.status_code == 422 and reason in bad.text, bad.text
+
 
 def test_bad_biped_specs_get_a_4xx_with_the_reason(sqlite_service):
     cases = [({"step_low": 0.1}, "triangle inequality"), ({"leg_high": 1.05}, "rest length"),
