@@ -67,11 +67,17 @@ export function listJobs(status = "") {
 }
 export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);
 export const listModels = () => getJson("/v1/models").then((b) => (Array.isArray(b) ? b : b.models || []));
+export const listExperiments = () => getJson("/v1/experiments").then((b) => (Array.isArray(b) ? b : b.experiments || []));
 export const submitJob = (spec) => postJson("/v1/jobs", spec);
 export const cancelJob = (id) => postJson(`/v1/jobs/${encodeURIComponent(id)}/cancel`);
 
 export function artifactUrl(id, name) {
   return `/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}?format=npy`;
+}
+
+// The whole array as nested lists ({name, shape, axes, attrs, data}); the service refuses big ones.
+export function getArtifactJson(id, name) {
+  return getJson(`/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}?format=json`);
 }
 
 export function getSlice(id, name, axes, at, component = 0) {

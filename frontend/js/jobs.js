@@ -1,6 +1,7 @@
 // The job list (polled every second) and the detail panel of the selected job.
 
 import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs } from "./api.js";
+import { RolloutView } from "./rollout_plot.js";
 import { SliceView } from "./slice.js";
 
 const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
@@ -95,6 +96,7 @@ export class JobDetail {
     this.root = root;
     this.job = null;
     this.slice = new SliceView(root.querySelector("[data-testid=heatmap]"));
+    this.rollout = new RolloutView(root.querySelector("[data-testid=rollout]"));
     root.querySelector("[data-testid=cancel-button]").addEventListener("click", () => this.cancel());
   }
 
@@ -127,8 +129,10 @@ export class JobDetail {
     q("artifact-list").replaceChildren(...artifacts.map((a) => artifactItem(job.id, a)));
     if (job.status === "succeeded" && artifacts.length && (!previous || previous.id !== job.id || previous.status !== job.status)) {
       this.slice.load(job.id, artifacts);
+      this.rollout.load(job.id, artifacts);
     } else if (job.status !== "succeeded") {
       this.slice.clear();
+      this.rollout.clear();
     }
   }
 }

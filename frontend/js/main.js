@@ -1,6 +1,7 @@
 // Wires the dashboard together: token prompt, submission form, job list and detail.
 
 import { getToken, onUnauthorized, setToken } from "./api.js";
+import { ExperimentForm } from "./experiment_form.js";
 import { JobForm } from "./form.js";
 import { JobDetail, JobList } from "./jobs.js";
 
@@ -42,17 +43,21 @@ async function start() {
   const detail = new JobDetail($("[data-testid=job-detail]"));
   const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
+  const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
   const connection = $("[data-testid=connection]");
   list.poll(1000, (message) => {
     connection.hidden = !message;
     connection.title = message || "";
   });
-  try {
-    await form.load();
-  } catch (e) {
-    $("[data-testid=form-error]").textContent = `Could not load models: ${e.message}`;
-    $("[data-testid=form-error]").hidden = false;
-  }
+  const loadInto = async (loader, errorId, what) => {
+    try {
+      await loader.load();
+    } catch (e) {
+      $(`[data-testid=${errorId}]`).textContent = `Could not load ${what}: ${e.message}`;
+      $(`[data-testid=${errorId}]`).hidden = false;
+    }
+  };
+  await Promise.all([loadInto(form, "form-error", "models"), loadInto(experiments, "experiment-error", "experiments")]);
 }
 
 start();

@@ -1,0 +1,139 @@
+"""The dashboard's experiment form and rollout plots in real headless Chromium."""
+
+import re
+
+import pytest
+from playwright.sync_api import expect
+
+# A biped policy solve on a coarse grid with a short rollout: tens of seconds on a busy machine.
+COARSE = {"flight_z_divisions": 7, "alpha_deg_divisions": 11, "leg_divisions": 5, "step_divisions": 8,
+          "x_dot_low": 0.0, "x_dot_divisions": 21, "z_dot_divisions": 21, "max_rounds": 10,
+          "tolerance": 1e-4, "rollout_duration": 1.0}
+
+SCREENSHOT = "/tmp/strider-dashboard-experiment.png"
+ROLLOUT_SCREENSHOT = "/tmp/strider-rollout.png"
+
+
+def open_dashboard(page, url):
+    page.goto(url + "/")
+    # The service's first GET /v1/experiments imports every recipe (Numba kernels, loaded or
+    # compiled): on a busy machine that can take longer than the default wait.
+    expect(page.locator("[data-testid=experiment-select] option")).not_to_have_count(0, timeout=90_000)
+    expect(page.get_by_test_id("experiment-error")).to_be_hidden()
+
+
+def param(page, name):
+    return page.locator(f"[data-testid=experiment-form] [name='exp-{name}']")
+
+
+def plot_pixels(canvas):
+    """Non-white pixels in the plot box, how many are near each series colour, and whether the
+    tick (left, bottom) and legend (right) margins hold dark text pixels."""
+    return canvas.evaluate("""c => {
+        const ctx = c.getContext("2d");
+        const left = 64, right = 150, top = 26, bottom = 44;
+        const w = c.width - left - right, h = c.height - top - bottom;
+        const d = ctx.getImageData(left + 2, top + 2, w - 4, h - 4).data;
+        const colours = c.dataset.colours.split(",").map(hex =>
+          [1, 3, 5].map(k => parseInt(hex.slice(k, k + 2), 16)));
+        const near = colours.map(() => 0);
+        let nonWhite = 0;
+        for (let k = 0; k < d.length; k += 4) {
+          if (d[k] < 250 || d[k + 1] < 250 || d[k + 2] < 250) nonWhite++;
+          colours.forEach((rgb, i) => {
+            if (Math.abs(d[k] - rgb[0]) + Math.abs(d[k + 1] - rgb[1]) + Math.abs(d[k + 2] - rgb[2]) < 60) near[i]++;
+          });
+        }
+        const dark = (x, y, ww, hh) => {
+          const p = ctx.getImageData(x, y, ww, hh).data;
+          for (let k = 0; k < p.length; k += 4) if (p[k] < 100 && p[k + 1] < 100 && p[k + 2] < 100) return true;
+          return false;
+        };
+        return {nonWhite, near, total: d.length / 4,
+                xTicks: dark(left + 10, c.height - bottom + 6, w - 20, 14),
+                yTicks: dark(20, top, left - 26, h), legend: dark(c.width - right + 40, top, right - 40, 60)};
+    }""")
+
+
+def test_experiment_form_runs_a_biped_policy_and_plots_its_rollout(page, service, client):
+    open_dashboard(page, service.url)
+    names = page.locator("[data-testid=experiment-select] option").all_text_contents()
+    assert "martin2019_biped_policy" in names
+    assert set(names) == {e["name"] for e in client.experiments()}
+    page.select_option("[data-testid=experiment-select]", "martin2019_biped_policy")
+    experiment = next(e for e in client.experiments() if e["name"] == "martin2019_biped_policy")
+    expect(page.get_by_test_id("experiment-description")).to_have_text(experiment["description"])
+    expect(page.locator("[data-testid=experiment-params] [name^=exp-]")).to_have_count(len(experiment["params"]))
+    # defaults prefilled, units shown, choices as a select
+    assert float(param(page, "leg_high").input_value()) == next(
+        p["default"] for p in experiment["params"] if p["name"] == "leg_high")
+    expect(page.locator("[data-testid=experiment-params] [data-param=leg_high]")).to_contain_text("leg_high [m]")
+    assert param(page, "start_phase").evaluate("e => e.tagName") == "SELECT"
+    assert param(page, "start_phase").locator("option").all_text_contents() == ["flight", "single"]
+
+    for name, value in COARSE.items():
+        param(page, name).fill(str(value))
+    before = {j.id for j in client.jobs()}
+    with page.expect_request(lambda r: r.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=experiment-submit]")
+    # only the parameters changed from their defaults are sent
+    sent = posted.value.post_data_json
+    assert (sent["kind"], sent["name"]) == ("experiment", "martin2019_biped_policy"), sent
+    defaults = {p["name"]: p["default"] for p in experiment["params"]}
+    changed = {k: v for k, v in COARSE.items() if v != defaults[k]}
+    assert "z_dot_divisions" not in changed  # 21 is already the default
+    assert sent["params"] == changed, sent["params"]
+    expect(page.get_by_test_id("experiment-error")).to_be_hidden()
+    title = page.get_by_test_id("detail-title")
+    expect(title).to_have_text(re.compile(r"Job \S+ · experiment · (succeeded|failed)$"), timeout=240_000)
+    expect(page.get_by_test_id("job-error")).to_be_hidden()
+    expect(title).to_contain_text("succeeded")
+
+    created = [j for j in client.jobs() if j.id not in before]
+    assert len(created) == 1
+    job = client.job(created[0].id)
+    spec = job.data["spec"]
+    assert spec["name"] == "martin2019_biped_policy"
+    assert spec["params"] == {**defaults, **COARSE}  # the service filled in the rest
+    expect(page.locator(f"[data-testid=job-row][data-job-id='{job.id}']")).to_have_count(1)
+
+    rollout = next(a for a in job.data["artifacts"] if a["name"] == "rollout")
+    panel = page.get_by_test_id("rollout")
+    expect(panel).to_be_visible()
+    # the events table's axis is "field", not "column": only the rollout itself is offered
+    offered = page.locator("[data-testid=rollout-artifact] option").evaluate_all("os => os.map(o => o.value)")
+    assert offered == ["rollout"]
+    states = page.get_by_test_id("rollout-states-canvas")
+    forces = page.get_by_test_id("rollout-forces-canvas")
+    expect(states).to_have_attribute("data-artifact", "rollout")
+    expect(forces).to_have_attribute("data-artifact", "rollout")
+    assert states.get_attribute("data-series") == "z,x_dot,z_dot"
+    assert forces.get_attribute("data-series") == "force_0,force_1"
+    assert int(states.get_attribute("data-points")) == rollout["shape"][0] > 1
+    t0, t1 = map(float, states.get_attribute("data-x-range").split(","))
+    assert t0 == pytest.approx(0) and 0 < t1 <= COARSE["rollout_duration"] + 1e-6
+
+    for canvas, lines in ((states, 3), (forces, 1)):
+        stats = plot_pixels(canvas)
+        assert stats["nonWhite"] > 200, stats
+        # every state line is drawn; at least one leg carries a force during the rollout
+        assert sum(n > 20 for n in stats["near"]) >= lines, stats
+        assert stats["xTicks"] and stats["yTicks"] and stats["legend"], stats
+    page.screenshot(path=SCREENSHOT, full_page=True)
+    panel.screenshot(path=ROLLOUT_SCREENSHOT)
+
+
+def test_bad_experiment_param_shows_the_server_error(page, service, client):
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=experiment-select]", "martin2019_basins")
+    expect(param(page, "leg_high")).to_have_count(1)
+    param(page, "leg_high").fill("1.05")
+    before = len(client.jobs())
+    page.click("[data-testid=experiment-submit]")
+    error = page.get_by_test_id("experiment-error")
+    expect(error).to_be_visible()
+    expect(error).to_contain_text("rest length")
+    assert len(client.jobs()) == before
+    # choosing another experiment starts over without the old message
+    page.select_option("[data-testid=experiment-select]", "martin2019_biped_policy")
+    expect(error).to_be_hidden()
