@@ -8,6 +8,7 @@ from functools import lru_cache
 from celery import Celery
 
 RUN_JOB = "strider.run_job"
+RUN_CHUNK = "strider.run_chunk"
 
 
 def broker_transport_options(broker_url: str) -> dict:
@@ -34,6 +35,12 @@ def enqueue(broker_url: str, queue: str, job_id: str) -> None:
     producer(broker_url, queue).send_task(
         RUN_JOB, args=[job_id], queue=queue, ignore_result=True,
         retry=True, retry_policy={"max_retries": 2, "interval_start": 0.2, "interval_step": 0.5})
+
+
+def enqueue_chunk(broker_url: str, queue: str, job_id: str, index: int) -> None:
+    """Offer chunk ``index`` of a chunked job to any idle worker."""
+    producer(broker_url, queue).send_task(RUN_CHUNK, args=[job_id, index], queue=queue,
+                                          ignore_result=True)
 
 
 def ping(broker_url: str, queue: str) -> None:

@@ -12,9 +12,9 @@ import numpy as np
 
 from storage import artifacts, jobs
 from storage.db import session_for
-from storage.queue import RUN_JOB
+from storage.queue import RUN_CHUNK, RUN_JOB
 from storage.settings import Settings, get_settings
-from workers import checkpoint
+from workers import checkpoint, chunks
 from workers.celery_app import app
 from workers.monitor import SHUTTING_DOWN, JobMonitor
 from workers.provenance import code_version
@@ -82,6 +82,24 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
     return status
 
 
+@app.task(name=RUN_CHUNK, ignore_result=True)
+def run_chunk(job_id: str, index: int) -> str:
+    """Run one chunk of a chunked experiment if no other worker has it yet."""
+    from core.experiments import get_experiment
+
+    settings = get_settings()
+    with session_for(settings.database_url) as session:
+        job = jobs.get(session, job_id)
+        if job is None or job.status != "running":
+            return "skipped"
+        spec = dict(job.spec)
+    experiment = get_experiment(spec["name"])
+    params = experiment.validate(spec.get("params") or {})
+    inputs = load_inputs(settings, *experiment.inputs(params))
+    ran = chunks.run_one(settings, job_id, experiment, params, inputs, index, worker_name())
+    return "done" if ran else "skipped"
+
+
 def seed_of(spec: dict):
     if spec.get("kind") == "dp":
         return (spec.get("actions") or {}).get("seed")
@@ -119,21 +137,27 @@ def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMoni
     if experiment.inputs is not None:
         extra["inputs"] = load_inputs(settings, *experiment.inputs(params))
     with _saving_on_shutdown(ckpts, monitor):
-        outcome = experiment.run(params, progress=monitor.report, should_stop=monitor.should_stop,
-                                 **extra)
+        if experiment.chunks is not None:
+            outcome = chunks.run_in_chunks(settings, job_id, experiment, params, extra["inputs"],
+                                           monitor, worker_name())
+        else:
+            outcome = experiment.run(params, progress=monitor.report,
+                                     should_stop=monitor.should_stop, **extra)
     return dict(outcome.summary), outcome.artifacts
 
 
 def load_inputs(settings: Settings, source: str, names: list[str]) -> dict:
-    """{name: (array, axes)} of a finished job's artifacts, for a recipe that reads them."""
+    """{name: (array, axes)} of a finished job's artifacts and ``"__spec__"``, its spec."""
     with session_for(settings.database_url) as session:
         job = jobs.get(session, source)
         found = {a.name: (a.path, a.axes) for a in job.artifacts} if job is not None else {}
+        spec = dict(job.spec) if job is not None else {}
     missing = [n for n in names if n not in found]
     if missing:
         raise ValueError(f"job {source} has no artifact(s) {missing}")
-    return {n: (artifacts.read_array(settings.artifact_dir, found[n][0]), found[n][1])
-            for n in names}
+    loaded = {n: (artifacts.read_array(settings.artifact_dir, found[n][0]), found[n][1])
+              for n in names}
+    return {**loaded, "__spec__": spec}
 
 
 def _checkpoints(settings: Settings, job_id: str, monitor: JobMonitor) -> checkpoint.Checkpoints:

@@ -186,27 +186,47 @@ class Rollout:
                 "takeoffs": int((self.events[:, 1] == EVENT_TAKEOFF).sum())}
 
 
-def rollout(problem: BipedProblem, result: BipedResult, phase: int, encoding,
-            duration: float = 3.0, min_phase_time: float = 0.05) -> Rollout:
-    """Roll out ``result``'s policy for ``duration`` s from ``encoding`` of ``phase``."""
+class PolicyTables:
+    """A solved biped policy flattened once for rollouts: value and the two stiffness columns.
+
+    Built from a ``BipedResult`` (``from_result``) or from the per-phase arrays of a stored
+    job (``value`` and ``policy`` tuples shaped like each phase's grid, policy with a
+    trailing axis of 2).
+    """
+
+    def __init__(self, problem: BipedProblem, value, policy):
+        self.problem = problem
+        self.value = np.concatenate([np.ravel(v) for v in value]).astype(np.float32)
+        flat = np.concatenate([np.reshape(p, (-1, 2)) for p in policy]).astype(np.float64)
+        self.k0, self.k1 = np.ascontiguousarray(flat[:, 0]), np.ascontiguousarray(flat[:, 1])
+        if self.value.size != problem.size or self.k0.size != problem.size:
+            raise ValueError("the tables do not match the problem's grids")
+        lowers, spacings, ns, strides = problem.kernel_arrays()
+        self.grids = (lowers, spacings, ns, strides, problem.offsets)
+        t = problem.target
+        self.box = np.array([t.z, t.x_dot, t.z_dot, t.tol_z, t.tol_x_dot, t.tol_z_dot])
+
+    @classmethod
+    def from_result(cls, problem: BipedProblem, result: BipedResult) -> "PolicyTables":
+        return cls(problem, result.value, result.policy)
+
+
+def rollout(tables: PolicyTables, phase: int, encoding, duration: float = 3.0,
+            min_phase_time: float = 0.05) -> Rollout:
+    """Roll out the policy of ``tables`` for ``duration`` s from ``encoding`` of ``phase``."""
+    problem = tables.problem
     e = np.asarray(encoding, dtype=np.float64)
     s, feet = np.empty(4), np.empty(2)
     if phase not in (0, 1, 2) or e.shape != (phase + 3,) or not decode(phase, e, problem.params, s, feet):
         raise ValueError(f"the start is not a feasible encoding of phase {phase}")
     steps = int(np.ceil(duration / problem.dt))
-    value = np.concatenate([v.ravel() for v in result.value]).astype(np.float32)
-    pol = np.concatenate([pl.reshape(-1, 2) for pl in result.policy])
-    lowers, spacings, ns, strides = problem.kernel_arrays()
-    grids = (lowers, spacings, ns, strides, problem.offsets)
-    tg = problem.target
-    box = np.array([tg.z, tg.x_dot, tg.z_dot, tg.tol_z, tg.tol_x_dot, tg.tol_z_dot])
     c = np.array([float(phase), feet[0], feet[1], 0.0, 0.0])
     n = 2 * steps + 1
     out_t, out_s, out_phase = np.empty(n), np.empty((n, 4)), np.empty(n, dtype=np.int8)
     out_force, out_feet, events = np.empty((n, 2)), np.empty((n, 2)), np.empty((4 * steps, 3))
-    rows, n_events, reached, fell = run(value, np.ascontiguousarray(pol[:, 0]), np.ascontiguousarray(pol[:, 1]),
-                                  problem.params, problem.cost, grids, box, problem.dt,
-                                  problem.substeps, min_phase_time, problem.stiffness_scale(), c, s, steps, out_t,
-                                  out_s, out_phase, out_force, out_feet, events)
+    rows, n_events, reached, fell = run(
+        tables.value, tables.k0, tables.k1, problem.params, problem.cost, tables.grids,
+        tables.box, problem.dt, problem.substeps, min_phase_time, problem.stiffness_scale(), c,
+        s, steps, out_t, out_s, out_phase, out_force, out_feet, events)
     return Rollout(out_t[:rows], out_s[:rows], out_phase[:rows], out_force[:rows], out_feet[:rows],
                    events[:n_events], reached, bool(fell))

@@ -64,7 +64,12 @@ class Experiment:
             checked against the service's table budget before the job is queued.
         inputs: optional ``inputs(values) -> (job id, artifact names)``: arrays of another,
             finished job that ``run`` reads; the worker passes them as
-            ``inputs={name: (array, axes)}`` (core itself opens no files).
+            ``inputs={name: (array, axes)}`` plus ``"__spec__"``, that job's spec (core
+            itself opens no files).
+        chunks, run_chunk, merge: a recipe made of independent chunks: ``chunks(values)``
+            how many, ``run_chunk(values, inputs, i)`` one chunk's arrays, ``merge(values,
+            parts)`` the result from every chunk's arrays in order. Workers run the chunks
+            in parallel; ``run`` must give the same result in one process.
     """
 
     name: str
@@ -75,6 +80,9 @@ class Experiment:
     resumable: bool = False
     memory: Callable[[dict], int] | None = None
     inputs: Callable[[dict], tuple[str, list[str]]] | None = None
+    chunks: Callable[[dict], int] | None = None
+    run_chunk: Callable[[dict, dict, int], dict] | None = None
+    merge: Callable[[dict, list[dict]], "ExperimentResult"] | None = None
 
     def validate(self, values: dict | None) -> dict:
         """Defaults filled in; unknown, non-numeric or non-finite values rejected."""

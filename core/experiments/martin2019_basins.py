@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from core.biped import PHASES, solve
-from core.biped.rollout import rollout
+from core.biped.rollout import PolicyTables, rollout
 from core.experiments import biped_common as bp
 from core.experiments.base import Experiment, ExperimentResult, NoCheckpoints
 from core.models import smm
@@ -57,7 +57,7 @@ def run(v: dict, progress=None, should_stop=None, checkpoints=None) -> Experimen
     for name, start_gait, policy_gait in (("walk_to_run", "walking", "running"),
                                           ("run_to_walk", "running", "walking")):
         phase, e = start_of(problems[start_gait].target)
-        r = rollout(problems[policy_gait], results[policy_gait], phase, e,
+        r = rollout(PolicyTables.from_result(problems[policy_gait], results[policy_gait]), phase, e,
                     duration=v["rollout_duration"], min_phase_time=v["min_phase_time"])
         summary[name] = r.summary()
         artifacts.update(bp.rollout_artifacts(name, r))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.biped import solve
-from core.biped.rollout import rollout
+from core.biped.rollout import PolicyTables, rollout
 from core.experiments import biped_common as bp
 from core.experiments.base import Experiment, ExperimentResult, NoCheckpoints
 from core.models.base import Param
@@ -28,7 +28,7 @@ def run(v: dict, progress=None, should_stop=None, checkpoints=None) -> Experimen
                "resumed_from": start if initial is not None else None}
     artifacts = bp.tables("policy", problem, result)
     phase, e = bp.start_state(v["start_phase"], v["start_z"], v["start_x_dot"], v["start_z_dot"])
-    r = rollout(problem, result, phase, e, duration=v["rollout_duration"],
+    r = rollout(PolicyTables.from_result(problem, result), phase, e, duration=v["rollout_duration"],
                 min_phase_time=v["min_phase_time"])
     summary["rollout"] = r.summary()
     artifacts.update(bp.rollout_artifacts("rollout", r))

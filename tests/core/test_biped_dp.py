@@ -7,7 +7,7 @@ import pytest
 from core.biped import RUNNING, WALKING, BipedProblem, Target, solve, table_3_1_grids
 from core.biped import kernels
 from core.biped.numpy_reference import Reference
-from core.biped.rollout import rollout
+from core.biped.rollout import PolicyTables, rollout
 from core.biped.solver import initial_tables
 from core.models import smm
 
@@ -124,7 +124,7 @@ def test_resuming_from_a_checkpoint_continues_the_same_solve():
 def test_a_rollout_from_the_walking_target_reaches_the_running_target(running_solution):
     problem, result = running_solution
     start = np.array([np.pi / 2, WALKING.z, WALKING.x_dot, WALKING.z_dot])
-    r = rollout(problem, result, smm.SINGLE, start, duration=4.0)
+    r = rollout(PolicyTables.from_result(problem, result), smm.SINGLE, start, duration=4.0)
     assert not r.fell
     assert np.isfinite(r.reached_at), r.summary()
     t = r.time.searchsorted(r.reached_at)

@@ -109,3 +109,27 @@ def test_a_value_fit_recovers_a_table_built_from_its_own_basis():
 def test_bad_fit_specs_are_refused(params, message):
     with pytest.raises(ValueError, match=message):
         get_experiment("martin2019_fit").validate({"job": "x", **params})
+
+
+def test_a_motion_library_rolls_out_every_start_and_finds_the_nearest(basins):
+    from core.biped.library import LibraryIndex
+    experiment = get_experiment("martin2019_motion_library")
+    v = experiment.validate({"job": "local", "gait": "running", "apex_z_divisions": 3,
+                             "stance_z_divisions": 3, "x_dot_divisions": 4, "chunk_size": 7,
+                             "duration": 0.3})
+    inputs = {n: basins.artifacts[n][:2] for n in experiment.inputs(v)[1]}
+    inputs["__spec__"] = {"params": get_experiment("martin2019_basins").validate(COARSE)}
+    assert experiment.chunks(v) == 4  # 24 starts in chunks of 7
+    whole = experiment.run(v, inputs=inputs)
+    parts = [experiment.run_chunk(v, inputs, i) for i in range(experiment.chunks(v))]
+    again = experiment.merge(v, parts)
+    rows, offsets = whole.artifacts["library_rows"][0], whole.artifacts["library_offsets"][0]
+    assert np.array_equal(rows, again.artifacts["library_rows"][0])
+    assert len(offsets) == 25 and offsets[-1] == len(rows) and (np.diff(offsets) > 0).all()
+    starts = whole.artifacts["library_starts"][0]
+    first_rows = rows[offsets[:-1]]
+    assert np.allclose(first_rows[:, 2:5], starts[:, 1:], atol=1e-6)  # each starts at its start
+    index = LibraryIndex(starts)
+    for k in (0, 13, 23):
+        probe = starts[k, 1:] + np.array([0.001, 0.01, 0.005])
+        assert index.nearest(probe, int(starts[k, 0])).index == k

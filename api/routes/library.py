@@ -1,0 +1,79 @@
+"""Nearest-neighbour lookups in a motion library job (thesis Ch. 6)."""
+
+from __future__ import annotations
+
+import math
+import time
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from fastapi import APIRouter, Depends, HTTPException, Query
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from api.deps import get_session, get_settings
+from storage import artifacts as store
+from storage.models import Artifact, Job
+from storage.settings import Settings
+
+router = APIRouter(prefix="/v1/jobs/{job_id}/library", tags=["library"])
+PHASES = {"flight": 0, "single": 1}
+PARTS = ("library_starts", "library_offsets", "library_rows")
+
+
+def _paths(session: Session, job_id: str) -> tuple[str, ...]:
+    if session.get(Job, job_id) is None:
+        raise HTTPException(404, f"no job '{job_id}'")
+    found = dict(session.execute(select(Artifact.name, Artifact.path)
+                                 .where(Artifact.job_id == job_id, Artifact.name.in_(PARTS))).all())
+    if len(found) != len(PARTS):
+        raise HTTPException(404, f"job '{job_id}' holds no motion library (run the "
+                                 "martin2019_motion_library experiment)")
+    return tuple(found[p] for p in PARTS)
+
+
+@lru_cache(maxsize=8)
+def _index(root: Path, starts: str, offsets: str):
+    """The k-d tree and offsets of one library, built once per API process."""
+    from core.biped.library import LibraryIndex
+
+    return LibraryIndex(store.read_array(root, starts)), store.read_array(root, offsets)
+
+
+def _state(text: str) -> np.ndarray:
+    try:
+        values = np.array([float(t) for t in text.split(",")])
+    except ValueError:
+        raise HTTPException(422, f"state: '{text}' is not three numbers z,x_dot,z_dot") from None
+    if values.shape != (3,) or not np.all(np.isfinite(values)):
+        raise HTTPException(422, "state: give three finite numbers z,x_dot,z_dot")
+    return values
+
+
+@router.get("/nearest")
+def nearest(job_id: str,
+            state: str = Query(..., description="z,x_dot,z_dot of the mass at a gait event"),
+            phase: str | None = Query(None, description="flight (apex) or single (support apex)"),
+            rows: bool = Query(True, description="include the trajectory's rows"),
+            settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
+    """The trajectory whose start is nearest to ``state`` (distance in grid-scaled units)."""
+    if phase is not None and phase not in PHASES:
+        raise HTTPException(422, f"phase: one of {sorted(PHASES)}")
+    starts, offsets, rows_path = _paths(session, job_id)
+    query = _state(state)
+    index, bounds = _index(settings.artifact_dir, starts, offsets)
+    began = time.perf_counter()
+    try:
+        hit = index.nearest(query, None if phase is None else PHASES[phase])
+    except ValueError as exc:
+        raise HTTPException(422, str(exc)) from None
+    lookup_us = (time.perf_counter() - began) * 1e6
+    out = {"index": hit.index, "distance": hit.distance, "lookup_us": lookup_us,
+           "start": dict(zip(("phase", "z", "x_dot", "z_dot"), hit.start.tolist()))}
+    if rows:
+        lo, hi = int(bounds[hit.index]), int(bounds[hit.index + 1])
+        block = store.open_array(settings.artifact_dir, rows_path)[lo:hi]
+        out["columns"] = ["time", "x", "z", "x_dot", "z_dot", "phase"]
+        out["rows"] = [[None if not math.isfinite(x) else x for x in r] for r in block.tolist()]
+    return out

@@ -1,0 +1,59 @@
+"""A motion library job: chunks shared by two workers, ragged arrays, nearest-neighbour queries."""
+
+import io
+
+import numpy as np
+import pytest
+
+from tests.conftest import start_service, wait_status
+from tests.service.test_experiment import BIPED_COARSE
+
+
+@pytest.fixture(scope="module")
+def two_workers(tmp_path_factory):
+    service = start_service(tmp_path_factory.mktemp("strider-library"), workers=2)
+    yield service
+    service.stop()
+
+
+def _array(http, job_id, name):
+    return np.load(io.BytesIO(http.get(f"/v1/jobs/{job_id}/artifacts/{name}").content))
+
+
+def test_library_chunks_run_on_both_workers_and_the_nearest_trajectory_is_returned(two_workers):
+    with two_workers.client() as http:
+        policy = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_biped_policy",
+                                             "params": {**BIPED_COARSE, "rollout_duration": 0.2}})
+        source = wait_status(http, policy.json()["id"], {"succeeded", "failed"}, timeout=600)
+        assert source["status"] == "succeeded", source["error"]
+        params = {"job": source["id"], "gait": "policy", "apex_z_divisions": 4,
+                  "stance_z_divisions": 4, "x_dot_divisions": 25, "chunk_size": 5,
+                  "duration": 3.0}
+        response = http.post("/v1/jobs", json={"kind": "experiment",
+                                               "name": "martin2019_motion_library", "params": params})
+        assert response.status_code == 202, response.text
+        job = wait_status(http, response.json()["id"], {"succeeded", "failed"}, timeout=600)
+        assert job["status"] == "succeeded", job["error"]
+        assert job["result"]["trajectories"] == 200 and job["result"]["chunks"] == 40
+        assert job["result"]["chunk_workers"] == 2, job["result"]
+        starts = _array(http, job["id"], "library_starts")
+        offsets = _array(http, job["id"], "library_offsets")
+        rows = _array(http, job["id"], "library_rows")
+        assert offsets[-1] == len(rows) == job["result"]["rows"]
+        assert not (two_workers.data_dir / "artifacts" / job["id"] / "chunks").exists()
+
+        k = 157
+        z, x_dot, z_dot = starts[k, 1:]
+        hit = http.get(f"/v1/jobs/{job['id']}/library/nearest",
+                       params={"state": f"{z + 0.002},{x_dot - 0.01},{z_dot}", "phase": "single"})
+        assert hit.status_code == 200, hit.text
+        body = hit.json()
+        assert body["index"] == k and body["start"]["phase"] == starts[k, 0]
+        assert np.allclose(body["rows"], rows[offsets[k]:offsets[k + 1]], atol=1e-6, equal_nan=True)
+        assert body["lookup_us"] < 1000
+
+        for query, status in (({"state": "1,2"}, 422), ({"state": "1,2,x"}, 422),
+                              ({"state": "1,2,3", "phase": "double"}, 422)):
+            assert http.get(f"/v1/jobs/{job['id']}/library/nearest", params=query).status_code == status
+        assert http.get(f"/v1/jobs/{source['id']}/library/nearest",
+                        params={"state": "1,2,3"}).status_code == 404

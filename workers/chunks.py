@@ -1,0 +1,94 @@
+"""Chunked experiments: the job's worker offers every chunk to the queue, runs whichever
+chunks nobody has taken, waits for the rest and merges them.
+
+A chunk is claimed by creating ``chunks/<i>.claim`` exclusively in the job's artifact folder
+and finished by writing ``chunks/<i>.npz`` atomically. A claim older than ``STALE_S`` without
+its result belongs to a worker that died and may be taken again.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from storage.queue import enqueue_chunk
+from storage.settings import Settings
+
+log = logging.getLogger(__name__)
+STALE_S = 600.0
+POLL_S = 0.2
+
+
+def folder(settings: Settings, job_id: str) -> Path:
+    return settings.artifact_dir / job_id / "chunks"
+
+
+def _claim(path: Path, worker: str) -> bool:
+    try:
+        fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        if time.time() - path.stat().st_mtime > STALE_S:  # its worker died: take it over
+            path.unlink(missing_ok=True)
+            return _claim(path, worker)
+        return False
+    with os.fdopen(fd, "w") as f:
+        f.write(worker)
+    return True
+
+
+def run_one(settings: Settings, job_id: str, experiment, params: dict, inputs: dict,
+            index: int, worker: str) -> bool:
+    """Run chunk ``index`` unless it is done or claimed; True when this call ran it."""
+    where = folder(settings, job_id)
+    result = where / f"{index}.npz"
+    try:
+        if result.exists() or not _claim(where / f"{index}.claim", worker):
+            return False
+    except FileNotFoundError:  # the job merged its chunks and removed the folder already
+        return False
+    arrays = experiment.run_chunk(params, inputs, index)
+    tmp = where / f"{index}.tmp.npz"
+    np.savez(tmp, **arrays)
+    os.replace(tmp, result)
+    return True
+
+
+def run_in_chunks(settings: Settings, job_id: str, experiment, params: dict, inputs: dict,
+                  monitor, worker: str):
+    """Offer every chunk to the queue, take part in the work, then merge in order; the
+    summary gains ``chunk_workers``, how many workers ran chunks."""
+    from core.dp.problem import SolveCancelled
+
+    n = experiment.chunks(params)
+    where = folder(settings, job_id)
+    where.mkdir(parents=True, exist_ok=True)
+    for i in range(n):
+        try:
+            enqueue_chunk(settings.broker_url, settings.queue, job_id, i)
+        except Exception:  # noqa: BLE001 — this worker runs whatever nobody else takes
+            log.warning("could not offer chunk %d of job %s; running it here", i, job_id)
+    started = time.monotonic()
+    while True:
+        done = [i for i in range(n) if (where / f"{i}.npz").exists()]
+        monitor.report({"iteration": len(done), "chunks": n, "elapsed_s": time.monotonic() - started})
+        if len(done) == n:
+            break
+        if monitor.should_stop():
+            raise SolveCancelled(f"cancelled with {len(done)} of {n} chunks done")
+        if not any(run_one(settings, job_id, experiment, params, inputs, i, worker)
+                   for i in range(n) if i not in done):
+            time.sleep(POLL_S)
+    parts = []
+    for i in range(n):
+        with np.load(where / f"{i}.npz") as data:
+            parts.append({k: data[k] for k in data.files})
+    outcome = experiment.merge(params, parts)
+    outcome.summary["chunk_workers"] = len({(where / f"{i}.claim").read_text() for i in range(n)})
+    for path in where.iterdir():
+        path.unlink()
+    where.rmdir()
+    return outcome
