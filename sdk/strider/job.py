@@ -192,6 +192,14 @@ class Job:
             params["at"] = ",".join(repr(float(v)) for v in at)
         return self.client.get_json(f"{self._path}/artifacts/{name}/slice", **params)
 
+    def nearest(self, state: Sequence[float], phase: str | None = None,
+                rows: bool = True) -> dict:
+        """The motion-library trajectory whose start is nearest to ``state`` = (z, ẋ, ż):
+        ``index``, ``distance``, ``start``, and its ``rows`` (time, x, z, ẋ, ż, phase)."""
+        params = {"state": ",".join(repr(float(v)) for v in state), "phase": phase,
+                  "rows": str(bool(rows)).lower()}
+        return self.client.get_json(f"{self._path}/library/nearest", **params)
+
 
 def _update_bar(bar, data: dict) -> None:
     if bar.total is None:  # known once the job's spec has been fetched

@@ -52,6 +52,11 @@ def test_library_chunks_run_on_both_workers_and_the_nearest_trajectory_is_return
         assert np.allclose(body["rows"], rows[offsets[k]:offsets[k + 1]], atol=1e-6, equal_nan=True)
         assert body["lookup_us"] < 1000
 
+        from strider import Client
+        with Client(two_workers.url, token="") as client:
+            again = client.job(job["id"]).nearest((z, x_dot, z_dot), phase="single", rows=False)
+        assert again["index"] == k and "rows" not in again
+
         for query, status in (({"state": "1,2"}, 422), ({"state": "1,2,x"}, 422),
                               ({"state": "1,2,3", "phase": "double"}, 422)):
             assert http.get(f"/v1/jobs/{job['id']}/library/nearest", params=query).status_code == status
