@@ -47,6 +47,13 @@ SOLVER_PARAMS = (
     Param("target_tol_z_dot", 0.1, "target box half-width in ż", "m/s"),
 )
 
+# for recipes that read a finished biped job: which job, which of its solves
+SOURCE_PARAMS = (
+    Param("job", "", "id of a finished martin2019_basins or martin2019_biped_policy job",
+          text=True),
+    Param("gait", "running", "which solve of that job", choices=("walking", "running", "policy")),
+)
+
 COST_PARAMS = (
     Param("cost", "time", "running cost: minimum time (eq. 3.10), force (3.11) or positive "
           "power (3.12)", choices=tuple(costs.KINDS)),
@@ -180,6 +187,6 @@ def rollout_artifacts(name: str, r) -> dict:
     return {name: rollout_table(r), f"{name}_events": (r.events.astype(np.float64), events_axes, {})}
 
 
-__all__ = ["COST_PARAMS", "GRID_PARAMS", "MODEL_PARAMS", "PHASES", "SOLVER_PARAMS", "alpha_index",
+__all__ = ["COST_PARAMS", "GRID_PARAMS", "MODEL_PARAMS", "PHASES", "SOLVER_PARAMS", "SOURCE_PARAMS", "alpha_index",
            "check", "grids", "memory", "phase_axes", "problem", "rollout_artifacts", "solve_summary",
            "start_state", "tables", "target", "targets_of"]

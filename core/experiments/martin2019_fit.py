@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from core.experiments import biped_common as bp
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.fitting.basis import COM_BASIS, LEG_BASIS
 from core.fitting.fit import MAX_SAMPLES, fit_value_function
@@ -109,10 +110,7 @@ EXPERIMENT = Experiment(
     description="Martin 2019 Ch. 4 (Tables 4.2-4.7): fit linear models over the Table 4.1 "
                 "basis functions to a finished biped DP job's value or stiffness tables, per "
                 "phase, with OGK outlier removal and exhaustive subset search.",
-    params=(
-        Param("job", "", "id of a finished martin2019_basins or martin2019_biped_policy job",
-              text=True),
-        Param("gait", "running", "which solve of that job", choices=("walking", "running", "policy")),
+    params=bp.SOURCE_PARAMS + (
         Param("quantity", "stiffness", "what to fit: the stance stiffness policy or the value",
               choices=("stiffness", "value")),
         Param("max_terms", 4, "largest model size searched exhaustively"),

@@ -109,10 +109,7 @@ EXPERIMENT = Experiment(
     description="Martin 2019 Ch. 6: a motion library of a finished biped DP job: rollouts "
                 "from a grid of flight-apex and single-support-apex states, run in parallel "
                 "chunks, stored as ragged arrays with a nearest-neighbour query.",
-    params=(
-        Param("job", "", "id of a finished martin2019_basins or martin2019_biped_policy job",
-              text=True),
-        Param("gait", "running", "which solve of that job", choices=("walking", "running", "policy")),
+    params=bp.SOURCE_PARAMS + (
         Param("apex_z_low", 0.95, "lowest flight-apex height", "m"),
         Param("apex_z_high", 1.15, "highest flight-apex height", "m"),
         Param("apex_z_divisions", 101, "flight-apex heights"),
