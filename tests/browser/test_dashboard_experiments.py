@@ -5,6 +5,8 @@ import re
 import pytest
 from playwright.sync_api import expect
 
+from tests.browser.test_dashboard import canvas_stats
+
 # A biped policy solve on a coarse grid with a short rollout: tens of seconds on a busy machine.
 COARSE = {"flight_z_divisions": 7, "alpha_deg_divisions": 11, "leg_divisions": 5, "step_divisions": 8,
           "x_dot_low": 0.0, "x_dot_divisions": 21, "z_dot_divisions": 21, "max_rounds": 10,
@@ -121,6 +123,13 @@ def test_experiment_form_runs_a_biped_policy_and_plots_its_rollout(page, service
         assert stats["xTicks"] and stats["yTicks"] and stats["legend"], stats
     page.screenshot(path=SCREENSHOT, full_page=True)
     panel.screenshot(path=ROLLOUT_SCREENSHOT)
+
+    # the α = 90° slice of Fig. 3.6/3.7 is one of the heatmap's artifacts
+    page.select_option("[data-testid=heatmap-artifact]", "policy_time_alpha90")
+    heat = page.get_by_test_id("heatmap-canvas")
+    expect(heat).to_have_attribute("data-artifact", "policy_time_alpha90")
+    expect(heat).to_have_attribute("data-x-label", "leg [m]")
+    assert canvas_stats(page)["colours"] > 5
 
 
 def test_bad_experiment_param_shows_the_server_error(page, service, client):
