@@ -20,7 +20,7 @@ import numpy as np
 
 from core.biped import RUNNING, BipedProblem, solve, table_3_1_grids
 from core.biped.numpy_reference import Reference
-from core.biped.solver import initial_tables
+from core.biped.solver import initial_tables, samples_per_round
 from core.models import smm
 
 # (flight z, α, l, d) divisions; ẋ and ż keep Table 3.1's 26 and 21
@@ -38,9 +38,7 @@ def problem_for(divisions, **kw) -> BipedProblem:
 
 
 def samples_per_node(problem: BipedProblem) -> float:
-    """Simulations an improvement sweep makes per node on average (normal and placement)."""
-    f, s, d = problem.sizes
-    return (f * 2 + s * (problem.samples + 1) + d * problem.samples) / problem.size
+    return samples_per_round(problem) / problem.size
 
 
 def numba_timing(problem: BipedProblem, rounds: int = 3) -> tuple[float, float]:

@@ -15,7 +15,6 @@ import numpy as np
 from core.biped import kernels
 from core.biped.problem import PHASES, BipedProblem
 from core.dp.problem import SolveCancelled, SolveDiverged, SweepProgress
-from core.models.smm.encoding import ENCODING_DIM
 
 CHUNKS_PER_THREAD = 64
 
@@ -53,6 +52,13 @@ def _chunks(size: int) -> int:
     return max(1, min(size, numba.get_num_threads() * CHUNKS_PER_THREAD))
 
 
+def samples_per_round(problem: BipedProblem) -> int:
+    """Simulations of one improvement sweep: flight nodes one step and one placement, single
+    support ``samples`` steps and one placement, double support ``samples`` steps."""
+    flight, single, double = problem.sizes
+    return 2 * flight + single + (single + double) * problem.samples
+
+
 def initial_tables(problem: BipedProblem, target: np.ndarray):
     value = np.full(problem.size, problem.fail_value, dtype=np.float32)
     value[target == 1] = 0.0
@@ -81,8 +87,7 @@ def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | Non
     lowers, spacings, ns, strides = problem.kernel_arrays()
     offsets = problem.offsets
     chunks = _chunks(problem.size)
-    draws = problem.sizes[1] + problem.sizes[2]
-    per_round = problem.sizes[0] * 2 + problem.sizes[1] + draws * problem.samples
+    per_round = samples_per_round(problem)
     k_lo, k_hi = problem.stiffness
 
     rounds, mean_change, max_change, samples = start_round, math.inf, math.inf, 0
@@ -135,4 +140,4 @@ def _result(problem, value, policy, rounds, mean_change, max_change, wall, sampl
                        peak)
 
 
-__all__ = ["BipedResult", "ENCODING_DIM", "initial_tables", "solve", "split"]
+__all__ = ["BipedResult", "initial_tables", "samples_per_round", "solve", "split"]
