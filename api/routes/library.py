@@ -33,12 +33,14 @@ def _paths(session: Session, job_id: str) -> tuple[str, ...]:
     return tuple(found[p] for p in PARTS)
 
 
-@lru_cache(maxsize=8)
-def _index(root: Path, starts: str, offsets: str):
-    """The k-d tree and offsets of one library, built once per API process."""
+@lru_cache(maxsize=2)
+def _library(root: Path, starts: str, offsets: str, rows: str):
+    """The k-d tree, offsets and rows of a library, loaded once per API process (the thesis's
+    30,300-trajectory library is ~75 MB of float32 rows)."""
     from core.biped.library import LibraryIndex
 
-    return LibraryIndex(store.read_array(root, starts)), store.read_array(root, offsets)
+    return (LibraryIndex(store.read_array(root, starts)), store.read_array(root, offsets),
+            store.read_array(root, rows))
 
 
 def _state(text: str) -> np.ndarray:
@@ -62,7 +64,7 @@ def nearest(job_id: str,
         raise HTTPException(422, f"phase: one of {sorted(PHASES)}")
     starts, offsets, rows_path = _paths(session, job_id)
     query = _state(state)
-    index, bounds = _index(settings.artifact_dir, starts, offsets)
+    index, bounds, table = _library(settings.artifact_dir, starts, offsets, rows_path)
     began = time.perf_counter()
     try:
         hit = index.nearest(query, None if phase is None else PHASES[phase])
@@ -73,7 +75,7 @@ def nearest(job_id: str,
            "start": dict(zip(("phase", "z", "x_dot", "z_dot"), hit.start.tolist()))}
     if rows:
         lo, hi = int(bounds[hit.index]), int(bounds[hit.index + 1])
-        block = store.open_array(settings.artifact_dir, rows_path)[lo:hi]
+        block = table[lo:hi]
         out["columns"] = ["time", "x", "z", "x_dot", "z_dot", "phase"]
         out["rows"] = [[None if not math.isfinite(x) else x for x in r] for r in block.tolist()]
     return out
