@@ -91,6 +91,7 @@ class Reference:
 
     def __init__(self, problem: BipedProblem, value: np.ndarray, policy: np.ndarray):
         self.problem, self.value, self.policy = problem, value, policy
+        self.target = problem.target_mask()
         o = problem.offsets
         self.lookups = [RegularGridInterpolator([g.axis(i) for i in range(g.ndim)],
                                                 value[o[q]:o[q + 1]].reshape(g.shape).astype(np.float64))
@@ -124,7 +125,7 @@ class Reference:
     def improve(self, g: int, iteration: int) -> float:
         """The value node ``g`` gets from one improvement sweep (``samples`` draws)."""
         pr = self.problem
-        if pr.target_mask()[g]:
+        if self.target[g]:
             return 0.0
         q, index, e = self._node(g)
         s, feet = np.empty(4), np.empty(2)
