@@ -28,6 +28,8 @@ MODEL_PARAMS = (
     Param("mass", 80.0, "point mass m", "kg"),
     Param("leg_length", 1.0, "leg rest length l0", "m"),
     Param("gravity", 9.81, "gravitational acceleration", "m/s²"),
+    Param("damping", 0.0, "leg damping b of F = k(l0 − l) + b(l0 − l) l̇ (Sec. 3.5.2); 0: "
+          "springs (eq. 3.1)", "N·s/m²"),
     Param("stiffness_low", 10.0, "softest leg stiffness sampled (Table 3.1)", "m g / l0"),
     Param("stiffness_high", 90.0, "stiffest leg stiffness sampled (Table 3.1)", "m g / l0"),
 )
@@ -95,7 +97,8 @@ def problem(v: dict, target: Target) -> BipedProblem:
     weights = costs.weights(v.get("cost", "time"), v.get("mu_t", 1.0), v.get("mu_force", 0.0),
                             v.get("mu_x_dot", 0.0), v.get("mu_power", 0.0), target.x_dot)
     return BipedProblem(
-        smm.params(v["mass"], v["leg_length"], v["gravity"]), grids(v), target, weights,
+        smm.params(v["mass"], v["leg_length"], v["gravity"], v.get("damping", 0.0)), grids(v),
+        target, weights,
         (v["stiffness_low"], v["stiffness_high"]), dt=v["dt"], substeps=int(v["substeps"]),
         samples=int(v["samples"]), seed=int(v["seed"]),
         evaluation_sweeps=int(v["evaluation_sweeps"]), switch_threshold=v["switch_threshold"],

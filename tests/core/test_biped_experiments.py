@@ -133,3 +133,11 @@ def test_a_motion_library_rolls_out_every_start_and_finds_the_nearest(basins):
     for k in (0, 13, 23):
         probe = starts[k, 1:] + np.array([0.001, 0.01, 0.005])
         assert index.nearest(probe, int(starts[k, 0])).index == k
+
+
+def test_spring_damper_legs_reach_the_model():
+    from core.experiments import biped_common
+    from core.models import smm
+    v = get_experiment("martin2019_biped_policy").validate({**COARSE, "damping": -400.0})
+    problem = biped_common.problem(v, biped_common.targets_of(v)[0])
+    assert problem.params[smm.DAMPING] == -400.0
