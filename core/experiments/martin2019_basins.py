@@ -10,15 +10,12 @@ run-to-walk rollouts of Fig. 3.5 (each started on the other gait's target state)
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from core.biped import PHASES, solve
 from core.biped.rollout import PolicyTables, rollout
 from core.experiments import biped_common as bp
 from core.experiments.base import Experiment, ExperimentResult, NoCheckpoints
-from core.models import smm
 from core.models.base import Param
 
 def start_of(target) -> tuple[int, np.ndarray]:
