@@ -112,11 +112,11 @@ def _start(q, s0, feet, u, cur, c):
     types.float64[::1], types.float64[:, ::1], types.float64[:, ::1], types.int64[:, ::1],
     types.int64[:, ::1], types.int64[::1], types.uint8[::1], types.float64, types.float64,
     types.float64, types.int64, types.int64, types.int64, types.boolean, types.float64,
-    types.int64, types.float64, types.float64, types.int64),
+    types.int64, types.float64, types.int64),
     parallel=True, cache=True, error_model="numpy")
 def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p, w, lowers,
             spacings, ns, strides, offsets, target, k_lo, k_hi, k_scale, samples, seed,
-            iteration, incumbent, threshold, chunks, dt, fail, substeps):
+            iteration, incumbent, threshold, chunks, dt, substeps):
     """One improvement sweep; returns (max, sum) of the absolute value changes."""
     size = value.shape[0]
     decay_dt = np.exp(-w[costs.MU_T] * dt)
@@ -182,7 +182,6 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
                             arr_phase[g], arr_cost[g], arr_decay[g] = nq, cost, decay
                             for i in range(nq + 3):
                                 arr_pos[g, i] = pos[i]
-            best = min(best, fail)
             value_new[g] = best
             change = abs(best - value[g])
             worst[ch] = max(worst[ch], change)

@@ -149,4 +149,4 @@ class Reference:
                 cand = self._candidate(g, q, index, end, fe, cost, np.exp(-w[costs.MU_T] * t))
                 if cand is not None and cand < best - pr.switch_threshold:
                     best = cand
-        return min(best, pr.fail_value)
+        return best

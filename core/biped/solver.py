@@ -99,8 +99,7 @@ def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | Non
                         problem.params, problem.cost, lowers, spacings, ns, strides, offsets,
                         target, k_lo, k_hi, problem.stiffness_scale(), problem.samples,
                         problem.seed, rounds, rounds == start_round and initial is not None,
-                        problem.switch_threshold, chunks, problem.dt, problem.fail_value,
-                        problem.substeps)
+                        problem.switch_threshold, chunks, problem.dt, problem.substeps)
         value, value_new = value_new, value
         for _ in range(problem.evaluation_sweeps):
             kernels.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns,

@@ -63,7 +63,7 @@ def test_the_improvement_sweep_matches_the_numpy_reference_on_random_nodes():
     lowers, spacings, ns, strides = problem.kernel_arrays()
     kernels.improve(value, new, policy, *arrivals, P, problem.cost, lowers, spacings, ns,
                     strides, problem.offsets, target, 10.0, 90.0, problem.stiffness_scale(), 2,
-                    0, 7, False, 0.0, 4, problem.dt, 1.0, problem.substeps)
+                    0, 7, False, 0.0, 4, problem.dt, problem.substeps)
     nodes = rng.choice(problem.size, 150, replace=False)
     expected = np.array([ref.improve(int(g), 7) for g in nodes])
     assert np.abs(new[nodes] - expected).max() < 2e-5
