@@ -40,7 +40,7 @@ def _claim(path: Path, worker: str) -> bool:
     return True
 
 
-def run_one(settings: Settings, job_id: str, experiment, params: dict, inputs: dict,
+def run_one(settings: Settings, job_id: str, experiment, params: dict, prepared,
             index: int, worker: str) -> bool:
     """Run chunk ``index`` unless it is done or claimed; True when this call ran it."""
     where = folder(settings, job_id)
@@ -50,7 +50,7 @@ def run_one(settings: Settings, job_id: str, experiment, params: dict, inputs: d
             return False
     except FileNotFoundError:  # the job merged its chunks and removed the folder already
         return False
-    arrays = experiment.run_chunk(params, inputs, index)
+    arrays = experiment.run_chunk(params, prepared, index)
     tmp = where / f"{index}.tmp.npz"
     np.savez(tmp, **arrays)
     os.replace(tmp, result)
@@ -61,6 +61,7 @@ def run_in_chunks(settings: Settings, job_id: str, experiment, params: dict, inp
                   monitor, worker: str):
     """Offer every chunk to the queue, take part in the work, then merge in order; the
     summary gains ``chunk_workers``, how many workers ran chunks."""
+    prepared = experiment.prepared(params, inputs)
     from core.dp.problem import SolveCancelled
 
     n = experiment.chunks(params)
@@ -79,7 +80,7 @@ def run_in_chunks(settings: Settings, job_id: str, experiment, params: dict, inp
             break
         if monitor.should_stop():
             raise SolveCancelled(f"cancelled with {len(done)} of {n} chunks done")
-        if not any(run_one(settings, job_id, experiment, params, inputs, i, worker)
+        if not any(run_one(settings, job_id, experiment, params, prepared, i, worker)
                    for i in range(n) if i not in done):
             time.sleep(POLL_S)
     parts = []

@@ -85,19 +85,37 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
 @app.task(name=RUN_CHUNK, ignore_result=True)
 def run_chunk(job_id: str, index: int) -> str:
     """Run one chunk of a chunked experiment if no other worker has it yet."""
-    from core.experiments import get_experiment
-
     settings = get_settings()
     with session_for(settings.database_url) as session:
         job = jobs.get(session, job_id)
         if job is None or job.status != "running":
             return "skipped"
-        spec = dict(job.spec)
+    experiment, params, prepared = _chunk_context(settings, job_id)
+    ran = chunks.run_one(settings, job_id, experiment, params, prepared, index, worker_name())
+    return "done" if ran else "skipped"
+
+
+_CHUNK_CONTEXT: dict[str, tuple] = {}
+
+
+def _chunk_context(settings: Settings, job_id: str):
+    """A chunked job's recipe, params and prepared inputs, built once per worker process
+    (a worker takes many chunks of the same job in a row; only the newest job is kept)."""
+    if job_id not in _CHUNK_CONTEXT:
+        _CHUNK_CONTEXT.clear()
+        _CHUNK_CONTEXT[job_id] = _build_chunk_context(settings, job_id)
+    return _CHUNK_CONTEXT[job_id]
+
+
+def _build_chunk_context(settings: Settings, job_id: str):
+    from core.experiments import get_experiment
+
+    with session_for(settings.database_url) as session:
+        spec = dict(jobs.get(session, job_id).spec)
     experiment = get_experiment(spec["name"])
     params = experiment.validate(spec.get("params") or {})
     inputs = load_inputs(settings, *experiment.inputs(params))
-    ran = chunks.run_one(settings, job_id, experiment, params, inputs, index, worker_name())
-    return "done" if ran else "skipped"
+    return experiment, params, experiment.prepared(params, inputs)
 
 
 def seed_of(spec: dict):

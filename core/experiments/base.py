@@ -66,10 +66,12 @@ class Experiment:
             finished job that ``run`` reads; the worker passes them as
             ``inputs={name: (array, axes)}`` plus ``"__spec__"``, that job's spec (core
             itself opens no files).
-        chunks, run_chunk, merge: a recipe made of independent chunks: ``chunks(values)``
-            how many, ``run_chunk(values, inputs, i)`` one chunk's arrays, ``merge(values,
-            parts)`` the result from every chunk's arrays in order. Workers run the chunks
-            in parallel; ``run`` must give the same result in one process.
+        chunks, prepare, run_chunk, merge: a recipe made of independent chunks:
+            ``chunks(values)`` how many, ``prepare(values, inputs)`` what every chunk needs,
+            built once per process (default: the inputs themselves), ``run_chunk(values,
+            prepared, i)`` one chunk's arrays, ``merge(values, parts)`` the result from every
+            chunk's arrays in order. Workers run the chunks in parallel; ``run`` must give
+            the same result in one process.
     """
 
     name: str
@@ -81,7 +83,8 @@ class Experiment:
     memory: Callable[[dict], int] | None = None
     inputs: Callable[[dict], tuple[str, list[str]]] | None = None
     chunks: Callable[[dict], int] | None = None
-    run_chunk: Callable[[dict, dict, int], dict] | None = None
+    prepare: Callable[[dict, dict], object] | None = None
+    run_chunk: Callable[[dict, object, int], dict] | None = None
     merge: Callable[[dict, list[dict]], "ExperimentResult"] | None = None
 
     def validate(self, values: dict | None) -> dict:
@@ -90,6 +93,10 @@ class Experiment:
         if self.check is not None:
             self.check(full)
         return full
+
+    def prepared(self, values: dict, inputs: dict):
+        """What ``run_chunk`` takes: ``prepare(values, inputs)``, or the inputs."""
+        return self.prepare(values, inputs) if self.prepare is not None else inputs
 
     def describe(self) -> dict:
         return {"name": self.name, "description": self.description,

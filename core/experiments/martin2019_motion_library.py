@@ -40,7 +40,7 @@ def chunks(v: dict) -> int:
     return -(-len(starts(v)) // int(v["chunk_size"]))
 
 
-def _tables(v: dict, inputs: dict) -> PolicyTables:
+def prepare(v: dict, inputs: dict) -> PolicyTables:
     """The solved problem rebuilt from the source job's spec, with its stored tables."""
     source = inputs["__spec__"]["params"]
     targets = bp.targets_of(source)
@@ -53,10 +53,10 @@ def _tables(v: dict, inputs: dict) -> PolicyTables:
     return PolicyTables(problem, value, policy)
 
 
-def run_chunk(v: dict, inputs: dict, index: int) -> dict[str, np.ndarray]:
+def run_chunk(v: dict, tables: PolicyTables, index: int) -> dict[str, np.ndarray]:
     size = int(v["chunk_size"])
     part = starts(v)[index * size:(index + 1) * size]
-    return library.roll_out(_tables(v, inputs), part, v["duration"], v["min_phase_time"])
+    return library.roll_out(tables, part, v["duration"], v["min_phase_time"])
 
 
 def merge(v: dict, parts: list[dict]) -> ExperimentResult:
@@ -87,7 +87,8 @@ def merge(v: dict, parts: list[dict]) -> ExperimentResult:
 
 def run(v: dict, progress=None, should_stop=None, inputs=None) -> ExperimentResult:
     """All chunks in this process (the worker runs them in parallel instead)."""
-    return merge(v, [run_chunk(v, inputs, i) for i in range(chunks(v))])
+    tables = prepare(v, inputs)
+    return merge(v, [run_chunk(v, tables, i) for i in range(chunks(v))])
 
 
 def check(v: dict) -> None:
@@ -127,6 +128,7 @@ EXPERIMENT = Experiment(
     check=check,
     inputs=inputs,
     chunks=chunks,
+    prepare=prepare,
     run_chunk=run_chunk,
     merge=merge,
 )

@@ -121,7 +121,8 @@ def test_a_motion_library_rolls_out_every_start_and_finds_the_nearest(basins):
     inputs["__spec__"] = {"params": get_experiment("martin2019_basins").validate(COARSE)}
     assert experiment.chunks(v) == 4  # 24 starts in chunks of 7
     whole = experiment.run(v, inputs=inputs)
-    parts = [experiment.run_chunk(v, inputs, i) for i in range(experiment.chunks(v))]
+    prepared = experiment.prepared(v, inputs)
+    parts = [experiment.run_chunk(v, prepared, i) for i in range(experiment.chunks(v))]
     again = experiment.merge(v, parts)
     rows, offsets = whole.artifacts["library_rows"][0], whole.artifacts["library_offsets"][0]
     assert np.array_equal(rows, again.artifacts["library_rows"][0])
