@@ -28,6 +28,7 @@ from core.models.smm.simulation import advance
 NO_ARRIVAL = -1
 SNAP = 1e-9
 _NO_PERIODIC = np.zeros(5, dtype=np.int64)
+PHASE_DIMS = np.array([3, 4, 5], dtype=np.int64)  # axes per table: flight, single, double
 
 
 @njit(cache=True, error_model="numpy")
@@ -53,8 +54,8 @@ def _arrive(q, cur, c, lowers, spacings, ns, e, pos):
 
 
 @njit(cache=True, error_model="numpy")
-def _value_at(value, q, pos, ns, strides, offsets, frac, offs):
-    d = q + 3
+def value_at(value, q, pos, ns, strides, offsets, dims, frac, offs):
+    d = dims[q]
     return interpolate(value[offsets[q]:offsets[q + 1]], pos[:d], ns[q, :d], _NO_PERIODIC[:d],
                        strides[q, :d], frac[:d], offs[:d])
 
@@ -75,13 +76,13 @@ def _stiffness_draw(r, k_lo, k_hi):
 
 
 @njit(cache=True, error_model="numpy")
-def _self_weight(g, q, pos, ns, strides, offsets):
-    """Interpolation weight of node ``g`` itself at arrival ``pos`` of the same phase."""
+def _self_weight(g, q, pos, ns, strides, offsets, dims):
+    """Interpolation weight of node ``g`` itself at arrival ``pos`` of the same table."""
     if q != phase_of(g, offsets):
         return 0.0
     local = g - offsets[q]
     weight = 1.0
-    for i in range(q + 3):
+    for i in range(dims[q]):
         gap = abs(pos[i] - (local // strides[q, i]) % ns[q, i])
         if gap >= 1.0:
             return 0.0
@@ -90,12 +91,13 @@ def _self_weight(g, q, pos, ns, strides, offsets):
 
 
 @njit(cache=True, error_model="numpy")
-def backed_up(value, g, q, pos, cost, decay, ns, strides, offsets, frac, offs):
+def backed_up(value, g, q, pos, cost, decay, ns, strides, offsets, dims, frac, offs):
     """cost + decay·V(arrival), solved for V(g) where the arrival's cell holds g itself:
     v = (cost + decay·(I − w v_old)) / (1 − decay·w), so slow states that stay inside their
-    own cell for many horizons converge in one backup instead of 1/(1 − decay·w)."""
-    interp = _value_at(value, q, pos, ns, strides, offsets, frac, offs)
-    w = _self_weight(g, q, pos, ns, strides, offsets)
+    own cell for many horizons converge in one backup instead of 1/(1 − decay·w).
+    ``dims`` (tables,) the axes of each table, as ``offsets`` (tables + 1,) its first index."""
+    interp = value_at(value, q, pos, ns, strides, offsets, dims, frac, offs)
+    w = _self_weight(g, q, pos, ns, strides, offsets, dims)
     return (cost + decay * (interp - w * value[g])) / (1.0 - decay * w)
 
 
@@ -151,7 +153,8 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
                 nq, cost = advance(cur, c, u, p, dt, substeps, w, work, log)
                 if nq == FALLEN or not _arrive(nq, cur, c, lowers, spacings, ns, e, pos):
                     continue
-                cand = backed_up(value, g, nq, pos, cost, decay_dt, ns, strides, offsets, frac, offs)
+                cand = backed_up(value, g, nq, pos, cost, decay_dt, ns, strides, offsets,
+                                 PHASE_DIMS, frac, offs)
                 improves = cand < best or (incumbent and k == 0 and cand <= best)
                 if improves or (arr_phase[g] == NO_ARRIVAL or opening) and cand < opened:
                     # a node without an arrival takes its best candidate's, so that the
@@ -176,7 +179,7 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
                     if _arrive(nq, cur, c, lowers, spacings, ns, e, pos):
                         decay = np.exp(-w[costs.MU_T] * t)
                         cand = backed_up(value, g, nq, pos, cost, decay, ns, strides, offsets,
-                                         frac, offs)
+                                         PHASE_DIMS, frac, offs)
                         if cand < best - threshold:
                             best = cand
                             arr_phase[g], arr_cost[g], arr_decay[g] = nq, cost, decay
@@ -192,11 +195,12 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
 @njit(types.UniTuple(types.float64, 2)(
     types.float32[::1], types.float32[::1], types.int8[::1], types.float32[:, ::1],
     types.float32[::1], types.float32[::1], types.int64[:, ::1], types.int64[:, ::1],
-    types.int64[::1], types.uint8[::1], types.int64),
+    types.int64[::1], types.int64[::1], types.uint8[::1], types.int64),
     parallel=True, cache=True, error_model="numpy")
 def evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns, strides, offsets,
-             target, chunks):
-    """One policy-evaluation sweep over the cached arrivals; returns (max, sum) of changes."""
+             dims, target, chunks):
+    """One policy-evaluation sweep over the cached arrivals; returns (max, sum) of changes.
+    Tables q have ``dims[q]`` axes (PHASE_DIMS for the three phases)."""
     size = value.shape[0]
     worst = np.zeros(chunks)
     total = np.zeros(chunks)
@@ -208,10 +212,10 @@ def evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns, stri
             if target[g] or q == NO_ARRIVAL:
                 value_new[g] = 0.0 if target[g] else value[g]
                 continue
-            for i in range(q + 3):
+            for i in range(dims[q]):
                 pos[i] = arr_pos[g, i]
             cand = backed_up(value, g, q, pos, arr_cost[g], arr_decay[g], ns, strides, offsets,
-                             frac, offs)
+                             dims, frac, offs)
             best = min(value[g], cand)
             value_new[g] = best
             change = value[g] - best

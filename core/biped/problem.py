@@ -111,13 +111,7 @@ class BipedProblem:
 
     def kernel_arrays(self):
         """(lowers, spacings, ns, strides) as (3, 5) arrays padded past each phase's axes."""
-        lowers, spacings = np.zeros((3, MAX_DIM)), np.ones((3, MAX_DIM))
-        ns, strides = np.ones((3, MAX_DIM), dtype=np.int64), np.zeros((3, MAX_DIM), dtype=np.int64)
-        for q, g in enumerate(self.grids):
-            lower, spacing, n, _, stride = g.kernel_arrays()
-            d = g.ndim
-            lowers[q, :d], spacings[q, :d], ns[q, :d], strides[q, :d] = lower, spacing, n, stride
-        return lowers, spacings, ns, strides
+        return stacked_kernel_arrays(self.grids)
 
     def stiffness_scale(self) -> float:
         """N/m per unit of m g / l0."""
@@ -132,6 +126,19 @@ class BipedProblem:
         """Bytes of the solve's arrays: two values, policy, target, arrival cache, outputs."""
         per_state = 4 * 2 + 4 * 2 + 1 + (1 + 4 * MAX_DIM + 4 + 4) + (1 + 4)
         return self.size * per_state
+
+
+def stacked_kernel_arrays(grids):
+    """(lowers, spacings, ns, strides) of several grids as (tables, MAX_DIM) arrays, padded
+    past each grid's axes, for kernels that address them by table number."""
+    t = len(grids)
+    lowers, spacings = np.zeros((t, MAX_DIM)), np.ones((t, MAX_DIM))
+    ns, strides = np.ones((t, MAX_DIM), dtype=np.int64), np.zeros((t, MAX_DIM), dtype=np.int64)
+    for q, g in enumerate(grids):
+        lower, spacing, n, _, stride = g.kernel_arrays()
+        d = g.ndim
+        lowers[q, :d], spacings[q, :d], ns[q, :d], strides[q, :d] = lower, spacing, n, stride
+    return lowers, spacings, ns, strides
 
 
 def heights(q: int, grid: Grid) -> np.ndarray:

@@ -44,11 +44,13 @@ class BipedResult:
     def samples_per_s(self) -> float:
         return self.samples / self.wall_s if self.wall_s > 0 else math.inf
 
+    names: tuple[str, ...] = PHASES  # of the tables: phases, or gait-event surfaces
+
     def basin_sizes(self) -> dict[str, int]:
-        return {name: int(b.sum()) for name, b in zip(PHASES, self.basin)}
+        return {name: int(b.sum()) for name, b in zip(self.names, self.basin)}
 
 
-def _chunks(size: int) -> int:
+def chunk_count(size: int) -> int:
     return max(1, min(size, numba.get_num_threads() * CHUNKS_PER_THREAD))
 
 
@@ -79,43 +81,66 @@ def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | Non
     else:
         value = np.ascontiguousarray(initial[0], dtype=np.float32).reshape(problem.size).copy()
         policy = np.ascontiguousarray(initial[1], dtype=np.float32).reshape(problem.size, 2).copy()
-    value_new = value.copy()
     arr_phase = np.full(problem.size, kernels.NO_ARRIVAL, dtype=np.int8)
     arr_pos = np.zeros((problem.size, 5), dtype=np.float32)
     arr_cost = np.zeros(problem.size, dtype=np.float32)
     arr_decay = np.zeros(problem.size, dtype=np.float32)
     lowers, spacings, ns, strides = problem.kernel_arrays()
     offsets = problem.offsets
-    chunks = _chunks(problem.size)
+    chunks = chunk_count(problem.size)
     per_round = samples_per_round(problem)
     k_lo, k_hi = problem.stiffness
 
-    rounds, mean_change, max_change, samples = start_round, math.inf, math.inf, 0
-    while rounds < problem.max_rounds and mean_change >= problem.tolerance:
-        if should_stop is not None and should_stop():
-            raise SolveCancelled(f"cancelled after {rounds} rounds")
-        before = value.copy()
+    def improve(value, value_new, rounds):
         kernels.improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay,
                         problem.params, problem.cost, lowers, spacings, ns, strides, offsets,
                         target, k_lo, k_hi, problem.stiffness_scale(), problem.samples,
                         problem.seed, rounds, rounds == start_round and initial is not None,
                         problem.switch_threshold, chunks, problem.dt, problem.substeps)
+
+    def evaluate(value, value_new):
+        kernels.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns,
+                         strides, offsets, kernels.PHASE_DIMS, target, chunks)
+
+    value, rounds, mean_change, max_change, samples = iterate(
+        problem, value, policy, improve, evaluate, per_round, start_round, progress,
+        should_stop, started)
+    return result(problem, value, policy, rounds, mean_change, max_change,
+                  time.perf_counter() - started, samples)
+
+
+def iterate(problem, value, policy, improve, evaluate, per_round, start_round, progress,
+            should_stop, started):
+    """Rounds of ``improve(value, value_new, round)`` then ``problem.evaluation_sweeps`` of
+    ``evaluate(value, value_new)``, each writing ``value_new`` from ``value``, until the mean
+    absolute change of a round is below ``problem.tolerance`` in a round that added no node to
+    the basin (a round that only opens a few far states first is not convergence), or
+    ``problem.max_rounds``. Returns (value, rounds, mean change, max change, samples)."""
+    value_new = value.copy()
+    rounds, mean_change, max_change, samples = start_round, math.inf, math.inf, 0
+    inside = problem.fail_value * (1 - problem.basin_epsilon)
+    basin, grew = int((value < inside).sum()), True
+    while rounds < problem.max_rounds and (mean_change >= problem.tolerance or grew):
+        if should_stop is not None and should_stop():
+            raise SolveCancelled(f"cancelled after {rounds} rounds")
+        before = value.copy()
+        improve(value, value_new, rounds)
         value, value_new = value_new, value
         for _ in range(problem.evaluation_sweeps):
-            kernels.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns,
-                             strides, offsets, target, chunks)
+            evaluate(value, value_new)
             value, value_new = value_new, value
         rounds += 1
         samples += per_round
         change = np.abs(value - before)
         mean_change, max_change = float(change.mean()), float(change.max())
+        now = int((value < inside).sum())
+        basin, grew = now, now != basin
         if not math.isfinite(mean_change):
             raise SolveDiverged(f"the value table became NaN in round {rounds}")
         if progress is not None:
             progress(SweepProgress(rounds, mean_change, time.perf_counter() - started, None,
                                    value, policy))
-    return _result(problem, value, policy, rounds, mean_change, max_change,
-                   time.perf_counter() - started, samples)
+    return value, rounds, mean_change, max_change, samples
 
 
 def split(problem: BipedProblem, flat: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -125,7 +150,10 @@ def split(problem: BipedProblem, flat: np.ndarray) -> tuple[np.ndarray, ...]:
                  for q, g in enumerate(problem.grids))
 
 
-def _result(problem, value, policy, rounds, mean_change, max_change, wall, samples):
+def result(problem, value, policy, rounds, mean_change, max_change, wall, samples,
+           names=PHASES) -> BipedResult:
+    """The per-table result of a solve of ``problem`` (a phase or gait-event problem whose
+    cost vector starts (kind, μ_t) with kind 0 for minimum time)."""
     basin = value < problem.fail_value * (1 - problem.basin_epsilon)
     time_to_target = None
     if int(problem.cost[0]) == 0:
@@ -136,7 +164,7 @@ def _result(problem, value, policy, rounds, mean_change, max_change, wall, sampl
     return BipedResult(split(problem, value), split(problem, policy),
                        split(problem, basin.astype(np.uint8)), time_to_target, rounds,
                        mean_change, max_change, mean_change < problem.tolerance, wall, samples,
-                       peak)
+                       peak, names)
 
 
-__all__ = ["BipedResult", "initial_tables", "samples_per_round", "solve", "split"]
+__all__ = ["BipedResult", "initial_tables", "iterate", "result", "samples_per_round", "solve", "split"]

@@ -16,8 +16,8 @@ in the order they touched down (slot 0 the older one) and their stiffnesses, so 
 Events (Sec. 3.1): takeoff of stance leg i when Δx_i² + z² − l0² crosses zero upwards (the
 leg extends back to l0), touchdown of the swing leg when l0 sin α − z crosses zero upwards
 (the mass falls to the height of a leg held at landing angle α from the ground, its foot
-at x + l0 cos α). An event is located by bisection of the RK4 step length to
-``EVENT_TOLERANCE_S``.
+at x + l0 cos α), and the apex of the mass when ż crosses zero downwards. An event is
+located by bisection of the RK4 step length to ``EVENT_TOLERANCE_S``.
 """
 
 import numpy as np
@@ -30,7 +30,7 @@ FALLEN, FLIGHT, SINGLE, DOUBLE = -1, 0, 1, 2
 MASS, LEG, GRAVITY, DAMPING = range(4)
 # the control vector: stiffness per stance slot (a landing leg takes the next free slot)
 STIFF_0, STIFF_1, LANDING_ANGLE, PLACE_TIME = range(4)
-TOUCHDOWN = 2  # event code; takeoffs are the slot numbers 0 and 1
+TOUCHDOWN, APEX = 2, 3  # event codes; takeoffs are the slot numbers 0 and 1
 EVENT_TOLERANCE_S = 1e-8
 MAX_EVENTS = 4
 DEFAULT_DT, DEFAULT_SUBSTEPS = 0.010, 10  # the thesis's horizon (Sec. 3.5.1), 1 ms RK4 steps
@@ -64,9 +64,11 @@ def dynamics(s, c, p, ds):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def event_value(event, s, c, alpha, p):
-    """The event function: takeoff of slot ``event`` (0, 1) or TOUCHDOWN; fires at ≥ 0."""
+    """The event function: takeoff of slot ``event`` (0, 1), TOUCHDOWN or APEX; fires at ≥ 0."""
     if event == TOUCHDOWN:
         return p[LEG] * np.sin(alpha) - s[1]
+    if event == APEX:  # the mass stops rising
+        return -s[3]
     dx = s[0] - c[1 + event]
     return dx * dx + s[1] * s[1] - p[LEG] * p[LEG]
 
