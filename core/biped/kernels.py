@@ -61,7 +61,7 @@ def value_at(value, q, pos, ns, strides, offsets, dims, frac, offs):
 
 
 @njit(cache=True, error_model="numpy")
-def _stiffness_draw(r, k_lo, k_hi):
+def biased_draw(r, k_lo, k_hi):
     """Stiffness for uniform ``r``: either bound with probability 1/4 each, else uniform.
 
     Leg force is affine in k, so minimum-time controls are mostly bang-bang. On a 1.16 M-state
@@ -147,7 +147,7 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
             for k in range(draws):
                 for j in range(2):
                     u[j] = k_scale * (policy[g, j] if k < first else
-                                      _stiffness_draw(uniform(seed, iteration, g, 2 * k + j),
+                                      biased_draw(uniform(seed, iteration, g, 2 * k + j),
                                                       k_lo, k_hi))
                 _start(q, s0, feet, u, cur, c)
                 nq, cost = advance(cur, c, u, p, dt, substeps, w, work, log)

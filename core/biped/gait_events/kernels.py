@@ -1,7 +1,6 @@
 """The gait-event DP's improvement sweep (Numba, parallel over the nodes of all surfaces).
 
-Per node s of surface q and sweep, ``samples`` random controls of that surface (uniform in
-their bounds), each simulated to the next gait event (``core.models.smm.event_map``):
+Per node s of surface q and sweep, ``samples`` random controls of that surface (``draw``), each simulated to the next gait event (``core.models.smm.event_map``):
 
     c = cost(interval) + e^(−μ_t T) V_q'(s')              (thesis Algorithm 1, per event)
 
@@ -14,7 +13,7 @@ held in ``ret``, so a rollout can go on from the target.
 import numpy as np
 from numba import njit, prange, types
 
-from core.biped.kernels import NO_ARRIVAL, SNAP, backed_up, phase_of
+from core.biped.kernels import NO_ARRIVAL, SNAP, backed_up, biased_draw, phase_of
 from core.dp.kernels import uniform
 from core.interpolation import locate, state_at
 from core.models.smm.event_costs import event_cost
@@ -27,12 +26,19 @@ _NO_PERIODIC = np.zeros(5, dtype=np.int64)
 
 @njit(cache=True, error_model="numpy")
 def draw(q, bounds, seed, iteration, g, k, u):
-    """Control ``k`` of node ``g`` in sweep ``iteration``: the surface's controls uniform in
-    ``bounds`` (4, 2), the others NaN."""
+    """Control ``k`` of node ``g`` in sweep ``iteration`` within ``bounds`` (4, 2): landing
+    angles uniform, stiffness and damping at either bound a quarter of the time each (as in
+    the continuous-time sweep: holding a leg at its stiffest and most dissipative is what
+    keeps a hard landing above the leg-length limit); NaN for controls the surface lacks."""
     for j in range(4):
         used = j == ANGLE if q == FA else (j == K_STANCE or j == DAMP if q == SSI else True)
         r = uniform(seed, iteration, g, 4 * k + j)
-        u[j] = bounds[j, 0] + r * (bounds[j, 1] - bounds[j, 0]) if used else np.nan
+        if not used:
+            u[j] = np.nan
+        elif j == ANGLE:
+            u[j] = bounds[j, 0] + r * (bounds[j, 1] - bounds[j, 0])
+        else:
+            u[j] = biased_draw(r, bounds[j, 0], bounds[j, 1])
 
 
 @njit(cache=True, error_model="numpy")
@@ -54,11 +60,11 @@ def arrive(q, cur, c, lowers, spacings, ns, dims, e, pos):
     types.float64[::1], types.float64[::1], types.float64[:, ::1], types.float64[:, ::1],
     types.int64[:, ::1], types.int64[:, ::1], types.int64[::1], types.int64[::1],
     types.uint8[::1], types.float64[:, ::1], types.float64, types.int64, types.int64,
-    types.int64, types.int64, types.float64, types.float64),
+    types.int64, types.int64, types.float64, types.float64, types.float64),
     parallel=True, cache=True, error_model="numpy")
 def improve(value, value_new, ret, policy, arr_phase, arr_pos, arr_cost, arr_decay, p, w,
             lowers, spacings, ns, strides, offsets, dims, target, bounds, k_scale, samples,
-            seed, iteration, chunks, step, max_interval):
+            seed, iteration, chunks, step, max_interval, min_leg):
     """One improvement sweep; returns (max, sum) of the absolute value changes. ``policy``
     (size, 4) is stored in m g / l0 (stiffnesses, damping) and rad (landing angle)."""
     size = value.shape[0]
@@ -78,8 +84,8 @@ def improve(value, value_new, ret, policy, arr_phase, arr_pos, arr_cost, arr_dec
             opening, opened = False, np.inf
             for k in range(samples):
                 draw(q, bounds, seed, iteration, g, k, u)
-                nq, _ = next_event(q, e[:d], u, p, step, max_interval, work, pp, cur, c, stats,
-                                   no_trace, log)
+                nq, _ = next_event(q, e[:d], u, p, step, max_interval, min_leg, work, pp, cur,
+                                   c, stats, no_trace, log)
                 if nq == FAILED or not arrive(nq, cur, c, lowers, spacings, ns, dims, arrival, pos):
                     continue
                 cost, decay = event_cost(stats, cur[2], p, w)

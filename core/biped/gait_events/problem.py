@@ -58,6 +58,8 @@ class GaitEventProblem:
         landing_angle: (lower, upper) swing-leg landing angle in rad (default: Table 3.2's α).
         step: RK4 step between events (s).
         max_interval: longest time from one event to the next before the sample fails (s).
+        min_leg_length: shortest a stance leg may get between events (m; default: the
+            single-support grid's lowest leg length, Table 3.2's 0.94 m).
         samples: random controls per node and improvement sweep.
         seed, evaluation_sweeps, fail_value, tolerance, max_rounds, basin_epsilon: as for
             ``BipedProblem``.
@@ -72,6 +74,7 @@ class GaitEventProblem:
     landing_angle: tuple[float, float] | None = None
     step: float = 0.005
     max_interval: float = 2.0
+    min_leg_length: float | None = None
     samples: int = 4
     seed: int = 0
     evaluation_sweeps: int = 10
@@ -84,6 +87,8 @@ class GaitEventProblem:
         if self.landing_angle is None:
             ssi = self.grids[SSI]
             object.__setattr__(self, "landing_angle", (ssi.lower[0], ssi.upper[0]))
+        if self.min_leg_length is None:
+            object.__setattr__(self, "min_leg_length", self.grids[SSI].lower[1])
         validate(self)
 
     @property
@@ -161,6 +166,8 @@ def validate(problem: GaitEventProblem) -> None:
     for name, (lo, hi) in (("stiffness", problem.stiffness), ("damping", problem.damping)):
         if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
             raise ValueError(f"{name} bounds must be finite with lower <= upper")
+    if not 0 <= problem.min_leg_length < l0:
+        raise ValueError(f"min_leg_length must lie in [0, l0 = {l0} m)")
     if problem.stiffness[0] <= 0:
         raise ValueError("stiffness bounds must be positive (units of m g / l0)")
     if not (problem.step > 0 and problem.max_interval > problem.step):

@@ -21,7 +21,7 @@ from core.biped.solver import BipedResult
 from core.interpolation import locate
 from core.models.smm.event_costs import event_cost
 from core.models.smm.event_map import (ANGLE, EVENT_LOG, FAILED, N_STATS, SURFACES,
-                                       TRACE_COLUMNS, next_event)
+                                       TRACE_COLUMNS, next_event, start)
 
 _NO_PERIODIC = np.zeros(5, dtype=np.int64)
 
@@ -88,14 +88,23 @@ class _Scratch:
 def _score(tables: EventTables, q: int, e: np.ndarray, u: np.ndarray, k: _Scratch) -> float:
     """cost + discount·V(next event) of control ``u`` from ``e``; inf if it fails."""
     p = tables.problem
-    nq, _ = next_event(q, e, u, p.params, p.step, p.max_interval, k.work, k.pp, k.cur, k.c,
-                       k.stats, k.no_trace, k.log)
+    nq, _ = next_event(q, e, u, p.params, p.step, p.max_interval, p.min_leg_length, k.work,
+                       k.pp, k.cur, k.c, k.stats, k.no_trace, k.log)
     if nq == FAILED or not arrive(nq, k.cur, k.c, tables.lowers, tables.spacings, tables.ns,
                                   DIMS, k.arrival, k.pos):
         return np.inf
     cost, decay = event_cost(k.stats, k.cur[2], p.params, p.cost)
     return cost + decay * value_at(tables.value, nq, k.pos, tables.ns, tables.strides,
                                     tables.offsets, DIMS, k.frac, k.offs)
+
+
+def _start_row(q: int, e: np.ndarray, params: np.ndarray, k: _Scratch) -> np.ndarray:
+    start(q, e, params, k.cur, k.c)
+    row = np.full((1, TRACE_COLUMNS), np.nan)
+    row[0, :6] = [0.0, *k.cur, k.c[0]]
+    row[0, 6:8] = 0.0
+    row[0, 8] = k.c[1]
+    return row
 
 
 def _in_target(s: np.ndarray, t) -> bool:
@@ -122,10 +131,12 @@ def rollout(tables: EventTables, surface: int, encoding, duration: float = 3.0) 
         scores = [_score(tables, q, e, u, k) for u in candidates]
         if not scores or not np.isfinite(min(scores)):
             end = "no_control"
+            if not rows:
+                rows.append(_start_row(q, e, p.params, k))
             break
         u = candidates[int(np.argmin(scores))]
-        nq, n = next_event(q, e, u, p.params, p.step, p.max_interval, k.work, k.pp, k.cur, k.c,
-                           k.stats, k.trace, k.log)
+        nq, n = next_event(q, e, u, p.params, p.step, p.max_interval, p.min_leg_length,
+                           k.work, k.pp, k.cur, k.c, k.stats, k.trace, k.log)
         trace = k.trace[:n].copy()
         trace[:, 0] += t0
         trace[:, 1] += x0

@@ -51,7 +51,8 @@ def solve(problem: GaitEventProblem, progress: Callable[[SweepProgress], None] |
         kernels.improve(value, value_new, ret, policy, arr_phase, arr_pos, arr_cost, arr_decay,
                         problem.params, problem.cost, lowers, spacings, ns, strides, offsets,
                         DIMS, target, bounds, problem.stiffness_scale(), problem.samples,
-                        problem.seed, rounds, chunks, problem.step, problem.max_interval)
+                        problem.seed, rounds, chunks, problem.step, problem.max_interval,
+                        problem.min_leg_length)
 
     def evaluate(value, value_new):
         shared.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns, strides,

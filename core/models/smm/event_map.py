@@ -20,8 +20,9 @@ Legs are spring-dampers, F = k (l0 − l) + b (l0 − l) l̇, with one damping b
 legs of an interval. The control is u = (k_stance, k_swing, b, α) in N/m, N/m, N·s/m² and
 rad: FA uses α, SSI k_stance and b, SSA all four (k_swing is the landing leg's stiffness).
 A swing leg must clear the ground at the event (z > l0 sin α); a control that would plant it
-at once, a takeoff that leaves the mass falling with no apex ahead, a fall, and an interval
-longer than ``max_time`` all end in FAILED.
+at once, a stance leg compressed below ``min_leg`` (the kinematic limit the ATRIAS-safe
+bounds of Table 3.2 stand for), a takeoff that leaves the mass falling with no apex ahead, a
+fall, and an interval longer than ``max_time`` all end in FAILED.
 
 The interval's figures go to ``stats`` (N_STATS,): its duration, the impulse ∫F dt and stance
 time of the leg in stance at the start (A) and of the landing leg (B), the positive work
@@ -101,6 +102,15 @@ def _accumulate(cur, nxt, c, a_in, p, h, stats):
 
 
 @njit(cache=True, error_model="numpy")
+def _shortest_leg(s, c):
+    shortest = np.inf
+    for slot in range(int(c[0])):
+        dx = s[0] - c[1 + slot]
+        shortest = min(shortest, np.sqrt(dx * dx + s[1] * s[1]))
+    return shortest
+
+
+@njit(cache=True, error_model="numpy")
 def _record(trace, row, t, s, c, p):
     if row >= trace.shape[0]:
         return
@@ -140,10 +150,11 @@ def _first_event(surface, cur, nxt, c, armed, alpha, p, h, work, probe):
 
 
 @njit(cache=True, error_model="numpy")
-def next_event(surface, e, u, model, h, max_time, work, pp, cur, c, stats, trace, log):
+def next_event(surface, e, u, model, h, max_time, min_leg, work, pp, cur, c, stats, trace, log):
     """Simulate from encoding ``e`` of ``surface`` under ``u`` to the next gait event.
 
     ``model`` the packed parameters (its damping is replaced by u[DAMP]); ``h`` the RK4 step;
+    ``min_leg`` the shortest a stance leg may get (checked at every step);
     ``work`` (7, 4) and ``pp`` (4,) scratch. On return ``cur`` (4,) and ``c`` (5,) hold the
     arrival state and contacts, ``stats`` the interval's figures, ``trace`` (rows,
     TRACE_COLUMNS) one row per step from the start (rows past its end are dropped) and
@@ -181,7 +192,7 @@ def next_event(surface, e, u, model, h, max_time, work, pp, cur, c, stats, trace
             cur[i] = nxt[i]
         t += step
         stats[ELAPSED], stats[DISTANCE] = t, cur[0] - x_start
-        if cur[1] <= 0.0:
+        if cur[1] <= 0.0 or _shortest_leg(cur, c) < min_leg:
             return FAILED, rows
         arrival = -2  # still between events
         if first == TOUCHDOWN:
