@@ -133,8 +133,8 @@ class Reference:
         best, scale, p, w = float(self.value[g]), pr.stiffness_scale(), pr.params, pr.cost
         policy = self.policy[g].astype(np.float64)
         for k in range(1 if q == 0 else pr.samples):
-            draws = [kernels._stiffness_draw(kernels.uniform(pr.seed, iteration, g, 2 * k + j),
-                                             *pr.stiffness) for j in range(2)]
+            draws = [kernels.biased_draw(kernels.uniform(pr.seed, iteration, g, 2 * k + j),
+                                          *pr.stiffness) for j in range(2)]
             end, fe, _, cost = simulate(s, feet[:q], [d * scale for d in draws[:q]], p, pr.dt,
                                         pr.substeps, w)
             cand = self._candidate(g, q, index, end, fe, cost, np.exp(-w[costs.MU_T] * pr.dt))
