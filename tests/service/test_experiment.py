@@ -105,3 +105,43 @@ def test_bad_biped_specs_get_a_4xx_with_the_reason(sqlite_service):
                                                    "params": {**BIPED_COARSE, **params}})
             assert response.status_code == 422, (params, response.text)
             assert reason in response.text, response.text
+
+
+GAIT_EVENTS_SMALL = {"apex_z_divisions": 10, "alpha_deg_divisions": 7, "leg_divisions": 4,
+                     "max_rounds": 15, "target": "running", "start_x_dot": 3.0,
+                     "start_z": 1.0, "rollout_duration": 1.5}
+
+
+def test_gait_event_policies_run_through_a_worker(sqlite_service):
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_gait_events",
+                                               "params": GAIT_EVENTS_SMALL})
+        assert response.status_code == 202, response.text
+        job = wait_status(http, response.json()["id"], {"succeeded", "failed"}, timeout=600)
+        assert job["status"] == "succeeded", job["error"]
+        running = job["result"]["running"]
+        assert running["basin_per_phase"]["single_start"] > 0
+        assert running["rollout"]["reached_target"], running["rollout"]
+        assert job["result"]["states_per_surface"] == {"flight_apex": 350, "single_start": 18620,
+                                                       "single_apex": 980}
+        artifacts = {a["name"]: a for a in job["artifacts"]}
+        assert artifacts["running_policy_single_apex"]["shape"] == [7, 4, 35, 4]
+        sliced = http.get(f"/v1/jobs/{job['id']}/artifacts/running_time_single_start/slice",
+                          params={"axes": "x_dot,z_dot"})
+        assert sliced.status_code == 200, sliced.text
+        assert len(sliced.json()["values"]) == 35
+
+
+def test_bad_gait_event_specs_get_a_4xx_with_the_reason(sqlite_service):
+    cases = [({"leg_high": 1.05}, "rest length"), ({"target": "custom", "target_x_dot": 3.5},
+                                                   "outside the grid"),
+             ({"damping_low": 20.0}, "lower <= upper"), ({"cost": "speed"}, "speed"),
+             ({"start_z": 0.5}, "outside the flight_apex grid"),
+             ({"min_leg_length": 1.2}, "min_leg_length")]
+    with sqlite_service.client() as http:
+        for params, reason in cases:
+            response = http.post("/v1/jobs", json={"kind": "experiment",
+                                                   "name": "martin2019_gait_events",
+                                                   "params": {**GAIT_EVENTS_SMALL, **params}})
+            assert response.status_code == 422, (params, response.text)
+            assert reason in response.text, response.text
