@@ -1,0 +1,329 @@
+"""Single-support dynamics of the five-link planar biped (Numba kernels).
+
+Coordinates (x forward, z up, the stance foot pinned at the origin). Every angle is a
+rotation about +y, so a positive angle turns a link's upward direction towards +x; these are
+exactly the hinge angles of the MJCF chain in ``mjcf.py``.
+
+    q1 = θ1   absolute angle of the stance shank from the upward vertical (the ankle, unactuated)
+    q2 = θ2   stance knee: stance thigh relative to the stance shank (flexion is negative)
+    q3 = θ3   stance hip: torso relative to the stance thigh
+    q4 = θ4   swing hip: swing thigh relative to the torso
+    q5 = θ5   swing knee: swing shank relative to the swing thigh (flexion is positive)
+
+With every q = 0 the robot stands straight: stance leg and torso up, swing leg hanging down.
+The links' absolute angles are the partial sums φ_k = q1 + … + qk; stance shank, stance thigh
+and torso point along (sin φ, cos φ) from their proximal joint, the swing thigh and shank
+along −(sin φ, cos φ). Both hips are at the top of the stance thigh; the torso (link 3,
+0.01 m) sticks up from there. Torque τ_j (j = 1..4) acts on joint j, i.e. on q_{j+1};
+the disturbance w0 acts on the ankle (q1), w_j is added to τ_j (paper eq. 7), and the joints'
+viscous friction adds −μ_j q̇_{j+1} (paper eq. 12).
+
+State x = (q1..q5, q̇1..q̇5), torques u (4,), disturbances w (5,).
+"""
+
+import numpy as np
+from numba import njit
+
+from core.models.five_link.params import COM, FRICTION, GRAVITY, INERTIA, LENGTH, MASS
+
+N = 5
+SIGN = np.array([1.0, 1.0, 1.0, -1.0, -1.0])
+# PATH[i, k]: link k lies between the foot and link i (so link i moves with φ_k)
+PATH = np.array([[0, 0, 0, 0, 0],
+                 [1, 0, 0, 0, 0],
+                 [1, 1, 0, 0, 0],
+                 [1, 1, 0, 0, 0],
+                 [1, 1, 0, 1, 0]], dtype=np.float64)
+FOOT_PATH = np.array([1.0, 1.0, 0.0, 1.0, 1.0])
+
+
+@njit(cache=True, error_model="numpy")
+def link_coefficients(p, a):
+    """a[i, k]: the lever of φ_k on link i's centre of mass, c_i = Σ_k a[i, k] (sin φ_k, cos φ_k)."""
+    for i in range(N):
+        for k in range(N):
+            a[i, k] = PATH[i, k] * SIGN[k] * p[LENGTH + k]
+        a[i, i] = SIGN[i] * p[COM + i]
+
+
+@njit(cache=True, error_model="numpy")
+def absolute_angles(q, phi):
+    s = 0.0
+    for k in range(N):
+        s += q[k]
+        phi[k] = s
+
+
+@njit(cache=True, error_model="numpy")
+def mass_matrix(q, p, M):
+    """The 5×5 mass matrix in q: Tᵀ M_φ T with M_φ[j, k] = C_jk cos(φ_j − φ_k) + δ_jk I_j."""
+    a = np.empty((N, N))
+    link_coefficients(p, a)
+    phi = np.empty(N)
+    absolute_angles(q, phi)
+    mphi = np.empty((N, N))
+    for j in range(N):
+        for k in range(N):
+            c = 0.0
+            for i in range(N):
+                c += p[MASS + i] * a[i, j] * a[i, k]
+            mphi[j, k] = c * np.cos(phi[j] - phi[k])
+        mphi[j, j] += p[INERTIA + j]
+    # q_a turns every φ_j with j >= a, so (Tᵀ M_φ T)[a, b] sums M_φ over j >= a, k >= b
+    for r in range(N):
+        for c in range(N):
+            s = 0.0
+            for j in range(r, N):
+                for k in range(c, N):
+                    s += mphi[j, k]
+            M[r, c] = s
+
+
+@njit(cache=True, error_model="numpy")
+def bias(q, qd, p, h):
+    """Coriolis, centrifugal and gravity terms h(q, q̇) of M q̈ + h = Q."""
+    a = np.empty((N, N))
+    link_coefficients(p, a)
+    phi = np.empty(N)
+    absolute_angles(q, phi)
+    phid = np.empty(N)
+    absolute_angles(qd, phid)
+    hphi = np.empty(N)
+    for j in range(N):
+        s = 0.0
+        lever = 0.0
+        for i in range(N):
+            lever += p[MASS + i] * a[i, j]
+        for k in range(N):
+            c = 0.0
+            for i in range(N):
+                c += p[MASS + i] * a[i, j] * a[i, k]
+            s += c * np.sin(phi[j] - phi[k]) * phid[k] * phid[k]
+        hphi[j] = s - p[GRAVITY] * lever * np.sin(phi[j])
+    for r in range(N):
+        s = 0.0
+        for j in range(r, N):
+            s += hphi[j]
+        h[r] = s
+
+
+@njit(cache=True, error_model="numpy")
+def solve(A, b, out):
+    """out = A⁻¹ b by Gaussian elimination with partial pivoting (A and b are overwritten)."""
+    n = b.shape[0]
+    for col in range(n):
+        piv = col
+        for r in range(col + 1, n):
+            if abs(A[r, col]) > abs(A[piv, col]):
+                piv = r
+        if piv != col:
+            for c in range(n):
+                A[col, c], A[piv, c] = A[piv, c], A[col, c]
+            b[col], b[piv] = b[piv], b[col]
+        for r in range(col + 1, n):
+            f = A[r, col] / A[col, col]
+            for c in range(col, n):
+                A[r, c] -= f * A[col, c]
+            b[r] -= f * b[col]
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for c in range(r + 1, n):
+            s -= A[r, c] * out[c]
+        out[r] = s / A[r, r]
+
+
+@njit(cache=True, error_model="numpy")
+def accelerations(x, u, w, p, qdd):
+    """q̈ from M q̈ = B (u + w_1..4) + e_ankle w0 − h − friction."""
+    q, qd = x[:N], x[N:]
+    M = np.empty((N, N))
+    mass_matrix(q, p, M)
+    h = np.empty(N)
+    bias(q, qd, p, h)
+    f = np.empty(N)
+    f[0] = w[0] - h[0]
+    for j in range(1, N):
+        f[j] = u[j - 1] + w[j] - p[FRICTION + j - 1] * qd[j] - h[j]
+    solve(M, f, qdd)
+
+
+@njit(cache=True, error_model="numpy")
+def continuous(x, u, w, p, dx):
+    qdd = np.empty(N)
+    accelerations(x, u, w, p, qdd)
+    for i in range(N):
+        dx[i] = x[N + i]
+        dx[N + i] = qdd[i]
+
+
+@njit(cache=True, error_model="numpy")
+def step(x, u, w, p, dt, out):
+    """One RK4 step of ``dt`` with u and w held; ``out`` may alias ``x``."""
+    d = x.shape[0]
+    x0 = x.copy()
+    k1, k2, k3, k4, tmp = (np.empty(d), np.empty(d), np.empty(d), np.empty(d), np.empty(d))
+    continuous(x0, u, w, p, k1)
+    for i in range(d):
+        tmp[i] = x0[i] + 0.5 * dt * k1[i]
+    continuous(tmp, u, w, p, k2)
+    for i in range(d):
+        tmp[i] = x0[i] + 0.5 * dt * k2[i]
+    continuous(tmp, u, w, p, k3)
+    for i in range(d):
+        tmp[i] = x0[i] + dt * k3[i]
+    continuous(tmp, u, w, p, k4)
+    for i in range(d):
+        out[i] = x0[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, error_model="numpy")
+def jacobians(x, u, w, p, dt, A, B, Bw):
+    """∂step/∂x (10×10), ∂step/∂u (10×4), ∂step/∂w (10×5) by central differences."""
+    d = x.shape[0]
+    plus, minus = np.empty(d), np.empty(d)
+    xs, us, ws = x.copy(), u.copy(), w.copy()
+    for j in range(d):
+        e = 1e-6 * max(1.0, abs(x[j]))
+        xs[j] = x[j] + e
+        step(xs, u, w, p, dt, plus)
+        xs[j] = x[j] - e
+        step(xs, u, w, p, dt, minus)
+        xs[j] = x[j]
+        for i in range(d):
+            A[i, j] = (plus[i] - minus[i]) / (2.0 * e)
+    for j in range(u.shape[0]):
+        e = 1e-6 * max(1.0, abs(u[j]))
+        us[j] = u[j] + e
+        step(x, us, w, p, dt, plus)
+        us[j] = u[j] - e
+        step(x, us, w, p, dt, minus)
+        us[j] = u[j]
+        for i in range(d):
+            B[i, j] = (plus[i] - minus[i]) / (2.0 * e)
+    for j in range(w.shape[0]):
+        e = 1e-6 * max(1.0, abs(w[j]))
+        ws[j] = w[j] + e
+        step(x, u, ws, p, dt, plus)
+        ws[j] = w[j] - e
+        step(x, u, ws, p, dt, minus)
+        ws[j] = w[j]
+        for i in range(d):
+            Bw[i, j] = (plus[i] - minus[i]) / (2.0 * e)
+
+
+@njit(cache=True, error_model="numpy")
+def point_jacobian(q, p, lever, J):
+    """Position (x, z) of Σ_k lever[k] (sin φ_k, cos φ_k) and its 2×5 Jacobian in q."""
+    phi = np.empty(N)
+    absolute_angles(q, phi)
+    px, pz = 0.0, 0.0
+    for a in range(N):
+        J[0, a] = 0.0
+        J[1, a] = 0.0
+    for k in range(N):
+        px += lever[k] * np.sin(phi[k])
+        pz += lever[k] * np.cos(phi[k])
+        dx, dz = lever[k] * np.cos(phi[k]), -lever[k] * np.sin(phi[k])
+        for a in range(k + 1):       # φ_k depends on q_a for a <= k
+            J[0, a] += dx
+            J[1, a] += dz
+    return px, pz
+
+
+@njit(cache=True, error_model="numpy")
+def foot_lever(p):
+    lever = np.empty(N)
+    for k in range(N):
+        lever[k] = FOOT_PATH[k] * SIGN[k] * p[LENGTH + k]
+    return lever
+
+
+@njit(cache=True, error_model="numpy")
+def com_lever(p):
+    a = np.empty((N, N))
+    link_coefficients(p, a)
+    lever = np.zeros(N)
+    total = 0.0
+    for i in range(N):
+        total += p[MASS + i]
+        for k in range(N):
+            lever[k] += p[MASS + i] * a[i, k]
+    for k in range(N):
+        lever[k] /= total
+    return lever
+
+
+@njit(cache=True, error_model="numpy")
+def _point_state(x, p, lever):
+    J = np.empty((2, N))
+    px, pz = point_jacobian(x[:N], p, lever, J)
+    vx, vz = 0.0, 0.0
+    for a in range(N):
+        vx += J[0, a] * x[N + a]
+        vz += J[1, a] * x[N + a]
+    return px, pz, vx, vz
+
+
+@njit(cache=True, error_model="numpy")
+def swing_foot(x, p):
+    """Swing-foot position and velocity (x, z, vx, vz) relative to the stance foot."""
+    return _point_state(x, p, foot_lever(p))
+
+
+@njit(cache=True, error_model="numpy")
+def com(x, p):
+    """Centre of mass position and velocity (x, z, vx, vz) relative to the stance foot."""
+    return _point_state(x, p, com_lever(p))
+
+
+@njit(cache=True, error_model="numpy")
+def com_velocity(x, p):
+    """(vx, vz) of the centre of mass; vx is the paper's v(x) in eq. 9."""
+    _, _, vx, vz = com(x, p)
+    return vx, vz
+
+
+@njit(cache=True, error_model="numpy")
+def hip(x, p):
+    """Hip position (x, z) relative to the stance foot."""
+    phi = np.empty(N)
+    absolute_angles(x[:N], phi)
+    return (p[LENGTH] * np.sin(phi[0]) + p[LENGTH + 1] * np.sin(phi[1]),
+            p[LENGTH] * np.cos(phi[0]) + p[LENGTH + 1] * np.cos(phi[1]))
+
+
+@njit(cache=True, error_model="numpy")
+def energy(x, p):
+    """Kinetic plus potential energy (zero potential at the stance foot's height)."""
+    q, qd = x[:N], x[N:]
+    M = np.empty((N, N))
+    mass_matrix(q, p, M)
+    kinetic = 0.0
+    for r in range(N):
+        for c in range(N):
+            kinetic += 0.5 * qd[r] * M[r, c] * qd[c]
+    total = 0.0
+    for i in range(N):
+        total += p[MASS + i]
+    _, zc, _, _ = com(x, p)
+    return kinetic + total * p[GRAVITY] * zc
+
+
+@njit(cache=True, error_model="numpy")
+def angular_momentum(x, p, ox, oz):
+    """Angular momentum (about +y) of the whole robot about the point (ox, oz)."""
+    a = np.empty((N, N))
+    link_coefficients(p, a)
+    phi, phid = np.empty(N), np.empty(N)
+    absolute_angles(x[:N], phi)
+    absolute_angles(x[N:], phid)
+    total = 0.0
+    for i in range(N):
+        cx, cz, vx, vz = 0.0, 0.0, 0.0, 0.0
+        for k in range(N):
+            cx += a[i, k] * np.sin(phi[k])
+            cz += a[i, k] * np.cos(phi[k])
+            vx += a[i, k] * np.cos(phi[k]) * phid[k]
+            vz -= a[i, k] * np.sin(phi[k]) * phid[k]
+        total += p[MASS + i] * ((cz - oz) * vx - (cx - ox) * vz) + p[INERTIA + i] * phid[i]
+    return total

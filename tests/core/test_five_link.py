@@ -1,0 +1,149 @@
+"""The five-link biped of Morimoto et al. (2003): dynamics against MuJoCo and an independent
+NumPy reference, energy, the impact map and the PD walking controller."""
+
+import numpy as np
+import pytest
+
+from core.models import five_link as fl
+from core.models.five_link.dynamics import angular_momentum, foot_lever, point_jacobian
+from core.models.five_link.impact import impact_extended
+
+P = fl.params()
+
+
+def _random_state(rng, spread=0.6, speed=1.5):
+    return np.concatenate([rng.uniform(-spread, spread, 5), rng.uniform(-speed, speed, 5)])
+
+
+def test_params_validation():
+    assert P.shape == (25,)
+    assert fl.params(friction=(0.05, 0.01, 0.01, 0.05))[21] == 0.05
+    for bad, message in (({"masses": (0.05, 0.43, -1.0, 0.43, 0.05)}, "masses"),
+                         ({"lengths": (0.2, 0.2, 0.0, 0.2, 0.2)}, "lengths"),
+                         ({"inertias": (1.0, 1.0, np.nan, 1.0, 1.0)}, "inertias"),
+                         ({"friction": (0.0, -0.1, 0.0, 0.0)}, "friction"),
+                         ({"friction": (0.0, 0.0)}, "friction"),
+                         ({"gravity": np.inf}, "gravity")):
+        with pytest.raises(ValueError, match=message):
+            fl.params(**bad)
+
+
+def test_accelerations_match_mujoco():
+    mujoco = pytest.importorskip("mujoco")
+    p = fl.params(friction=(0.05, 0.01, 0.03, 0.15))
+    model = mujoco.MjModel.from_xml_string(fl.mjcf(p))
+    data = mujoco.MjData(model)
+    assert model.nq == model.nv == 5 and model.nu == 4
+    assert np.all(model.dof_armature == 0) and np.all(model.dof_frictionloss == 0)
+    np.testing.assert_array_equal(model.dof_damping, [0.0, 0.05, 0.01, 0.03, 0.15])
+    np.testing.assert_array_equal(model.body_mass[1:], P[0:5])
+    np.testing.assert_array_equal(model.body_inertia[1:, 1], P[10:15])
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for _ in range(20):
+        x = _random_state(rng, spread=1.0)
+        u, w = rng.uniform(-1, 1, 4), rng.uniform(-0.5, 0.5, 5)
+        data.qpos[:], data.qvel[:], data.ctrl[:], data.qfrc_applied[:] = x[:5], x[5:], u, w
+        mujoco.mj_forward(model, data)
+        qdd = np.empty(5)
+        fl.accelerations(x, u, w, p, qdd)
+        worst = max(worst, np.max(np.abs(qdd - data.qacc)) / np.max(np.abs(data.qacc)))
+        foot = fl.swing_foot(x, p)
+        site = data.site_xpos[0]
+        np.testing.assert_allclose(foot[:2], site[[0, 2]], atol=1e-12)
+    assert worst <= 1e-8
+
+
+def test_passive_energy_is_conserved():
+    x = np.array([0.1, -0.2, 0.1, 0.2, 0.3, 0.8, -0.5, 0.4, 0.6, -0.7])
+    zero_u, zero_w = np.zeros(4), np.zeros(5)
+    e0 = fl.energy(x, P)
+    for _ in range(5000):                  # 0.5 s
+        fl.step(x, zero_u, zero_w, P, 1e-4, x)
+    assert abs(fl.energy(x, P) - e0) / abs(e0) < 1e-8
+
+
+def _reference_step(x, u, w, p, dt):
+    """RK4 of the equations of motion written out again in NumPy (complex-safe)."""
+    m, length, inertia, c, g, mu = p[0:5], p[5:10], p[10:15], p[15:20], p[20], p[21:25]
+    sign = np.array([1, 1, 1, -1, -1])
+    path = [[], [0], [0, 1], [0, 1], [0, 1, 3]]
+    lever = np.zeros((5, 5))
+    for i in range(5):
+        for k in path[i]:
+            lever[i, k] = sign[k] * length[k]
+        lever[i, i] = sign[i] * c[i]
+    t = np.tril(np.ones((5, 5)))
+
+    def rhs(s):
+        q, qd = s[:5], s[5:]
+        phi, phid = t @ q, t @ qd
+        cc = np.einsum("i,ij,ik->jk", m, lever, lever)
+        diff = phi[:, None] - phi[None, :]
+        mass = t.T @ (cc * np.cos(diff) + np.diag(inertia)) @ t
+        h = (cc * np.sin(diff)) @ (phid ** 2) - g * (m @ lever) * np.sin(phi)
+        force = np.concatenate([[w[0]], u + w[1:] - mu * qd[1:]]) - t.T @ h
+        return np.concatenate([qd, np.linalg.solve(mass, force)])
+
+    k1 = rhs(x)
+    k2 = rhs(x + 0.5 * dt * k1)
+    k3 = rhs(x + 0.5 * dt * k2)
+    k4 = rhs(x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def test_step_and_jacobians_match_a_complex_step_reference():
+    p = fl.params(friction=(0.05, 0.01, 0.01, 0.05))
+    rng = np.random.default_rng(11)
+    for dt in (0.001, 0.01):
+        x = _random_state(rng)
+        u, w = rng.uniform(-0.3, 0.3, 4), rng.uniform(-0.1, 0.1, 5)
+        out = np.empty(10)
+        fl.step(x, u, w, p, dt, out)
+        np.testing.assert_allclose(out, _reference_step(x, u, w, p, dt), rtol=0, atol=1e-12)
+        a, b, bw = np.empty((10, 10)), np.empty((10, 4)), np.empty((10, 5))
+        fl.jacobians(x, u, w, p, dt, a, b, bw)
+        h = 1e-30
+        for analytic, which, size in ((a, 0, 10), (b, 1, 4), (bw, 2, 5)):
+            for j in range(size):
+                args = [x.astype(complex), u.astype(complex), w.astype(complex)]
+                args[which][j] += 1j * h
+                column = _reference_step(*args, p, dt).imag / h
+                np.testing.assert_allclose(analytic[:, j], column, rtol=1e-6,
+                                           atol=1e-7 * (1 + np.max(np.abs(column))))
+
+
+def _strike_state(rng):
+    """A heel-strike-like state: swing foot in front of the stance foot, moving down."""
+    while True:
+        x = np.array([-0.25, -0.1, 0.3, -0.45, 0.25, 1.2, 0.3, -0.5, 1.5, -0.8])
+        x += np.concatenate([rng.uniform(-0.05, 0.05, 5), rng.uniform(-0.3, 0.3, 5)])
+        fx, fz, vx, vz = fl.swing_foot(x, P)
+        if fx > 0.05 and vz < 0:
+            return x
+
+
+def test_impact_map():
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x = _strike_state(rng)
+        fx, fz, _, _ = fl.swing_foot(x, P)
+        sol = np.empty(9)
+        impact_extended(x, P, sol)
+        jac = np.empty((2, 5))
+        point_jacobian(x[:5], P, foot_lever(P), jac)
+        # the new stance foot stops dead: its velocity is J_foot q̇⁺ + ṗ⁺ = 0
+        np.testing.assert_allclose(jac @ sol[:5] + sol[5:7], 0.0, atol=1e-12)
+        post = np.empty(10)
+        impulse = fl.impact(x, P, post)
+        np.testing.assert_allclose(impulse, sol[7:9])
+        np.testing.assert_allclose(fl.swing_foot(post, P)[:2], (-fx, -fz), atol=1e-12)
+        # angular momentum about the impact point is conserved (the impulse acts there)
+        before = angular_momentum(x, P, fx, fz)
+        after = angular_momentum(post, P, 0.0, 0.0)
+        assert abs(after - before) <= 1e-12 * max(1.0, abs(before))
+        twice = np.empty(10)
+        fl.relabel(post, twice)
+        np.testing.assert_allclose(twice[:5], x[:5], atol=1e-14)
+        fl.relabel(twice, twice)
+        np.testing.assert_allclose(twice, post, atol=1e-14)
