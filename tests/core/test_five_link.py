@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from core.models import five_link as fl
+from core.models.five_link import walker
 from core.models.five_link.dynamics import angular_momentum, foot_lever, point_jacobian
 from core.models.five_link.impact import impact_extended
 
@@ -38,6 +39,10 @@ def test_accelerations_match_mujoco():
     np.testing.assert_array_equal(model.dof_damping, [0.0, 0.05, 0.01, 0.03, 0.15])
     np.testing.assert_array_equal(model.body_mass[1:], P[0:5])
     np.testing.assert_array_equal(model.body_inertia[1:, 1], P[10:15])
+    np.testing.assert_array_equal(model.body_ipos[1:, 2], [0.1, 0.1, 0.005, -0.1, -0.1])
+    np.testing.assert_array_equal(model.body_pos[1:, 2], [0.0, 0.2, 0.2, 0.0, -0.2])
+    np.testing.assert_array_equal(model.body_quat[1:], [[1, 0, 0, 0]] * 5)
+    np.testing.assert_array_equal(model.body_iquat[1:], [[1, 0, 0, 0]] * 5)
     rng = np.random.default_rng(3)
     worst = 0.0
     for _ in range(20):
@@ -147,3 +152,41 @@ def test_impact_map():
         np.testing.assert_allclose(twice[:5], x[:5], atol=1e-14)
         fl.relabel(twice, twice)
         np.testing.assert_allclose(twice, post, atol=1e-14)
+
+
+@pytest.fixture(scope="module")
+def gait():
+    return walker.walk(P, steps=100, dt=0.001)
+
+
+def test_pd_walker_walks_100_steps_at_about_0_4_m_per_s(gait):
+    assert gait["steps"] == 100 and not gait["fell"]
+    assert 0.3 <= gait["speed"] <= 0.5
+    durations = gait["step_durations"]
+    assert durations[10:].std() < 2e-3          # a limit cycle after the first steps
+    costs = gait["step_costs"]                  # (1/N) Σ‖u‖² over each step, (N·m)²
+    assert np.all(np.isfinite(costs)) and 0.0 < costs.mean() < 0.3
+    print(f"PD walker: {gait['speed']:.3f} m/s, step {durations[-1]:.4f} s, "
+          f"{gait['step_lengths'][-1]:.4f} m, cost {costs.mean():.4f} (N·m)² per step")
+
+
+def test_pd_walker_strikes_are_located_on_the_ground(gait):
+    for k, length in zip(gait["strike_samples"], gait["step_lengths"]):
+        after = gait["states"][k]            # the first sample of a step: just after a strike
+        fx, fz, _, vz = fl.swing_foot(after, P)
+        assert abs(fz) < 1e-9 and abs(fx + length) < 1e-12
+        assert vz >= 0.0                        # the old stance foot lifts off
+        assert fl.hip(after, P)[1] > walker.HIP_MIN
+    np.testing.assert_allclose(np.diff(gait["stance_foot"][gait["strike_samples"]]),
+                               gait["step_lengths"][1:])
+
+
+def test_pd_walker_copes_with_the_base_joint_friction():
+    # paper Table III, base level: μ1 = μ4 = 0.05 (knees), μ2 = μ3 = 0.01 (hips)
+    result = walker.walk(P, steps=100, friction=(0.05, 0.01, 0.01, 0.05))
+    assert result["steps"] == 100 and not result["fell"]
+
+
+def test_pd_walker_reports_a_fall():
+    result = walker.walk(P, steps=20, x0=walker.initial_state(P, speed=0.5))
+    assert result["fell"] and result["steps"] < 20
