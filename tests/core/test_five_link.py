@@ -63,8 +63,8 @@ def test_passive_energy_is_conserved():
     x = np.array([0.1, -0.2, 0.1, 0.2, 0.3, 0.8, -0.5, 0.4, 0.6, -0.7])
     zero_u, zero_w = np.zeros(4), np.zeros(5)
     e0 = fl.energy(x, P)
-    for _ in range(5000):                  # 0.5 s
-        fl.step(x, zero_u, zero_w, P, 1e-4, x)
+    for _ in range(10000):                 # 0.5 s; the shanks' 1.75e-4 kg·m² make it stiff
+        fl.step(x, zero_u, zero_w, P, 5e-5, x)
     assert abs(fl.energy(x, P) - e0) / abs(e0) < 1e-8
 
 
@@ -179,6 +179,12 @@ def test_pd_walker_strikes_are_located_on_the_ground(gait):
         assert fl.hip(after, P)[1] > walker.HIP_MIN
     np.testing.assert_allclose(np.diff(gait["stance_foot"][gait["strike_samples"]]),
                                gait["step_lengths"][1:])
+
+
+@pytest.mark.parametrize("dt", [0.002, 0.005])
+def test_pd_walker_walks_with_coarser_servo_steps(dt):
+    result = walker.walk(P, steps=30, dt=dt)
+    assert result["steps"] == 30 and 0.3 <= result["speed"] <= 0.5
 
 
 def test_pd_walker_copes_with_the_base_joint_friction():

@@ -12,7 +12,8 @@ from core.models.five_link.dynamics import (accelerations, bias, com, com_veloci
                                             step, swing_foot)
 from core.models.five_link.impact import impact, relabel
 from core.models.five_link.mjcf import mjcf
+from core.models.five_link.walker import walk
 
 __all__ = ["accelerations", "bias", "com", "com_velocity", "continuous", "energy", "hip",
            "impact", "jacobians", "mass_matrix", "mjcf", "params", "relabel", "step",
-           "swing_foot"]
+           "swing_foot", "walk"]

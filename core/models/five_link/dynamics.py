@@ -39,7 +39,7 @@ FOOT_PATH = np.array([1.0, 1.0, 0.0, 1.0, 1.0])
 
 @njit(cache=True, error_model="numpy")
 def link_coefficients(p, a):
-    """a[i, k]: the lever of φ_k on link i's centre of mass, c_i = Σ_k a[i, k] (sin φ_k, cos φ_k)."""
+    """a[i, k]: lever of φ_k on link i's centre of mass: c_i = Σ_k a[i, k] (sin φ_k, cos φ_k)."""
     for i in range(N):
         for k in range(N):
             a[i, k] = PATH[i, k] * SIGN[k] * p[LENGTH + k]

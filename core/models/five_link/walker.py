@@ -16,7 +16,8 @@ comes down again).
 Blends are smoothsteps in s, with their velocities from ṡ. Heel strike is the swing foot
 crossing the ground downwards in front of the stance foot, located by bisection on the
 RK4 step with the torques held, after ``MIN_STEP_TIME`` (the foot scuffs the ground at the
-start of a step).
+start of a step). The torques are held over each RK4 step of ``dt`` (a sampled servo):
+with the default gains it walks for dt up to 0.005 s; at 0.01 s the servos are too stiff.
 """
 
 import numpy as np
@@ -114,7 +115,7 @@ def _walk(x0, p, gait, gains, dt, steps, states, torques, feet, strikes):
         k += 1
         step(x, u, zero_w, p, dt, nxt)
         fx, fz, _, _ = swing_foot(nxt, p)
-        if t_step > MIN_STEP_TIME and fz < 0.0 and fx > 0.0:
+        if t_step > MIN_STEP_TIME and fz < 0.0 <= swing_foot(x, p)[1] and fx > 0.0:
             lo, hi = 0.0, dt       # bisection on the step length: z(lo) >= 0 > z(hi)
             for _ in range(40):
                 mid = 0.5 * (lo + hi)
@@ -181,9 +182,12 @@ def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None) 
     ``friction`` (μ1..μ4, paper Table III) replaces the joint friction in ``p``: the
     controller does not know about it.
 
-    Returns the states (relative to each step's stance foot), torques, the stance foot's
-    position on the ground for every sample, per-step durations, lengths and control costs
-    (1/N) Σ‖u‖² over the step's N samples, the mean forward speed, and whether it fell.
+    Returns the states (relative to each step's stance foot), the torques held from each
+    sample to the next, the stance foot's position on the ground for every sample, the
+    index of the first sample after each strike (``strike_samples``), per-step durations,
+    lengths and control costs (1/N) Σ‖u‖² over the step's N samples, the mean forward
+    speed (distance over time) and whether it fell. Samples are ``dt`` apart except the
+    last one of each step, which lasts only until the strike.
     """
     gait = GAIT if gait is None else np.asarray(gait, dtype=np.float64)
     gains = GAINS if gains is None else np.asarray(gains, dtype=np.float64)
