@@ -1,0 +1,79 @@
+"""Derivatives of a discrete model x' = F(x, u, w) by central finite differences (Numba).
+
+``step(x, u, w, p, dt, out)`` is the model's transition (``STEP_SIGNATURE``). With
+v = (x, u, w) stacked, ``jacobian`` writes F_v (n, n + m + k) and ``contracted_hessian`` the
+Hessian of the scalar λ·F(v) (n + m + k, n + m + k): the only second-order term the DDP
+backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at 2 (n + m + k)² model steps
+rather than the n (n + m + k)² of the full tensor.
+"""
+
+import numpy as np
+from numba import njit, types
+
+VECTOR = types.float64[::1]
+STEP_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64, VECTOR)
+StepType = types.FunctionType(STEP_SIGNATURE)
+
+JACOBIAN_STEP = 1e-6
+HESSIAN_STEP = 1e-4
+
+
+@njit(cache=True, error_model="numpy")
+def _evaluate(step, v, n, m, p, dt, out):
+    step(v[:n], v[n:n + m], v[n + m:], p, dt, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _delta(base, v, j):
+    return base * max(1.0, abs(v[j]))
+
+
+@njit(cache=True, error_model="numpy")
+def jacobian(step, v, n, m, p, dt, jac, plus, minus):
+    """F_v at v = (x, u, w) into ``jac`` (n, len(v)); ``plus``/``minus`` (n,) scratch."""
+    probe = v.copy()
+    for j in range(v.shape[0]):
+        h = _delta(JACOBIAN_STEP, v, j)
+        probe[j] = v[j] + h
+        _evaluate(step, probe, n, m, p, dt, plus)
+        probe[j] = v[j] - h
+        _evaluate(step, probe, n, m, p, dt, minus)
+        probe[j] = v[j]
+        for i in range(n):
+            jac[i, j] = (plus[i] - minus[i]) / (2.0 * h)
+
+
+@njit(cache=True, error_model="numpy")
+def _contracted(step, probe, n, m, p, dt, lam, out):
+    _evaluate(step, probe, n, m, p, dt, out)
+    total = 0.0
+    for i in range(n):
+        total += lam[i] * out[i]
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def contracted_hessian(step, v, n, m, p, dt, lam, hess, out):
+    """∂²(λ·F)/∂v² at v into ``hess`` (len(v), len(v)), symmetric; ``out`` (n,) scratch."""
+    d = v.shape[0]
+    probe = v.copy()
+    centre = _contracted(step, probe, n, m, p, dt, lam, out)
+    for a in range(d):
+        ha = _delta(HESSIAN_STEP, v, a)
+        probe[a] = v[a] + ha
+        up = _contracted(step, probe, n, m, p, dt, lam, out)
+        probe[a] = v[a] - ha
+        down = _contracted(step, probe, n, m, p, dt, lam, out)
+        probe[a] = v[a]
+        hess[a, a] = (up - 2.0 * centre + down) / (ha * ha)
+        for b in range(a):
+            hb = _delta(HESSIAN_STEP, v, b)
+            corners = 0.0
+            for sa, sb in ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)):
+                probe[a], probe[b] = v[a] + sa * ha, v[b] + sb * hb
+                corners += sa * sb * _contracted(step, probe, n, m, p, dt, lam, out)
+            probe[a], probe[b] = v[a], v[b]
+            hess[a, b] = hess[b, a] = corners / (4.0 * ha * hb)
+
+
+__all__ = ["STEP_SIGNATURE", "StepType", "contracted_hessian", "jacobian"]

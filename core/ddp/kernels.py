@@ -1,0 +1,144 @@
+"""DDP and minimax DDP sweeps (Numba): linearisation, backward pass, forward pass.
+
+Running cost (Morimoto et al. eq. 9, 10, 13) and terminal cost (eq. 14):
+
+    r(x, u, w, i) = (x − x^d_i)ᵀ P (x − x^d_i) + uᵀ R u − wᵀ G w,
+    Φ(x_N) = (x_N − x^d_N)ᵀ P_N (x_N − x^d_N)
+
+(G = 0 with no disturbance inputs is standard DDP). With z = (u, w), the backward pass builds
+the Q-function model of Appendix A eq. (15), with the second-order terms V_x(i+1)·F_vv or
+without them (Gauss–Newton / iLQR), and solves the minimising δu and the maximising δw of eq.
+(4) jointly: δz = k + K δx, k = −Q_zz⁻¹ Q_z, K = −Q_zz⁻¹ Q_zx. The value model then follows
+from substituting δz back into eq. (3):
+
+    V_x  = Q_x + Kᵀ Q_zz k + Kᵀ Q_z + Q_xz k
+    V_xx = Q_xx + Kᵀ Q_zz K + Kᵀ Q_zx + Q_xz K
+
+which is eq. (5) where Q_uw = 0 and exact otherwise. Regularisation adds μ to the diagonal of
+Q_uu and subtracts it from that of Q_ww; a pass fails (returns False) when Q_ww is not negative
+definite or the Schur complement Q_uu − Q_uw Q_ww⁻¹ Q_wu is not positive definite.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from core.ddp.derivatives import contracted_hessian, jacobian
+
+
+@njit(cache=True, error_model="numpy")
+def positive_definite(a):
+    """Whether the symmetric matrix ``a`` is positive definite (Cholesky without raising)."""
+    d = a.shape[0]
+    low = np.zeros((d, d))
+    for i in range(d):
+        for j in range(i + 1):
+            s = a[i, j]
+            for k in range(j):
+                s -= low[i, k] * low[j, k]
+            if i == j:
+                if not s > 0.0:
+                    return False
+                low[i, i] = np.sqrt(s)
+            else:
+                low[i, j] = s / low[j, j]
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _stack(x, u, w):
+    n, m = x.shape[0], u.shape[0]
+    v = np.empty(n + m + w.shape[0])
+    v[:n], v[n:n + m], v[n + m:] = x, u, w
+    return v
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def linearize(step, p, dt, xs, us, ws, jacs):
+    """F_v (n, n + m + k) at every step of the nominal trajectory, in parallel."""
+    n, m = xs.shape[1], us.shape[1]
+    for i in prange(us.shape[0]):
+        plus, minus = np.empty(n), np.empty(n)
+        jacobian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, jacs[i], plus, minus)
+
+
+@njit(cache=True, error_model="numpy")
+def running_cost(x, u, w, xref, P, R, G):
+    e = x - xref
+    return e @ P @ e + u @ R @ u - w @ G @ w
+
+
+@njit(cache=True, error_model="numpy")
+def _saddle(quu, quw, qww):
+    """Whether Q_zz is a saddle: Q_ww < 0 and Q_uu − Q_uw Q_ww⁻¹ Q_wu > 0."""
+    if qww.shape[0] == 0:
+        return positive_definite(quu)
+    if not positive_definite(-qww):
+        return False
+    return positive_definite(quu - quw @ np.linalg.solve(qww, np.ascontiguousarray(quw.T)))
+
+
+@njit(cache=True, error_model="numpy")
+def backward(step, p, dt, xs, us, ws, jacs, xref, P, R, G, vx_n, vxx_n, mu, second_order,
+             k_out, gain_out, vx_out, vxx_out):
+    """One backward pass; returns (ok, expected change terms ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k).
+
+    Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
+    steps, n, m = us.shape[0], xs.shape[1], us.shape[1]
+    nz = m + ws.shape[1]
+    vx_out[steps], vxx_out[steps] = vx_n, vxx_n
+    hess, out = np.zeros((n + nz, n + nz)), np.empty(n)
+    r_zz = np.zeros((nz, nz))
+    r_zz[:m, :m], r_zz[m:, m:] = 2.0 * R, -2.0 * G
+    dv1, dv2 = 0.0, 0.0
+    for i in range(steps - 1, -1, -1):
+        vx, vxx = vx_out[i + 1], vxx_out[i + 1]
+        fx, fz = np.ascontiguousarray(jacs[i][:, :n]), np.ascontiguousarray(jacs[i][:, n:])
+        if second_order:
+            contracted_hessian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, vx, hess, out)
+        qx = 2.0 * P @ (xs[i] - xref[i]) + fx.T @ vx
+        qz = np.empty(nz)
+        qz[:m], qz[m:] = 2.0 * R @ us[i], -2.0 * G @ ws[i]
+        qz += fz.T @ vx
+        qxx = 2.0 * P + fx.T @ vxx @ fx
+        qzx = fz.T @ vxx @ fx
+        qzz = r_zz + fz.T @ vxx @ fz
+        if second_order:
+            qxx += hess[:n, :n]
+            qzx += hess[n:, :n]
+            qzz += hess[n:, n:]
+        for j in range(nz):
+            qzz[j, j] += mu if j < m else -mu
+        if not _saddle(qzz[:m, :m].copy(), qzz[:m, m:].copy(), qzz[m:, m:].copy()):
+            return False, 0.0, 0.0
+        k = -np.linalg.solve(qzz, qz)
+        gain = -np.linalg.solve(qzz, qzx)
+        k_out[i], gain_out[i] = k, gain
+        vx_out[i] = qx + gain.T @ (qzz @ k) + gain.T @ qz + qzx.T @ k
+        vxx = qxx + gain.T @ qzz @ gain + gain.T @ qzx + qzx.T @ gain
+        vxx_out[i] = 0.5 * (vxx + vxx.T)
+        dv1 += k @ qz
+        dv2 += 0.5 * k @ qzz @ k
+    return True, dv1, dv2
+
+
+@njit(cache=True, error_model="numpy")
+def forward(step, p, dt, x0, xs, us, ws, k, gains, alpha, xref, P, R, G, PN, new_x, new_u,
+            new_w):
+    """Roll the model out under z = z̄ + α k + K (x − x̄); returns the total cost (inf if it
+    diverges)."""
+    steps, m = us.shape[0], us.shape[1]
+    new_x[0] = x0
+    cost = 0.0
+    for i in range(steps):
+        dz = alpha * k[i] + gains[i] @ (new_x[i] - xs[i])
+        new_u[i] = us[i] + dz[:m]
+        new_w[i] = ws[i] + dz[m:]
+        cost += running_cost(new_x[i], new_u[i], new_w[i], xref[i], P, R, G)
+        step(new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
+        if not np.all(np.isfinite(new_x[i + 1])):
+            return np.inf
+    e = new_x[steps] - xref[steps]
+    return cost + e @ PN @ e
+
+
+__all__ = ["backward", "forward", "linearize", "positive_definite", "running_cost"]

@@ -1,0 +1,88 @@
+"""A DDP or minimax-DDP problem (Morimoto, Zeglin and Atkeson 2003, Sec. II and Appendix A)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+def _symmetric(name: str, a: np.ndarray, size: int, definite: bool) -> None:
+    if a.shape != (size, size):
+        raise ValueError(f"'{name}' must be a {size}×{size} matrix (got shape {a.shape})")
+    if not np.all(np.isfinite(a)) or not np.allclose(a, a.T):
+        raise ValueError(f"'{name}' must be finite and symmetric")
+    least = np.linalg.eigvalsh(a).min() if size else 1.0
+    if definite and not least > 0:
+        raise ValueError(f"'{name}' must be positive definite (smallest eigenvalue {least:.3g})")
+    if not least >= -1e-12:
+        raise ValueError(f"'{name}' must be positive semi-definite (smallest eigenvalue "
+                         f"{least:.3g})")
+
+
+@dataclass(frozen=True)
+class DDPProblem:
+    """Minimise Σ r(x_i, u_i, w_i) + Φ(x_N) over u and, with disturbances, maximise over w.
+
+    Attributes:
+        step: the model's Numba transition ``step(x, u, w, p, dt, out)``.
+        params: its packed parameters.
+        dt: time step (s); the horizon is N = len(u_init) steps.
+        x0: (n,) initial state.
+        u_init: (N, m) initial controls.
+        x_ref: (N + 1, n) the nominal trajectory x^d (its last row the terminal target).
+        P, R, P_N: state, control and terminal weights (eq. 9, 13, 14).
+        G: (k, k) disturbance weight of eq. (10); a (0, 0) matrix for standard DDP.
+        second_order: keep the dynamics' second derivatives in Q (eq. 15); False is iLQR.
+        max_iterations, tolerance: stop when the relative change of the cost is below it.
+        regularisation: initial μ added to Q_uu (and subtracted from Q_ww).
+    """
+
+    step: Callable
+    params: np.ndarray
+    dt: float
+    x0: np.ndarray
+    u_init: np.ndarray
+    x_ref: np.ndarray
+    P: np.ndarray
+    R: np.ndarray
+    P_N: np.ndarray
+    G: np.ndarray
+    second_order: bool = True
+    max_iterations: int = 100
+    tolerance: float = 1e-7
+    regularisation: float = 1e-6
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @property
+    def minimax(self) -> bool:
+        return self.G.shape[0] > 0
+
+    @property
+    def steps(self) -> int:
+        return self.u_init.shape[0]
+
+
+def validate(pb: DDPProblem) -> None:
+    """Raise ValueError for shapes that do not fit or weights that are not (semi-)definite."""
+    n, (steps, m), k = pb.x0.shape[0], pb.u_init.shape, pb.G.shape[0]
+    if pb.x0.ndim != 1 or pb.u_init.ndim != 2 or steps < 1:
+        raise ValueError("x0 must be a vector and u_init an (N, m) array with N >= 1")
+    if pb.x_ref.shape != (steps + 1, n):
+        raise ValueError(f"x_ref must have shape (N + 1, n) = ({steps + 1}, {n}) "
+                         f"(got {pb.x_ref.shape})")
+    for name, a in (("x0", pb.x0), ("u_init", pb.u_init), ("x_ref", pb.x_ref)):
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"'{name}' must be finite")
+    _symmetric("P", pb.P, n, False)
+    _symmetric("P_N", pb.P_N, n, False)
+    _symmetric("R", pb.R, m, True)
+    _symmetric("G", pb.G, k, k > 0)
+    if not (pb.dt > 0 and pb.max_iterations >= 1 and pb.tolerance > 0 and pb.regularisation >= 0):
+        raise ValueError("dt, max_iterations and tolerance must be positive, regularisation >= 0")
+
+
+__all__ = ["DDPProblem", "validate"]

@@ -1,0 +1,138 @@
+"""DDP and minimax-DDP iterations (Morimoto et al. Sec. II-B): backward pass, then forward
+passes with a backtracking line search, with Levenberg–Marquardt regularisation.
+
+A step of length α is accepted when the cost moves the way the quadratic model predicts,
+(J_new − J) / (α ΔV1 + α² ΔV2) > ``ACCEPT``; for standard DDP that is a decrease, for minimax
+DDP the saddle objective may move either way as u descends and w ascends.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.ddp import kernels
+from core.ddp.problem import DDPProblem
+
+ALPHAS = tuple(0.5 ** k for k in range(10))
+ACCEPT = 0.1
+MU_MIN, MU_MAX, MU_FACTOR = 1e-8, 1e10, 10.0
+
+
+@dataclass
+class DDPResult:
+    """The optimised trajectory and its local policy u = u_opt + K (x − x_opt) (eq. 2).
+
+    ``gains`` (N, m, n) is the control part of the joint gain; ``disturbance_gains`` (N, k, n)
+    the disturbance's. ``value`` holds V_x and V_xx along the trajectory (N + 1 rows).
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    w: np.ndarray
+    gains: np.ndarray
+    disturbance_gains: np.ndarray
+    feedforward: np.ndarray
+    value_x: np.ndarray
+    value_xx: np.ndarray
+    costs: list[float]
+    converged: bool
+    iterations: int
+    wall_s: float
+    timings: dict = field(default_factory=dict)
+
+    def policy(self, i: int, x: np.ndarray) -> np.ndarray:
+        return self.u[i] + self.gains[i] @ (np.asarray(x) - self.x[i])
+
+
+def _arrays(pb: DDPProblem):
+    n, m, k = pb.x0.shape[0], pb.u_init.shape[1], pb.G.shape[0]
+    steps = pb.steps
+    return (np.zeros((steps, m + k)), np.zeros((steps, m + k, n)), np.zeros((steps + 1, n)),
+            np.zeros((steps + 1, n, n)), np.zeros((steps, n, n + m + k)))
+
+
+def _rollout(pb: DDPProblem, u, w):
+    n, steps = pb.x0.shape[0], pb.steps
+    x = np.zeros((steps + 1, n))
+    zero_k, zero_gain = np.zeros((steps, u.shape[1] + w.shape[1])), np.zeros((steps, u.shape[1] + w.shape[1], n))
+    new_u, new_w = np.empty_like(u), np.empty_like(w)
+    x_nominal = np.zeros((steps + 1, n))
+    cost = kernels.forward(pb.step, pb.params, pb.dt, pb.x0, x_nominal, u, w, zero_k, zero_gain,
+                           0.0, pb.x_ref, pb.P, pb.R, pb.G, pb.P_N, x, new_u, new_w)
+    return x, cost
+
+
+def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
+    """Iterate until the relative change of the cost is below ``pb.tolerance``."""
+    started = time.perf_counter()
+    u = np.ascontiguousarray(pb.u_init, dtype=np.float64).copy()
+    w = np.zeros((pb.steps, pb.G.shape[0]))
+    x, cost = _rollout(pb, u, w)
+    if not np.isfinite(cost):
+        raise ValueError("the initial controls make the model diverge")
+    k, gains, vx, vxx, jacs = _arrays(pb)
+    costs, mu, converged, timings = [cost], pb.regularisation, False, {"derivatives_s": 0.0,
+                                                                     "backward_s": 0.0,
+                                                                     "forward_s": 0.0}
+    new_x, new_u, new_w = np.empty_like(x), np.empty_like(u), np.empty_like(w)
+    iterations = 0
+    while iterations < pb.max_iterations and not converged:
+        if should_stop is not None and should_stop():
+            from core.dp.problem import SolveCancelled
+            raise SolveCancelled(f"cancelled after {iterations} iterations")
+        t0 = time.perf_counter()
+        kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
+        t1 = time.perf_counter()
+        timings["derivatives_s"] += t1 - t0
+        ok, dv1, dv2 = _backward(pb, x, u, w, jacs, mu, k, gains, vx, vxx)
+        while not ok and mu < MU_MAX:
+            mu = max(mu * MU_FACTOR, MU_MIN)
+            ok, dv1, dv2 = _backward(pb, x, u, w, jacs, mu, k, gains, vx, vxx)
+        t2 = time.perf_counter()
+        timings["backward_s"] += t2 - t1
+        if not ok:
+            break
+        accepted = False
+        for alpha in ALPHAS:
+            trial = kernels.forward(pb.step, pb.params, pb.dt, pb.x0, x, u, w, k, gains, alpha,
+                                    pb.x_ref, pb.P, pb.R, pb.G, pb.P_N, new_x, new_u, new_w)
+            expected = alpha * dv1 + alpha * alpha * dv2
+            if np.isfinite(trial) and (abs(expected) < 1e-12 * max(1.0, abs(cost))
+                                       or (trial - cost) / expected > ACCEPT):
+                accepted = True
+                break
+        timings["forward_s"] += time.perf_counter() - t2
+        iterations += 1
+        if not accepted:
+            mu = min(max(mu * MU_FACTOR, MU_MIN), MU_MAX)
+            if mu >= MU_MAX:
+                break
+            continue
+        change = abs(trial - cost) / max(1.0, abs(cost))
+        x, new_x, u, new_u, w, new_w = new_x, x, new_u, u, new_w, w
+        cost = trial
+        costs.append(cost)
+        mu = max(mu / MU_FACTOR, MU_MIN) if mu > MU_MIN else 0.0
+        converged = change < pb.tolerance
+        if progress is not None:
+            progress(iterations, cost)
+    # the local policy of the final trajectory: one more backward pass about it
+    kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
+    _backward(pb, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx)
+    m = u.shape[1]
+    return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
+                     vxx.copy(), costs, converged, iterations, time.perf_counter() - started,
+                     timings)
+
+
+def _backward(pb, x, u, w, jacs, mu, k, gains, vx, vxx):
+    e = x[-1] - pb.x_ref[-1]
+    return kernels.backward(pb.step, pb.params, pb.dt, x, u, w, jacs, pb.x_ref, pb.P, pb.R,
+                            pb.G, 2.0 * pb.P_N @ e, 2.0 * pb.P_N, mu, pb.second_order, k, gains,
+                            vx, vxx)
+
+
+__all__ = ["DDPResult", "solve"]

@@ -1,0 +1,176 @@
+"""Morimoto, Zeglin and Atkeson 2003, Sec. V (Tables VII and VIII): swing-leg trajectories.
+
+The two-link swing leg (``core.models.swing_leg``) moves from (θ1, θ2) = (15°, 0°) to
+(−20°, 20°) in 0.3 s with 1 ms steps (N = 300). A hand-tuned PD servo tracks a minimum-jerk
+path between the two postures; its simulated trajectory is the nominal x^d, and its torques
+the initial controls, of a standard DDP and a minimax DDP design (P = 0.1 I, R = 10 I,
+P_N = diag(5000, 5000, 10, 10), G = 20 I, eq. 13–14). Each controller, the DDP ones as their
+local policies u = u_opt + K (x − x_opt) (eq. 2), then runs on ``trials`` perturbed legs
+standing in for the real robot: link masses off by up to ±``mass_error``, and unmodelled
+viscous joint friction (eq. 12) up to ``friction_max``. The summary holds Table VII (the
+terminal deviation Σ|θ_i − θ_i^d| in degrees) and Table VIII (the control cost (1/N)Σ‖u‖²),
+averaged over the trials.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.ddp import DDPProblem, solve
+from core.experiments.base import Experiment, ExperimentResult, require_integers
+from core.models import swing_leg as leg
+from core.models.base import Param
+
+METHODS = ("pd", "ddp", "minimax")
+
+
+def _path(start, goal, steps, dt):
+    """Minimum-jerk joint path (N + 1, 4): angles and rates."""
+    s = np.linspace(0.0, 1.0, steps + 1)
+    shape = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
+    rate = (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / (steps * dt)
+    out = np.empty((steps + 1, 4))
+    out[:, :2] = start + (goal - start) * shape[:, None]
+    out[:, 2:] = (goal - start) * rate[:, None]
+    return out
+
+
+def run_pd(p, path, kp, kd, dt):
+    """The PD servo τ = K_p (θ_d − θ) + K_d (θ̇_d − θ̇) on leg ``p``: states and torques."""
+    steps = len(path) - 1
+    x, u = np.empty((steps + 1, 4)), np.empty((steps, 2))
+    x[0] = path[0]
+    none = np.zeros(0)
+    for i in range(steps):
+        u[i] = kp * (path[i, :2] - x[i, :2]) + kd * (path[i, 2:] - x[i, 2:])
+        leg.step(x[i], u[i], none, p, dt, x[i + 1])
+    return x, u
+
+
+def run_policy(p, result, dt):
+    """The DDP local policy u = u_opt + K (x − x_opt) on leg ``p``."""
+    steps = len(result.u)
+    x, u = np.empty((steps + 1, 4)), np.empty((steps, 2))
+    x[0] = result.x[0]
+    none = np.zeros(0)
+    for i in range(steps):
+        u[i] = result.policy(i, x[i])
+        leg.step(x[i], u[i], none, p, dt, x[i + 1])
+    return x, u
+
+
+def trial_legs(v: dict) -> list[np.ndarray]:
+    rng = np.random.default_rng(int(v["seed"]))
+    legs = []
+    for _ in range(int(v["trials"])):
+        scale = 1.0 + rng.uniform(-v["mass_error"], v["mass_error"], 2)
+        friction = rng.uniform(0.0, v["friction_max"], 2)
+        legs.append(leg.params(thigh_mass=0.43 * scale[0], shank_mass=0.05 * scale[1],
+                               hip_friction=friction[0], knee_friction=friction[1]))
+    return legs
+
+
+def design(v: dict, nominal_x, nominal_u, minimax: bool):
+    steps = len(nominal_u)
+    G = v["G"] * np.eye(2) if minimax else np.zeros((0, 0))
+    pb = DDPProblem(leg.step, leg.params(), v["dt"], nominal_x[0], nominal_u, nominal_x,
+                    v["P"] * np.eye(4), v["R"] * np.eye(2),
+                    np.diag([v["P_N_angle"]] * 2 + [v["P_N_rate"]] * 2), G,
+                    second_order=bool(v["second_order"]), max_iterations=int(v["max_iterations"]))
+    assert pb.steps == steps
+    return solve(pb)
+
+
+def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
+    dt, steps = v["dt"], int(round(v["duration"] / v["dt"]))
+    start = np.radians([v["start_hip_deg"], v["start_knee_deg"]])
+    goal = np.radians([v["goal_hip_deg"], v["goal_knee_deg"]])
+    path = _path(start, goal, steps, dt)
+    kp, kd = np.array([v["kp_hip"], v["kp_knee"]]), np.array([v["kd_hip"], v["kd_knee"]])
+    nominal_x, nominal_u = run_pd(leg.params(), path, kp, kd, dt)
+    nominal_x[-1] = [*goal, 0.0, 0.0]  # the terminal target of eq. (14)
+    designs = {m: design(v, nominal_x, nominal_u, m == "minimax") for m in METHODS[1:]}
+    deviation, cost = {m: [] for m in METHODS}, {m: [] for m in METHODS}
+    for p in trial_legs(v):
+        for m in METHODS:
+            x, u = run_pd(p, path, kp, kd, dt) if m == "pd" else run_policy(p, designs[m], dt)
+            deviation[m].append(float(np.degrees(np.abs(x[-1, :2] - goal).sum())))
+            cost[m].append(float(np.mean(np.sum(u * u, axis=1))))
+    summary = {"table7": {m: float(np.mean(deviation[m])) for m in METHODS},
+               "table8": {m: float(np.mean(cost[m])) for m in METHODS},
+               "table7_sd": {m: float(np.std(deviation[m])) for m in METHODS},
+               "steps": steps,
+               "designs": {m: {"iterations": r.iterations, "converged": r.converged,
+                               "cost_initial": r.costs[0], "cost_final": r.costs[-1],
+                               "wall_s": round(r.wall_s, 3),
+                               "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
+                           for m, r in designs.items()}}
+    artifacts = {"nominal_x": (nominal_x, _axes(steps + 1, "state", ["theta1", "theta2",
+                                                                   "theta1_dot", "theta2_dot"]), {}),
+                 "nominal_u": (nominal_u, _axes(steps, "torque", ["hip", "knee"]), {})}
+    for m, r in designs.items():
+        artifacts[f"{m}_x"] = (r.x, _axes(steps + 1, "state", ["theta1", "theta2", "theta1_dot",
+                                                              "theta2_dot"]), {})
+        artifacts[f"{m}_u"] = (r.u, _axes(steps, "torque", ["hip", "knee"]), {})
+        artifacts[f"{m}_gains"] = (r.gains, _axes(steps, "torque", ["hip", "knee"]) +
+                                   [{"name": "state", "unit": "", "divisions": 4}], {})
+        artifacts[f"{m}_costs"] = (np.array(r.costs), [{"name": "iteration", "unit": "",
+                                                        "divisions": len(r.costs)}], {})
+        if r.w.size:
+            artifacts[f"{m}_w"] = (r.w, _axes(steps, "disturbance", ["hip", "knee"]), {})
+    return ExperimentResult(summary, artifacts)
+
+
+def _axes(rows: int, name: str, labels: list[str]) -> list[dict]:
+    return [{"name": "step", "unit": "", "divisions": rows},
+            {"name": name, "unit": "", "divisions": len(labels), "labels": labels}]
+
+
+def check(v: dict) -> None:
+    require_integers(v, ("trials", "max_iterations"), 1)
+    require_integers(v, ("seed",), 0)
+    if not (v["dt"] > 0 and v["duration"] >= v["dt"]):
+        raise ValueError("'dt' must be positive and 'duration' at least one step")
+    if v["duration"] / v["dt"] > 5000:
+        raise ValueError("at most 5000 steps (duration / dt)")
+    for name in ("P", "R", "G", "P_N_angle", "P_N_rate"):
+        if not v[name] > 0:
+            raise ValueError(f"'{name}' must be positive (the weights must be positive definite)")
+    for name in ("kp_hip", "kp_knee", "kd_hip", "kd_knee", "friction_max"):
+        if v[name] < 0:
+            raise ValueError(f"'{name}' must be >= 0")
+    if not 0 <= v["mass_error"] < 1:
+        raise ValueError("'mass_error' must lie in [0, 1)")
+
+
+EXPERIMENT = Experiment(
+    name="morimoto2003_swing_leg",
+    description="Morimoto, Zeglin & Atkeson 2003 Sec. V (Tables VII, VIII): swing-leg "
+                "trajectories (15°, 0°) → (−20°, 20°) in 0.3 s by a PD servo, standard DDP and "
+                "minimax DDP, run on perturbed legs: terminal deviation and control cost.",
+    params=(
+        Param("start_hip_deg", 15.0, "initial hip angle θ1", "deg"),
+        Param("start_knee_deg", 0.0, "initial knee angle θ2", "deg"),
+        Param("goal_hip_deg", -20.0, "terminal hip angle", "deg"),
+        Param("goal_knee_deg", 20.0, "terminal knee angle", "deg"),
+        Param("duration", 0.3, "length of the movement", "s"),
+        Param("dt", 0.001, "control time step", "s"),
+        Param("P", 0.1, "state-deviation weight, P = P·I (eq. 13)"),
+        Param("R", 10.0, "control weight, R = R·I"),
+        Param("P_N_angle", 5000.0, "terminal weight on the angles (eq. 14)"),
+        Param("P_N_rate", 10.0, "terminal weight on the rates"),
+        Param("G", 20.0, "disturbance weight of minimax DDP, G = G·I (eq. 10)"),
+        Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR"),
+        Param("max_iterations", 100, "DDP iterations at most"),
+        Param("kp_hip", 1.0, "PD servo stiffness, hip", "N·m/rad"),
+        Param("kp_knee", 0.5, "PD servo stiffness, knee", "N·m/rad"),
+        Param("kd_hip", 0.05, "PD servo damping, hip", "N·m·s/rad"),
+        Param("kd_knee", 0.02, "PD servo damping, knee", "N·m·s/rad"),
+        Param("trials", 10, "perturbed legs each controller runs on (the paper: 10 trials)"),
+        Param("mass_error", 0.2, "largest relative error of each link mass"),
+        Param("friction_max", 0.02, "largest unmodelled viscous joint friction", "N·m·s/rad"),
+        Param("seed", 0, "seed of the perturbations"),
+    ),
+    run=run,
+    check=check,
+)

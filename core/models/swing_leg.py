@@ -1,0 +1,107 @@
+"""The two-link swing leg of Morimoto, Zeglin and Atkeson 2003, Sec. V (Fig. 3).
+
+A thigh and a shank hanging from a fixed hip, in the sagittal plane. State
+x = (θ1, θ2, θ̇1, θ̇2): θ1 the hip angle of the thigh from the downward vertical (positive
+forward), θ2 the knee angle of the shank relative to the thigh. Torques u = (τ_hip, τ_knee);
+disturbances w = (w1, w2) are added to them (the paper's minimax disturbance, eq. 7). Joint
+friction τ = −μ θ̇ (eq. 12) is the unmodelled disturbance of the tests. Links: the robot's thigh
+and shank of Table I (link 2 and link 1), centres of mass at mid-length.
+
+    M(θ) θ̈ + c(θ, θ̇) + g(θ) = u + w − μ θ̇
+
+``step`` is one RK4 step of length dt with u and w held: the discrete model x_{i+1} = F(x_i,
+u_i, w_i) the DDP optimises (``core.ddp``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from core.integration import rk4
+
+M1, L1, I1, M2, L2, I2, GRAVITY, MU1, MU2 = range(9)
+N_STATE, N_CONTROL, N_DISTURBANCE = 4, 2, 2
+
+
+def params(thigh_mass=0.43, thigh_length=0.2, thigh_inertia=4.29e-4, shank_mass=0.05,
+           shank_length=0.2, shank_inertia=1.75e-4, gravity=9.81, hip_friction=0.0,
+           knee_friction=0.0) -> np.ndarray:
+    """Packed parameters (Table I's links 2 and 1 by default); ValueError if not physical."""
+    values = dict(thigh_mass=thigh_mass, thigh_length=thigh_length, thigh_inertia=thigh_inertia,
+                  shank_mass=shank_mass, shank_length=shank_length, shank_inertia=shank_inertia,
+                  gravity=gravity)
+    for name, v in values.items():
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"'{name}' must be positive")
+    for name, v in (("hip_friction", hip_friction), ("knee_friction", knee_friction)):
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"'{name}' must be finite and >= 0")
+    return np.array([thigh_mass, thigh_length, thigh_inertia, shank_mass, shank_length,
+                     shank_inertia, gravity, hip_friction, knee_friction], dtype=np.float64)
+
+
+@njit(cache=True, error_model="numpy")
+def accelerations(x, tau, p, qdd):
+    """θ̈ for state ``x`` and total joint torques ``tau`` (2,), friction included."""
+    c1, c2 = 0.5 * p[L1], 0.5 * p[L2]
+    cos2, sin2 = np.cos(x[1]), np.sin(x[1])
+    m11 = p[I1] + p[I2] + p[M1] * c1 * c1 + p[M2] * (p[L1] ** 2 + c2 * c2 + 2 * p[L1] * c2 * cos2)
+    m12 = p[I2] + p[M2] * (c2 * c2 + p[L1] * c2 * cos2)
+    m22 = p[I2] + p[M2] * c2 * c2
+    h = p[M2] * p[L1] * c2 * sin2
+    g1 = (p[M1] * c1 + p[M2] * p[L1]) * p[GRAVITY] * np.sin(x[0]) \
+        + p[M2] * c2 * p[GRAVITY] * np.sin(x[0] + x[1])
+    g2 = p[M2] * c2 * p[GRAVITY] * np.sin(x[0] + x[1])
+    b1 = tau[0] - p[MU1] * x[2] + h * x[3] * (2 * x[2] + x[3]) - g1
+    b2 = tau[1] - p[MU2] * x[3] - h * x[2] * x[2] - g2
+    det = m11 * m22 - m12 * m12
+    qdd[0] = (m22 * b1 - m12 * b2) / det
+    qdd[1] = (m11 * b2 - m12 * b1) / det
+
+
+@njit(cache=True, error_model="numpy")
+def dynamics(x, c, p, dx):
+    """dx/dt with ``c`` = (u, w) stacked (4,)."""
+    tau = np.empty(2)
+    tau[0], tau[1] = c[0] + c[2], c[1] + c[3]
+    qdd = np.empty(2)
+    accelerations(x, tau, p, qdd)
+    dx[0], dx[1], dx[2], dx[3] = x[2], x[3], qdd[0], qdd[1]
+
+
+@njit(cache=True, error_model="numpy")
+def step(x, u, w, p, dt, out):
+    """x_{i+1} = F(x_i, u_i, w_i): one RK4 step of ``dt`` with u and w held."""
+    c = np.empty(4)
+    c[0], c[1] = u[0], u[1]
+    c[2], c[3] = (w[0], w[1]) if w.shape[0] == 2 else (0.0, 0.0)
+    k = np.empty((5, 4))
+    rk4(dynamics, x, c, p, dt, 1, k[0], k[1], k[2], k[3], k[4], out)
+
+
+def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
+    """The leg as an MJCF model: hinges about −y so that positive angles swing forward (+x)."""
+    c1, c2 = 0.5 * p[L1], 0.5 * p[L2]
+    return f"""<mujoco model="swing_leg">
+  <option timestep="{timestep}" gravity="0 0 {-p[GRAVITY]}" integrator="RK4"/>
+  <worldbody>
+    <body name="thigh" pos="0 0 0">
+      <joint name="hip" type="hinge" axis="0 -1 0" damping="{p[MU1]}"/>
+      <inertial pos="0 0 {-c1}" mass="{p[M1]}" diaginertia="{p[I1]} {p[I1]} {p[I1]}"/>
+      <body name="shank" pos="0 0 {-p[L1]}">
+        <joint name="knee" type="hinge" axis="0 -1 0" damping="{p[MU2]}"/>
+        <inertial pos="0 0 {-c2}" mass="{p[M2]}" diaginertia="{p[I2]} {p[I2]} {p[I2]}"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="hip" joint="hip" gear="1"/>
+    <motor name="knee" joint="knee" gear="1"/>
+  </actuator>
+</mujoco>
+"""
+
+
+__all__ = ["N_CONTROL", "N_DISTURBANCE", "N_STATE", "accelerations", "dynamics", "mjcf",
+           "params", "step"]

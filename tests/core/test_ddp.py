@@ -1,0 +1,158 @@
+"""DDP and minimax DDP against closed forms (LQR and the linear-quadratic game), their
+finite-difference derivatives, the swing-leg model against MuJoCo, and the Sec. V recipe."""
+
+import mujoco
+import numpy as np
+import pytest
+from numba import njit
+
+from core.ddp import DDPProblem, solve
+from core.ddp.derivatives import contracted_hessian, jacobian
+from core.experiments import get_experiment
+from core.models import swing_leg as leg
+
+N_X, N_U, N_W = 3, 2, 2
+
+
+@njit(cache=True)
+def linear_step(x, u, w, p, dt, out):
+    """x' = A x + B u + B_w w, with A, B, B_w packed row-major in p."""
+    a, b, bw = p[:9].reshape(3, 3), p[9:15].reshape(3, 2), p[15:21].reshape(3, 2)
+    out[:] = a @ x + b @ u
+    if w.shape[0]:
+        out += bw @ w
+
+
+@njit(cache=True)
+def quadratic_step(x, u, w, p, dt, out):
+    """A map with known second derivatives: out_i = x_i + dt (x_0 u_0 + x_1², sin u_1, w_0 x_2)."""
+    out[0] = x[0] + dt * (x[0] * u[0] + x[1] * x[1])
+    out[1] = x[1] + dt * np.sin(u[1])
+    out[2] = x[2] + dt * w[0] * x[2]
+
+
+def _system(seed=0):
+    rng = np.random.default_rng(seed)
+    a = np.eye(3) + 0.05 * rng.normal(size=(3, 3))
+    b, bw = 0.1 * rng.normal(size=(3, 2)), 0.05 * rng.normal(size=(3, 2))
+    return a, b, bw, np.concatenate([a.ravel(), b.ravel(), bw.ravel()])
+
+
+def _problem(G, steps=40, second_order=True, seed=0):
+    a, b, bw, p = _system(seed)
+    x0 = np.array([1.0, -0.5, 0.3])
+    return DDPProblem(linear_step, p, 0.01, x0, np.zeros((steps, N_U)), np.zeros((steps + 1, N_X)),
+                      np.eye(3), 0.5 * np.eye(2), 10 * np.eye(3), G, second_order=second_order)
+
+
+def _riccati(a, b, P, R, PN, steps, bw=None, G=None):
+    """Gains of the finite-horizon LQR, or of the LQ game min_u max_w with −wᵀGw."""
+    bz = b if bw is None else np.hstack([b, bw])
+    rz = R if bw is None else np.block([[R, np.zeros((2, 2))], [np.zeros((2, 2)), -G]])
+    s, gains = PN, []
+    for _ in range(steps):
+        k = -np.linalg.solve(rz + bz.T @ s @ bz, bz.T @ s @ a)
+        s = P + a.T @ s @ a + a.T @ s @ bz @ k
+        gains.append(k)
+    return gains[::-1], s
+
+
+def test_ddp_of_a_linear_quadratic_problem_is_the_riccati_solution():
+    pb = _problem(np.zeros((0, 0)))
+    r = solve(pb)
+    a, b, _, _ = _system()
+    gains, s0 = _riccati(a, b, pb.P, pb.R, pb.P_N, pb.steps)
+    assert np.allclose(r.gains, np.array(gains), atol=1e-6)
+    assert np.isclose(r.costs[-1], pb.x0 @ s0 @ pb.x0, rtol=1e-7)
+    assert r.iterations <= 3 and r.converged
+
+
+def test_minimax_ddp_of_a_linear_quadratic_game_is_its_saddle_point():
+    G = 2.0 * np.eye(2)
+    pb = _problem(G)
+    r = solve(pb)
+    a, b, bw, _ = _system()
+    gains, s0 = _riccati(a, b, pb.P, pb.R, pb.P_N, pb.steps, bw, G)
+    joint = np.array(gains)
+    assert np.allclose(r.gains, joint[:, :2], atol=1e-6)
+    assert np.allclose(r.disturbance_gains, joint[:, 2:], atol=1e-6)
+    assert np.isclose(r.costs[-1], pb.x0 @ s0 @ pb.x0, rtol=1e-7)
+    assert r.w.std() > 0  # the disturbance plays against the controller
+    assert r.costs[-1] > solve(_problem(np.zeros((0, 0)))).costs[-1]
+
+
+def test_a_disturbance_weight_too_small_for_a_saddle_is_regularised_not_accepted_as_is():
+    r = solve(_problem(1e-4 * np.eye(2)))
+    assert np.all(np.isfinite(r.x)) and np.isfinite(r.costs[-1])
+
+
+def test_finite_difference_derivatives_match_the_analytic_ones():
+    x, u, w = np.array([0.3, -0.7, 1.1]), np.array([0.4, 0.9]), np.array([-0.6])
+    v, dt = np.concatenate([x, u, w]), 0.1
+    jac = np.empty((3, 6))
+    jacobian(quadratic_step, v, 3, 2, np.zeros(1), dt, jac, np.empty(3), np.empty(3))
+    exact = np.eye(3, 6)
+    exact[0, :4] += dt * np.array([u[0], 2 * x[1], 0, x[0]])
+    exact[1, 4] += dt * np.cos(u[1])
+    exact[2, 2] += dt * w[0]
+    exact[2, 5] += dt * x[2]
+    assert np.allclose(jac, exact, atol=1e-9)
+    lam, hess = np.array([2.0, -1.0, 0.5]), np.empty((6, 6))
+    contracted_hessian(quadratic_step, v, 3, 2, np.zeros(1), dt, lam, hess, np.empty(3))
+    expected = np.zeros((6, 6))
+    expected[0, 3] = expected[3, 0] = lam[0] * dt     # ∂²/∂x0∂u0
+    expected[1, 1] = 2 * lam[0] * dt                  # ∂²/∂x1²
+    expected[4, 4] = -lam[1] * dt * np.sin(u[1])      # ∂²/∂u1²
+    expected[2, 5] = expected[5, 2] = lam[2] * dt     # ∂²/∂x2∂w0
+    assert np.allclose(hess, expected, atol=1e-6)
+
+
+def test_swing_leg_accelerations_match_mujoco_for_its_mjcf():
+    p = leg.params(hip_friction=0.02, knee_friction=0.05)
+    model = mujoco.MjModel.from_xml_string(leg.mjcf(p))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x, tau = rng.uniform(-1.5, 1.5, 4), rng.uniform(-1.0, 1.0, 2)
+        data.qpos[:], data.qvel[:], data.ctrl[:] = x[:2], x[2:], tau
+        mujoco.mj_forward(model, data)
+        qdd = np.empty(2)
+        leg.accelerations(x, tau, p, qdd)
+        assert np.allclose(qdd, data.qacc, rtol=1e-8, atol=1e-12)
+
+
+def test_full_ddp_and_ilqr_reach_the_same_swing_leg_optimum():
+    v = get_experiment("morimoto2003_swing_leg").validate({"trials": 1})
+    from core.experiments.morimoto2003_swing_leg import _path, design, run_pd
+    steps = 300
+    path = _path(np.radians([15, 0]), np.radians([-20, 20]), steps, 0.001)
+    x, u = run_pd(leg.params(), path, np.array([1.0, 0.5]), np.array([0.05, 0.02]), 0.001)
+    x[-1] = [*np.radians([-20, 20]), 0, 0]
+    full = design(v, x, u, minimax=False)
+    gauss_newton = design({**v, "second_order": 0}, x, u, minimax=False)
+    assert full.converged and gauss_newton.converged
+    assert np.isclose(full.costs[-1], gauss_newton.costs[-1], rtol=1e-6)
+    assert full.costs[-1] < 0.5 * full.costs[0]
+
+
+def test_bad_ddp_problems_are_refused_with_the_reason():
+    base = _problem(np.zeros((0, 0)))
+    cases = [({"R": -np.eye(2)}, "positive definite"), ({"x_ref": np.zeros((5, 3))}, "x_ref"),
+             ({"P": np.ones((2, 2))}, "3×3"), ({"G": np.diag([1.0, -1.0])}, "positive definite"),
+             ({"x0": np.array([np.nan, 0, 0])}, "finite")]
+    fields = {f: getattr(base, f) for f in ("step", "params", "dt", "x0", "u_init", "x_ref", "P",
+                                            "R", "P_N", "G")}
+    for change, reason in cases:
+        with pytest.raises(ValueError, match=reason):
+            DDPProblem(**{**fields, **change})
+
+
+def test_the_swing_leg_recipe_keeps_the_papers_ordering():
+    recipe = get_experiment("morimoto2003_swing_leg")
+    result = recipe.run(recipe.validate({"trials": 4}))
+    t7, t8 = result.summary["table7"], result.summary["table8"]
+    assert t8["ddp"] < t8["minimax"] < t8["pd"]  # Table VIII: both DDPs well below the servo
+    assert t7["minimax"] < t7["ddp"]             # Table VII: minimax deviates least
+    assert {"ddp_gains", "minimax_w", "minimax_costs", "nominal_x"} <= set(result.artifacts)
+    with pytest.raises(ValueError, match="positive"):
+        recipe.validate({"R": 0.0})
