@@ -2,10 +2,11 @@
 
 Running cost (Morimoto et al. eq. 9, 10, 13) and terminal cost (eq. 14):
 
-    r(x, u, w, i) = (x − x^d_i)ᵀ P (x − x^d_i) + uᵀ R u − wᵀ G w,
-    Φ(x_N) = (x_N − x^d_N)ᵀ P_N (x_N − x^d_N)
+    r(x, u, w, i) = (x − x^d_i)ᵀ P (x − x^d_i) + uᵀ R u − wᵀ G w + (φ(x) − φ^d)ᵀ S (φ(x) − φ^d)
 
-(G = 0 with no disturbance inputs is standard DDP). With z = (u, w), the backward pass builds
+(G = 0 with no disturbance inputs is standard DDP; φ a model feature such as the centre of
+mass velocity of eq. 9, ``feature(x, p, out)``, with Gauss–Newton second derivatives). The
+terminal cost is the caller's: the backward pass starts from its V_x(N), V_xx(N). With z = (u, w), the backward pass builds
 the Q-function model of Appendix A eq. (15), with the second-order terms V_x(i+1)·F_vv or
 without them (Gauss–Newton / iLQR), and solves the minimising δu and the maximising δw of eq.
 (4) jointly: δz = k + K δx, k = −Q_zz⁻¹ Q_z, K = −Q_zz⁻¹ Q_zx. The value model then follows
@@ -62,9 +63,41 @@ def linearize(step, p, dt, xs, us, ws, jacs):
 
 
 @njit(cache=True, error_model="numpy")
-def running_cost(x, u, w, xref, P, R, G):
+def no_feature(x, p, out):
+    """The feature of problems without one (S is 0×0)."""
+
+
+@njit(cache=True, error_model="numpy")
+def running_cost(feature, p, x, u, w, xref, P, R, G, S, fref):
     e = x - xref
-    return e @ P @ e + u @ R @ u - w @ G @ w
+    cost = e @ P @ e + u @ R @ u - w @ G @ w
+    if S.shape[0]:
+        f = np.empty(S.shape[0])
+        feature(x, p, f)
+        cost += (f - fref) @ S @ (f - fref)
+    return cost
+
+
+@njit(cache=True, error_model="numpy")
+def _feature_terms(feature, p, x, S, fref, grad, hess):
+    """Adds 2 J_φᵀ S (φ − φ^d) to ``grad`` and 2 J_φᵀ S J_φ to ``hess`` (central differences)."""
+    nf, n = S.shape[0], x.shape[0]
+    if nf == 0:
+        return
+    f, plus, minus = np.empty(nf), np.empty(nf), np.empty(nf)
+    feature(x, p, f)
+    jac = np.empty((nf, n))
+    probe = x.copy()
+    for j in range(n):
+        h = 1e-6 * max(1.0, abs(x[j]))
+        probe[j] = x[j] + h
+        feature(probe, p, plus)
+        probe[j] = x[j] - h
+        feature(probe, p, minus)
+        probe[j] = x[j]
+        jac[:, j] = (plus - minus) / (2.0 * h)
+    grad += 2.0 * jac.T @ (S @ (f - fref))
+    hess += 2.0 * jac.T @ S @ jac
 
 
 @njit(cache=True, error_model="numpy")
@@ -78,8 +111,8 @@ def _saddle(quu, quw, qww):
 
 
 @njit(cache=True, error_model="numpy")
-def backward(step, p, dt, xs, us, ws, jacs, xref, P, R, G, vx_n, vxx_n, mu, second_order,
-             k_out, gain_out, vx_out, vxx_out):
+def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_n, vxx_n, mu,
+             second_order, k_out, gain_out, vx_out, vxx_out):
     """One backward pass; returns (ok, expected change terms ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k).
 
     Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
@@ -100,6 +133,7 @@ def backward(step, p, dt, xs, us, ws, jacs, xref, P, R, G, vx_n, vxx_n, mu, seco
         qz[:m], qz[m:] = 2.0 * R @ us[i], -2.0 * G @ ws[i]
         qz += fz.T @ vx
         qxx = 2.0 * P + fx.T @ vxx @ fx
+        _feature_terms(feature, p, xs[i], S, fref, qx, qxx)
         qzx = fz.T @ vxx @ fx
         qzz = r_zz + fz.T @ vxx @ fz
         if second_order:
@@ -122,10 +156,10 @@ def backward(step, p, dt, xs, us, ws, jacs, xref, P, R, G, vx_n, vxx_n, mu, seco
 
 
 @njit(cache=True, error_model="numpy")
-def forward(step, p, dt, x0, xs, us, ws, k, gains, alpha, xref, P, R, G, PN, new_x, new_u,
-            new_w):
-    """Roll the model out under z = z̄ + α k + K (x − x̄); returns the total cost (inf if it
-    diverges)."""
+def forward(step, feature, p, dt, x0, xs, us, ws, k, gains, alpha, xref, P, R, G, S, fref,
+            new_x, new_u, new_w):
+    """Roll the model out from ``x0`` under z = z̄ + α k + K (x − x̄); returns the running
+    cost (inf if it diverges)."""
     steps, m = us.shape[0], us.shape[1]
     new_x[0] = x0
     cost = 0.0
@@ -133,12 +167,11 @@ def forward(step, p, dt, x0, xs, us, ws, k, gains, alpha, xref, P, R, G, PN, new
         dz = alpha * k[i] + gains[i] @ (new_x[i] - xs[i])
         new_u[i] = us[i] + dz[:m]
         new_w[i] = ws[i] + dz[m:]
-        cost += running_cost(new_x[i], new_u[i], new_w[i], xref[i], P, R, G)
+        cost += running_cost(feature, p, new_x[i], new_u[i], new_w[i], xref[i], P, R, G, S, fref)
         step(new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
         if not np.all(np.isfinite(new_x[i + 1])):
             return np.inf
-    e = new_x[steps] - xref[steps]
-    return cost + e @ PN @ e
+    return cost
 
 
-__all__ = ["backward", "forward", "linearize", "positive_definite", "running_cost"]
+__all__ = ["backward", "forward", "linearize", "no_feature", "positive_definite", "running_cost"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -34,6 +34,14 @@ class DDPProblem:
         x_ref: (N + 1, n) the nominal trajectory x^d (its last row the terminal target).
         P, R, P_N: state, control and terminal weights (eq. 9, 13, 14).
         G: (k, k) disturbance weight of eq. (10); a (0, 0) matrix for standard DDP.
+        feature, S, feature_ref: an optional model feature φ(x) (``feature(x, p, out)``, e.g.
+            the centre-of-mass velocity of eq. 9) and its weight and target; S 0×0 for none.
+        boundary: optional ``boundary(x0, xN) -> (cost, g_N, H_N, g_0, H_0)`` replacing the
+            terminal cost Φ(x_N) = (x_N − x^d_N)ᵀ P_N (x_N − x^d_N): the periodic penalty
+            Φ_p(x0, x_N) of Appendix B (eq. 16–18), with its gradients and Hessians in x_N and
+            x0 (cross terms are left out).
+        optimise_x0: optimise the initial state too (Appendix B: x0 is free), by a Newton step
+            on V(x0) + Φ_p taken inside each line search.
         second_order: keep the dynamics' second derivatives in Q (eq. 15); False is iLQR.
         max_iterations, tolerance: stop when the relative change of the cost is below it.
         regularisation: initial μ added to Q_uu (and subtracted from Q_ww).
@@ -49,6 +57,11 @@ class DDPProblem:
     R: np.ndarray
     P_N: np.ndarray
     G: np.ndarray
+    feature: Callable | None = None
+    S: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    feature_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    boundary: Callable | None = None
+    optimise_x0: bool = False
     second_order: bool = True
     max_iterations: int = 100
     tolerance: float = 1e-7
@@ -64,6 +77,19 @@ class DDPProblem:
     @property
     def steps(self) -> int:
         return self.u_init.shape[0]
+
+    def feature_kernel(self):
+        from core.ddp.kernels import no_feature
+        return self.feature if self.feature is not None else no_feature
+
+    def boundary_terms(self, x0: np.ndarray, xN: np.ndarray):
+        """(cost, g_N, H_N, g_0, H_0) of the terminal or periodic penalty."""
+        if self.boundary is not None:
+            return self.boundary(x0, xN)
+        e = xN - self.x_ref[-1]
+        n = xN.shape[0]
+        return float(e @ self.P_N @ e), 2.0 * self.P_N @ e, 2.0 * self.P_N, np.zeros(n), \
+            np.zeros((n, n))
 
 
 def validate(pb: DDPProblem) -> None:
@@ -81,6 +107,9 @@ def validate(pb: DDPProblem) -> None:
     _symmetric("P_N", pb.P_N, n, False)
     _symmetric("R", pb.R, m, True)
     _symmetric("G", pb.G, k, k > 0)
+    _symmetric("S", pb.S, pb.S.shape[0], False)
+    if pb.feature_ref.shape != (pb.S.shape[0],) or (pb.S.shape[0] and pb.feature is None):
+        raise ValueError("a feature cost needs the feature kernel, S (f×f) and feature_ref (f,)")
     if not (pb.dt > 0 and pb.max_iterations >= 1 and pb.tolerance > 0 and pb.regularisation >= 0):
         raise ValueError("dt, max_iterations and tolerance must be positive, regularisation >= 0")
 

@@ -54,15 +54,14 @@ def _arrays(pb: DDPProblem):
             np.zeros((steps + 1, n, n)), np.zeros((steps, n, n + m + k)))
 
 
-def _rollout(pb: DDPProblem, u, w):
-    n, steps = pb.x0.shape[0], pb.steps
+def _rollout(pb: DDPProblem, x0, u, w):
+    n, steps, nz = pb.x0.shape[0], pb.steps, u.shape[1] + w.shape[1]
     x = np.zeros((steps + 1, n))
-    zero_k, zero_gain = np.zeros((steps, u.shape[1] + w.shape[1])), np.zeros((steps, u.shape[1] + w.shape[1], n))
-    new_u, new_w = np.empty_like(u), np.empty_like(w)
-    x_nominal = np.zeros((steps + 1, n))
-    cost = kernels.forward(pb.step, pb.params, pb.dt, pb.x0, x_nominal, u, w, zero_k, zero_gain,
-                           0.0, pb.x_ref, pb.P, pb.R, pb.G, pb.P_N, x, new_u, new_w)
-    return x, cost
+    running = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, x0,
+                              np.zeros((steps + 1, n)), u, w, np.zeros((steps, nz)),
+                              np.zeros((steps, nz, n)), 0.0, pb.x_ref, pb.P, pb.R, pb.G, pb.S,
+                              pb.feature_ref, x, np.empty_like(u), np.empty_like(w))
+    return x, running + pb.boundary_terms(x0, x[-1])[0]
 
 
 def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
@@ -70,13 +69,13 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     started = time.perf_counter()
     u = np.ascontiguousarray(pb.u_init, dtype=np.float64).copy()
     w = np.zeros((pb.steps, pb.G.shape[0]))
-    x, cost = _rollout(pb, u, w)
+    x0 = pb.x0.astype(np.float64).copy()
+    x, cost = _rollout(pb, x0, u, w)
     if not np.isfinite(cost):
         raise ValueError("the initial controls make the model diverge")
     k, gains, vx, vxx, jacs = _arrays(pb)
-    costs, mu, converged, timings = [cost], pb.regularisation, False, {"derivatives_s": 0.0,
-                                                                     "backward_s": 0.0,
-                                                                     "forward_s": 0.0}
+    costs, mu, converged = [cost], pb.regularisation, False
+    timings = {"derivatives_s": 0.0, "backward_s": 0.0, "forward_s": 0.0}
     new_x, new_u, new_w = np.empty_like(x), np.empty_like(u), np.empty_like(w)
     iterations = 0
     while iterations < pb.max_iterations and not converged:
@@ -87,18 +86,22 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
         t1 = time.perf_counter()
         timings["derivatives_s"] += t1 - t0
-        ok, dv1, dv2 = _backward(pb, x, u, w, jacs, mu, k, gains, vx, vxx)
+        ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx)
         while not ok and mu < MU_MAX:
             mu = max(mu * MU_FACTOR, MU_MIN)
-            ok, dv1, dv2 = _backward(pb, x, u, w, jacs, mu, k, gains, vx, vxx)
+            ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx)
         t2 = time.perf_counter()
         timings["backward_s"] += t2 - t1
         if not ok:
             break
+        dx0, dv1, dv2 = _initial_step(pb, x0, x, vx[0], vxx[0], mu, dv1, dv2)
         accepted = False
         for alpha in ALPHAS:
-            trial = kernels.forward(pb.step, pb.params, pb.dt, pb.x0, x, u, w, k, gains, alpha,
-                                    pb.x_ref, pb.P, pb.R, pb.G, pb.P_N, new_x, new_u, new_w)
+            start = x0 + alpha * dx0
+            trial = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, start, x, u,
+                                    w, k, gains, alpha, pb.x_ref, pb.P, pb.R, pb.G, pb.S,
+                                    pb.feature_ref, new_x, new_u, new_w)
+            trial += pb.boundary_terms(start, new_x[-1])[0] if np.isfinite(trial) else 0.0
             expected = alpha * dv1 + alpha * alpha * dv2
             if np.isfinite(trial) and (abs(expected) < 1e-12 * max(1.0, abs(cost))
                                        or (trial - cost) / expected > ACCEPT):
@@ -112,6 +115,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
                 break
             continue
         change = abs(trial - cost) / max(1.0, abs(cost))
+        x0 = start
         x, new_x, u, new_u, w, new_w = new_x, x, new_u, u, new_w, w
         cost = trial
         costs.append(cost)
@@ -121,18 +125,34 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
     kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
-    _backward(pb, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx)
+    _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx)
     m = u.shape[1]
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
                      vxx.copy(), costs, converged, iterations, time.perf_counter() - started,
                      timings)
 
 
-def _backward(pb, x, u, w, jacs, mu, k, gains, vx, vxx):
-    e = x[-1] - pb.x_ref[-1]
-    return kernels.backward(pb.step, pb.params, pb.dt, x, u, w, jacs, pb.x_ref, pb.P, pb.R,
-                            pb.G, 2.0 * pb.P_N @ e, 2.0 * pb.P_N, mu, pb.second_order, k, gains,
-                            vx, vxx)
+def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx):
+    _, g_n, h_n, _, _ = pb.boundary_terms(x0, x[-1])
+    return kernels.backward(pb.step, pb.feature_kernel(), pb.params, pb.dt, x, u, w, jacs,
+                            pb.x_ref, pb.P, pb.R, pb.G, pb.S, pb.feature_ref, g_n, h_n, mu,
+                            pb.second_order, k, gains, vx, vxx)
+
+
+def _initial_step(pb, x0, x, vx0, vxx0, mu, dv1, dv2):
+    """The Newton step on x0 of V(x0) + Φ_p (zero unless ``optimise_x0``), and the expected
+    change terms with it."""
+    if not pb.optimise_x0:
+        return np.zeros_like(x0), dv1, dv2
+    _, _, _, g0, h0 = pb.boundary_terms(x0, x[-1])
+    grad, hess = vx0 + g0, vxx0 + h0 + (mu + 1e-9) * np.eye(len(x0))
+    try:
+        step = -np.linalg.solve(hess, grad)
+    except np.linalg.LinAlgError:
+        return np.zeros_like(x0), dv1, dv2
+    if not np.isfinite(step).all() or grad @ step >= 0:
+        return np.zeros_like(x0), dv1, dv2
+    return step, dv1 + grad @ step, dv2 + 0.5 * step @ hess @ step
 
 
 __all__ = ["DDPResult", "solve"]
