@@ -113,7 +113,8 @@ def _saddle(quu, quw, qww):
 @njit(cache=True, error_model="numpy")
 def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_n, vxx_n, mu,
              second_order, k_out, gain_out, vx_out, vxx_out):
-    """One backward pass; returns (ok, expected change terms ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k).
+    """One backward pass; returns (ok, ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k), the expected change
+    terms, or (False, the step where Q_zz is no saddle, 0).
 
     Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
     steps, n, m = us.shape[0], xs.shape[1], us.shape[1]
@@ -143,7 +144,7 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_
         for j in range(nz):
             qzz[j, j] += mu if j < m else -mu
         if not _saddle(qzz[:m, :m].copy(), qzz[:m, m:].copy(), qzz[m:, m:].copy()):
-            return False, 0.0, 0.0
+            return False, float(i), 0.0
         k = -np.linalg.solve(qzz, qz)
         gain = -np.linalg.solve(qzz, qzx)
         k_out[i], gain_out[i] = k, gain

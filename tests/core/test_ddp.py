@@ -156,3 +156,17 @@ def test_the_swing_leg_recipe_keeps_the_papers_ordering():
     assert {"ddp_gains", "minimax_w", "minimax_costs", "nominal_x"} <= set(result.artifacts)
     with pytest.raises(ValueError, match="positive"):
         recipe.validate({"R": 0.0})
+
+
+def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
+    recipe = get_experiment("morimoto2003")
+    result = recipe.run(recipe.validate({"max_iterations": 4, "steps": 3, "max_steps": 3,
+                                         "settle_steps": 8, "second_order": 0}))
+    s = result.summary
+    for m in ("ddp", "minimax"):
+        assert s["designs"][m]["cost_final"] < 0.6 * s["designs"][m]["cost_initial"]
+    assert set(s["table2"]) == set(s["table5"]) == {"pd", "ddp", "minimax"}
+    assert s["table2"]["pd"] is not None and 0.3 < s["table2_speed"]["pd"] < 0.5
+    assert {"ddp_gains", "minimax_w", "nominal_x", "ddp_value_x"} <= set(result.artifacts)
+    with pytest.raises(ValueError, match="dt"):
+        recipe.validate({"dt": 0.01})

@@ -134,16 +134,18 @@ def solve(A, b, out):
 
 @njit(cache=True, error_model="numpy")
 def accelerations(x, u, w, p, qdd):
-    """q̈ from M q̈ = B (u + w_1..4) + e_ankle w0 − h − friction."""
+    """q̈ from M q̈ = B (u + w_1..4) + e_ankle w0 − h − friction; an empty ``w`` is no
+    disturbance (standard DDP passes none)."""
     q, qd = x[:N], x[N:]
     M = np.empty((N, N))
     mass_matrix(q, p, M)
     h = np.empty(N)
     bias(q, qd, p, h)
     f = np.empty(N)
-    f[0] = w[0] - h[0]
+    disturbed = w.shape[0] == N
+    f[0] = (w[0] if disturbed else 0.0) - h[0]
     for j in range(1, N):
-        f[j] = u[j - 1] + w[j] - p[FRICTION + j - 1] * qd[j] - h[j]
+        f[j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * qd[j] - h[j]
     solve(M, f, qdd)
 
 

@@ -87,6 +87,25 @@ def control(x, p, gait, gains, start, u):
 
 
 @njit(cache=True, error_model="numpy")
+def pd_controller(x, p, i, start, table, settings, u):
+    """The PD servo as a walking controller: ``settings`` = (gait, gains) stacked."""
+    control(x, p, settings[:7], settings[7:], start, u)
+
+
+@njit(cache=True, error_model="numpy")
+def policy_controller(x, p, i, start, table, settings, u):
+    """A time-indexed local policy u = u_i + K_i (x − x_i) (DDP, Morimoto et al. eq. 2):
+    ``table`` rows (u_i (4), K_i (4×10) row-major, x_i (10)); past its last row the last
+    row's policy holds."""
+    row = table[min(i, table.shape[0] - 1)]
+    for a in range(4):
+        total = row[a]
+        for b in range(2 * N):
+            total += row[4 + 2 * N * a + b] * (x[b] - row[4 + 8 * N + b])
+        u[a] = total
+
+
+@njit(cache=True, error_model="numpy")
 def _begin(x, p, start):
     start[0], _ = leg_angle(x, p)
     phi = np.empty(N)
@@ -95,8 +114,9 @@ def _begin(x, p, start):
 
 
 @njit(cache=True, error_model="numpy")
-def _walk(x0, p, gait, gains, dt, steps, states, torques, feet, strikes):
-    """Simulate up to ``steps`` steps; returns (samples, steps walked, fell)."""
+def _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet, strikes):
+    """Simulate up to ``steps`` steps under ``controller(x, p, i, start, table, settings, u)``
+    (i the sample index since the last strike); returns (samples, steps walked, fell)."""
     x = x0.copy()
     nxt, trial = np.empty(2 * N), np.empty(2 * N)
     zero_w = np.zeros(N)
@@ -107,8 +127,9 @@ def _walk(x0, p, gait, gains, dt, steps, states, torques, feet, strikes):
     t_step = 0.0
     walked = 0
     k = 0
+    i = 0
     while k < states.shape[0]:
-        control(x, p, gait, gains, start, u)
+        controller(x, p, i, start, table, settings, u)
         states[k] = x
         torques[k] = u
         feet[k] = foot
@@ -133,9 +154,10 @@ def _walk(x0, p, gait, gains, dt, steps, states, torques, feet, strikes):
             walked += 1
             foot += fx
             t_step = 0.0
+            i = 0
             _begin(x, p, start)
             if walked >= steps:        # keep the state just after the last strike too
-                control(x, p, gait, gains, start, u)
+                controller(x, p, i, start, table, settings, u)
                 states[k] = x
                 torques[k] = u
                 feet[k] = foot
@@ -143,6 +165,7 @@ def _walk(x0, p, gait, gains, dt, steps, states, torques, feet, strikes):
         else:
             x[:] = nxt
             t_step += dt
+            i += 1
         phi = np.empty(N)
         absolute_angles(x[:N], phi)
         if hip(x, p)[1] < HIP_MIN or abs(phi[2]) > TORSO_MAX or t_step > MAX_STEP_TIME:
@@ -176,8 +199,10 @@ def initial_state(p, gait=GAIT, speed=1.8):
     return out
 
 
-def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None) -> dict:
-    """Walk the PD controller for ``steps`` steps (or until it falls).
+def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None,
+         policy=None) -> dict:
+    """Walk the PD controller, or the local ``policy`` (its table for ``policy_controller``,
+    ``policy_table``), for ``steps`` steps (or until it falls).
 
     ``friction`` (μ1..μ4, paper Table III) replaces the joint friction in ``p``: the
     controller does not know about it.
@@ -200,7 +225,12 @@ def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None) 
     torques = np.empty((capacity, 4))
     feet = np.empty(capacity)
     strikes = np.zeros((steps, 3))
-    k, walked, fell = _walk(x0, p, gait, gains, dt, steps, states, torques, feet, strikes)
+    if policy is None:
+        controller, table, settings = pd_controller, np.zeros((1, 1)), np.concatenate([gait, gains])
+    else:
+        controller, table, settings = policy_controller, np.ascontiguousarray(policy), np.zeros(1)
+    k, walked, fell = _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet,
+                            strikes)
     strikes = strikes[:walked]
     bounds = np.concatenate([[0], strikes[:, 2].astype(np.int64)])
     cost = np.array([np.mean(np.sum(torques[a:b] ** 2, axis=1))
@@ -211,3 +241,9 @@ def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None) 
             "step_durations": durations, "step_lengths": strikes[:, 1],
             "strike_samples": bounds[1:], "step_costs": cost, "steps": walked, "fell": fell,
             "speed": distance / durations.sum() if walked else 0.0}
+
+
+def policy_table(u, gains, x) -> np.ndarray:
+    """The rows ``policy_controller`` reads: (u_i, K_i row-major, x_i) for i < N."""
+    steps = len(u)
+    return np.ascontiguousarray(np.hstack([u, gains.reshape(steps, -1), x[:steps]]))
