@@ -132,7 +132,38 @@ class ExperimentJobSpec(Strict):
         return reject_non_finite(v, "params")
 
 
-JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec], Field(discriminator="kind")]
+Matrix = Union[list[float], list[list[float]]]
+
+
+class DDPJobSpec(Strict):
+    """DDP or minimax DDP (Morimoto et al. 2003) of a trajectory of a DDP model."""
+
+    kind: Literal["ddp"]
+    model: str = Field(description="swing_leg or five_link")
+    params: dict[str, Any] = Field(default_factory=dict, description="the model's parameters")
+    method: Literal["ddp", "minimax"] = "ddp"
+    second_order: bool = Field(default=True, description="keep the dynamics' second "
+                               "derivatives (eq. 15); false: Gauss–Newton / iLQR")
+    dt: float = Field(gt=0)
+    steps: int = Field(ge=1)
+    x0: list[float]
+    x_goal: list[float] | None = None
+    x_ref: list[list[float]] | None = None
+    u_init: list[list[float]] | None = None
+    P: Matrix
+    R: Matrix
+    P_N: Matrix
+    G: Matrix | None = None
+    max_iterations: int = Field(default=100, ge=1, le=10_000)
+    tolerance: float = Field(default=1e-7, gt=0)
+
+    @field_validator("params")
+    @classmethod
+    def _finite(cls, v):
+        return reject_non_finite(v, "params")
+
+
+JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec, DDPJobSpec], Field(discriminator="kind")]
 
 JobStatus = Literal[JOB_STATUSES]
 

@@ -7,7 +7,7 @@ import hashlib
 import json
 import math
 
-from api.schemas import DPJobSpec, ExperimentJobSpec
+from api.schemas import DDPJobSpec, DPJobSpec, ExperimentJobSpec
 from storage.settings import Settings
 
 GIB = 1 << 30
@@ -17,7 +17,7 @@ class SpecError(ValueError):
     """A spec that is well formed but cannot be run; the message is shown to the user."""
 
 
-def canonical(spec: DPJobSpec | ExperimentJobSpec) -> dict:
+def canonical(spec: DPJobSpec | ExperimentJobSpec | DDPJobSpec) -> dict:
     return spec.model_dump(mode="json", exclude_none=True)
 
 
@@ -25,12 +25,15 @@ def spec_hash(spec: dict) -> str:
     return hashlib.sha256(json.dumps(spec, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
-def check(spec: DPJobSpec | ExperimentJobSpec, settings: Settings, session=None) -> dict:
+def check(spec: DPJobSpec | ExperimentJobSpec | DDPJobSpec, settings: Settings,
+          session=None) -> dict:
     """Return the spec to store, or raise ``SpecError``. ``session`` (SQL) lets a recipe that
     reads another job's arrays be checked against that job."""
     stored = canonical(spec)
     if isinstance(spec, DPJobSpec):
         check_dp(stored, settings)
+    elif isinstance(spec, DDPJobSpec):
+        check_ddp(stored)
     else:
         stored["params"] = check_experiment(spec, settings, session)
     return stored
@@ -47,6 +50,15 @@ def check_dp(stored: dict, settings: Settings) -> None:
     need = table_bytes(problem)
     if need > settings.max_table_bytes:
         raise SpecError(budget_message(need, divisions, settings))
+
+
+def check_ddp(stored: dict) -> None:
+    from core.ddp.spec import problem_from_spec
+
+    try:
+        problem_from_spec(stored)
+    except (ValueError, KeyError) as exc:
+        raise SpecError(str(exc)) from None
 
 
 def budget_message(need: int, divisions: list[int], settings: Settings) -> str:

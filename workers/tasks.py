@@ -46,7 +46,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
     with JobMonitor(settings.database_url, job_id, worker) as monitor:
         status, result, error = "failed", None, None
         try:
-            run = run_dp if kind == "dp" else run_experiment
+            run = {"dp": run_dp, "ddp": run_ddp}.get(kind, run_experiment)
             summary, arrays = run(settings, job_id, spec, monitor)
             provenance = {"job_id": job_id, "spec_hash": spec_hash, "code_version": code_version(),
                           "seed": seed_of(spec)}
@@ -141,6 +141,17 @@ def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
                "cached_transitions": bool(result.cached_transitions),
                "resumed_from": start if initial is not None else None}
     return summary, result_artifacts(problem, result)
+
+
+def run_ddp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
+    from core.ddp import solve
+    from core.ddp.spec import problem_from_spec, result_artifacts, summary
+
+    def progress(iteration, cost):
+        monitor.report({"iteration": iteration, "cost": cost})
+
+    result = solve(problem_from_spec(spec), progress=progress, should_stop=monitor.should_stop)
+    return summary(result), result_artifacts(spec, result)
 
 
 def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):

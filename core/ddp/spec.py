@@ -1,0 +1,141 @@
+"""A ``ddp`` job spec (JSON) → ``DDPProblem``, and a result → named arrays with axes.
+
+    {"kind": "ddp", "model": "swing_leg", "params": {...}, "method": "minimax",
+     "dt": 0.001, "steps": 300, "x0": [...], "x_goal": [...],
+     "P": [0.1, 0.1, 0.1, 0.1], "R": [10, 10], "P_N": [5000, 5000, 10, 10], "G": [20, 20]}
+
+Weights are diagonals (a list of n numbers) or full matrices (n lists of n). Without
+``x_ref`` the nominal trajectory runs linearly from x0 to x_goal; without ``u_init`` the
+controls start at zero. Errors name the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from core.ddp.problem import DDPProblem
+from core.ddp.solver import DDPResult
+from core.models import five_link, swing_leg
+
+
+@dataclass(frozen=True)
+class DDPModel:
+    step: Callable
+    params: Callable[..., np.ndarray]
+    states: tuple[str, ...]
+    controls: tuple[str, ...]
+    disturbances: tuple[str, ...]
+
+
+MODELS = {
+    "swing_leg": DDPModel(swing_leg.step, swing_leg.params,
+                          ("theta1", "theta2", "theta1_dot", "theta2_dot"), ("hip", "knee"),
+                          ("hip", "knee")),
+    "five_link": DDPModel(five_link.step, five_link.params,
+                          tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6)),
+                          ("knee_stance", "hip_stance", "hip_swing", "knee_swing"),
+                          ("ankle", "knee_stance", "hip_stance", "hip_swing", "knee_swing")),
+}
+MAX_STEPS = 20_000
+
+
+def _model(spec: dict) -> DDPModel:
+    name = spec.get("model")
+    if name not in MODELS:
+        raise ValueError(f"unknown DDP model {name!r}; known: {sorted(MODELS)}")
+    return MODELS[name]
+
+
+def _weight(spec: dict, key: str, size: int) -> np.ndarray:
+    value = np.asarray(spec[key], dtype=np.float64)
+    if value.ndim == 1:
+        if value.shape != (size,):
+            raise ValueError(f"'{key}' needs {size} diagonal entries (got {value.shape[0]})")
+        return np.diag(value)
+    if value.shape != (size, size):
+        raise ValueError(f"'{key}' must be {size} numbers or a {size}×{size} matrix "
+                         f"(got shape {value.shape})")
+    return value
+
+
+def _vector(spec: dict, key: str, size: int) -> np.ndarray:
+    value = np.asarray(spec[key], dtype=np.float64)
+    if value.shape != (size,):
+        raise ValueError(f"'{key}' needs {size} numbers, the model's state (got shape "
+                         f"{value.shape})")
+    return value
+
+
+def _array(spec: dict, key: str, shape: tuple[int, int]) -> np.ndarray:
+    value = np.asarray(spec[key], dtype=np.float64)
+    if value.shape != shape:
+        raise ValueError(f"'{key}' must have shape {shape} (got {value.shape})")
+    return value
+
+
+def problem_from_spec(spec: dict) -> DDPProblem:
+    """Build the problem; ValueError with the field's name for anything that does not fit."""
+    model = _model(spec)
+    try:
+        params = model.params(**(spec.get("params") or {}))
+    except TypeError as exc:
+        raise ValueError(f"bad model params for {spec['model']}: {exc}") from None
+    n, m, k = len(model.states), len(model.controls), len(model.disturbances)
+    steps = int(spec["steps"])
+    if not 1 <= steps <= MAX_STEPS:
+        raise ValueError(f"'steps' must lie in [1, {MAX_STEPS}]")
+    x0 = _vector(spec, "x0", n)
+    goal = _vector(spec, "x_goal", n) if spec.get("x_goal") is not None else x0
+    if spec.get("x_ref") is not None:
+        x_ref = _array(spec, "x_ref", (steps + 1, n))
+    else:
+        x_ref = x0 + (goal - x0) * np.linspace(0.0, 1.0, steps + 1)[:, None]
+    u_init = (_array(spec, "u_init", (steps, m)) if spec.get("u_init") is not None
+              else np.zeros((steps, m)))
+    minimax = spec.get("method", "ddp") == "minimax"
+    if minimax and spec.get("G") is None:
+        raise ValueError("minimax DDP needs the disturbance weight 'G'")
+    G = _weight(spec, "G", k) if minimax else np.zeros((0, 0))
+    return DDPProblem(model.step, params, float(spec["dt"]), x0, u_init, x_ref,
+                      _weight(spec, "P", n), _weight(spec, "R", m), _weight(spec, "P_N", n), G,
+                      second_order=bool(spec.get("second_order", True)),
+                      max_iterations=int(spec.get("max_iterations", 100)),
+                      tolerance=float(spec.get("tolerance", 1e-7)))
+
+
+def _axes(rows: int, name: str, labels) -> list[dict]:
+    return [{"name": "step", "unit": "", "divisions": rows},
+            {"name": name, "unit": "", "divisions": len(labels), "labels": list(labels)}]
+
+
+def result_artifacts(spec: dict, result: DDPResult) -> dict:
+    """name -> (array, axes, attributes) for the worker to store."""
+    model = _model(spec)
+    steps = len(result.u)
+    state = {"name": "state", "unit": "", "divisions": len(model.states),
+             "labels": list(model.states)}
+    out = {"x": (result.x, _axes(steps + 1, "state", model.states), {}),
+           "u": (result.u, _axes(steps, "control", model.controls), {}),
+           "gains": (result.gains, _axes(steps, "control", model.controls) + [state], {}),
+           "value_x": (result.value_x, _axes(steps + 1, "state", model.states), {}),
+           "value_xx": (result.value_xx, _axes(steps + 1, "state", model.states) + [state], {}),
+           "costs": (np.asarray(result.costs), [{"name": "iteration", "unit": "",
+                                                 "divisions": len(result.costs)}], {})}
+    if result.w.size:
+        out["w"] = (result.w, _axes(steps, "disturbance", model.disturbances), {})
+        out["disturbance_gains"] = (result.disturbance_gains,
+                                    _axes(steps, "disturbance", model.disturbances) + [state], {})
+    return out
+
+
+def summary(result: DDPResult) -> dict:
+    return {"iterations": result.iterations, "converged": bool(result.converged),
+            "cost_initial": result.costs[0], "cost_final": result.costs[-1],
+            "wall_s": result.wall_s, "ms_per_iteration": 1e3 * result.wall_s / max(result.iterations, 1),
+            **{k: round(v, 4) for k, v in result.timings.items()}}
+
+
+__all__ = ["MODELS", "problem_from_spec", "result_artifacts", "summary"]

@@ -1,0 +1,48 @@
+"""A ``ddp`` job runs DDP or minimax DDP in the worker and stores the trajectory, gains and
+value expansion; bad specs get a 422 that names the problem."""
+
+import io
+import math
+
+import numpy as np
+
+from tests.conftest import wait_status
+
+SWING = {"kind": "ddp", "model": "swing_leg", "method": "minimax", "dt": 0.001, "steps": 300,
+         "x0": [math.radians(15), 0.0, 0.0, 0.0],
+         "x_goal": [math.radians(-20), math.radians(20), 0.0, 0.0],
+         "P": [0.1] * 4, "R": [10.0, 10.0], "P_N": [5000.0, 5000.0, 10.0, 10.0], "G": [20.0, 20.0]}
+
+
+def _array(http, job, name):
+    return np.load(io.BytesIO(http.get(f"/v1/jobs/{job['id']}/artifacts/{name}").content))
+
+
+def test_a_minimax_ddp_job_reaches_the_goal_posture(sqlite_service):
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=SWING)
+        assert response.status_code == 202, response.text
+        job = wait_status(http, response.json()["id"], {"succeeded", "failed"}, timeout=600)
+        assert job["status"] == "succeeded", job["error"]
+        summary = job["result"]
+        assert summary["converged"] and summary["cost_final"] < 0.5 * summary["cost_initial"]
+        shapes = {a["name"]: a["shape"] for a in job["artifacts"]}
+        assert shapes["x"] == [301, 4] and shapes["gains"] == [300, 2, 4]
+        assert shapes["w"] == [300, 2] and shapes["value_xx"] == [301, 4, 4]
+        x = _array(http, job, "x")
+        # under its worst-case disturbance w, 55° from the goal at the start
+        assert np.degrees(np.abs(x[-1, :2] - np.array(SWING["x_goal"][:2]))).sum() < 5.0
+        costs = _array(http, job, "costs")
+        assert len(costs) == summary["iterations"] + 1
+
+
+def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):
+    cases = [({"model": "hexapod"}, "unknown DDP model"), ({"R": [10.0]}, "'R' needs 2"),
+             ({"P_N": [[1.0, 0.0], [0.0, 1.0]]}, "4×4"), ({"R": [10.0, -1.0]}, "positive definite"),
+             ({"x0": [0.0, 0.0]}, "'x0' needs 4"), ({"G": None}, "needs the disturbance weight"),
+             ({"params": {"thigh_mass": -1.0}}, "positive")]
+    with sqlite_service.client() as http:
+        for change, reason in cases:
+            response = http.post("/v1/jobs", json={**SWING, **change})
+            assert response.status_code == 422, (change, response.text)
+            assert reason in response.text, response.text
