@@ -170,3 +170,31 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     assert {"ddp_gains", "minimax_w", "nominal_x", "ddp_value_x"} <= set(result.artifacts)
     with pytest.raises(ValueError, match="dt"):
         recipe.validate({"dt": 0.01})
+
+
+def test_one_numba_iteration_matches_the_numpy_reference():
+    """Gauss–Newton passes agree to 1e-6. With the finite-difference Hessian of V_x·F, whose
+    rounding noise (ε |V_x·F| / h², about 1e-5 here) differs between the two summation
+    orders, the gains agree to 1e-4 of the largest gain."""
+    from core.ddp import kernels, numpy_reference, solver
+    steps = 40
+    path = np.linspace([0.3, 0.0, 0.0, 0.0], [-0.3, 0.4, 0.0, 0.0], steps + 1)
+    u = 0.05 * np.ones((steps, 2))
+    for G in (np.zeros((0, 0)), 200 * np.eye(2)):  # a G for which the game has a saddle at μ = 0
+        for second_order, rtol in ((False, 1e-6), (True, 1e-4)):
+            scale = 1.0 if not second_order else None
+            pb = DDPProblem(leg.step, leg.params(), 0.001, path[0], u, path, 0.1 * np.eye(4),
+                            10 * np.eye(2), np.diag([5000.0, 5000.0, 10.0, 10.0]), G,
+                            second_order=second_order)
+            w = np.zeros((steps, G.shape[0]))
+            x, _ = solver._rollout(pb, pb.x0, u, w)
+            k, gains, vx, vxx, jacs = solver._arrays(pb)
+            kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
+            ok, dv1, _ = solver._backward(pb, pb.x0, x, u, w, jacs, 0.0, k, gains, vx, vxx)
+            ref_k, ref_gains, ref_dv1, _ = numpy_reference.backward(
+                numpy_reference.swing_leg_step, pb, x, u, w)
+            assert ok
+            for ours, ref in ((k, ref_k), (gains, ref_gains)):
+                atol = 1e-9 if scale else rtol * np.abs(ref).max()
+                assert np.allclose(ours, ref, rtol=rtol, atol=atol)
+            assert np.isclose(dv1, ref_dv1, rtol=rtol)
