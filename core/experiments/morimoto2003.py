@@ -188,7 +188,8 @@ EXPERIMENT = Experiment(
               "leaves this model's game without a saddle)"),
         Param("G_joint", 2000.0, "disturbance weight at the joints (the paper: 20)"),
         Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR"),
-        Param("max_iterations", 60, "DDP iterations at most"),
+        Param("max_iterations", 20, "DDP iterations (more lower the half-cycle cost further "
+              "but reach gaits whose local policies do not hold over many steps)"),
         Param("friction_hip", 0.01, "base viscous friction at the hips (Table III)", "N·m·s/rad"),
         Param("friction_knee", 0.05, "base viscous friction at the knees", "N·m·s/rad"),
         Param("large_factor", 3.0, "large friction over base (Table III: 3)"),
