@@ -56,8 +56,34 @@ WALKING = Target(z=0.92, x_dot=1.2, z_dot=0.4)   # thesis Fig. 3.7
 RUNNING = Target(z=0.95, x_dot=3.0, z_dot=-1.0)  # thesis Fig. 3.6
 
 
+class TableLayout:
+    """What the biped DPs share: several grids' tables in one flat array (needs ``grids`` and
+    ``params``)."""
+
+    @property
+    def sizes(self) -> tuple[int, ...]:
+        return tuple(g.size for g in self.grids)
+
+    @property
+    def size(self) -> int:
+        return sum(self.sizes)
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """(tables + 1,) first flat index of each table, then the total."""
+        return np.concatenate([[0], np.cumsum(self.sizes)]).astype(np.int64)
+
+    def kernel_arrays(self):
+        """(lowers, spacings, ns, strides) as (tables, 5) arrays padded past each grid's axes."""
+        return stacked_kernel_arrays(self.grids)
+
+    def stiffness_scale(self) -> float:
+        """N/m per unit of m g / l0."""
+        return self.params[smm.MASS] * self.params[smm.GRAVITY] / self.params[smm.LEG]
+
+
 @dataclass(frozen=True)
-class BipedProblem:
+class BipedProblem(TableLayout):
     """A continuous-time biped DP (thesis Algorithm 1 with interleaved policy evaluation).
 
     Attributes:
@@ -95,27 +121,6 @@ class BipedProblem:
 
     def __post_init__(self) -> None:
         validate(self)
-
-    @property
-    def sizes(self) -> tuple[int, int, int]:
-        return tuple(g.size for g in self.grids)
-
-    @property
-    def size(self) -> int:
-        return sum(self.sizes)
-
-    @property
-    def offsets(self) -> np.ndarray:
-        """(4,) first flat index of each phase, then the total."""
-        return np.concatenate([[0], np.cumsum(self.sizes)]).astype(np.int64)
-
-    def kernel_arrays(self):
-        """(lowers, spacings, ns, strides) as (3, 5) arrays padded past each phase's axes."""
-        return stacked_kernel_arrays(self.grids)
-
-    def stiffness_scale(self) -> float:
-        """N/m per unit of m g / l0."""
-        return self.params[smm.MASS] * self.params[smm.GRAVITY] / self.params[smm.LEG]
 
     def target_mask(self) -> np.ndarray:
         """(size,) uint8, 1 on nodes whose (z, ẋ, ż) lies in the target box."""

@@ -4,6 +4,8 @@ NumPy reference, energy, the impact map and the PD walking controller."""
 import numpy as np
 import pytest
 
+from core.ddp.derivatives import jacobian
+from core.ddp.numpy_reference import five_link_step
 from core.models import five_link as fl
 from core.models.five_link import walker
 from core.models.five_link.dynamics import angular_momentum, foot_lever, point_jacobian
@@ -68,35 +70,6 @@ def test_passive_energy_is_conserved():
     assert abs(fl.energy(x, P) - e0) / abs(e0) < 1e-8
 
 
-def _reference_step(x, u, w, p, dt):
-    """RK4 of the equations of motion written out again in NumPy (complex-safe)."""
-    m, length, inertia, c, g, mu = p[0:5], p[5:10], p[10:15], p[15:20], p[20], p[21:25]
-    sign = np.array([1, 1, 1, -1, -1])
-    path = [[], [0], [0, 1], [0, 1], [0, 1, 3]]
-    lever = np.zeros((5, 5))
-    for i in range(5):
-        for k in path[i]:
-            lever[i, k] = sign[k] * length[k]
-        lever[i, i] = sign[i] * c[i]
-    t = np.tril(np.ones((5, 5)))
-
-    def rhs(s):
-        q, qd = s[:5], s[5:]
-        phi, phid = t @ q, t @ qd
-        cc = np.einsum("i,ij,ik->jk", m, lever, lever)
-        diff = phi[:, None] - phi[None, :]
-        mass = t.T @ (cc * np.cos(diff) + np.diag(inertia)) @ t
-        h = (cc * np.sin(diff)) @ (phid ** 2) - g * (m @ lever) * np.sin(phi)
-        force = np.concatenate([[w[0]], u + w[1:] - mu * qd[1:]]) - t.T @ h
-        return np.concatenate([qd, np.linalg.solve(mass, force)])
-
-    k1 = rhs(x)
-    k2 = rhs(x + 0.5 * dt * k1)
-    k3 = rhs(x + 0.5 * dt * k2)
-    k4 = rhs(x + dt * k3)
-    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
 def test_step_and_jacobians_match_a_complex_step_reference():
     p = fl.params(friction=(0.05, 0.01, 0.01, 0.05))
     rng = np.random.default_rng(11)
@@ -105,15 +78,16 @@ def test_step_and_jacobians_match_a_complex_step_reference():
         u, w = rng.uniform(-0.3, 0.3, 4), rng.uniform(-0.1, 0.1, 5)
         out = np.empty(10)
         fl.step(x, u, w, p, dt, out)
-        np.testing.assert_allclose(out, _reference_step(x, u, w, p, dt), rtol=0, atol=1e-12)
-        a, b, bw = np.empty((10, 10)), np.empty((10, 4)), np.empty((10, 5))
-        fl.jacobians(x, u, w, p, dt, a, b, bw)
+        np.testing.assert_allclose(out, five_link_step(x, u, w, p, dt), rtol=0, atol=1e-12)
+        jac = np.empty((10, 19))
+        jacobian(fl.step, np.concatenate([x, u, w]), 10, 4, p, dt, jac, np.empty(10), np.empty(10))
+        a, b, bw = jac[:, :10], jac[:, 10:14], jac[:, 14:]
         h = 1e-30
         for analytic, which, size in ((a, 0, 10), (b, 1, 4), (bw, 2, 5)):
             for j in range(size):
                 args = [x.astype(complex), u.astype(complex), w.astype(complex)]
                 args[which][j] += 1j * h
-                column = _reference_step(*args, p, dt).imag / h
+                column = five_link_step(*args, p, dt).imag / h
                 np.testing.assert_allclose(analytic[:, j], column, rtol=1e-6,
                                            atol=1e-7 * (1 + np.max(np.abs(column))))
 

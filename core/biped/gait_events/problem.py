@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.biped.problem import Target, stacked_kernel_arrays
+from core.biped.problem import TableLayout, Target
 from core.grid import Grid
 from core.models import smm
 from core.models.smm import event_costs
@@ -45,7 +45,7 @@ def table_3_2_grids(apex_z=(0.97, 1.15, 19), alpha_deg=(76.0, 100.0, 25), leg=(0
 
 
 @dataclass(frozen=True)
-class GaitEventProblem:
+class GaitEventProblem(TableLayout):
     """A gait-event DP.
 
     Attributes:
@@ -91,27 +91,9 @@ class GaitEventProblem:
             object.__setattr__(self, "min_leg_length", self.grids[SSI].lower[1])
         validate(self)
 
-    @property
-    def sizes(self) -> tuple[int, int, int]:
-        return tuple(g.size for g in self.grids)
-
-    @property
-    def size(self) -> int:
-        return sum(self.sizes)
-
-    @property
-    def offsets(self) -> np.ndarray:
-        return np.concatenate([[0], np.cumsum(self.sizes)]).astype(np.int64)
-
-    def kernel_arrays(self):
-        return stacked_kernel_arrays(self.grids)
-
-    def stiffness_scale(self) -> float:
-        """N/m per unit of m g / l0 (and N·s/m² per unit of damping)."""
-        return self.params[smm.MASS] * self.params[smm.GRAVITY] / self.params[smm.LEG]
-
     def control_bounds(self) -> np.ndarray:
-        """(4, 2) lower and upper bound of each control in SI units (``event_map`` order)."""
+        """(4, 2) lower and upper bound of each control in SI units (``event_map`` order);
+        damping scales like stiffness, N·s/m² per m g / l0 per m/s."""
         k = np.array(self.stiffness) * self.stiffness_scale()
         b = np.array(self.damping) * self.stiffness_scale()
         return np.array([k, k, b, self.landing_angle], dtype=np.float64)

@@ -8,12 +8,12 @@ hand-tuned PD walking controller that gives the nominal gait (``walker``). Not r
 
 from core.models.five_link.params import params
 from core.models.five_link.dynamics import (accelerations, bias, com, com_velocity,
-                                            continuous, energy, hip, jacobians, mass_matrix,
+                                            continuous, energy, hip, mass_matrix,
                                             step, swing_foot)
 from core.models.five_link.impact import impact, relabel
 from core.models.five_link.mjcf import mjcf
 from core.models.five_link.walker import walk
 
 __all__ = ["accelerations", "bias", "com", "com_velocity", "continuous", "energy", "hip",
-           "impact", "jacobians", "mass_matrix", "mjcf", "params", "relabel", "step",
+           "impact", "mass_matrix", "mjcf", "params", "relabel", "step",
            "swing_foot", "walk"]

@@ -179,41 +179,6 @@ def step(x, u, w, p, dt, out):
 
 
 @njit(cache=True, error_model="numpy")
-def jacobians(x, u, w, p, dt, A, B, Bw):
-    """∂step/∂x (10×10), ∂step/∂u (10×4), ∂step/∂w (10×5) by central differences."""
-    d = x.shape[0]
-    plus, minus = np.empty(d), np.empty(d)
-    xs, us, ws = x.copy(), u.copy(), w.copy()
-    for j in range(d):
-        e = 1e-6 * max(1.0, abs(x[j]))
-        xs[j] = x[j] + e
-        step(xs, u, w, p, dt, plus)
-        xs[j] = x[j] - e
-        step(xs, u, w, p, dt, minus)
-        xs[j] = x[j]
-        for i in range(d):
-            A[i, j] = (plus[i] - minus[i]) / (2.0 * e)
-    for j in range(u.shape[0]):
-        e = 1e-6 * max(1.0, abs(u[j]))
-        us[j] = u[j] + e
-        step(x, us, w, p, dt, plus)
-        us[j] = u[j] - e
-        step(x, us, w, p, dt, minus)
-        us[j] = u[j]
-        for i in range(d):
-            B[i, j] = (plus[i] - minus[i]) / (2.0 * e)
-    for j in range(w.shape[0]):
-        e = 1e-6 * max(1.0, abs(w[j]))
-        ws[j] = w[j] + e
-        step(x, u, ws, p, dt, plus)
-        ws[j] = w[j] - e
-        step(x, u, ws, p, dt, minus)
-        ws[j] = w[j]
-        for i in range(d):
-            Bw[i, j] = (plus[i] - minus[i]) / (2.0 * e)
-
-
-@njit(cache=True, error_model="numpy")
 def point_jacobian(q, p, lever, J):
     """Position (x, z) of Σ_k lever[k] (sin φ_k, cos φ_k) and its 2×5 Jacobian in q."""
     phi = np.empty(N)
