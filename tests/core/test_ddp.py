@@ -198,3 +198,13 @@ def test_one_numba_iteration_matches_the_numpy_reference():
                 atol = 1e-9 if scale else rtol * np.abs(ref).max()
                 assert np.allclose(ours, ref, rtol=rtol, atol=atol)
             assert np.isclose(dv1, ref_dv1, rtol=rtol)
+
+
+def test_ddp_policies_walk_the_five_link_biped_at_a_fraction_of_the_servos_cost():
+    """Tables II and IV: the DDP designs' local policies walk and cost well below the servo."""
+    recipe = get_experiment("morimoto2003")
+    s = recipe.run(recipe.validate({"second_order": 0, "steps": 30, "max_steps": 30})).summary
+    for table in ("table2", "table4"):
+        assert s[f"{table}_steps"] == {"pd": 30, "ddp": 30, "minimax": 30}
+        for m in ("ddp", "minimax"):
+            assert s[table][m] < 0.5 * s[table]["pd"], s[table]
