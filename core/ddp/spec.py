@@ -106,29 +106,38 @@ def problem_from_spec(spec: dict) -> DDPProblem:
                       tolerance=float(spec.get("tolerance", 1e-7)))
 
 
-def _axes(rows: int, name: str, labels) -> list[dict]:
+def step_axes(rows: int, name: str, labels) -> list[dict]:
+    """Axes of a (rows, len(labels)) array along a trajectory."""
     return [{"name": "step", "unit": "", "divisions": rows},
             {"name": name, "unit": "", "divisions": len(labels), "labels": list(labels)}]
 
 
-def result_artifacts(spec: dict, result: DDPResult) -> dict:
-    """name -> (array, axes, attributes) for the worker to store."""
-    model = _model(spec)
+def trajectory_artifacts(model_name: str, result: DDPResult, prefix: str = "") -> dict:
+    """name -> (array, axes, attributes) of one design, each name led by ``prefix``."""
+    model = MODELS[model_name]
     steps = len(result.u)
     state = {"name": "state", "unit": "", "divisions": len(model.states),
              "labels": list(model.states)}
-    out = {"x": (result.x, _axes(steps + 1, "state", model.states), {}),
-           "u": (result.u, _axes(steps, "control", model.controls), {}),
-           "gains": (result.gains, _axes(steps, "control", model.controls) + [state], {}),
-           "value_x": (result.value_x, _axes(steps + 1, "state", model.states), {}),
-           "value_xx": (result.value_xx, _axes(steps + 1, "state", model.states) + [state], {}),
+    out = {"x": (result.x, step_axes(steps + 1, "state", model.states), {}),
+           "u": (result.u, step_axes(steps, "control", model.controls), {}),
+           "gains": (result.gains, step_axes(steps, "control", model.controls) + [state], {}),
+           "value_x": (result.value_x, step_axes(steps + 1, "state", model.states), {}),
+           "value_xx": (result.value_xx, step_axes(steps + 1, "state", model.states) + [state],
+                        {}),
            "costs": (np.asarray(result.costs), [{"name": "iteration", "unit": "",
                                                  "divisions": len(result.costs)}], {})}
     if result.w.size:
-        out["w"] = (result.w, _axes(steps, "disturbance", model.disturbances), {})
+        out["w"] = (result.w, step_axes(steps, "disturbance", model.disturbances), {})
         out["disturbance_gains"] = (result.disturbance_gains,
-                                    _axes(steps, "disturbance", model.disturbances) + [state], {})
-    return out
+                                    step_axes(steps, "disturbance", model.disturbances) + [state],
+                                    {})
+    return {prefix + name: value for name, value in out.items()}
+
+
+def result_artifacts(spec: dict, result: DDPResult) -> dict:
+    """The arrays a ``ddp`` job stores."""
+    _model(spec)
+    return trajectory_artifacts(spec["model"], result)
 
 
 def summary(result: DDPResult) -> dict:
@@ -138,4 +147,5 @@ def summary(result: DDPResult) -> dict:
             **{k: round(v, 4) for k, v in result.timings.items()}}
 
 
-__all__ = ["MODELS", "problem_from_spec", "result_artifacts", "summary"]
+__all__ = ["MODELS", "problem_from_spec", "result_artifacts", "step_axes", "summary",
+           "trajectory_artifacts"]

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from core.ddp import DDPProblem, solve
+from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models import five_link
 from core.models.base import Param
@@ -34,7 +35,6 @@ from core.models.five_link.impact import impact
 from core.models.five_link.walker import policy_table
 
 METHODS = ("pd", "ddp", "minimax")
-STATE_LABELS = [f"q{i}" for i in range(1, 6)] + [f"q{i}_dot" for i in range(1, 6)]
 
 
 @njit(cache=True, error_model="numpy")
@@ -133,27 +133,12 @@ def _cost(walk: dict, steps: int):
     return float(np.mean(walk["step_costs"]))
 
 
-def _axes(rows: int, name: str, labels: list[str]) -> list[dict]:
-    return [{"name": "step", "unit": "", "divisions": rows},
-            {"name": name, "unit": "", "divisions": len(labels), "labels": labels}]
-
-
 def _artifacts(x_ref, u_init, designs) -> dict:
-    torques = ["knee_stance", "hip_stance", "hip_swing", "knee_swing"]
-    out = {"nominal_x": (x_ref, _axes(len(x_ref), "state", STATE_LABELS), {}),
-           "nominal_u": (u_init, _axes(len(u_init), "torque", torques), {})}
+    model = MODELS["five_link"]
+    out = {"nominal_x": (x_ref, step_axes(len(x_ref), "state", model.states), {}),
+           "nominal_u": (u_init, step_axes(len(u_init), "control", model.controls), {})}
     for m, r in designs.items():
-        out[f"{m}_x"] = (r.x, _axes(len(r.x), "state", STATE_LABELS), {})
-        out[f"{m}_u"] = (r.u, _axes(len(r.u), "torque", torques), {})
-        out[f"{m}_gains"] = (r.gains, _axes(len(r.u), "torque", torques)
-                             + [{"name": "state", "unit": "", "divisions": 10}], {})
-        out[f"{m}_value_x"] = (r.value_x, _axes(len(r.value_x), "state", STATE_LABELS), {})
-        out[f"{m}_costs"] = (np.array(r.costs), [{"name": "iteration", "unit": "",
-                                                  "divisions": len(r.costs)}], {})
-        if r.w.size:
-            out[f"{m}_w"] = (r.w, _axes(len(r.w), "disturbance",
-                                        ["ankle", "knee_stance", "hip_stance", "hip_swing",
-                                         "knee_swing"]), {})
+        out.update(trajectory_artifacts("five_link", r, f"{m}_"))
     return out
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.ddp import DDPProblem, solve
+from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models import swing_leg as leg
 from core.models.base import Param
@@ -61,23 +62,22 @@ def run_policy(p, result, dt):
 
 def trial_legs(v: dict) -> list[np.ndarray]:
     rng = np.random.default_rng(int(v["seed"]))
-    legs = []
+    nominal, legs = leg.params(), []
     for _ in range(int(v["trials"])):
         scale = 1.0 + rng.uniform(-v["mass_error"], v["mass_error"], 2)
         friction = rng.uniform(0.0, v["friction_max"], 2)
-        legs.append(leg.params(thigh_mass=0.43 * scale[0], shank_mass=0.05 * scale[1],
+        legs.append(leg.params(thigh_mass=nominal[leg.M1] * scale[0],
+                               shank_mass=nominal[leg.M2] * scale[1],
                                hip_friction=friction[0], knee_friction=friction[1]))
     return legs
 
 
 def design(v: dict, nominal_x, nominal_u, minimax: bool):
-    steps = len(nominal_u)
     G = v["G"] * np.eye(2) if minimax else np.zeros((0, 0))
     pb = DDPProblem(leg.step, leg.params(), v["dt"], nominal_x[0], nominal_u, nominal_x,
                     v["P"] * np.eye(4), v["R"] * np.eye(2),
                     np.diag([v["P_N_angle"]] * 2 + [v["P_N_rate"]] * 2), G,
                     second_order=bool(v["second_order"]), max_iterations=int(v["max_iterations"]))
-    assert pb.steps == steps
     return solve(pb)
 
 
@@ -105,25 +105,12 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                                "wall_s": round(r.wall_s, 3),
                                "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
                            for m, r in designs.items()}}
-    artifacts = {"nominal_x": (nominal_x, _axes(steps + 1, "state", ["theta1", "theta2",
-                                                                   "theta1_dot", "theta2_dot"]), {}),
-                 "nominal_u": (nominal_u, _axes(steps, "torque", ["hip", "knee"]), {})}
+    model = MODELS["swing_leg"]
+    artifacts = {"nominal_x": (nominal_x, step_axes(steps + 1, "state", model.states), {}),
+                 "nominal_u": (nominal_u, step_axes(steps, "control", model.controls), {})}
     for m, r in designs.items():
-        artifacts[f"{m}_x"] = (r.x, _axes(steps + 1, "state", ["theta1", "theta2", "theta1_dot",
-                                                              "theta2_dot"]), {})
-        artifacts[f"{m}_u"] = (r.u, _axes(steps, "torque", ["hip", "knee"]), {})
-        artifacts[f"{m}_gains"] = (r.gains, _axes(steps, "torque", ["hip", "knee"]) +
-                                   [{"name": "state", "unit": "", "divisions": 4}], {})
-        artifacts[f"{m}_costs"] = (np.array(r.costs), [{"name": "iteration", "unit": "",
-                                                        "divisions": len(r.costs)}], {})
-        if r.w.size:
-            artifacts[f"{m}_w"] = (r.w, _axes(steps, "disturbance", ["hip", "knee"]), {})
+        artifacts.update(trajectory_artifacts("swing_leg", r, f"{m}_"))
     return ExperimentResult(summary, artifacts)
-
-
-def _axes(rows: int, name: str, labels: list[str]) -> list[dict]:
-    return [{"name": "step", "unit": "", "divisions": rows},
-            {"name": name, "unit": "", "divisions": len(labels), "labels": labels}]
 
 
 def check(v: dict) -> None:
