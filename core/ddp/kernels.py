@@ -54,12 +54,32 @@ def _stack(x, u, w):
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def linearize(step, p, dt, xs, us, ws, jacs):
-    """F_v (n, n + m + k) at every step of the nominal trajectory, in parallel."""
+def linearize(step, p, dt, xs, us, ws, correction, jacs):
+    """F_v (n, n + m + k) at every step of the nominal trajectory, in parallel, with the
+    affine model correction's A_i, B_i added where there is one."""
     n, m = xs.shape[1], us.shape[1]
     for i in prange(us.shape[0]):
         plus, minus = np.empty(n), np.empty(n)
         jacobian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, jacs[i], plus, minus)
+        if correction.shape[0]:
+            jacs[i][:, :n + m] += correction[i][:, :n + m]
+
+
+@njit(cache=True, error_model="numpy")
+def advance(step, correction, i, x, u, w, p, dt, out):
+    """x_{i+1} = F(x_i, u_i, w_i) + ΔF̂_i(x_i, u_i) (eq. 11), ΔF̂_i = C_i (x, u, 1) when the
+    problem carries a learned correction C (N, n, n + m + 1), none when C is empty."""
+    step(x, u, w, p, dt, out)
+    if correction.shape[0]:
+        n, m = x.shape[0], u.shape[0]
+        c = correction[i]
+        for r in range(n):
+            total = c[r, n + m]
+            for j in range(n):
+                total += c[r, j] * x[j]
+            for j in range(m):
+                total += c[r, n + j] * u[j]
+            out[r] += total
 
 
 @njit(cache=True, error_model="numpy")
@@ -157,8 +177,8 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_
 
 
 @njit(cache=True, error_model="numpy")
-def forward(step, feature, p, dt, x0, xs, us, ws, k, gains, alpha, xref, P, R, G, S, fref,
-            new_x, new_u, new_w):
+def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, xref, P, R, G,
+            S, fref, new_x, new_u, new_w):
     """Roll the model out from ``x0`` under z = z̄ + α k + K (x − x̄); returns the running
     cost (inf if it diverges)."""
     steps, m = us.shape[0], us.shape[1]
@@ -169,10 +189,10 @@ def forward(step, feature, p, dt, x0, xs, us, ws, k, gains, alpha, xref, P, R, G
         new_u[i] = us[i] + dz[:m]
         new_w[i] = ws[i] + dz[m:]
         cost += running_cost(feature, p, new_x[i], new_u[i], new_w[i], xref[i], P, R, G, S, fref)
-        step(new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
+        advance(step, correction, i, new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
         if not np.all(np.isfinite(new_x[i + 1])):
             return np.inf
     return cost
 
 
-__all__ = ["backward", "forward", "linearize", "no_feature", "positive_definite", "running_cost"]
+__all__ = ["advance", "backward", "forward", "linearize", "no_feature", "positive_definite", "running_cost"]

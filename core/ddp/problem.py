@@ -45,6 +45,9 @@ class DDPProblem:
         second_order: keep the dynamics' second derivatives in Q (eq. 15); False is iLQR.
         max_iterations, tolerance: stop when the relative change of the cost is below it.
         regularisation: initial μ added to Q_uu (and subtracted from Q_ww).
+        correction: (N, n, n + m + 1) a learned affine error model added to every step,
+            x_{i+1} = F(x_i, u_i, w_i) + C_i (x_i, u_i, 1) (eq. 11, ``error_model``); empty
+            for none.
     """
 
     step: Callable
@@ -66,8 +69,15 @@ class DDPProblem:
     max_iterations: int = 100
     tolerance: float = 1e-7
     regularisation: float = 1e-6
+    correction: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
 
     def __post_init__(self) -> None:
+        # the kernels are compiled for float64 arrays: integer weights (JSON "G": [5, 20])
+        # would otherwise fail deep inside Numba's typing
+        for name in ("params", "x0", "u_init", "x_ref", "P", "R", "P_N", "G", "S", "feature_ref",
+                     "correction"):
+            object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name),
+                                                                dtype=np.float64))
         validate(self)
 
     @property
@@ -110,6 +120,11 @@ def validate(pb: DDPProblem) -> None:
     _symmetric("S", pb.S, pb.S.shape[0], False)
     if pb.feature_ref.shape != (pb.S.shape[0],) or (pb.S.shape[0] and pb.feature is None):
         raise ValueError("a feature cost needs the feature kernel, S (f×f) and feature_ref (f,)")
+    c = pb.correction
+    if c.ndim != 3 or (c.shape[0] and (c.shape != (steps, n, n + m + 1)
+                                       or not np.all(np.isfinite(c)))):
+        raise ValueError(f"'correction' must be finite with shape (N, n, n + m + 1) = "
+                         f"({steps}, {n}, {n + m + 1}) (got {c.shape})")
     if not (pb.dt > 0 and pb.max_iterations >= 1 and pb.tolerance > 0 and pb.regularisation >= 0):
         raise ValueError("dt, max_iterations and tolerance must be positive, regularisation >= 0")
 

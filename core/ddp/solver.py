@@ -57,8 +57,8 @@ def _arrays(pb: DDPProblem):
 def _rollout(pb: DDPProblem, x0, u, w):
     n, steps, nz = pb.x0.shape[0], pb.steps, u.shape[1] + w.shape[1]
     x = np.zeros((steps + 1, n))
-    running = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, x0,
-                              np.zeros((steps + 1, n)), u, w, np.zeros((steps, nz)),
+    running = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, pb.correction,
+                              x0, np.zeros((steps + 1, n)), u, w, np.zeros((steps, nz)),
                               np.zeros((steps, nz, n)), 0.0, pb.x_ref, pb.P, pb.R, pb.G, pb.S,
                               pb.feature_ref, x, np.empty_like(u), np.empty_like(w))
     return x, running + pb.boundary_terms(x0, x[-1])[0]
@@ -83,7 +83,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
             from core.dp.problem import SolveCancelled
             raise SolveCancelled(f"cancelled after {iterations} iterations")
         t0 = time.perf_counter()
-        kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
+        kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
         t1 = time.perf_counter()
         timings["derivatives_s"] += t1 - t0
         ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx)
@@ -98,9 +98,9 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         accepted = False
         for alpha in ALPHAS:
             start = x0 + alpha * dx0
-            trial = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, start, x, u,
-                                    w, k, gains, alpha, pb.x_ref, pb.P, pb.R, pb.G, pb.S,
-                                    pb.feature_ref, new_x, new_u, new_w)
+            trial = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, pb.correction,
+                                    start, x, u, w, k, gains, alpha, pb.x_ref, pb.P, pb.R,
+                                    pb.G, pb.S, pb.feature_ref, new_x, new_u, new_w)
             trial += pb.boundary_terms(start, new_x[-1])[0] if np.isfinite(trial) else 0.0
             expected = alpha * dv1 + alpha * alpha * dv2
             if np.isfinite(trial) and (abs(expected) < 1e-12 * max(1.0, abs(cost))
@@ -124,7 +124,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         if progress is not None:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
-    kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
+    kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx)
     m = u.shape[1]
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),

@@ -81,6 +81,27 @@ def test_minimax_ddp_of_a_linear_quadratic_game_is_its_saddle_point():
     assert r.costs[-1] > solve(_problem(np.zeros((0, 0)))).costs[-1]
 
 
+def test_ddp_on_a_learned_affine_correction_solves_the_corrected_system():
+    """x' = F(x, u) + C_i (x, u, 1) (eq. 11): the gains are the Riccati gains of (A + ΔA,
+    B + ΔB), whatever the drift c, and the trajectory obeys the corrected map."""
+    steps = 40
+    rng = np.random.default_rng(3)
+    da, db, c = 0.05 * rng.normal(size=(3, 3)), 0.05 * rng.normal(size=(3, 2)), rng.normal(size=3)
+    correction = np.tile(np.hstack([da, db, 0.1 * c[:, None]]), (steps, 1, 1))
+    base = _problem(np.zeros((0, 0)), steps)
+    pb = DDPProblem(base.step, base.params, base.dt, base.x0, base.u_init, base.x_ref, base.P,
+                    base.R, base.P_N, base.G, correction=correction)
+    r = solve(pb)
+    a, b, _, _ = _system()
+    gains, _ = _riccati(a + da, b + db, pb.P, pb.R, pb.P_N, steps)
+    assert np.allclose(r.gains, np.array(gains), atol=1e-6)
+    predicted = r.x[:-1] @ (a + da).T + r.u @ (b + db).T + 0.1 * c
+    assert np.allclose(r.x[1:], predicted, atol=1e-12)
+    with pytest.raises(ValueError, match="correction"):
+        DDPProblem(base.step, base.params, base.dt, base.x0, base.u_init, base.x_ref, base.P,
+                   base.R, base.P_N, base.G, correction=correction[:, :, :-1])
+
+
 def test_a_disturbance_weight_too_small_for_a_saddle_is_regularised_not_accepted_as_is():
     r = solve(_problem(1e-4 * np.eye(2)))
     assert np.all(np.isfinite(r.x)) and np.isfinite(r.costs[-1])
@@ -189,7 +210,7 @@ def test_one_numba_iteration_matches_the_numpy_reference():
             w = np.zeros((steps, G.shape[0]))
             x, _ = solver._rollout(pb, pb.x0, u, w)
             k, gains, vx, vxx, jacs = solver._arrays(pb)
-            kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, jacs)
+            kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
             ok, dv1, _ = solver._backward(pb, pb.x0, x, u, w, jacs, 0.0, k, gains, vx, vxx)
             ref_k, ref_gains, ref_dv1, _ = numpy_reference.backward(
                 numpy_reference.swing_leg_step, pb, x, u, w)
@@ -208,3 +229,17 @@ def test_ddp_policies_walk_the_five_link_biped_at_a_fraction_of_the_servos_cost(
         assert s[f"{table}_steps"] == {"pd": 30, "ddp": 30, "minimax": 30}
         for m in ("ddp", "minimax"):
             assert s[table][m] < 0.5 * s[table]["pd"], s[table]
+
+
+def test_integer_weights_are_taken_as_floats():
+    """JSON gives integers for "G": [5, 20]; the compiled kernels need float64."""
+    base = _problem(2.0 * np.eye(2))
+
+    def problem(dtype):
+        return DDPProblem(base.step, base.params, base.dt, base.x0, base.u_init, base.x_ref,
+                          np.eye(3, dtype=dtype), np.eye(2, dtype=dtype),
+                          10 * np.eye(3, dtype=dtype), 2 * np.eye(2, dtype=dtype))
+
+    whole = problem(int)
+    assert whole.G.dtype == np.float64 and whole.P.dtype == np.float64
+    assert np.array_equal(solve(whole).gains, solve(problem(float)).gains)
