@@ -3,19 +3,10 @@
 // the rest, so the stored spec shows what the user chose.
 
 import { listExperiments, submitJob } from "./api.js";
+import { el } from "./dom.js";
 
 const $ = (sel, root = document) => root.querySelector(sel);
 const PREFIX = "exp-";
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === "testid") node.dataset.testid = v;
-    else node.setAttribute(k, v);
-  }
-  node.append(...children);
-  return node;
-}
 
 // Numbers get a number input, choices a select, anything else (lists, booleans) JSON text.
 function paramInput(p) {

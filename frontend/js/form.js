@@ -1,19 +1,9 @@
 // The DP submission form, rebuilt from GET /v1/models whenever the model changes.
 
 import { listModels, submitJob } from "./api.js";
+import { el } from "./dom.js";
 
 const $ = (sel, root = document) => root.querySelector(sel);
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === "testid") node.dataset.testid = v;
-    else if (k in node && typeof v !== "string") node[k] = v;
-    else node.setAttribute(k, v);
-  }
-  node.append(...children);
-  return node;
-}
 
 const num = (name, value, attrs = {}) =>
   el("input", { type: "number", step: "any", name, value: String(value), required: true, ...attrs });

@@ -3,6 +3,7 @@
 import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs } from "./api.js";
 import { RolloutView } from "./rollout_plot.js";
 import { SliceView } from "./slice.js";
+import { TrajectoryView } from "./trajectory_plot.js";
 
 const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
 
@@ -37,7 +38,8 @@ function jobRow(job, selected, onSelect) {
   tr.dataset.jobId = job.id;
   tr.dataset.status = job.status;
   if (selected) tr.classList.add("selected");
-  const model = job.spec && job.spec.model ? job.spec.model.name : job.spec && job.spec.name;
+  const spec = job.spec || {};
+  const model = typeof spec.model === "string" ? spec.model : spec.model ? spec.model.name : spec.name;
   const status = cell(job.status, "job-status");
   status.className = `status ${job.status}`;
   const bar = document.createElement("progress");
@@ -97,6 +99,7 @@ export class JobDetail {
     this.job = null;
     this.slice = new SliceView(root.querySelector("[data-testid=heatmap]"));
     this.rollout = new RolloutView(root.querySelector("[data-testid=rollout]"));
+    this.trajectory = new TrajectoryView(root.querySelector("[data-testid=trajectory]"));
     root.querySelector("[data-testid=cancel-button]").addEventListener("click", () => this.cancel());
   }
 
@@ -130,9 +133,11 @@ export class JobDetail {
     if (job.status === "succeeded" && artifacts.length && (!previous || previous.id !== job.id || previous.status !== job.status)) {
       this.slice.load(job.id, artifacts);
       this.rollout.load(job.id, artifacts);
+      this.trajectory.load(job, artifacts);
     } else if (job.status !== "succeeded") {
       this.slice.clear();
       this.rollout.clear();
+      this.trajectory.clear();
     }
   }
 }

@@ -1,6 +1,7 @@
 // Wires the dashboard together: token prompt, submission form, job list and detail.
 
 import { getToken, onUnauthorized, setToken } from "./api.js";
+import { DDPForm } from "./ddp_form.js";
 import { ExperimentForm } from "./experiment_form.js";
 import { JobForm } from "./form.js";
 import { JobDetail, JobList } from "./jobs.js";
@@ -44,6 +45,12 @@ async function start() {
   const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
+  new DDPForm($("[data-testid=ddp-form]"), (job) => list.select(job.id));
+  const kind = $("[data-testid=job-kind]");
+  kind.addEventListener("change", () => {
+    $("[data-testid=submit-form]").hidden = kind.value !== "dp";
+    $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";
+  });
   const connection = $("[data-testid=connection]");
   list.poll(1000, (message) => {
     connection.hidden = !message;

@@ -1,0 +1,98 @@
+// The ddp job form: DDP or minimax DDP of a trajectory (docs/service.md, `ddp` kind).
+// Prefilled with the swing-leg task of Morimoto et al. 2003 Sec. V, with the weights of the
+// morimoto2003_swing_leg recipe (tests/browser/test_dashboard_ddp.py holds the two together).
+// Vectors and weights are JSON: a diagonal as a list of n numbers, or a full n×n matrix.
+
+import { submitJob } from "./api.js";
+import { el } from "./dom.js";
+
+const rad = (deg) => (deg * Math.PI) / 180;
+
+// The API does not list DDP models (GET /v1/models holds the DP ones); core/ddp/spec.py does.
+const MODELS = [
+  { name: "swing_leg", hint: "state theta1, theta2 [rad], theta1_dot, theta2_dot [rad/s]; torques hip, knee [N·m]; disturbances hip, knee" },
+  { name: "five_link", hint: "state q1…q5 [rad], q1_dot…q5_dot [rad/s]; 4 joint torques; 5 disturbances (ankle, joints)" },
+];
+
+export const SWING_LEG_TASK = {
+  model: "swing_leg", method: "minimax", params: {}, dt: 0.001, steps: 300,
+  x0: [rad(15), 0, 0, 0], x_goal: [rad(-20), rad(20), 0, 0],
+  P: [0.1, 0.1, 0.1, 0.1], R: [10, 10], P_N: [5000, 5000, 10, 10], G: [20, 20],
+  max_iterations: 100, tolerance: 1e-7, second_order: true,
+};
+
+// [name, label, kind]: "number" inputs, "json" text, "check" boxes; in the order shown.
+const FIELDS = [
+  ["params", "model parameters", "json"],
+  ["dt", "dt [s]", "number"], ["steps", "steps N", "number"],
+  ["x0", "x0", "json"], ["x_goal", "x_goal", "json"],
+  ["P", "P (running, state)", "json"], ["R", "R (running, control)", "json"],
+  ["P_N", "P_N (terminal)", "json"], ["G", "G (disturbance, minimax)", "json"],
+  ["max_iterations", "max iterations", "number"], ["tolerance", "tolerance", "number"],
+  ["second_order", "second-order dynamics terms (off: iLQR)", "check"],
+];
+
+function input(name, kind, value) {
+  const attrs = { name: `ddp-${name}`, testid: `ddp-${name}` };
+  if (kind === "check") return el("input", { ...attrs, type: "checkbox", checked: Boolean(value) });
+  if (kind === "number") return el("input", { ...attrs, type: "number", step: "any", required: "", value: String(value) });
+  return el("input", { ...attrs, class: "json", value: JSON.stringify(value) });
+}
+
+export class DDPForm {
+  constructor(form, onSubmitted) {
+    this.form = form;
+    this.onSubmitted = onSubmitted;
+    const task = SWING_LEG_TASK;
+    const q = (id) => form.querySelector(`[data-testid=${id}]`);
+    this.q = q;
+    q("ddp-model").replaceChildren(...MODELS.map((m) => el("option", { value: m.name }, m.name)));
+    q("ddp-model").value = task.model;
+    q("ddp-method").value = task.method;
+    q("ddp-fields").replaceChildren(...FIELDS.map(([name, label, kind]) =>
+      el("label", { class: kind === "check" ? "check" : "param", "data-field": name },
+        el("span", {}, label), input(name, kind, task[name]))));
+    q("ddp-model").addEventListener("change", () => this.render());
+    q("ddp-method").addEventListener("change", () => this.render());
+    form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
+    this.render();
+  }
+
+  render() {
+    const model = MODELS.find((m) => m.name === this.q("ddp-model").value);
+    this.q("ddp-model-hint").textContent = model.hint;
+    this.q("ddp-G").disabled = this.q("ddp-method").value !== "minimax";
+  }
+
+  spec() {
+    const out = { kind: "ddp", model: this.q("ddp-model").value, method: this.q("ddp-method").value };
+    for (const [name, , kind] of FIELDS) {
+      const field = this.q(`ddp-${name}`);
+      if (field.disabled) continue;
+      if (kind === "check") out[name] = field.checked;
+      else if (kind === "number") out[name] = Number(field.value);
+      else {
+        try { out[name] = JSON.parse(field.value); } catch { throw new Error(`${name}: not valid JSON (${field.value})`); }
+      }
+    }
+    return out;
+  }
+
+  showError(message) {
+    this.q("ddp-error").textContent = message;
+    this.q("ddp-error").hidden = !message;
+  }
+
+  async submit() {
+    this.showError("");
+    const button = this.q("ddp-submit");
+    button.disabled = true;
+    try {
+      this.onSubmitted(await submitJob(this.spec()));
+    } catch (e) {
+      this.showError(e.message);
+    } finally {
+      button.disabled = false;
+    }
+  }
+}

@@ -1,0 +1,175 @@
+// Line plots on a canvas: series against a shared x, ticks, titles, a legend on the right,
+// optional shaded x-bands (a rollout's contact phases) and an optional log-scaled y axis.
+// The drawn ranges and series go into the canvas's data-* attributes for the browser tests.
+
+import { formatTick, ticks } from "./heatmap.js";
+
+export const MARGIN = { left: 64, right: 150, top: 26, bottom: 44 };
+export const COLOURS = ["#2e6bd8", "#d8572e", "#1a8a4a", "#8a3fc4", "#c49a00", "#0f9aa8", "#c43f7a", "#5c6370"];
+
+function range(series, value) {
+  let lo = Infinity, hi = -Infinity;
+  for (const s of series) for (const raw of s.values) {
+    const v = value(raw);
+    if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  }
+  if (!(lo <= hi)) return [0, 1];
+  if (hi - lo < 1e-12) return [lo - 1, hi + 1];
+  const pad = (hi - lo) * 0.05;
+  return [lo - pad, hi + pad];
+}
+
+// Tick positions in plotted units (log10 of the value when logY) and their labels.
+function yTicks(y0, y1, logY) {
+  if (!logY) return ticks(y0, y1, 6).map((v) => [v, formatTick(v)]);
+  const decades = Math.floor(y1) - Math.ceil(y0);
+  if (decades < 1) { // less than a decade shown: round values, placed logarithmically
+    return ticks(10 ** y0, 10 ** y1, 5).filter((v) => v > 0).map((v) => [Math.log10(v), formatTick(v)]);
+  }
+  const out = [];
+  const mantissas = decades <= 2 ? [1, 2, 5] : [1]; // few decades: 1-2-5 ticks inside each
+  const every = Math.ceil((decades + 1) / 7);
+  for (let k = Math.floor(y0); k <= y1; k += every) {
+    for (const m of mantissas) {
+      const v = Math.log10(m) + k;
+      if (v >= y0 && v <= y1) out.push([v, formatTick(m * 10 ** k)]);
+    }
+  }
+  return out;
+}
+
+// Whether a log y axis fits: some finite values, none of them zero or negative.
+export const allPositive = (values) => values.some(Number.isFinite)
+  && values.every((v) => !Number.isFinite(v) || v > 0);
+
+// xs: (n,) shared abscissa; series: [{name, label?, values, colour}]; bands: [{from, to, fill,
+// name}] shaded behind the lines (legend entries once per name); markers: a dot per sample.
+export function drawLines(canvas, xs, series, {
+  title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false,
+} = {}) {
+  const ctx = canvas.getContext("2d");
+  const { width, height } = canvas;
+  const pw = width - MARGIN.left - MARGIN.right, ph = height - MARGIN.top - MARGIN.bottom;
+  ctx.clearRect(0, 0, width, height);
+  ctx.fillStyle = "#fff";
+  ctx.fillRect(0, 0, width, height);
+
+  const value = logY ? (v) => (v > 0 ? Math.log10(v) : NaN) : (v) => v;
+  const finiteXs = xs.filter(Number.isFinite);
+  const x0 = finiteXs.length ? finiteXs[0] : 0;
+  const x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + 1;
+  const [y0, y1] = range(series, value);
+  const px = (x) => MARGIN.left + ((x - x0) / (x1 - x0)) * pw;
+  const py = (v) => MARGIN.top + ph - ((v - y0) / (y1 - y0)) * ph;
+
+  for (const b of bands) {
+    if (!b.fill) continue;
+    ctx.fillStyle = b.fill;
+    ctx.fillRect(px(b.from), MARGIN.top, Math.max(px(b.to) - px(b.from), 1), ph);
+  }
+
+  ctx.font = "12px system-ui, sans-serif";
+  ctx.fillStyle = "#222";
+  ctx.strokeStyle = "#e3e7ee";
+  ctx.lineWidth = 1;
+  ctx.textAlign = "center";
+  ctx.textBaseline = "top";
+  for (const t of ticks(x0, x1, 7)) {
+    const x = Math.round(px(t)) + 0.5;
+    ctx.beginPath(); ctx.moveTo(x, MARGIN.top); ctx.lineTo(x, MARGIN.top + ph); ctx.stroke();
+    ctx.fillRect(x - 0.5, MARGIN.top + ph, 1, 5);
+    ctx.fillText(formatTick(t), x, MARGIN.top + ph + 7);
+  }
+  ctx.textAlign = "right";
+  ctx.textBaseline = "middle";
+  for (const [v, text] of yTicks(y0, y1, logY)) {
+    const y = Math.round(py(v)) + 0.5;
+    ctx.beginPath(); ctx.moveTo(MARGIN.left, y); ctx.lineTo(MARGIN.left + pw, y); ctx.stroke();
+    ctx.fillRect(MARGIN.left - 5, y - 0.5, 5, 1);
+    ctx.fillText(text, MARGIN.left - 8, y);
+  }
+
+  // the lines, broken where a value is missing (null: not finite)
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(MARGIN.left, MARGIN.top, pw, ph);
+  ctx.clip();
+  ctx.lineWidth = 2;
+  ctx.lineJoin = "round";
+  for (const s of series) {
+    ctx.strokeStyle = s.colour;
+    ctx.fillStyle = s.colour;
+    ctx.beginPath();
+    let pen = false;
+    for (let i = 0; i < xs.length; i++) {
+      const v = value(s.values[i]);
+      if (!Number.isFinite(v) || !Number.isFinite(xs[i])) { pen = false; continue; }
+      if (pen) ctx.lineTo(px(xs[i]), py(v));
+      else ctx.moveTo(px(xs[i]), py(v));
+      pen = true;
+    }
+    ctx.stroke();
+    if (markers) {
+      for (let i = 0; i < xs.length; i++) {
+        const v = value(s.values[i]);
+        if (Number.isFinite(v) && Number.isFinite(xs[i])) ctx.fillRect(px(xs[i]) - 2.5, py(v) - 2.5, 5, 5);
+      }
+    }
+  }
+  ctx.restore();
+  ctx.strokeStyle = "#333";
+  ctx.lineWidth = 1;
+  ctx.strokeRect(MARGIN.left + 0.5, MARGIN.top + 0.5, pw, ph);
+
+  ctx.fillStyle = "#222";
+  ctx.font = "13px system-ui, sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "bottom";
+  ctx.fillText(xTitle, MARGIN.left + pw / 2, height - 4);
+  if (title) {
+    ctx.textBaseline = "top";
+    ctx.fillText(title, MARGIN.left + pw / 2, 5);
+  }
+  ctx.save();
+  ctx.translate(14, MARGIN.top + ph / 2);
+  ctx.rotate(-Math.PI / 2);
+  ctx.textBaseline = "middle";
+  ctx.fillText(logY ? `${yTitle} (log)` : yTitle, 0, 0);
+  ctx.restore();
+
+  // legend: a line per series, then a swatch per kind of band
+  ctx.font = "12px system-ui, sans-serif";
+  ctx.textAlign = "left";
+  ctx.textBaseline = "middle";
+  const lx = MARGIN.left + pw + 14;
+  let ly = MARGIN.top + 8;
+  for (const s of series) {
+    ctx.fillStyle = s.colour;
+    ctx.fillRect(lx, ly - 1, 22, 3);
+    ctx.fillStyle = "#222";
+    ctx.fillText(s.label || s.name, lx + 28, ly);
+    ly += 18;
+  }
+  ly += 6;
+  const seen = new Set();
+  for (const b of [...bands].sort((a, c) => (a.order || 0) - (c.order || 0))) {
+    if (seen.has(b.name)) continue;
+    seen.add(b.name);
+    ctx.fillStyle = b.fill || "#fff";
+    ctx.fillRect(lx, ly - 6, 22, 12);
+    ctx.strokeStyle = "#bbb";
+    ctx.strokeRect(lx + 0.5, ly - 5.5, 21, 11);
+    ctx.fillStyle = "#222";
+    ctx.fillText(b.name, lx + 28, ly);
+    ly += 18;
+  }
+
+  canvas.dataset.series = series.map((s) => s.name).join(",");
+  canvas.dataset.colours = series.map((s) => s.colour).join(",");
+  canvas.dataset.points = String(xs.length);
+  canvas.dataset.xRange = `${x0},${x1}`;
+  canvas.dataset.yRange = logY ? `${10 ** y0},${10 ** y1}` : `${y0},${y1}`;
+  canvas.dataset.xLabel = xTitle;
+  canvas.dataset.yLabel = yTitle;
+  canvas.dataset.logY = String(logY);
+}

@@ -1,0 +1,173 @@
+"""The dashboard's ddp form and its trajectory and cost plots in real headless Chromium."""
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+from playwright.sync_api import expect
+
+from tests.browser.test_dashboard import open_dashboard, row
+from tests.browser.test_dashboard_experiments import plot_pixels
+
+# 60 steps of 5 ms: the swing leg's 0.3 s movement, solved by the worker in a few seconds.
+SHORT = {"steps": "60", "dt": "0.005", "max_iterations": "40"}
+STATES = ["theta1", "theta2", "theta1_dot", "theta2_dot"]
+SCREENSHOT = "/tmp/strider-ddp-plots.png"
+
+
+def field(page, name):
+    return page.get_by_test_id(f"ddp-{name}")
+
+
+def open_ddp_form(page, url):
+    open_dashboard(page, url)
+    page.select_option("[data-testid=job-kind]", "ddp")
+    expect(page.get_by_test_id("ddp-form")).to_be_visible()
+    expect(page.get_by_test_id("submit-form")).to_be_hidden()
+
+
+def chart(page, group):
+    return page.locator(f"[data-testid=trajectory-chart][data-group={group}]")
+
+
+def json_field(page, name):
+    return json.loads(field(page, name).input_value())
+
+
+def test_ddp_form_holds_the_swing_leg_recipes_task(page, service, client):
+    open_ddp_form(page, service.url)
+    recipe = next(e for e in client.experiments() if e["name"] == "morimoto2003_swing_leg")
+    v = {p["name"]: p["default"] for p in recipe["params"]}
+    assert page.input_value("[data-testid=ddp-model]") == "swing_leg"
+    assert float(field(page, "dt").input_value()) == v["dt"]
+    assert int(field(page, "steps").input_value()) == round(v["duration"] / v["dt"])
+    assert json_field(page, "x0") == pytest.approx(
+        [math.radians(v["start_hip_deg"]), math.radians(v["start_knee_deg"]), 0, 0])
+    assert json_field(page, "x_goal") == pytest.approx(
+        [math.radians(v["goal_hip_deg"]), math.radians(v["goal_knee_deg"]), 0, 0])
+    assert json_field(page, "P") == [v["P"]] * 4
+    assert json_field(page, "R") == [v["R"]] * 2
+    assert json_field(page, "P_N") == [v["P_N_angle"]] * 2 + [v["P_N_rate"]] * 2
+    assert json_field(page, "G") == [v["G"]] * 2
+    assert int(field(page, "max_iterations").input_value()) == v["max_iterations"]
+    assert field(page, "second_order").is_checked() == bool(v["second_order"])
+    # G is a minimax weight only
+    page.select_option("[data-testid=ddp-method]", "ddp")
+    assert field(page, "G").is_disabled()
+    page.select_option("[data-testid=ddp-method]", "minimax")
+    assert field(page, "G").is_enabled()
+
+
+def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, client):
+    open_ddp_form(page, service.url)
+    for name, value in SHORT.items():
+        field(page, name).fill(value)
+    with page.expect_request(lambda r: r.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=ddp-submit]")
+    sent = posted.value.post_data_json
+    assert (sent["kind"], sent["model"], sent["method"], sent["steps"]) == ("ddp", "swing_leg", "minimax", 60)
+    assert sent["G"] == [20, 20] and sent["dt"] == 0.005
+    title = page.get_by_test_id("detail-title")
+    expect(title).to_have_text(re.compile(r"Job \S+ · ddp · (succeeded|failed)$"), timeout=240_000)
+    expect(page.get_by_test_id("job-error")).to_be_hidden()
+    job = client.job(title.text_content().split()[1])
+    expect(row(page, job.id).locator("td").nth(2)).to_have_text("swing_leg")
+
+    # one chart per kind of trajectory table, then the cost curve
+    charts = page.get_by_test_id("trajectory-chart")
+    expect(charts).to_have_count(4)
+    assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == ["state", "control", "disturbance", "cost"]
+    options = chart(page, "state").locator("option").evaluate_all("os => os.map(o => o.value)")
+    assert options == ["x", "value_x"]  # the trajectory before the value gradient
+
+    states = chart(page, "state").get_by_test_id("chart-canvas")
+    expect(states).to_have_attribute("data-artifact", "x")
+    assert states.get_attribute("data-series") == ",".join(STATES)
+    assert states.get_attribute("data-points") == "61"
+    assert states.get_attribute("data-x-label") == "time [s]"
+    t0, t1 = map(float, states.get_attribute("data-x-range").split(","))
+    assert (t0, t1) == pytest.approx((0, 0.3))
+    x = job.artifact("x").array
+    lo, hi = map(float, states.get_attribute("data-y-range").split(","))
+    assert lo <= x.min() and hi >= x.max() and hi - lo < 1.2 * (x.max() - x.min())
+
+    for group, series in (("control", "hip,knee"), ("disturbance", "hip,knee")):
+        canvas = chart(page, group).get_by_test_id("chart-canvas")
+        expect(canvas).to_have_attribute("data-artifact", "u" if group == "control" else "w")
+        assert canvas.get_attribute("data-series") == series
+        assert canvas.get_attribute("data-points") == "60"
+    for group, lines in (("state", 4), ("control", 2), ("disturbance", 2)):
+        stats = plot_pixels(chart(page, group).get_by_test_id("chart-canvas"))
+        assert stats["nonWhite"] > 300, (group, stats)
+        assert sum(n > 20 for n in stats["near"]) == lines, (group, stats)
+        assert stats["xTicks"] and stats["yTicks"] and stats["legend"], (group, stats)
+
+    costs = job.artifact("costs").array
+    assert len(costs) == job.result["iterations"] + 1
+    cost = chart(page, "cost").get_by_test_id("chart-canvas")
+    expect(cost).to_have_attribute("data-artifact", "costs")
+    assert cost.get_attribute("data-points") == str(len(costs))
+    assert cost.get_attribute("data-log-y") == "true"
+    lo, hi = map(float, cost.get_attribute("data-y-range").split(","))
+    assert lo <= costs.min() and hi >= costs.max()
+    stats = plot_pixels(cost)
+    assert stats["near"][0] > 50 and stats["yTicks"] and stats["legend"], stats
+    expect(chart(page, "cost").get_by_test_id("chart-message")).to_contain_text(f"{len(costs)} values")
+    page.get_by_test_id("trajectory").screenshot(path=SCREENSHOT)
+
+    # another table of the same kind replaces the drawing
+    chart(page, "state").get_by_test_id("chart-artifact").select_option("value_x")
+    expect(states).to_have_attribute("data-artifact", "value_x")
+    value_x = job.artifact("value_x").array
+    lo, hi = map(float, states.get_attribute("data-y-range").split(","))
+    assert lo <= value_x.min() and hi >= value_x.max()
+
+
+def test_bad_ddp_spec_shows_the_api_error(page, service, client):
+    open_ddp_form(page, service.url)
+    error = page.get_by_test_id("ddp-error")
+    before = len(client.jobs())
+    cases = [(("R", "[10, -1]"), "positive definite"),           # the core's check
+             (("steps", "0"), "steps: Input should be greater than or equal to 1"),  # the schema's
+             (("x0", "[0.26, 0,"), "x0: not valid JSON")]         # caught before sending
+    for (name, value), message in cases:
+        original = field(page, name).input_value()
+        field(page, name).fill(value)
+        page.click("[data-testid=ddp-submit]")
+        expect(error).to_be_visible()
+        expect(error).to_contain_text(message)
+        field(page, name).fill(original)
+    page.select_option("[data-testid=ddp-model]", "five_link")
+    expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("q1")
+    page.click("[data-testid=ddp-submit]")
+    expect(error).to_contain_text("'x0' needs 10 numbers")
+    assert len(client.jobs()) == before
+
+
+def test_recipe_trajectories_are_grouped_and_timed(page, service, client):
+    """morimoto2003_swing_leg stores the same arrays with prefixes; its dt is a parameter."""
+    job = client.run_experiment("morimoto2003_swing_leg", duration=0.1, trials=1,
+                                max_iterations=10).wait(progress=False, timeout=240)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text("succeeded")
+    names = {a["name"] for a in job.artifacts}
+    offered = chart(page, "state").locator("option").evaluate_all("os => os.map(o => o.value)")
+    assert set(offered) == {n for n in names if n.endswith("_x")}
+    assert offered[:3] == [n for n in offered if "value" not in n] and len(offered) == 5
+    controls = chart(page, "control").locator("option").evaluate_all("os => os.map(o => o.value)")
+    assert set(controls) == {"nominal_u", "ddp_u", "minimax_u"}
+    cost_options = chart(page, "cost").locator("option").evaluate_all("os => os.map(o => o.value)")
+    assert set(cost_options) == {"ddp_costs", "minimax_costs"}
+    states = chart(page, "state").get_by_test_id("chart-canvas")
+    expect(states).to_have_attribute("data-artifact", offered[0])
+    assert states.get_attribute("data-points") == "101"
+    t0, t1 = map(float, states.get_attribute("data-x-range").split(","))
+    assert (t0, t1) == pytest.approx((0, 0.1))
+    chart(page, "state").get_by_test_id("chart-artifact").select_option("minimax_x")
+    expect(states).to_have_attribute("data-artifact", "minimax_x")
+    drawn = np.array(states.get_attribute("data-y-range").split(","), dtype=float)
+    x = job.artifact("minimax_x").array
+    assert drawn[0] <= x.min() and drawn[1] >= x.max()
