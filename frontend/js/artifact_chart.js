@@ -10,7 +10,7 @@ export class ArtifactChart {
     this.select = el("select", { testid: "chart-artifact" });
     this.message = el("span", { testid: "chart-message", class: "hint" });
     this.canvas = el("canvas", { testid: "chart-canvas", width, height });
-    this.root = el("div", { testid: "trajectory-chart", class: "chart", "data-group": group },
+    this.root = el("div", { testid: "artifact-chart", class: "chart", "data-group": group },
       el("div", { class: "controls" }, el("strong", {}, title),
         el("label", {}, "artifact ", this.select), this.message),
       this.canvas);

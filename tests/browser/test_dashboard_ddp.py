@@ -29,7 +29,7 @@ def open_ddp_form(page, url):
 
 
 def chart(page, group):
-    return page.locator(f"[data-testid=trajectory-chart][data-group={group}]")
+    return page.locator(f"[data-testid=artifact-chart][data-group={group}]")
 
 
 def json_field(page, name):
@@ -76,7 +76,7 @@ def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, clien
     expect(row(page, job.id).locator("td").nth(2)).to_have_text("swing_leg")
 
     # one chart per kind of trajectory table, then the cost curve
-    charts = page.get_by_test_id("trajectory-chart")
+    charts = page.get_by_test_id("artifact-chart")
     expect(charts).to_have_count(4)
     assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == ["state", "control", "disturbance", "cost"]
     options = chart(page, "state").locator("option").evaluate_all("os => os.map(o => o.value)")
