@@ -54,6 +54,15 @@ class ErrorModel:
         linear[:, :, -1] += np.einsum("ik,ik,kn->in", alpha, offsets, self.beta[:, -1, :])
         return np.ascontiguousarray(linear)
 
+    def drift_corrections(self, x, u) -> np.ndarray:
+        """(steps, n, n + m + 1) with the model's value along the trajectory x (steps, n),
+        u (steps, m) as a constant per step and no slopes: for data from a periodic gait,
+        which pins down the error along the gait but not how it changes off it."""
+        steps, n, m = len(u), x.shape[1], u.shape[1]
+        out = np.zeros((steps, n, n + m + 1))
+        out[:, :, -1] = self.predict(np.arange(steps), x[:steps], u)
+        return out
+
 
 def _augmented(x, u, offset) -> np.ndarray:
     return np.hstack([x, u, np.ones((len(x), 1)), np.asarray(offset)[:, None]])

@@ -18,6 +18,11 @@ Each controller, the DDP ones as their local policies (eq. 2) indexed by the tim
 last strike, then walks the model with unmodelled viscous joint friction (eq. 12, Table III):
 none (Table II), the base level (Table IV) and the large level, counting steps before a fall
 up to ``max_steps`` (Table V). Costs are (1/N) Σ‖u‖² per step averaged over ``steps`` steps.
+
+Table VI: the minimax design walks under the large friction while RFWR learns the error
+dynamics, and minimax DDP is redesigned on the corrected model (``morimoto2003_learning``);
+both designs' costs under the large friction. Tables VII and VIII come from the swing-leg
+recipe ``morimoto2003_swing_leg`` run with its defaults, so that one job holds every table.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from numba import njit
 
 from core.ddp import DDPProblem, solve
 from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
+from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models import five_link
 from core.models.base import Param
@@ -35,6 +41,7 @@ from core.models.five_link.impact import impact
 from core.models.five_link.walker import policy_table
 
 METHODS = ("pd", "ddp", "minimax")
+SWEEP_FACTORS = (6.0, 8.0, 10.0)   # friction over base where Table V's trials are rerun
 
 
 @njit(cache=True, error_model="numpy")
@@ -80,50 +87,89 @@ def nominal(v: dict, p: np.ndarray):
     return walk["states"][a:b].copy(), walk["torques"][a:b - 1].copy(), walk
 
 
-def design(v: dict, p, x_ref, u_init, minimax: bool):
+def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None):
+    """One half-cycle design from ``x0`` (default x^d_0), on F + ``correction`` if given."""
     G = np.diag([v["G_ankle"]] + [v["G_joint"]] * 4) if minimax else np.zeros((0, 0))
     PN = np.diag([v["P_N_angle"]] * 5 + [10.0, 10.0, 10.0, 5.0, 5.0])
-    pb = DDPProblem(step, p, v["dt"], x_ref[0], u_init, x_ref, v["P"] * np.eye(10),
-                    v["R"] * np.eye(4), np.zeros((10, 10)), G, feature=forward_speed,
-                    S=np.array([[v["S"]]]), feature_ref=np.array([v["v_desired"]]),
+    pb = DDPProblem(step, p, v["dt"], x_ref[0] if x0 is None else x0, u_init, x_ref,
+                    v["P"] * np.eye(10), v["R"] * np.eye(4), np.zeros((10, 10)), G,
+                    feature=forward_speed, S=np.array([[v["S"]]]),
+                    feature_ref=np.array([v["v_desired"]]),
                     boundary=periodic_boundary(p, v["P0"], PN), optimise_x0=True,
                     second_order=bool(v["second_order"]),
-                    max_iterations=int(v["max_iterations"]))
+                    max_iterations=int(v["max_iterations"]),
+                    **({} if correction is None else {"correction": correction}))
     return solve(pb)
 
 
-def _walks(v, p, designs, friction, steps, x0s):
-    out = {}
-    for m in METHODS:
-        policy = None if m == "pd" else policy_table(designs[m].u, designs[m].gains,
-                                                     designs[m].x)
-        out[m] = five_link.walk(p, steps=steps, dt=v["dt"], friction=friction, x0=x0s[m],
-                                policy=policy)
-    return out
+def _walk(v, p, result, friction, steps, x0):
+    """Walk the PD servo (``result`` None) or a design's local policy."""
+    policy = None if result is None else policy_table(result.u, result.gains, result.x)
+    return five_link.walk(p, steps=steps, dt=v["dt"], friction=friction, x0=x0, policy=policy)
+
+
+def _walks(v, p, designs, friction, steps, x_ref):
+    return {m: _walk(v, p, designs.get(m), friction, steps,
+                     designs[m].x[0] if m in designs else x_ref[0]) for m in METHODS}
+
+
+def _design_summary(r) -> dict:
+    return {"iterations": r.iterations, "converged": r.converged, "cost_initial": r.costs[0],
+            "cost_final": r.costs[-1], "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
 
 
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     p = five_link.params()
     x_ref, u_init, pd_walk = nominal(v, p)
     designs = {m: design(v, p, x_ref, u_init, m == "minimax") for m in METHODS[1:]}
-    x0s = {"pd": x_ref[0], **{m: r.x[0] for m, r in designs.items()}}
     base = (v["friction_knee"], v["friction_hip"], v["friction_hip"], v["friction_knee"])
     large = tuple(v["large_factor"] * f for f in base)
     steps = int(v["steps"])
     summary = {"nominal": {"samples": len(u_init), "step_s": float(pd_walk["step_durations"][-1]),
                            "speed": float(pd_walk["speed"])}}
+    stored = {}
     for key, friction in (("table2", None), ("table4", base)):
-        walks = _walks(v, p, designs, friction, steps, x0s)
+        walks = _walks(v, p, designs, friction, steps, x_ref)
         summary[key] = {m: _cost(w, steps) for m, w in walks.items()}
         summary[f"{key}_speed"] = {m: float(w["speed"]) for m, w in walks.items()}
         summary[f"{key}_steps"] = {m: int(w["steps"]) for m, w in walks.items()}
-    falls = _walks(v, p, designs, large, int(v["max_steps"]), x0s)
+        stored = walks if key == "table4" else stored
+    falls = _walks(v, p, designs, large, int(v["max_steps"]), x_ref)
     summary["table5"] = {m: int(w["steps"]) for m, w in falls.items()}
-    summary["designs"] = {m: {"iterations": r.iterations, "converged": r.converged,
-                              "cost_initial": r.costs[0], "cost_final": r.costs[-1],
-                              "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
-                          for m, r in designs.items()}
-    return ExperimentResult(summary, _artifacts(x_ref, u_init, designs))
+    if v["friction_sweep"]:
+        summary["table5_by_factor"] = {
+            str(f): {m: int(w["steps"]) for m, w in _walks(
+                v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref).items()}
+            for f in SWEEP_FACTORS}
+    learned, history = _table6(v, p, x_ref, designs["minimax"], large, summary)
+    summary["table6_rounds"] = history
+    summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
+    summary["designs"]["minimax_learned"] = _design_summary(learned)
+    artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned})
+    artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
+    if v["swing_leg"]:
+        swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None))
+        summary.update({k: swing.summary[k] for k in ("table7", "table8", "table7_sd")})
+        artifacts.update({f"swing_{k}": a for k, a in swing.artifacts.items()})
+    return ExperimentResult(summary, artifacts)
+
+
+def _table6(v, p, x_ref, without, friction, summary):
+    """Minimax DDP without and with the error model learned under ``friction`` (Sec. III-C)."""
+    def redesign(u, x0, correction):
+        if correction is None:
+            return without
+        return design(v, p, x_ref, u, True, x0, correction)
+
+    learned, _, history = morimoto2003_learning.learn(
+        redesign, p, v["dt"], friction, int(v["learning_steps"]), int(v["learning_rounds"]),
+        int(v["basis"]))
+    steps = int(v["steps"])
+    walks = {key: _walk(v, p, r, friction, steps, r.x[0])
+             for key, r in (("without", without), ("with", learned))}
+    summary["table6"] = {key: _cost(w, steps) for key, w in walks.items()}
+    summary["table6_steps"] = {key: int(w["steps"]) for key, w in walks.items()}
+    return learned, history
 
 
 def _cost(walk: dict, steps: int):
@@ -131,6 +177,25 @@ def _cost(walk: dict, steps: int):
     if walk["steps"] < steps:
         return None
     return float(np.mean(walk["step_costs"]))
+
+
+def _walk_artifacts(walks: dict, steps: int, dt: float) -> dict:
+    """The first ``steps`` steps of each walk: states, torques and the strike events."""
+    model, out = MODELS["five_link"], {}
+    for m, w in walks.items():
+        shown = min(steps, w["steps"])
+        end = int(w["strike_samples"][shown - 1]) + 1 if shown else len(w["states"])
+        events = np.column_stack([w["strike_samples"], w["step_durations"], w["step_lengths"],
+                                  w["step_costs"]])[:shown]
+        out[f"walk_{m}_states"] = (w["states"][:end], step_axes(end, "state", model.states),
+                                   {"dt": dt})
+        out[f"walk_{m}_torques"] = (w["torques"][:end],
+                                    step_axes(end, "control", model.controls), {"dt": dt})
+        out[f"walk_{m}_strikes"] = (events, [{"name": "strike", "unit": "", "divisions": shown},
+                                             {"name": "event", "unit": "", "divisions": 4,
+                                              "labels": ["sample", "duration_s", "length_m",
+                                                         "cost"]}], {})
+    return out
 
 
 def _artifacts(x_ref, u_init, designs) -> dict:
@@ -143,7 +208,9 @@ def _artifacts(x_ref, u_init, designs) -> dict:
 
 
 def check(v: dict) -> None:
-    require_integers(v, ("steps", "max_steps", "settle_steps", "max_iterations"), 1)
+    require_integers(v, ("steps", "max_steps", "settle_steps", "max_iterations", "basis",
+                         "learning_steps", "learning_rounds"), 1)
+    require_integers(v, ("stored_steps", "swing_leg", "friction_sweep"), 0)
     if not 0 < v["dt"] <= 0.005:
         raise ValueError("'dt' must lie in (0, 0.005] s (the PD walker falls at coarser steps)")
     for name in ("P", "R", "S", "P0", "P_N_angle", "G_ankle", "G_joint"):
@@ -180,6 +247,13 @@ EXPERIMENT = Experiment(
         Param("large_factor", 3.0, "large friction over base (Table III: 3)"),
         Param("steps", 100, "steps averaged for Tables II and IV"),
         Param("max_steps", 1000, "steps after which a Table V trial stops"),
+        Param("friction_sweep", 1, "1: rerun Table V at 6, 8 and 10 times the base friction"),
+        Param("basis", 20, "RFWR receptive fields N_b along the step (eq. 19, Table VI)"),
+        Param("learning_steps", 10, "steps walked under the large friction per learning round"),
+        Param("learning_rounds", 3, "design → walk → learn rounds at most (Sec. III-C)"),
+        Param("stored_steps", 10, "steps of each base-friction walk kept as artifacts"),
+        Param("swing_leg", 1, "1: also run the swing-leg task (Tables VII, VIII) with the "
+              "morimoto2003_swing_leg defaults"),
     ),
     run=run,
     check=check,

@@ -5,13 +5,18 @@ the model with the large unmodelled joint friction), 3) fit the error dynamics
 x_{i+1} − F(x_i, u_i) with RFWR (``core.ddp.error_model``, N_b fields along the step),
 4) redesign on F + ΔF̂, starting from the last design, 5) repeat until the model stops
 changing. The data of every round is kept: RFWR learns incrementally.
+
+The redesign takes ΔF̂ along the mean walked step, as a drift per time index: the walks
+of one periodic gait fix the error along the gait, not its slopes in x and u (on a
+friction-only error the fields' fitted slopes were off by more than the true slopes'
+size, 0.14 against 0.094, for any ridge), and wrong slopes would corrupt F_x and F_u.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from core.ddp import error_model
+from core.ddp import error_model, kernels
 from core.models import five_link
 from core.models.five_link.dynamics import step
 from core.models.five_link.walker import policy_table
@@ -36,6 +41,34 @@ def error_samples(walk: dict, p: np.ndarray, dt: float, steps: int):
     return index[keep], states[keep], torques[keep], error
 
 
+def closed_loop_controls(result, correction, p, dt) -> np.ndarray:
+    """The controls the last design's local policy gives on the corrected model: the
+    redesign starts from them, where the open-loop u_opt would leave the step far from
+    periodic on the new model."""
+    x, nxt, zero_w = result.x[0].copy(), np.empty(result.x.shape[1]), np.zeros(5)
+    u = np.empty_like(result.u)
+    for i in range(len(u)):
+        u[i] = result.u[i] + result.gains[i] @ (x - result.x[i])
+        kernels.advance(step, correction, i, x, u[i], zero_w, p, dt, nxt)
+        x[:] = nxt
+    return u
+
+
+def _mean_step(data, steps, result):
+    """The mean observed (x_i, u_i) at each time index; the design's where none was seen."""
+    i, x, u, _ = (np.concatenate(parts) for parts in zip(*data))
+    count = np.bincount(i, minlength=steps)[:steps, None]
+    mean_x = np.where(count > 0, _sums(i, x, steps) / np.maximum(count, 1), result.x[:steps])
+    mean_u = np.where(count > 0, _sums(i, u, steps) / np.maximum(count, 1), result.u)
+    return mean_x, mean_u
+
+
+def _sums(i, values, steps):
+    out = np.zeros((steps, values.shape[1]))
+    np.add.at(out, i, values)
+    return out
+
+
 def learn(design, p, dt, friction, walk_steps, rounds, basis, tolerance=0.05):
     """Iterate design → walk → fit → redesign; ``design(u_init, x0, correction)`` returns a
     minimax ``DDPResult``. Returns the final design, its correction and one record per round
@@ -49,16 +82,17 @@ def learn(design, p, dt, friction, walk_steps, rounds, basis, tolerance=0.05):
         data.append(error_samples(walk, p, dt, steps))
         model = error_model.fit(*(np.concatenate(parts) for parts in zip(*data)), steps=steps,
                                 basis=basis)
-        new = model.affine_corrections(steps)
+        mean_x, mean_u = _mean_step(data, steps, result)
+        new = model.drift_corrections(mean_x, mean_u)
         change = (np.inf if correction is None else
                   float(np.linalg.norm(new - correction) / max(np.linalg.norm(new), 1e-300)))
         history.append({"steps_walked": int(walk["steps"]), "samples": int(len(data[-1][0])),
                         "model_change": change})
         correction = new
-        result = design(result.u, result.x[0], correction)
+        result = design(closed_loop_controls(result, correction, p, dt), result.x[0], correction)
         if change < tolerance:
             break
     return result, correction, history
 
 
-__all__ = ["error_samples", "learn"]
+__all__ = ["closed_loop_controls", "error_samples", "learn"]

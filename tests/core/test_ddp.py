@@ -182,13 +182,21 @@ def test_the_swing_leg_recipe_keeps_the_papers_ordering():
 def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     recipe = get_experiment("morimoto2003")
     result = recipe.run(recipe.validate({"max_iterations": 4, "steps": 3, "max_steps": 3,
-                                         "settle_steps": 8, "second_order": 0}))
+                                         "settle_steps": 8, "second_order": 0, "swing_leg": 0,
+                                         "friction_sweep": 0, "learning_rounds": 1,
+                                         "learning_steps": 2, "stored_steps": 2}))
     s = result.summary
     for m in ("ddp", "minimax"):
         assert s["designs"][m]["cost_final"] < 0.6 * s["designs"][m]["cost_initial"]
     assert set(s["table2"]) == set(s["table5"]) == {"pd", "ddp", "minimax"}
     assert s["table2"]["pd"] is not None and 0.3 < s["table2_speed"]["pd"] < 0.5
-    assert {"ddp_gains", "minimax_w", "nominal_x", "ddp_value_x"} <= set(result.artifacts)
+    assert {"ddp_gains", "minimax_w", "nominal_x", "ddp_value_x", "minimax_learned_u",
+            "walk_pd_torques"} <= set(result.artifacts)
+    assert set(s["table6"]) == {"without", "with"} and len(s["table6_rounds"]) == 1
+    states, axes, attrs = result.artifacts["walk_minimax_states"]
+    strikes = result.artifacts["walk_minimax_strikes"][0]
+    assert strikes.shape == (2, 4) and len(states) == strikes[-1, 0] + 1 and attrs["dt"] == 0.002
+    assert "table7" not in s
     with pytest.raises(ValueError, match="dt"):
         recipe.validate({"dt": 0.01})
 
@@ -224,7 +232,8 @@ def test_one_numba_iteration_matches_the_numpy_reference():
 def test_ddp_policies_walk_the_five_link_biped_at_a_fraction_of_the_servos_cost():
     """Tables II and IV: the DDP designs' local policies walk and cost well below the servo."""
     recipe = get_experiment("morimoto2003")
-    s = recipe.run(recipe.validate({"second_order": 0, "steps": 30, "max_steps": 30})).summary
+    s = recipe.run(recipe.validate({"second_order": 0, "steps": 30, "max_steps": 30,
+                                    "swing_leg": 0, "learning_rounds": 1})).summary
     for table in ("table2", "table4"):
         assert s[f"{table}_steps"] == {"pd": 30, "ddp": 30, "minimax": 30}
         for m in ("ddp", "minimax"):

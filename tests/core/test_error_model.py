@@ -30,6 +30,10 @@ def test_fields_recover_an_error_affine_in_state_control_and_time():
     maps = model.affine_corrections(100)
     via_maps = np.einsum("sna,sa->sn", maps[ti], np.hstack([tx, tu, np.ones((200, 1))]))
     assert np.allclose(via_maps, model.predict(ti, tx, tu), atol=1e-10)
+    path_x, path_u = rng.normal(size=(100, 3)), rng.normal(size=(100, 2))
+    drift = model.drift_corrections(path_x, path_u)
+    assert np.all(drift[:, :, :-1] == 0)
+    assert np.allclose(drift[:, :, -1], truth(np.arange(100), path_x, path_u), atol=1e-6)
 
 
 def test_a_field_far_from_the_data_stays_bounded_by_the_ridge():
