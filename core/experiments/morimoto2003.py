@@ -141,7 +141,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
             str(f): {m: int(w["steps"]) for m, w in _walks(
                 v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref).items()}
             for f in SWEEP_FACTORS}
-    learned, history = _table6(v, p, x_ref, designs["minimax"], large, summary)
+    learned, history = _table6(v, p, designs["minimax"], large, summary)
     summary["table6_rounds"] = history
     summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
     summary["designs"]["minimax_learned"] = _design_summary(learned)
@@ -154,14 +154,14 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     return ExperimentResult(summary, artifacts)
 
 
-def _table6(v, p, x_ref, without, friction, summary):
+def _table6(v, p, without, friction, summary):
     """Minimax DDP without and with the error model learned under ``friction`` (Sec. III-C)."""
-    def redesign(u, x0, correction):
+    def redesign(step_x, u, correction):
         if correction is None:
             return without
-        return design(v, p, x_ref, u, True, x0, correction)
+        return design(v, p, step_x, u, True, step_x[0], correction)
 
-    learned, _, history = morimoto2003_learning.learn(
+    learned, history = morimoto2003_learning.learn(
         redesign, p, v["dt"], friction, int(v["learning_steps"]), int(v["learning_rounds"]),
         int(v["basis"]))
     steps = int(v["steps"])
@@ -169,6 +169,7 @@ def _table6(v, p, x_ref, without, friction, summary):
              for key, r in (("without", without), ("with", learned))}
     summary["table6"] = {key: _cost(w, steps) for key, w in walks.items()}
     summary["table6_steps"] = {key: int(w["steps"]) for key, w in walks.items()}
+    summary["table6_speed"] = {key: float(w["speed"]) for key, w in walks.items()}
     return learned, history
 
 

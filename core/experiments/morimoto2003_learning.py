@@ -3,10 +3,11 @@
 1) design a controller by minimax DDP on the current model, 2) walk it on the plant (here
 the model with the large unmodelled joint friction), 3) fit the error dynamics
 x_{i+1} − F(x_i, u_i) with RFWR (``core.ddp.error_model``, N_b fields along the step),
-4) redesign on F + ΔF̂, starting from the last design, 5) repeat until the model stops
-changing. The data of every round is kept: RFWR learns incrementally.
+4) redesign on F + ΔF̂, 5) repeat until the model stops changing. The data of every round
+is kept: RFWR learns incrementally. The redesign tracks the walked step (x^d of eq. 9 is
+the current trajectory, not the PD servo's step, which the friction has left behind).
 
-The redesign takes ΔF̂ along the mean walked step, as a drift per time index: the walks
+The redesign takes ΔF̂ along the last walked step, as a drift per time index: the walks
 of one periodic gait fix the error along the gait, not its slopes in x and u (on a
 friction-only error the fields' fitted slopes were off by more than the true slopes'
 size, 0.14 against 0.094, for any ridge), and wrong slopes would corrupt F_x and F_u.
@@ -41,58 +42,70 @@ def error_samples(walk: dict, p: np.ndarray, dt: float, steps: int):
     return index[keep], states[keep], torques[keep], error
 
 
-def closed_loop_controls(result, correction, p, dt) -> np.ndarray:
-    """The controls the last design's local policy gives on the corrected model: the
-    redesign starts from them, where the open-loop u_opt would leave the step far from
-    periodic on the new model."""
-    x, nxt, zero_w = result.x[0].copy(), np.empty(result.x.shape[1]), np.zeros(5)
-    u = np.empty_like(result.u)
+def last_step(walk: dict):
+    """The states (L + 1, with the one after the closing strike) and torques (L) of the
+    walk's last complete step."""
+    a, b = walk["strike_samples"][-2], walk["strike_samples"][-1]
+    return walk["states"][a:b + 1].copy(), walk["torques"][a:b].copy()
+
+
+def tracking_controls(result, step_x, step_u, correction, p, dt) -> np.ndarray:
+    """Controls that follow the walked step on the corrected model, u_i + K_i (x − x_i) with
+    the last design's gains: the redesign starts from them. The open-loop walked torques
+    would drift off the step (the model is unstable), and the design's own u_opt belongs
+    to the uncorrected model's shorter step."""
+    x, nxt, zero_w = step_x[0].copy(), np.empty(step_x.shape[1]), np.zeros(5)
+    u = np.empty_like(step_u)
     for i in range(len(u)):
-        u[i] = result.u[i] + result.gains[i] @ (x - result.x[i])
+        u[i] = step_u[i] + result.gains[min(i, len(result.gains) - 1)] @ (x - step_x[i])
         kernels.advance(step, correction, i, x, u[i], zero_w, p, dt, nxt)
         x[:] = nxt
     return u
 
 
-def _mean_step(data, steps, result):
-    """The mean observed (x_i, u_i) at each time index; the design's where none was seen."""
-    i, x, u, _ = (np.concatenate(parts) for parts in zip(*data))
-    count = np.bincount(i, minlength=steps)[:steps, None]
-    mean_x = np.where(count > 0, _sums(i, x, steps) / np.maximum(count, 1), result.x[:steps])
-    mean_u = np.where(count > 0, _sums(i, u, steps) / np.maximum(count, 1), result.u)
-    return mean_x, mean_u
-
-
-def _sums(i, values, steps):
-    out = np.zeros((steps, values.shape[1]))
-    np.add.at(out, i, values)
-    return out
+def _change(new: np.ndarray, old: np.ndarray | None) -> float:
+    """Relative change of the learned drift over the steps both models cover."""
+    if old is None:
+        return float("inf")
+    n = min(len(new), len(old))
+    return float(np.linalg.norm(new[:n] - old[:n]) / max(np.linalg.norm(new[:n]), 1e-300))
 
 
 def learn(design, p, dt, friction, walk_steps, rounds, basis, tolerance=0.05):
-    """Iterate design → walk → fit → redesign; ``design(u_init, x0, correction)`` returns a
-    minimax ``DDPResult``. Returns the final design, its correction and one record per round
-    (the steps walked, the samples, and the relative change of the correction)."""
-    result = design(None, None, None)
-    steps = len(result.u)
-    data, correction, history = [], None, []
-    for _ in range(rounds):
+    """Iterate design → walk → fit → redesign. ``design(x_ref, u_init, correction)``
+    returns a minimax ``DDPResult`` from x_ref[0] (called with ``None``s: the design on the
+    nominal model). The redesign's nominal x^d is the last walked step, the current
+    trajectory on which the error is learned, and its horizon that step's length. A
+    redesign whose policy falls while the next round collects data is rejected and
+    learning stops. Returns the accepted design and one record per round."""
+    result = accepted = design(None, None, None)
+    walks, correction, history, settled = [], None, [], False
+    for round_ in range(rounds + 1):      # the last walk only tests the last redesign
         walk = five_link.walk(p, steps=walk_steps, dt=dt, friction=friction, x0=result.x[0],
                               policy=policy_table(result.u, result.gains, result.x))
-        data.append(error_samples(walk, p, dt, steps))
-        model = error_model.fit(*(np.concatenate(parts) for parts in zip(*data)), steps=steps,
-                                basis=basis)
-        mean_x, mean_u = _mean_step(data, steps, result)
-        new = model.drift_corrections(mean_x, mean_u)
-        change = (np.inf if correction is None else
-                  float(np.linalg.norm(new - correction) / max(np.linalg.norm(new), 1e-300)))
-        history.append({"steps_walked": int(walk["steps"]), "samples": int(len(data[-1][0])),
-                        "model_change": change})
-        correction = new
-        result = design(closed_loop_controls(result, correction, p, dt), result.x[0], correction)
-        if change < tolerance:
+        record = {"steps_walked": int(walk["steps"])}
+        history.append(record)
+        if (walk["steps"] < walk_steps and result is not accepted) or walk["steps"] < 2:
+            record["rejected"] = True
             break
-    return result, correction, history
+        accepted = result
+        if round_ == rounds or settled:
+            break
+        walks.append(walk)
+        step_x, step_u = last_step(walk)
+        steps = len(step_u)
+        samples = [error_samples(w, p, dt, steps) for w in walks]
+        model = error_model.fit(*(np.concatenate(parts) for parts in zip(*samples)),
+                                steps=steps, basis=basis)
+        new = model.drift_corrections(step_x[:steps], step_u)
+        record.update(samples=int(sum(len(s[0]) for s in samples)), step_samples=steps,
+                      model_change=_change(new[:, :, -1], None if correction is None
+                                           else correction[:, :, -1]))
+        settled = record["model_change"] < tolerance
+        correction = new
+        result = design(step_x, tracking_controls(result, step_x, step_u, correction, p, dt),
+                        correction)
+    return accepted, history
 
 
-__all__ = ["closed_loop_controls", "error_samples", "learn"]
+__all__ = ["error_samples", "last_step", "learn", "tracking_controls"]

@@ -192,7 +192,9 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     assert s["table2"]["pd"] is not None and 0.3 < s["table2_speed"]["pd"] < 0.5
     assert {"ddp_gains", "minimax_w", "nominal_x", "ddp_value_x", "minimax_learned_u",
             "walk_pd_torques"} <= set(result.artifacts)
-    assert set(s["table6"]) == {"without", "with"} and len(s["table6_rounds"]) == 1
+    assert set(s["table6"]) == {"without", "with"}
+    assert [r["steps_walked"] for r in s["table6_rounds"]][:1] == [2]
+    assert s["table6_rounds"][0]["step_samples"] > 100 and len(s["table6_rounds"]) == 2
     states, axes, attrs = result.artifacts["walk_minimax_states"]
     strikes = result.artifacts["walk_minimax_strikes"][0]
     assert strikes.shape == (2, 4) and len(states) == strikes[-1, 0] + 1 and attrs["dt"] == 0.002
@@ -230,7 +232,8 @@ def test_one_numba_iteration_matches_the_numpy_reference():
 
 
 def test_ddp_policies_walk_the_five_link_biped_at_a_fraction_of_the_servos_cost():
-    """Tables II and IV: the DDP designs' local policies walk and cost well below the servo."""
+    """Tables II and IV: the DDP designs' local policies walk and cost well below the servo.
+    Table VI: one round of learning the large friction's error lowers minimax's cost."""
     recipe = get_experiment("morimoto2003")
     s = recipe.run(recipe.validate({"second_order": 0, "steps": 30, "max_steps": 30,
                                     "swing_leg": 0, "learning_rounds": 1})).summary
@@ -238,6 +241,8 @@ def test_ddp_policies_walk_the_five_link_biped_at_a_fraction_of_the_servos_cost(
         assert s[f"{table}_steps"] == {"pd": 30, "ddp": 30, "minimax": 30}
         for m in ("ddp", "minimax"):
             assert s[table][m] < 0.5 * s[table]["pd"], s[table]
+    assert s["table6_steps"] == {"without": 30, "with": 30}
+    assert s["table6"]["with"] < 0.9 * s["table6"]["without"], s["table6"]
 
 
 def test_integer_weights_are_taken_as_floats():
