@@ -112,32 +112,34 @@ def step_axes(rows: int, name: str, labels) -> list[dict]:
             {"name": name, "unit": "", "divisions": len(labels), "labels": list(labels)}]
 
 
-def trajectory_artifacts(model_name: str, result: DDPResult, prefix: str = "") -> dict:
-    """name -> (array, axes, attributes) of one design, each name led by ``prefix``."""
+def trajectory_artifacts(model_name: str, result: DDPResult, dt: float, prefix: str = "") -> dict:
+    """name -> (array, axes, attributes) of one design, each name led by ``prefix``; the
+    tables along the trajectory carry their time step ``dt``."""
     model = MODELS[model_name]
     steps = len(result.u)
+    timed = {"dt": float(dt)}
     state = {"name": "state", "unit": "", "divisions": len(model.states),
              "labels": list(model.states)}
-    out = {"x": (result.x, step_axes(steps + 1, "state", model.states), {}),
-           "u": (result.u, step_axes(steps, "control", model.controls), {}),
-           "gains": (result.gains, step_axes(steps, "control", model.controls) + [state], {}),
-           "value_x": (result.value_x, step_axes(steps + 1, "state", model.states), {}),
+    out = {"x": (result.x, step_axes(steps + 1, "state", model.states), timed),
+           "u": (result.u, step_axes(steps, "control", model.controls), timed),
+           "gains": (result.gains, step_axes(steps, "control", model.controls) + [state], timed),
+           "value_x": (result.value_x, step_axes(steps + 1, "state", model.states), timed),
            "value_xx": (result.value_xx, step_axes(steps + 1, "state", model.states) + [state],
-                        {}),
+                        timed),
            "costs": (np.asarray(result.costs), [{"name": "iteration", "unit": "",
                                                  "divisions": len(result.costs)}], {})}
     if result.w.size:
-        out["w"] = (result.w, step_axes(steps, "disturbance", model.disturbances), {})
+        out["w"] = (result.w, step_axes(steps, "disturbance", model.disturbances), timed)
         out["disturbance_gains"] = (result.disturbance_gains,
                                     step_axes(steps, "disturbance", model.disturbances) + [state],
-                                    {})
+                                    timed)
     return {prefix + name: value for name, value in out.items()}
 
 
 def result_artifacts(spec: dict, result: DDPResult) -> dict:
     """The arrays a ``ddp`` job stores."""
     _model(spec)
-    return trajectory_artifacts(spec["model"], result)
+    return trajectory_artifacts(spec["model"], result, spec["dt"])
 
 
 def summary(result: DDPResult) -> dict:

@@ -145,7 +145,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     summary["table6_rounds"] = history
     summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
     summary["designs"]["minimax_learned"] = _design_summary(learned)
-    artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned})
+    artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned}, v["dt"])
     artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
     if v["swing_leg"]:
         swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None))
@@ -199,12 +199,12 @@ def _walk_artifacts(walks: dict, steps: int, dt: float) -> dict:
     return out
 
 
-def _artifacts(x_ref, u_init, designs) -> dict:
-    model = MODELS["five_link"]
-    out = {"nominal_x": (x_ref, step_axes(len(x_ref), "state", model.states), {}),
-           "nominal_u": (u_init, step_axes(len(u_init), "control", model.controls), {})}
+def _artifacts(x_ref, u_init, designs, dt) -> dict:
+    model, timed = MODELS["five_link"], {"dt": dt}
+    out = {"nominal_x": (x_ref, step_axes(len(x_ref), "state", model.states), timed),
+           "nominal_u": (u_init, step_axes(len(u_init), "control", model.controls), timed)}
     for m, r in designs.items():
-        out.update(trajectory_artifacts("five_link", r, f"{m}_"))
+        out.update(trajectory_artifacts("five_link", r, dt, f"{m}_"))
     return out
 
 

@@ -105,11 +105,11 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                                "wall_s": round(r.wall_s, 3),
                                "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
                            for m, r in designs.items()}}
-    model = MODELS["swing_leg"]
-    artifacts = {"nominal_x": (nominal_x, step_axes(steps + 1, "state", model.states), {}),
-                 "nominal_u": (nominal_u, step_axes(steps, "control", model.controls), {})}
+    model, timed = MODELS["swing_leg"], {"dt": dt}
+    artifacts = {"nominal_x": (nominal_x, step_axes(steps + 1, "state", model.states), timed),
+                 "nominal_u": (nominal_u, step_axes(steps, "control", model.controls), timed)}
     for m, r in designs.items():
-        artifacts.update(trajectory_artifacts("swing_leg", r, f"{m}_"))
+        artifacts.update(trajectory_artifacts("swing_leg", r, dt, f"{m}_"))
     return ExperimentResult(summary, artifacts)
 
 

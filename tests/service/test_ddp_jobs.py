@@ -27,6 +27,8 @@ def test_a_minimax_ddp_job_reaches_the_goal_posture(sqlite_service):
         summary = job["result"]
         assert summary["converged"] and summary["cost_final"] < 0.5 * summary["cost_initial"]
         shapes = {a["name"]: a["shape"] for a in job["artifacts"]}
+        attrs = {a["name"]: a["attrs"] for a in job["artifacts"]}
+        assert attrs["x"]["dt"] == attrs["u"]["dt"] == SWING["dt"]   # for plots against time
         assert shapes["x"] == [301, 4] and shapes["gains"] == [300, 2, 4]
         assert shapes["w"] == [300, 2] and shapes["value_xx"] == [301, 4, 4]
         x = _array(http, job, "x")
