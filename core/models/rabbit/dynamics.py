@@ -1,0 +1,394 @@
+"""Single-support dynamics of RABBIT, eq. (3.1) of Anjidani et al. 2017 (Numba kernels).
+
+Frame: x forward along the level ground, z up, the stance foot pinned at the origin. The
+coordinates are Westervelt et al.'s (the paper's q = [q_b; q_n]): every link has an absolute
+angle θ, counter-clockwise in the (x, z) plane from the upward vertical, of the vector from its
+upper joint to its other end (hip → knee and knee → foot for the legs, hip → top for the
+torso), so that a link points along u(θ) = (−sin θ, cos θ) and a leg hanging straight down has
+θ = π. Then
+
+    q1 = θ_femur1 − θ_torso   stance hip       q3 = θ_tibia1 − θ_femur1   stance knee
+    q2 = θ_femur2 − θ_torso   swing hip        q4 = θ_tibia2 − θ_femur2   swing knee
+    q5 = θ_torso              torso from the vertical (unactuated, cyclic)
+
+and u1..u4 act on q1..q4 (B = [I₄; 0]). Walking towards +x, the stance hip angle q1
+decreases: the paper's Θ of eq. (A.1) run from s = 0 to 1 and its q̇₀ (q̇1 < 0) do so. With
+the joint friction F_fr and the force F_ext on the torso top (Jacobian J_top),
+
+    D(q) q̈ + H(q, q̇) = B u − F_fr(q̇) + J_topᵀ F_ext,    H = C(q, q̇) q̇ + G(q).
+
+State x = (q1..q5, q̇1..q̇5), torques u (4,), parameters p from ``params``.
+"""
+
+import numpy as np
+from numba import njit
+
+from core.models.rabbit.linalg import cholesky, cholesky_solve
+from core.models.rabbit.params import (COM, COULOMB, FEMUR, FORCE, GRAVITY, INERTIA, LENGTH,
+                                       MASS, SLOPE, TIBIA, TORSO, VISCOUS)
+
+N = 5
+# absolute angles θ = (femur1, femur2, tibia1, tibia2, torso) = E q
+E = np.array([[1.0, 0.0, 0.0, 0.0, 1.0],
+              [0.0, 1.0, 0.0, 0.0, 1.0],
+              [1.0, 0.0, 1.0, 0.0, 1.0],
+              [0.0, 1.0, 0.0, 1.0, 1.0],
+              [0.0, 0.0, 0.0, 0.0, 1.0]])
+KIND = np.array([FEMUR, FEMUR, TIBIA, TIBIA, TORSO])   # which link's properties θ_k's link has
+
+
+@njit(cache=True, error_model="numpy")
+def absolute_angles(q, theta):
+    """θ = E q; the same map takes q̇ to θ̇."""
+    theta[0] = q[0] + q[4]
+    theta[1] = q[1] + q[4]
+    theta[2] = q[0] + q[2] + q[4]
+    theta[3] = q[1] + q[3] + q[4]
+    theta[4] = q[4]
+
+
+@njit(cache=True, error_model="numpy")
+def hip_lever(p, lever):
+    """hip = Σ_k lever[k] u(θ_k) from the stance foot."""
+    lever[:] = 0.0
+    lever[0] = -p[LENGTH + FEMUR]
+    lever[2] = -p[LENGTH + TIBIA]
+
+
+@njit(cache=True, error_model="numpy")
+def swing_foot_lever(p, lever):
+    hip_lever(p, lever)
+    lever[1] = p[LENGTH + FEMUR]
+    lever[3] = p[LENGTH + TIBIA]
+
+
+@njit(cache=True, error_model="numpy")
+def torso_top_lever(p, lever):
+    hip_lever(p, lever)
+    lever[4] = p[LENGTH + TORSO]
+
+
+@njit(cache=True, error_model="numpy")
+def link_levers(p, A):
+    """A[i, k]: centre of mass of link i (ordered like θ) is Σ_k A[i, k] u(θ_k)."""
+    lf, lt = p[LENGTH + FEMUR], p[LENGTH + TIBIA]
+    cf, ct = p[COM + FEMUR], p[COM + TIBIA]
+    A[:, :] = 0.0
+    A[0, 0], A[0, 2] = -(lf - cf), -lt                       # stance femur, below the hip
+    A[1, 0], A[1, 1], A[1, 2] = -lf, cf, -lt                 # swing femur
+    A[2, 2] = -(lt - ct)                                     # stance tibia
+    A[3, 0], A[3, 1], A[3, 2], A[3, 3] = -lf, lf, -lt, ct    # swing tibia
+    A[4, 0], A[4, 2], A[4, 4] = -lf, -lt, p[COM + TORSO]     # torso
+
+
+@njit(cache=True, error_model="numpy")
+def total_mass(p):
+    return p[MASS + TORSO] + 2.0 * (p[MASS + FEMUR] + p[MASS + TIBIA])
+
+
+@njit(cache=True, error_model="numpy")
+def com_lever(p, lever):
+    A = np.empty((N, N))
+    link_levers(p, A)
+    m = total_mass(p)
+    for k in range(N):
+        s = 0.0
+        for i in range(N):
+            s += p[MASS + KIND[i]] * A[i, k]
+        lever[k] = s / m
+
+
+@njit(cache=True, error_model="numpy")
+def _coupling(p, A, Cm):
+    """Cm[j, k] = Σ_i m_i A[i, j] A[i, k]: M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j."""
+    for j in range(N):
+        for k in range(N):
+            s = 0.0
+            for i in range(N):
+                s += p[MASS + KIND[i]] * A[i, j] * A[i, k]
+            Cm[j, k] = s
+
+
+@njit(cache=True, error_model="numpy")
+def _to_q(Mth, D):
+    """D = Eᵀ M_θ E."""
+    tmp = np.empty((N, N))
+    for j in range(N):
+        for b in range(N):
+            s = 0.0
+            for k in range(N):
+                s += Mth[j, k] * E[k, b]
+            tmp[j, b] = s
+    for a in range(N):
+        for b in range(N):
+            s = 0.0
+            for j in range(N):
+                s += E[j, a] * tmp[j, b]
+            D[a, b] = s
+
+
+@njit(cache=True, error_model="numpy")
+def mass_matrix(q, p, D):
+    """The 5×5 inertia matrix D(q) (it depends on q1..q4 only)."""
+    A = np.empty((N, N))
+    link_levers(p, A)
+    Cm = np.empty((N, N))
+    _coupling(p, A, Cm)
+    theta = np.empty(N)
+    absolute_angles(q, theta)
+    Mth = np.empty((N, N))
+    for j in range(N):
+        for k in range(N):
+            Mth[j, k] = Cm[j, k] * np.cos(theta[j] - theta[k])
+        Mth[j, j] += p[INERTIA + KIND[j]]
+    _to_q(Mth, D)
+
+
+@njit(cache=True, error_model="numpy")
+def bias(q, qd, p, H):
+    """H(q, q̇) = C(q, q̇) q̇ + G(q)."""
+    A = np.empty((N, N))
+    link_levers(p, A)
+    Cm = np.empty((N, N))
+    _coupling(p, A, Cm)
+    theta, thetad = np.empty(N), np.empty(N)
+    absolute_angles(q, theta)
+    absolute_angles(qd, thetad)
+    h = np.empty(N)
+    for j in range(N):
+        s = 0.0
+        weight = 0.0
+        for k in range(N):
+            s += Cm[j, k] * np.sin(theta[j] - theta[k]) * thetad[k] * thetad[k]
+        for i in range(N):
+            weight += p[MASS + KIND[i]] * A[i, j]
+        h[j] = s - p[GRAVITY] * weight * np.sin(theta[j])
+    for a in range(N):
+        s = 0.0
+        for j in range(N):
+            s += E[j, a] * h[j]
+        H[a] = s
+
+
+@njit(cache=True, error_model="numpy")
+def point_jacobian(q, lever, J):
+    """Position (x, z) of Σ_k lever[k] u(θ_k) from the stance foot, and its 2×5 Jacobian in q."""
+    theta = np.empty(N)
+    absolute_angles(q, theta)
+    px, pz = 0.0, 0.0
+    J[:, :] = 0.0
+    for k in range(N):
+        s, c = np.sin(theta[k]), np.cos(theta[k])
+        px -= lever[k] * s
+        pz += lever[k] * c
+        for a in range(N):
+            J[0, a] -= lever[k] * c * E[k, a]
+            J[1, a] -= lever[k] * s * E[k, a]
+    return px, pz
+
+
+@njit(cache=True, error_model="numpy")
+def point_acceleration(x, qdd, lever):
+    """(ẍ, z̈) of the point Σ_k lever[k] u(θ_k): Σ_k lever[k] (u'(θ_k) θ̈_k − u(θ_k) θ̇_k²)."""
+    theta, thetad, thetadd = np.empty(N), np.empty(N), np.empty(N)
+    absolute_angles(x[:N], theta)
+    absolute_angles(x[N:], thetad)
+    absolute_angles(qdd, thetadd)
+    ax, az = 0.0, 0.0
+    for k in range(N):
+        s, c = np.sin(theta[k]), np.cos(theta[k])
+        w2 = thetad[k] * thetad[k]
+        ax += lever[k] * (-c * thetadd[k] + s * w2)
+        az += lever[k] * (-s * thetadd[k] - c * w2)
+    return ax, az
+
+
+@njit(cache=True, error_model="numpy")
+def point_state(x, lever):
+    J = np.empty((2, N))
+    px, pz = point_jacobian(x[:N], lever, J)
+    vx, vz = 0.0, 0.0
+    for a in range(N):
+        vx += J[0, a] * x[N + a]
+        vz += J[1, a] * x[N + a]
+    return px, pz, vx, vz
+
+
+@njit(cache=True, error_model="numpy")
+def swing_foot(x, p):
+    """Swing-foot position and velocity (x, z, vx, vz) relative to the stance foot."""
+    lever = np.empty(N)
+    swing_foot_lever(p, lever)
+    return point_state(x, lever)
+
+
+@njit(cache=True, error_model="numpy")
+def torso_top(x, p):
+    """Position and velocity (x, z, vx, vz) of the torso's top, where F_ext acts."""
+    lever = np.empty(N)
+    torso_top_lever(p, lever)
+    return point_state(x, lever)
+
+
+@njit(cache=True, error_model="numpy")
+def hip(x, p):
+    lever = np.empty(N)
+    hip_lever(p, lever)
+    return point_state(x, lever)
+
+
+@njit(cache=True, error_model="numpy")
+def com(x, p):
+    """Centre of mass position and velocity (x, z, vx, vz) relative to the stance foot."""
+    lever = np.empty(N)
+    com_lever(p, lever)
+    return point_state(x, lever)
+
+
+@njit(cache=True, error_model="numpy")
+def to_ground(p, fx, fz):
+    """World (x, z) components → (tangential, normal) to the slope; tangential points uphill."""
+    s, c = np.sin(p[SLOPE]), np.cos(p[SLOPE])
+    return c * fx + s * fz, -s * fx + c * fz
+
+
+@njit(cache=True, error_model="numpy")
+def swing_foot_height(x, p):
+    """Distance of the swing foot above the ground line through the stance foot (the guard)."""
+    fx, fz, _, _ = swing_foot(x, p)
+    return to_ground(p, fx, fz)[1]
+
+
+@njit(cache=True, error_model="numpy")
+def generalized_force(x, u, p, Q):
+    """Q = B u − F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext."""
+    lever = np.empty(N)
+    torso_top_lever(p, lever)
+    J = np.empty((2, N))
+    point_jacobian(x[:N], lever, J)
+    fx, fz = p[FORCE], p[FORCE + 1]
+    for a in range(N):
+        Q[a] = J[0, a] * fx + J[1, a] * fz
+    for j in range(N - 1):
+        v = x[N + j]
+        Q[j] += u[j] - p[VISCOUS + j] * v - p[COULOMB + j] * np.sign(v)
+
+
+@njit(cache=True, error_model="numpy")
+def accelerations(x, u, p, qdd):
+    """q̈ of the stance phase."""
+    D = np.empty((N, N))
+    mass_matrix(x[:N], p, D)
+    H = np.empty(N)
+    bias(x[:N], x[N:], p, H)
+    Q = np.empty(N)
+    generalized_force(x, u, p, Q)
+    for a in range(N):
+        Q[a] -= H[a]
+    L = np.empty((N, N))
+    cholesky(D, L)
+    cholesky_solve(L, Q, qdd)
+
+
+@njit(cache=True, error_model="numpy")
+def continuous(x, u, p, dx):
+    qdd = np.empty(N)
+    accelerations(x, u, p, qdd)
+    for i in range(N):
+        dx[i] = x[N + i]
+        dx[N + i] = qdd[i]
+
+
+@njit(cache=True, error_model="numpy")
+def step(x, u, p, dt, out):
+    """One RK4 step of ``dt`` with u held; ``out`` may alias ``x``."""
+    d = 2 * N
+    x0 = x.copy()
+    k1, k2, k3, k4, tmp = (np.empty(d), np.empty(d), np.empty(d), np.empty(d), np.empty(d))
+    continuous(x0, u, p, k1)
+    for i in range(d):
+        tmp[i] = x0[i] + 0.5 * dt * k1[i]
+    continuous(tmp, u, p, k2)
+    for i in range(d):
+        tmp[i] = x0[i] + 0.5 * dt * k2[i]
+    continuous(tmp, u, p, k3)
+    for i in range(d):
+        tmp[i] = x0[i] + dt * k3[i]
+    continuous(tmp, u, p, k4)
+    for i in range(d):
+        out[i] = x0[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, error_model="numpy")
+def contact_force(x, qdd, p):
+    """Force of the ground on the stance foot, (tangential, normal) to the slope, given q̈.
+
+    These are the last two rows of the 7-DOF extended model D_e q̈_e + H_e = B_e u − F_fr +
+    J_topᵀ F_ext + E₁ᵀ F₁ (q_e = (q, x₁, z₁), x₁, z₁ the stance foot) with the foot pinned,
+    q̈_e = (q̈, 0, 0): since every point moves with (x₁, z₁), those rows read
+    m (a_com + g ẑ) = F₁ + F_ext, so F₁ = m (a_com + g ẑ) − F_ext. Joint torques and friction
+    are internal and do not appear.
+    """
+    lever = np.empty(N)
+    com_lever(p, lever)
+    ax, az = point_acceleration(x, qdd, lever)
+    m = total_mass(p)
+    fx = m * ax - p[FORCE]
+    fz = m * (az + p[GRAVITY]) - p[FORCE + 1]
+    return to_ground(p, fx, fz)
+
+
+@njit(cache=True, error_model="numpy")
+def extended_mass_matrix(q, p, De):
+    """The 7×7 inertia matrix of q_e = (q, x₁, z₁): [[D, m J_comᵀ], [m J_com, m I₂]]."""
+    D = np.empty((N, N))
+    mass_matrix(q, p, D)
+    lever = np.empty(N)
+    com_lever(p, lever)
+    Jc = np.empty((2, N))
+    point_jacobian(q, lever, Jc)
+    m = total_mass(p)
+    De[:, :] = 0.0
+    for a in range(N):
+        for b in range(N):
+            De[a, b] = D[a, b]
+        for c in range(2):
+            De[a, N + c] = m * Jc[c, a]
+            De[N + c, a] = m * Jc[c, a]
+    De[N, N] = De[N + 1, N + 1] = m
+
+
+@njit(cache=True, error_model="numpy")
+def energy(x, p):
+    """Kinetic plus potential energy (zero potential at the stance foot's height)."""
+    q, qd = x[:N], x[N:]
+    D = np.empty((N, N))
+    mass_matrix(q, p, D)
+    kinetic = 0.0
+    for a in range(N):
+        for b in range(N):
+            kinetic += 0.5 * qd[a] * D[a, b] * qd[b]
+    _, zc, _, _ = com(x, p)
+    return kinetic + total_mass(p) * p[GRAVITY] * zc
+
+
+@njit(cache=True, error_model="numpy")
+def angular_momentum(x, p, ox, oz):
+    """Angular momentum (counter-clockwise, like θ) about the point (ox, oz) of the stance frame."""
+    A = np.empty((N, N))
+    link_levers(p, A)
+    theta, thetad = np.empty(N), np.empty(N)
+    absolute_angles(x[:N], theta)
+    absolute_angles(x[N:], thetad)
+    total = 0.0
+    for i in range(N):
+        cx, cz, vx, vz = 0.0, 0.0, 0.0, 0.0
+        for k in range(N):
+            s, c = np.sin(theta[k]), np.cos(theta[k])
+            cx -= A[i, k] * s
+            cz += A[i, k] * c
+            vx -= A[i, k] * c * thetad[k]
+            vz -= A[i, k] * s * thetad[k]
+        total += (p[MASS + KIND[i]] * ((cx - ox) * vz - (cz - oz) * vx)
+                  + p[INERTIA + KIND[i]] * thetad[i])
+    return total
