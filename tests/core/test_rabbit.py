@@ -185,6 +185,7 @@ def _strike_state(p, rng):
 def test_impact_map(slope):
     p = rb.params(slope=slope)
     rng = np.random.default_rng(5)
+    worst = 0.0
     for _ in range(10):
         x = _strike_state(p, rng)
         fx, fz, _, _ = rb.swing_foot(x, p)
@@ -207,7 +208,7 @@ def test_impact_map(slope):
         np.testing.assert_allclose(32.0 * (vc_after - vc_before), sol[7:9], atol=1e-10)
         before = rb.angular_momentum(x, p, fx, fz)
         after = rb.angular_momentum(post, p, 0.0, 0.0)
-        assert abs(after - before) <= 1e-12 * max(1.0, abs(before))
+        worst = max(worst, abs(after - before) / max(1.0, abs(before)))
         assert abs(rb.angular_momentum(x, p, 0.0, 0.0) - before) > 1e-3   # the point matters
         # relabelling: the old stance foot is where the swing foot is seen from the new one
         np.testing.assert_allclose(rb.swing_foot(post, p)[:2], (-fx, -fz), atol=1e-12)
@@ -217,3 +218,6 @@ def test_impact_map(slope):
         np.testing.assert_array_equal(twice[:5], x[:5])
         rb.relabel(twice, twice)
         np.testing.assert_array_equal(twice, post)
+    print(f"slope {np.degrees(slope):.0f}°: angular momentum about the impact point changes "
+          f"by {worst:.1e} (relative)")
+    assert worst <= 1e-12
