@@ -41,7 +41,7 @@ def walking_problem(second: int, minimax: bool, iterations: int):
     v = get_experiment("morimoto2003").validate({})
     p = five_link.params()
     x, u, _ = walking.nominal(v, p)
-    G = np.diag([500.0] + [2000.0] * 4) if minimax else np.zeros((0, 0))
+    G = np.diag([v["G_ankle"]] + [v["G_joint"]] * 4) if minimax else np.zeros((0, 0))
     PN = np.diag([1e4] * 5 + [10.0, 10.0, 10.0, 5.0, 5.0])
     return DDPProblem(five_link.step, p, v["dt"], x[0], u, x, 0.25 * np.eye(10), 3 * np.eye(4),
                       PN, G, second_order=bool(second), max_iterations=iterations), \

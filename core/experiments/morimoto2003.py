@@ -41,7 +41,7 @@ from core.models.five_link.impact import impact
 from core.models.five_link.walker import policy_table
 
 METHODS = ("pd", "ddp", "minimax")
-SWEEP_FACTORS = (6.0, 8.0, 10.0)   # friction over base where Table V's trials are rerun
+SWEEP_FACTORS = (6.0, 8.0, 9.0, 9.5, 10.0)   # friction over base where Table V is rerun
 
 
 @njit(cache=True, error_model="numpy")
@@ -248,7 +248,8 @@ EXPERIMENT = Experiment(
         Param("large_factor", 3.0, "large friction over base (Table III: 3)"),
         Param("steps", 100, "steps averaged for Tables II and IV"),
         Param("max_steps", 1000, "steps after which a Table V trial stops"),
-        Param("friction_sweep", 1, "1: rerun Table V at 6, 8 and 10 times the base friction"),
+        Param("friction_sweep", 1, "1: rerun Table V at 6, 8, 9, 9.5 and 10 times the base "
+              "friction"),
         Param("basis", 20, "RFWR receptive fields N_b along the step (eq. 19, Table VI)"),
         Param("learning_steps", 10, "steps walked under the large friction per learning round"),
         Param("learning_rounds", 3, "design → walk → learn rounds at most (Sec. III-C)"),
