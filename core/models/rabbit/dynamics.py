@@ -23,6 +23,7 @@ State x = (q1..q5, q̇1..q̇5), torques u (4,), parameters p from ``params``.
 import numpy as np
 from numba import njit
 
+from core.integration import rk4
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import (COM, COULOMB, FEMUR, FORCE, GRAVITY, INERTIA, LENGTH,
                                        MASS, SLOPE, TIBIA, TORSO, VISCOUS)
@@ -304,19 +305,8 @@ def step(x, u, p, dt, out):
     """One RK4 step of ``dt`` with u held; ``out`` may alias ``x``."""
     d = 2 * N
     x0 = x.copy()
-    k1, k2, k3, k4, tmp = (np.empty(d), np.empty(d), np.empty(d), np.empty(d), np.empty(d))
-    continuous(x0, u, p, k1)
-    for i in range(d):
-        tmp[i] = x0[i] + 0.5 * dt * k1[i]
-    continuous(tmp, u, p, k2)
-    for i in range(d):
-        tmp[i] = x0[i] + 0.5 * dt * k2[i]
-    continuous(tmp, u, p, k3)
-    for i in range(d):
-        tmp[i] = x0[i] + dt * k3[i]
-    continuous(tmp, u, p, k4)
-    for i in range(d):
-        out[i] = x0[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    rk4(continuous, x0, u, p, dt, 1, np.empty(d), np.empty(d), np.empty(d), np.empty(d),
+        np.empty(d), out)
 
 
 @njit(cache=True, error_model="numpy")
