@@ -39,9 +39,10 @@ class ErrorModel:
     def predict(self, i, x, u) -> np.ndarray:
         """ΔF̂ for samples i (S,), x (S, n), u (S, m)."""
         i = np.asarray(i, dtype=np.float64)
+        alpha = self.weights(i)
         out = np.zeros((len(i), self.beta.shape[2]))
         for k, (c, b) in enumerate(zip(self.centres, self.beta)):
-            out += self.weights(i)[:, k:k + 1] * (_augmented(x, u, i - c) @ b)
+            out += alpha[:, k:k + 1] * (_augmented(x, u, i - c) @ b)
         return out
 
     def affine_corrections(self, steps: int) -> np.ndarray:
