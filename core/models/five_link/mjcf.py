@@ -1,6 +1,7 @@
 """The biped as an MJCF model for MuJoCo: the same hinge chain, inertias and torques."""
 
 from core.models.five_link.params import COM, FRICTION, GRAVITY, INERTIA, LENGTH, MASS
+from core.models.mjcf_planar import header, number
 
 _JOINTS = ("ankle", "stance_knee", "stance_hip", "swing_hip", "swing_knee")
 _BODIES = ("stance_shank", "stance_thigh", "torso", "swing_thigh", "swing_shank")
@@ -16,18 +17,13 @@ def mjcf(p, timestep: float = 0.001) -> str:
     (no mass, no contacts). ``ctrl`` is τ1..τ4 and ``qfrc_applied`` takes w (w0 at the
     ankle); joint damping is the viscous friction μ_j, and there is no armature.
     """
-    f = lambda v: repr(float(v))
+    f = number
     lengths = [p[LENGTH + i] for i in range(5)]
     # offset of each body from its parent, and the direction its link extends along
     offsets = [0.0, lengths[0], lengths[1], 0.0, -lengths[3]]
     direction = [1.0, 1.0, 1.0, -1.0, -1.0]
     damping = [0.0] + [p[FRICTION + j] for j in range(4)]
-    xml = [f'<mujoco model="five_link_biped">',
-           '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-           f'  <option timestep="{f(timestep)}" integrator="RK4" gravity="0 0 {f(-p[GRAVITY])}">',
-           '    <flag contact="disable"/>',
-           '  </option>',
-           '  <worldbody>']
+    xml = header("five_link_biped", timestep, p[GRAVITY])
     indent = "    "
     for i in range(5):
         end = direction[i] * lengths[i]

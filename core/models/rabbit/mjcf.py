@@ -10,6 +10,7 @@ like the model's θ. The motors' gears (−1 on the stance hip and knee) make ``
 
 import numpy as np
 
+from core.models.mjcf_planar import header, number
 from core.models.rabbit.params import (COM, FEMUR, GRAVITY, INERTIA, LENGTH, MASS, TIBIA,
                                        TORSO, VISCOUS)
 
@@ -32,7 +33,7 @@ def mjcf(p, timestep: float = 0.001, floating: bool = False, damping: bool = Fal
     the ground). Inertias are explicit (``inertiafromgeom="false"``); the capsules are for
     looking at only. Sites mark the swing foot and the torso top.
     """
-    f = lambda v: repr(float(v))
+    f = number
     lt, lf, lT = p[LENGTH + TIBIA], p[LENGTH + FEMUR], p[LENGTH + TORSO]
     kind = (TIBIA, FEMUR, TORSO, FEMUR, TIBIA)
     # body origin in its parent's frame; the link's far end and centre of mass along local z
@@ -42,12 +43,7 @@ def mjcf(p, timestep: float = 0.001, floating: bool = False, damping: bool = Fal
     centre = (-(lt - p[COM + TIBIA]), -(lf - p[COM + FEMUR]), p[COM + TORSO],
               p[COM + FEMUR], p[COM + TIBIA])
     friction = (0.0, p[VISCOUS + 2], p[VISCOUS + 0], p[VISCOUS + 1], p[VISCOUS + 3])
-    xml = ['<mujoco model="rabbit">',
-           '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-           f'  <option timestep="{f(timestep)}" integrator="RK4" gravity="0 0 {f(-p[GRAVITY])}">',
-           '    <flag contact="disable"/>',
-           '  </option>',
-           '  <worldbody>']
+    xml = header("rabbit", timestep, p[GRAVITY])
     indent = "    "
     for i in range(5):
         k = kind[i]
