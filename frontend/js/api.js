@@ -43,11 +43,14 @@ export function detailText(body, status) {
 }
 
 export async function request(method, path, body) {
+  const sent = getToken();
   const init = { method, headers: headers(body ? { "Content-Type": "application/json" } : {}) };
   if (body !== undefined) init.body = JSON.stringify(body);
   const response = await fetch(path, init);
   if (response.status === 401) {
-    const token = await askForToken();
+    // A request sent before the user saved a token comes back 401 after the prompt closed;
+    // it retries with the new token instead of asking again.
+    const token = getToken() && getToken() !== sent ? getToken() : await askForToken();
     if (token) return request(method, path, body);
   }
   if (!response.ok) {

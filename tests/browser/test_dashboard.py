@@ -220,6 +220,30 @@ def test_token_prompt(page, token_service, spec):
         assert f.read(6) == b"\x93NUMPY"
 
 
+def test_a_401_that_arrives_after_the_token_is_saved_retries_without_asking(page, token_service):
+    held = []
+
+    def hold_first(route):
+        if held:
+            route.continue_()
+        else:
+            held.append((route, route.fetch()))  # the tokenless request's 401, not yet delivered
+
+    page.route("**/v1/models", hold_first)
+    page.goto(token_service.url + "/")
+    prompt = page.get_by_test_id("token-form")
+    expect(prompt).to_be_visible()
+    page.fill("[data-testid=token-input]", token_service.token)
+    page.click("[data-testid=token-save]")
+    expect(prompt).to_be_hidden()
+    assert len(held) == 1
+    route, response = held[0]
+    assert response.status == 401
+    route.fulfill(response=response)
+    expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
+    expect(prompt).to_be_hidden()
+
+
 def test_rejected_token_asks_again(page, token_service):
     page.add_init_script("localStorage.setItem('strider.token', 'wrong')")
     page.goto(token_service.url + "/")
