@@ -163,7 +163,45 @@ class DDPJobSpec(Strict):
         return reject_non_finite(v, "params")
 
 
-JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec, DDPJobSpec], Field(discriminator="kind")]
+class PI2JobSpec(Strict):
+    """PI²-WG learning of a RABBIT gait (Anjidani et al. 2017): updates of the HZD gait's
+    Bezier coefficients Θ from noisy rollouts, then a test walk with the learned gait."""
+
+    kind: Literal["pi2"]
+    scenario: str = Field(default="flat", description="flat, force_-30_-100, force_40_-100, "
+                          "slope_-18 or slope_18 (Table 2)")
+    model_error: str | None = Field(default=None, description="ME1, ME2 or ME3 (Table A.2): "
+                                    "the controller's model errors; null: exact model")
+    updates: int = Field(default=1500, ge=1, le=100_000, description="PI² updates")
+    rollouts: int = Field(default=10, ge=2, le=1000, description="noisy rollouts K per update")
+    steps: int = Field(default=300, ge=1, le=100_000, description="samples per rollout")
+    dt: float = Field(default=0.01, gt=0, le=1, description="sample time [s]")
+    impact_dt: float = Field(default=0.001, gt=0, description="fine step at strikes [s]")
+    test_impact_dt: float = Field(default=1e-4, gt=0, description="fine step at strikes in the test walk [s]")
+    rho_init: float | None = Field(default=None, gt=0, description="initial noise level; null: the scenario's")
+    rho_final: float = Field(default=1e-4, gt=0)
+    decay_updates: int = Field(default=1000, ge=0, le=100_000, description="updates over which ρ falls to rho_final")
+    v_des: float | None = Field(default=None, gt=0, description="desired speed [m/s]; null: the scenario's")
+    degree: int | None = Field(default=None, ge=1, le=20, description="Bezier degree L; null: the scenario's")
+    theta: list[list[float]] | None = Field(default=None, description="initial Θ: 4 rows (q1..q4) "
+                                            "of L+1 coefficients; null: eq. (A.1)")
+    x0: list[float] | None = Field(default=None, description="initial state (q1..q5, q̇1..q̇5); null: Appendix A's")
+    seed: int = Field(default=0, ge=0)
+    test_steps: int = Field(default=100, ge=0, le=10_000, description="strikes of the test walk; 0: none")
+    control_cost: float = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
+    continue_from: str | None = Field(default=None, description="a succeeded pi2 job whose final "
+                                      "Θ and x0 this job starts from")
+
+    @field_validator("theta")
+    @classmethod
+    def _rectangular(cls, v):
+        if v is not None and len({len(row) for row in v}) > 1:
+            raise ValueError(f"theta's rows must have the same length (got {[len(r) for r in v]})")
+        return v
+
+
+JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec, DDPJobSpec, PI2JobSpec],
+                    Field(discriminator="kind")]
 
 JobStatus = Literal[JOB_STATUSES]
 

@@ -7,7 +7,7 @@ import hashlib
 import json
 import math
 
-from api.schemas import DDPJobSpec, DPJobSpec, ExperimentJobSpec
+from api.schemas import DDPJobSpec, DPJobSpec, ExperimentJobSpec, PI2JobSpec
 from storage.settings import Settings
 
 GIB = 1 << 30
@@ -17,7 +17,10 @@ class SpecError(ValueError):
     """A spec that is well formed but cannot be run; the message is shown to the user."""
 
 
-def canonical(spec: DPJobSpec | ExperimentJobSpec | DDPJobSpec) -> dict:
+AnySpec = DPJobSpec | ExperimentJobSpec | DDPJobSpec | PI2JobSpec
+
+
+def canonical(spec: AnySpec) -> dict:
     return spec.model_dump(mode="json", exclude_none=True)
 
 
@@ -25,8 +28,7 @@ def spec_hash(spec: dict) -> str:
     return hashlib.sha256(json.dumps(spec, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
-def check(spec: DPJobSpec | ExperimentJobSpec | DDPJobSpec, settings: Settings,
-          session=None) -> dict:
+def check(spec: AnySpec, settings: Settings, session=None) -> dict:
     """Return the spec to store, or raise ``SpecError``. ``session`` (SQL) lets a recipe that
     reads another job's arrays be checked against that job."""
     stored = canonical(spec)
@@ -34,6 +36,8 @@ def check(spec: DPJobSpec | ExperimentJobSpec | DDPJobSpec, settings: Settings,
         check_dp(stored, settings)
     elif isinstance(spec, DDPJobSpec):
         check_ddp(stored)
+    elif isinstance(spec, PI2JobSpec):
+        check_pi2(stored, settings, session)
     else:
         stored["params"] = check_experiment(spec, settings, session)
     return stored
@@ -59,6 +63,64 @@ def check_ddp(stored: dict) -> None:
         problem_from_spec(stored)
     except (ValueError, KeyError) as exc:
         raise SpecError(str(exc)) from None
+
+
+PI2_INPUTS = ("theta", "x0")
+
+
+def check_pi2(stored: dict, settings: Settings, session=None) -> None:
+    """The core's checks of the fields (with ``continue_from``'s Θ and x0, which must come
+    from a succeeded pi2 job), and the memory of one update's rollout records."""
+    from core.pi2.spec import settings_from_spec
+
+    inputs = None
+    source = stored.get("continue_from")
+    if source is not None and session is not None:
+        inputs = pi2_inputs(session, settings, source)
+    try:
+        learning = settings_from_spec(stored, inputs)
+    except (ValueError, TypeError) as exc:
+        raise SpecError(str(exc)) from None
+    need = pi2_bytes(learning)
+    if need > settings.max_table_bytes:
+        raise SpecError(f"pi2 job too large: needs {size(need)} of rollout and test-walk records "
+                        f"(rollouts × steps = {learning.rollouts:,} × {learning.steps:,}); budget "
+                        f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
+
+
+def pi2_inputs(session, settings: Settings, source: str) -> dict:
+    """``continue_from``'s final Θ and x0, as ``core.pi2.spec.settings_from_spec`` takes them."""
+    from storage import artifacts, jobs
+
+    job = jobs.get(session, source)
+    if job is None:
+        raise SpecError(f"continue_from: job {source} does not exist")
+    if job.kind != "pi2":
+        raise SpecError(f"continue_from: job {source} is a {job.kind} job, not a pi2 job")
+    if job.status != "succeeded":
+        raise SpecError(f"continue_from: job {source} is {job.status}; it must have succeeded")
+    found = {a.name: a.path for a in job.artifacts}
+    missing = [n for n in PI2_INPUTS if n not in found]
+    if missing:
+        raise SpecError(f"continue_from: job {source} has no artifact(s) {missing}")
+    try:
+        return {n: artifacts.read_array(settings.artifact_dir, found[n]) for n in PI2_INPUTS}
+    except artifacts.ArtifactMissing as exc:
+        raise SpecError(f"continue_from: {exc}") from None
+
+
+def pi2_bytes(learning) -> int:
+    """Bytes of the largest arrays of a pi2 job: one update's K walks (states, samples, g̃,
+    costs and the projected noise M ε of (K, N, 4, L+1), twice for its temporaries) and the
+    test walk's records (3 s of samples per strike)."""
+    from core.pi2.learning import TEST_SECONDS_PER_STEP
+
+    coefficients = learning.initial_theta().shape[1]
+    per_sample = 10 + 8 + coefficients + 2 + 2 * 4 * coefficients
+    learn = learning.rollouts * (learning.steps + 1) * per_sample * 8
+    test_samples = math.ceil(max(1, learning.test_steps) * TEST_SECONDS_PER_STEP / learning.dt)
+    test = (test_samples + 1) * (10 + 8) * 8 if learning.test_steps > 0 else 0
+    return learn + test
 
 
 def budget_message(need: int, divisions: list[int], settings: Settings) -> str:

@@ -46,7 +46,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
     with JobMonitor(settings.database_url, job_id, worker) as monitor:
         status, result, error = "failed", None, None
         try:
-            run = {"dp": run_dp, "ddp": run_ddp}.get(kind, run_experiment)
+            run = {"dp": run_dp, "ddp": run_ddp, "pi2": run_pi2}.get(kind, run_experiment)
             summary, arrays = run(settings, job_id, spec, monitor)
             provenance = {"job_id": job_id, "spec_hash": spec_hash, "code_version": code_version(),
                           "seed": seed_of(spec)}
@@ -121,6 +121,8 @@ def _build_chunk_context(settings: Settings, job_id: str):
 def seed_of(spec: dict):
     if spec.get("kind") == "dp":
         return (spec.get("actions") or {}).get("seed")
+    if spec.get("kind") == "pi2":
+        return spec.get("seed", 0)
     return (spec.get("params") or {}).get("seed")
 
 
@@ -152,6 +154,29 @@ def run_ddp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
 
     result = solve(problem_from_spec(spec), progress=progress, should_stop=monitor.should_stop)
     return summary(result), result_artifacts(spec, result)
+
+
+def run_pi2(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
+    """PI²-WG learning of a RABBIT gait; ``continue_from``'s final Θ and x0 start it. A
+    cancelled or shut-down learning ends like a cancelled solve (SolveCancelled)."""
+    from core.dp.problem import SolveCancelled
+    from core.pi2 import LearningStopped
+    from core.pi2.spec import run
+
+    inputs = None
+    if spec.get("continue_from"):
+        loaded = load_inputs(settings, spec["continue_from"], ["theta", "x0"])
+        inputs = {"theta": loaded["theta"][0], "x0": loaded["x0"][0]}
+
+    def progress(update, cost, rho):
+        monitor.report({"update": update, "cost": cost, "rho": rho})
+
+    try:
+        summary, arrays = run(spec, inputs, progress=progress, should_stop=monitor.should_stop)
+    except LearningStopped as exc:
+        update = (monitor.latest or {}).get("update", 0)
+        raise SolveCancelled(f"cancelled after {update} updates") from exc
+    return {**summary, "continued_from": spec.get("continue_from")}, arrays
 
 
 def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
