@@ -15,17 +15,25 @@ def rk4(dynamics, x, u, p, h, substeps, k1, k2, k3, k4, tmp, out):
         out[i] = x[i]
     for _ in range(substeps):
         dynamics(out, u, p, k1)
-        for i in range(d):
-            tmp[i] = out[i] + 0.5 * h * k1[i]
-        dynamics(tmp, u, p, k2)
-        for i in range(d):
-            tmp[i] = out[i] + 0.5 * h * k2[i]
-        dynamics(tmp, u, p, k3)
-        for i in range(d):
-            tmp[i] = out[i] + h * k3[i]
-        dynamics(tmp, u, p, k4)
-        for i in range(d):
-            out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        rk4_from(dynamics, out, k1, u, p, h, k2, k3, k4, tmp)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def rk4_from(dynamics, x, k1, u, p, h, k2, k3, k4, tmp):
+    """One RK4 step of ``h`` in place on ``x``, whose derivative k1 = dynamics(x) the caller
+    has already evaluated."""
+    d = x.shape[0]
+    for i in range(d):
+        tmp[i] = x[i] + 0.5 * h * k1[i]
+    dynamics(tmp, u, p, k2)
+    for i in range(d):
+        tmp[i] = x[i] + 0.5 * h * k2[i]
+    dynamics(tmp, u, p, k3)
+    for i in range(d):
+        tmp[i] = x[i] + h * k3[i]
+    dynamics(tmp, u, p, k4)
+    for i in range(d):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit(cache=True, inline="always", error_model="numpy")

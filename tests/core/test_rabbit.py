@@ -169,11 +169,19 @@ def _strike_state(p, rng):
     """A pre-impact state: Θ's last coefficients, the torso tilted until the swing foot is on
     the ground, velocities that move the swing foot into the ground."""
     q = np.append(THETA_END, 0.0)
-    lo, hi = -0.6, 0.3
+
+    def height(torso):
+        q[4] = torso
+        return rb.swing_foot_height(np.concatenate([q, np.zeros(5)]), p)
+
+    grid = np.linspace(-0.8, 0.8, 161)
+    signs = np.sign([height(t) for t in grid])
+    i = int(np.flatnonzero(signs[:-1] != signs[1:])[0])
+    lo, hi = grid[i], grid[i + 1]
     for _ in range(60):
-        q[4] = 0.5 * (lo + hi)
-        above = rb.swing_foot_height(np.concatenate([q, np.zeros(5)]), p) > 0
-        lo, hi = (q[4], hi) if not above else (lo, q[4])
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if np.sign(height(mid)) == signs[i] else (lo, mid)
+    q[4] = 0.5 * (lo + hi)
     while True:
         x = np.concatenate([q, np.array([-1.5, 2.0, -0.2, 0.0, 0.0]) + rng.uniform(-1, 1, 5)])
         _, _, vx, vz = rb.swing_foot(x, p)

@@ -7,12 +7,16 @@ upper joint to its other end (hip → knee and knee → foot for the legs, hip �
 torso), so that a link points along u(θ) = (−sin θ, cos θ) and a leg hanging straight down has
 θ = π. Then
 
-    q1 = θ_femur1 − θ_torso   stance hip       q3 = θ_tibia1 − θ_femur1   stance knee
-    q2 = θ_femur2 − θ_torso   swing hip        q4 = θ_tibia2 − θ_femur2   swing knee
+    q1 = θ_femur1 − θ_torso   stance hip       q3 = θ_femur1 − θ_tibia1   stance knee
+    q2 = θ_femur2 − θ_torso   swing hip        q4 = θ_femur2 − θ_tibia2   swing knee
     q5 = θ_torso              torso from the vertical (unactuated, cyclic)
 
 and u1..u4 act on q1..q4 (B = [I₄; 0]). Walking towards +x, the stance hip angle q1
-decreases: the paper's Θ of eq. (A.1) run from s = 0 to 1 and its q̇₀ (q̇1 < 0) do so. With
+decreases: the paper's Θ of eq. (A.1) run from s = 0 to 1 and its q̇₀ (q̇1 < 0) do so. A
+positive knee angle bends the knee forward, the foot behind it; the paper keeps the knees
+positive (r_knee), and only with this sign do both feet touch the ground at both ends of the
+eq. (A.1) gait (swing-foot height +0.01 m at s = 0 and −0.014 m at s = 1; with the opposite
+sign −0.06 m and +0.05 m, and the swing foot never strikes). With
 the joint friction F_fr and the force F_ext on the torso top (Jacobian J_top),
 
     D(q) q̈ + H(q, q̇) = B u − F_fr(q̇) + J_topᵀ F_ext,    H = C(q, q̇) q̇ + G(q).
@@ -32,10 +36,14 @@ N = 5
 # absolute angles θ = (femur1, femur2, tibia1, tibia2, torso) = E q
 E = np.array([[1.0, 0.0, 0.0, 0.0, 1.0],
               [0.0, 1.0, 0.0, 0.0, 1.0],
-              [1.0, 0.0, 1.0, 0.0, 1.0],
-              [0.0, 1.0, 0.0, 1.0, 1.0],
+              [1.0, 0.0, -1.0, 0.0, 1.0],
+              [0.0, 1.0, 0.0, -1.0, 1.0],
               [0.0, 0.0, 0.0, 0.0, 1.0]])
 KIND = np.array([FEMUR, FEMUR, TIBIA, TIBIA, TORSO])   # which link's properties θ_k's link has
+# E's nonzeros by column: q_a moves the angles E_ROWS[a, :E_COUNT[a]] by E_VALUES[a, ...]
+E_COUNT = np.array([int(np.count_nonzero(E[:, a])) for a in range(N)])
+E_ROWS = np.array([list(np.flatnonzero(E[:, a])) + [0] * (N - E_COUNT[a]) for a in range(N)])
+E_VALUES = np.array([[E[r, a] for r in E_ROWS[a]] for a in range(N)])
 
 
 @njit(cache=True, error_model="numpy")
@@ -43,8 +51,8 @@ def absolute_angles(q, theta):
     """θ = E q; the same map takes q̇ to θ̇."""
     theta[0] = q[0] + q[4]
     theta[1] = q[1] + q[4]
-    theta[2] = q[0] + q[2] + q[4]
-    theta[3] = q[1] + q[3] + q[4]
+    theta[2] = q[0] - q[2] + q[4]
+    theta[3] = q[1] - q[3] + q[4]
     theta[4] = q[4]
 
 
@@ -110,65 +118,67 @@ def _coupling(p, A, Cm):
             Cm[j, k] = s
 
 
+# scratch of the hot kernels (a walk allocates it once instead of every call allocating)
+TERMS_WORK = 95                          # terms: A, Cm, trig, M_θ
+FORCE_WORK = 15                          # generalized_force: lever, J_top
+DYN_WORK = TERMS_WORK + FORCE_WORK + 3 * N * N   # _accelerations: the above, D, H and Q, L
+
+
 @njit(cache=True, error_model="numpy")
-def _to_q(Mth, D):
-    """D = Eᵀ M_θ E."""
-    tmp = np.empty((N, N))
+def terms(q, qd, p, D, H, work):
+    """D(q) and H(q, q̇) = C(q, q̇) q̇ + G(q) in one pass (D depends on q1..q4 only).
+
+    In absolute angles M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j and
+    h_j = Σ_k Cm[j, k] sin(θ_j − θ_k) θ̇_k² − g w_j sin θ_j; then D = Eᵀ M_θ E, H = Eᵀ h.
+    The differences' sines and cosines come from the five angles' by the addition formulas.
+    ``work``: TERMS_WORK scratch numbers.
+    """
+    A = work[0:25].reshape((N, N))
+    link_levers(p, A)
+    Cm = work[25:50].reshape((N, N))
+    _coupling(p, A, Cm)
+    trig = work[50:65].reshape((3, N))   # sin θ, cos θ, θ̇
+    for k in range(N):
+        th, thd = 0.0, 0.0
+        for a in range(N):
+            th += E[k, a] * q[a]
+            thd += E[k, a] * qd[a]
+        trig[0, k], trig[1, k], trig[2, k] = np.sin(th), np.cos(th), thd
+    Mth = work[65:95].reshape((N, N + 1))   # last column: h
     for j in range(N):
-        for b in range(N):
-            s = 0.0
-            for k in range(N):
-                s += Mth[j, k] * E[k, b]
-            tmp[j, b] = s
+        sj, cj = trig[0, j], trig[1, j]
+        h = 0.0
+        weight = 0.0
+        for k in range(N):
+            sk, ck = trig[0, k], trig[1, k]
+            Mth[j, k] = Cm[j, k] * (cj * ck + sj * sk)
+            h += Cm[j, k] * (sj * ck - cj * sk) * trig[2, k] * trig[2, k]
+            weight += p[MASS + KIND[k]] * A[k, j]
+        Mth[j, j] += p[INERTIA + KIND[j]]
+        Mth[j, N] = h - p[GRAVITY] * weight * sj
     for a in range(N):
-        for b in range(N):
+        s = 0.0
+        for i in range(E_COUNT[a]):
+            s += E_VALUES[a, i] * Mth[E_ROWS[a, i], N]
+        H[a] = s
+        for b in range(a, N):
             s = 0.0
-            for j in range(N):
-                s += E[j, a] * tmp[j, b]
-            D[a, b] = s
+            for i in range(E_COUNT[a]):
+                for k in range(E_COUNT[b]):
+                    s += E_VALUES[a, i] * E_VALUES[b, k] * Mth[E_ROWS[a, i], E_ROWS[b, k]]
+            D[a, b] = D[b, a] = s
 
 
 @njit(cache=True, error_model="numpy")
 def mass_matrix(q, p, D):
     """The 5×5 inertia matrix D(q) (it depends on q1..q4 only)."""
-    A = np.empty((N, N))
-    link_levers(p, A)
-    Cm = np.empty((N, N))
-    _coupling(p, A, Cm)
-    theta = np.empty(N)
-    absolute_angles(q, theta)
-    Mth = np.empty((N, N))
-    for j in range(N):
-        for k in range(N):
-            Mth[j, k] = Cm[j, k] * np.cos(theta[j] - theta[k])
-        Mth[j, j] += p[INERTIA + KIND[j]]
-    _to_q(Mth, D)
+    terms(q, np.zeros(N), p, D, np.empty(N), np.empty(TERMS_WORK))
 
 
 @njit(cache=True, error_model="numpy")
 def bias(q, qd, p, H):
     """H(q, q̇) = C(q, q̇) q̇ + G(q)."""
-    A = np.empty((N, N))
-    link_levers(p, A)
-    Cm = np.empty((N, N))
-    _coupling(p, A, Cm)
-    theta, thetad = np.empty(N), np.empty(N)
-    absolute_angles(q, theta)
-    absolute_angles(qd, thetad)
-    h = np.empty(N)
-    for j in range(N):
-        s = 0.0
-        weight = 0.0
-        for k in range(N):
-            s += Cm[j, k] * np.sin(theta[j] - theta[k]) * thetad[k] * thetad[k]
-        for i in range(N):
-            weight += p[MASS + KIND[i]] * A[i, j]
-        h[j] = s - p[GRAVITY] * weight * np.sin(theta[j])
-    for a in range(N):
-        s = 0.0
-        for j in range(N):
-            s += E[j, a] * h[j]
-        H[a] = s
+    terms(q, qd, p, np.empty((N, N)), H, np.empty(TERMS_WORK))
 
 
 @njit(cache=True, error_model="numpy")
@@ -261,11 +271,11 @@ def swing_foot_height(x, p):
 
 
 @njit(cache=True, error_model="numpy")
-def generalized_force(x, u, p, Q):
-    """Q = B u − F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext."""
-    lever = np.empty(N)
+def generalized_force(x, u, p, Q, work):
+    """Q = B u − F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext; ``work``: FORCE_WORK scratch numbers."""
+    lever = work[0:N]
     torso_top_lever(p, lever)
-    J = np.empty((2, N))
+    J = work[N:3 * N].reshape((2, N))
     point_jacobian(x[:N], lever, J)
     fx, fz = p[FORCE], p[FORCE + 1]
     for a in range(N):
@@ -278,15 +288,21 @@ def generalized_force(x, u, p, Q):
 @njit(cache=True, error_model="numpy")
 def accelerations(x, u, p, qdd):
     """q̈ of the stance phase."""
-    D = np.empty((N, N))
-    mass_matrix(x[:N], p, D)
-    H = np.empty(N)
-    bias(x[:N], x[N:], p, H)
-    Q = np.empty(N)
-    generalized_force(x, u, p, Q)
+    _accelerations(x, u, p, qdd, np.empty(DYN_WORK))
+
+
+@njit(cache=True, error_model="numpy")
+def _accelerations(x, u, p, qdd, work):
+    """``accelerations`` with DYN_WORK scratch numbers."""
+    o = TERMS_WORK + FORCE_WORK
+    D = work[o:o + N * N].reshape((N, N))
+    H = work[o + N * N:o + N * N + N]
+    Q = work[o + N * N + N:o + N * N + 2 * N]
+    L = work[o + 2 * N * N:o + 3 * N * N].reshape((N, N))
+    terms(x[:N], x[N:], p, D, H, work[:TERMS_WORK])
+    generalized_force(x, u, p, Q, work[TERMS_WORK:o])
     for a in range(N):
         Q[a] -= H[a]
-    L = np.empty((N, N))
     cholesky(D, L)
     cholesky_solve(L, Q, qdd)
 

@@ -3,9 +3,11 @@
 MuJoCo's tree has to start at the pinned stance foot, so its hinges are the chain's relative
 angles foot → stance tibia → stance femur → torso → swing femur → swing tibia, not the paper's
 coordinates. They are linear in q: qpos = QPOS_FROM_Q q (and qvel likewise), i.e.
-(θ_tibia1, θ_femur1 − θ_tibia1, θ_torso − θ_femur1, q2, q4) = (q1 + q3 + q5, −q3, −q1, q2, q4).
+(θ_tibia1, θ_femur1 − θ_tibia1, θ_torso − θ_femur1, q2, θ_tibia2 − θ_femur2)
+= (q1 − q3 + q5, q3, −q1, q2, −q4).
 Every hinge turns about −y, so that a positive angle is counter-clockwise in the (x, z) plane
-like the model's θ. The motors' gears (−1 on the stance hip and knee) make ``ctrl`` = u.
+like the model's θ. The motors' gears (−1 on the stance hip and the swing knee) make
+``ctrl`` = u.
 """
 
 import numpy as np
@@ -14,11 +16,11 @@ from core.models.mjcf_planar import header, number
 from core.models.rabbit.params import (COM, FEMUR, GRAVITY, INERTIA, LENGTH, MASS, TIBIA,
                                        TORSO, VISCOUS)
 
-QPOS_FROM_Q = np.array([[1.0, 0.0, 1.0, 0.0, 1.0],
-                        [0.0, 0.0, -1.0, 0.0, 0.0],
+QPOS_FROM_Q = np.array([[1.0, 0.0, -1.0, 0.0, 1.0],
+                        [0.0, 0.0, 1.0, 0.0, 0.0],
                         [-1.0, 0.0, 0.0, 0.0, 0.0],
                         [0.0, 1.0, 0.0, 0.0, 0.0],
-                        [0.0, 0.0, 0.0, 1.0, 0.0]])
+                        [0.0, 0.0, 0.0, -1.0, 0.0]])
 JOINTS = ("foot", "stance_knee", "stance_hip", "swing_hip", "swing_knee")
 BODIES = ("stance_tibia", "stance_femur", "torso", "swing_femur", "swing_tibia")
 
@@ -66,8 +68,8 @@ def mjcf(p, timestep: float = 0.001, floating: bool = False, damping: bool = Fal
         indent = indent[:-2]
         xml.append(f"{indent}</body>")
     xml += ['  </worldbody>', '  <actuator>']
-    for name, gear in (("stance_hip", -1), ("swing_hip", 1), ("stance_knee", -1),
-                       ("swing_knee", 1)):
+    for name, gear in (("stance_hip", -1), ("swing_hip", 1), ("stance_knee", 1),
+                       ("swing_knee", -1)):
         xml.append(f'    <motor name="u_{name}" joint="{name}" gear="{gear}"/>')
     xml += ['  </actuator>', '</mujoco>']
     return "\n".join(xml) + "\n"

@@ -1,0 +1,212 @@
+"""The HZD controller of Anjidani et al. 2017 (Sec. 3, eq. 3.2) and RABBIT in closed loop with it.
+
+Virtual constraints y = q_b − h_d(z) with z = c q, c = (−1, 0, −½, 0, −1), and
+h_d(z) = G(s) Θ, s = (z − z⁺)/(z⁻ − z⁺). Exact feedback linearisation on the controller's model
+(D̂, Ĥ, friction and F_ext compensated) makes ÿ = −K_P y − K_D ẏ:
+
+    ÿ = Y q̈ − h_d'' ż²,   Y = [I₄ 0] − h_d' c,   q̈ = D̂⁻¹(B u − Ĥ_tot)
+    ⇒ (Y D̂⁻¹ B) u = −K_P y − K_D ẏ + h_d'' ż² + Y D̂⁻¹ Ĥ_tot.
+
+Y D̂⁻¹ B is the decoupling matrix L_g L_f y. The torques are then saturated (test phase only)
+and applied to the plant, whose parameters may differ from the controller's (the modelling
+errors of Table A.2).
+
+Everything the closed loop needs travels in one packed float64 vector ``ctrl`` (``pack``), so
+that the shared RK4 integrates ẋ = f_cl(x, ctrl, p).
+"""
+
+import numpy as np
+from numba import njit
+
+from core.models.rabbit.bezier import basis
+from core.models.rabbit.dynamics import (DYN_WORK, FORCE_WORK, N, TERMS_WORK, _accelerations,
+                                         generalized_force, terms)
+from core.models.rabbit.linalg import cholesky, cholesky_solve
+from core.models.rabbit.params import SIZE as PARAMS
+
+C = np.array([-1.0, 0.0, -0.5, 0.0, -1.0])
+NB = N - 1                                  # actuated joints
+KP, KD, UMAX, ZP, ZM, DEGREE, SAME_MODEL = range(7)
+MODEL = 7                                   # the controller's parameter vector p̂
+THETA = MODEL + PARAMS                      # Θ, row-major (4, L+1)
+SINGULAR = 1e-8                             # scaled |det| below which the decoupling matrix is singular
+MAX_DEGREE = 20
+# scratch of ``control`` and ``evaluate``: D̂, Ĥ_tot, Q̂, h_d and derivatives, the 5×5 system,
+# the Bezier basis, a Cholesky factor, u and q̈, then the dynamics' own scratch
+_D, _HTOT, _Q, _HD, _M, _R, _BASIS = 0, 25, 30, 35, 47, 72, 77
+_CHOL = _BASIS + 3 * (MAX_DEGREE + 1)
+_U = _CHOL + 25
+_QDD = _U + NB
+_DYN = _QDD + N
+WORK = _DYN + DYN_WORK
+
+
+def pack(theta, z_plus, z_minus, model, same_model, kp=500.0, kd=50.0, torque_limit=np.inf):
+    """The ``ctrl`` vector: gains, limit, z⁺/z⁻, Bezier degree, the controller's model, Θ."""
+    theta = np.asarray(theta, dtype=np.float64)
+    if not 1 <= theta.shape[1] - 1 <= MAX_DEGREE:
+        raise ValueError(f"the Bezier degree must lie in [1, {MAX_DEGREE}] (got {theta.shape[1] - 1})")
+    head = [kp, kd, torque_limit, z_plus, z_minus, theta.shape[1] - 1, 1.0 if same_model else 0.0]
+    return np.concatenate([np.asarray(head, dtype=np.float64), model, theta.ravel()])
+
+
+def theta_of(ctrl):
+    L = int(ctrl[DEGREE])
+    return ctrl[THETA:THETA + NB * (L + 1)].reshape(NB, L + 1)
+
+
+@njit(cache=True, error_model="numpy")
+def phase(x, ctrl):
+    """(z, ż, s)."""
+    z, zd = 0.0, 0.0
+    for a in range(N):
+        z += C[a] * x[a]
+        zd += C[a] * x[N + a]
+    return z, zd, (z - ctrl[ZP]) / (ctrl[ZM] - ctrl[ZP])
+
+
+@njit(cache=True, error_model="numpy")
+def desired(ctrl, s, h, h1, h2, work):
+    """h_d and its first two derivatives in z at phase s (each 4 long); ``work``: 3(L+1)
+    scratch numbers."""
+    L = int(ctrl[DEGREE])
+    g, dg, ddg = work[0:L + 1], work[L + 1:2 * L + 2], work[2 * L + 2:3 * L + 3]
+    basis(L, s, g, dg, ddg)
+    span = ctrl[ZM] - ctrl[ZP]
+    for d in range(NB):
+        a, b, c = 0.0, 0.0, 0.0
+        for m in range(L + 1):
+            th = ctrl[THETA + d * (L + 1) + m]
+            a += g[m] * th
+            b += dg[m] * th
+            c += ddg[m] * th
+        h[d], h1[d], h2[d] = a, b / span, c / (span * span)
+
+
+@njit(cache=True, error_model="numpy")
+def _solve(M, r, out):
+    """out = M⁻¹ r by Gaussian elimination with partial pivoting (M and r are overwritten).
+    Returns |det M| divided by the product of its rows' lengths (Hadamard: at most 1)."""
+    n = r.shape[0]
+    det = 1.0
+    for i in range(n):
+        norm = 0.0
+        for j in range(n):
+            norm += M[i, j] * M[i, j]
+        det /= np.sqrt(norm) if norm > 0.0 else 1.0
+    for k in range(n):
+        piv = k
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > abs(M[piv, k]):
+                piv = i
+        if M[piv, k] == 0.0:
+            return 0.0
+        if piv != k:
+            for j in range(n):
+                M[k, j], M[piv, j] = M[piv, j], M[k, j]
+            r[k], r[piv] = r[piv], r[k]
+        det *= abs(M[k, k])
+        for i in range(k + 1, n):
+            f = M[i, k] / M[k, k]
+            for j in range(k, n):
+                M[i, j] -= f * M[k, j]
+            r[i] -= f * r[k]
+    for i in range(n - 1, -1, -1):
+        s = r[i]
+        for j in range(i + 1, n):
+            s -= M[i, j] * out[j]
+        out[i] = s / M[i, i]
+    return det
+
+
+@njit(cache=True, error_model="numpy")
+def control(x, ctrl, u, qdd_model, work):
+    """The torques u (saturated at ``ctrl[UMAX]``) and the q̈ the controller's model predicts
+    for them. Returns the scaled |det| of [Y; D̂₅], which vanishes with the decoupling matrix
+    (det(Y D̂⁻¹ B) = det[Y; D̂₅] / det D̂); below ``SINGULAR`` u is not usable. ``work``:
+    WORK scratch numbers.
+
+    Unsaturated, the q̈ of exact linearisation solves the four output equations
+    Y q̈ = −K_P y − K_D ẏ + h_d'' ż² with the unactuated row D̂₅ q̈ = −Ĥ_tot,5; then
+    u = (D̂ q̈ + Ĥ_tot)₁..₄. Saturated torques need q̈ = D̂⁻¹(B u − Ĥ_tot) again.
+    """
+    p = ctrl[MODEL:MODEL + PARAMS]
+    D = work[_D:_D + 25].reshape((N, N))
+    htot, Q = work[_HTOT:_HTOT + N], work[_Q:_Q + N]
+    dyn = work[_DYN:]
+    terms(x[:N], x[N:], p, D, htot, dyn[:TERMS_WORK])
+    zero = work[_CHOL:_CHOL + NB]
+    zero[:] = 0.0
+    generalized_force(x, zero, p, Q, dyn[TERMS_WORK:TERMS_WORK + FORCE_WORK])
+    for a in range(N):
+        htot[a] -= Q[a]                        # friction and J_topᵀF_ext, compensated
+    z, zd, s = phase(x, ctrl)
+    h, h1, h2 = work[_HD:_HD + NB], work[_HD + NB:_HD + 2 * NB], work[_HD + 2 * NB:_HD + 3 * NB]
+    desired(ctrl, s, h, h1, h2, work[_BASIS:_CHOL])
+    M = work[_M:_M + 25].reshape((N, N))
+    r = work[_R:_R + N]
+    for d in range(NB):
+        for a in range(N):
+            M[d, a] = (1.0 if a == d else 0.0) - h1[d] * C[a]
+        r[d] = (-ctrl[KP] * (x[d] - h[d]) - ctrl[KD] * (x[N + d] - h1[d] * zd)
+                + h2[d] * zd * zd)
+    for a in range(N):
+        M[NB, a] = D[NB, a]
+    r[NB] = -htot[NB]
+    det = _solve(M, r, qdd_model)
+    limit = ctrl[UMAX]
+    clipped = False
+    for d in range(NB):
+        t = htot[d]
+        for a in range(N):
+            t += D[d, a] * qdd_model[a]
+        if t > limit or t < -limit:
+            t = limit if t > 0.0 else -limit
+            clipped = True
+        u[d] = t
+    if clipped:
+        L = work[_CHOL:_CHOL + 25].reshape((N, N))
+        cholesky(D, L)
+        for a in range(N):
+            r[a] = (u[a] if a < NB else 0.0) - htot[a]
+        cholesky_solve(L, r, qdd_model)
+    return det
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate(x, ctrl, p, u, qdd, work):
+    """u, and the plant's q̈ under it; returns the decoupling |det| like ``control``."""
+    det = control(x, ctrl, u, qdd, work)
+    if ctrl[SAME_MODEL] == 0.0:
+        _accelerations(x, u, p, qdd, work[_DYN:])
+    return det
+
+
+@njit(cache=True, error_model="numpy")
+def closed_loop(x, context, p, dx):
+    """ẋ of the plant in closed loop (the ``dynamics`` the shared RK4 integrates);
+    ``context`` = (ctrl, WORK scratch numbers)."""
+    ctrl, work = context
+    u, qdd = work[_U:_U + NB], work[_QDD:_QDD + N]
+    evaluate(x, ctrl, p, u, qdd, work)
+    for i in range(N):
+        dx[i] = x[N + i]
+        dx[N + i] = qdd[i]
+
+
+@njit(cache=True, error_model="numpy")
+def transition(states, n, ctrl, out):
+    """g̃(z, ż) of eq. (4.2) at the first ``n`` states (rows of ``out``, L+1 each), the rows
+    after them a copy of the last one computed."""
+    L = int(ctrl[DEGREE])
+    span = ctrl[ZM] - ctrl[ZP]
+    g, dg, ddg = np.empty(L + 1), np.empty(L + 1), np.empty(L + 1)
+    for j in range(out.shape[0]):
+        if j >= max(n, 1):
+            out[j] = out[j - 1]
+            continue
+        z, zd, s = phase(states[j], ctrl)
+        basis(L, s, g, dg, ddg)
+        r = zd / span
+        for m in range(L + 1):
+            out[j, m] = ctrl[KP] * g[m] + ctrl[KD] * r * dg[m] + r * r * ddg[m]

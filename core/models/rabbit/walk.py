@@ -1,0 +1,160 @@
+"""RABBIT walking under the HZD controller: the hybrid closed loop sampled every δt.
+
+Between samples the closed loop is integrated by one RK4 step of δt. When the swing foot ends a
+step below the ground and ahead of the stance foot, the interval is integrated again in steps
+of ``impact_dt`` (Anjidani et al.'s finer resolution at impact), the impact map Δ is applied
+at the first fine step that crosses, and the interval is finished in fine steps.
+
+At every sample the walk records the torques, the stance foot's contact force and z̈; at
+every impact the strike's impulse, the lift-off velocity, the step length and the hybrid zero
+dynamics statistics of the gait (``zero_dynamics``). In the test phase (``mu`` finite) a
+slipping or lifting stance foot, a strike the ground cannot hold and a stance foot that does not
+lift off end the walk; so do, in both phases, a singular decoupling matrix, a falling hip and
+walking backwards (ż ≤ 0).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from core.integration import rk4_from
+from core.models.rabbit.dynamics import (N, contact_force, hip, swing_foot, to_ground)
+from core.models.rabbit.hzd import C, NB, SINGULAR, WORK, closed_loop, evaluate
+from core.models.rabbit.impact import impact
+from core.models.rabbit.zero_dynamics import TABLE, statistics, table
+
+# walk outcomes
+RAN, SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP, STRIKE_SLIP, NO_LIFT_OFF, NOT_FINITE = range(8)
+OUTCOMES = ("ran", "singular decoupling matrix", "fell (hip too low)", "walked backwards",
+            "stance foot slipped or lifted", "strike slipped or pulled", "stance foot did not lift off",
+            "state not finite")
+# columns of the impact records
+(I_TIME, I_SAMPLE, I_Z_MINUS, I_Z_PLUS, I_FT, I_FN, I_VT, I_VN, I_LENGTH,
+ I_DELTA2, I_V_MINUS, I_V_MAX, I_CR, I_POST) = range(14)
+IMPACT_COLUMNS = ("time", "sample", "z_minus", "z_plus", "impulse_tangential", "impulse_normal",
+                  "lift_off_tangential", "lift_off_normal", "step_length", "delta_zero_sq",
+                  "v_zero_minus", "v_zero_max", "cr") + tuple(f"post_x{i}" for i in range(1, 11))
+IMPACT_SIZE = len(IMPACT_COLUMNS)       # the last ten: the post-impact state
+# columns of the per-sample records (besides the state)
+S_U, S_FT, S_FN, S_ZDD, S_HIP = 0, 4, 5, 6, 7
+SAMPLE_COLUMNS = ("u1", "u2", "u3", "u4", "stance_tangential", "stance_normal", "z_ddot", "hip_height")
+SAMPLE_SIZE = 8
+
+
+@njit(cache=True, error_model="numpy")
+def _struck(x, p):
+    """The swing foot is below the ground and ahead of the stance foot."""
+    fx, fz, _, _ = swing_foot(x, p)
+    tangential, normal = to_ground(p, fx, fz)
+    return normal < 0.0 and tangential > 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _record_impact(x, ctrl, p, zs, V, t, j, mu, row, post):
+    """Apply Δ to ``x`` into ``post`` and fill the impact record; returns an outcome."""
+    z_minus = 0.0
+    for a in range(N):
+        z_minus += C[a] * x[a]
+    fx, fz, _, _ = swing_foot(x, p)
+    ft, fn, vt, vn = impact(x, p, post)
+    z_plus = 0.0
+    for a in range(N):
+        z_plus += C[a] * post[a]
+    row[I_TIME], row[I_SAMPLE], row[I_Z_MINUS], row[I_Z_PLUS] = t, j, z_minus, z_plus
+    row[I_FT], row[I_FN], row[I_VT], row[I_VN] = ft, fn, vt, vn
+    row[I_LENGTH] = np.sqrt(fx * fx + fz * fz)
+    stats = np.empty(4)
+    statistics(ctrl, p, zs, V, z_plus, z_minus, stats)
+    row[I_DELTA2], row[I_V_MINUS], row[I_V_MAX], row[I_CR] = stats[0], stats[1], stats[2], stats[3]
+    row[I_POST:I_POST + 2 * N] = post
+    if np.isfinite(mu):
+        if fn <= 0.0 or abs(ft) > mu * fn:
+            return STRIKE_SLIP
+        if vn <= 0.0:
+            return NO_LIFT_OFF
+    return RAN
+
+
+@njit(cache=True, error_model="numpy")
+def _sample(x, ctrl, p, mu, hip_min, rec, work, dx):
+    """Fill one sample record at ``x`` and its derivative ``dx``; returns an outcome."""
+    for v in x:
+        if not np.isfinite(v):
+            return NOT_FINITE
+    u = np.empty(NB)
+    qdd = dx[N:]
+    det = evaluate(x, ctrl, p, u, qdd, work)
+    dx[:N] = x[N:]
+    ft, fn = contact_force(x, qdd, p)
+    zd, zdd = 0.0, 0.0
+    for a in range(N):
+        zd += C[a] * x[N + a]
+        zdd += C[a] * qdd[a]
+    hx, hz, _, _ = hip(x, p)
+    for j in range(NB):
+        rec[S_U + j] = u[j]
+    rec[S_FT], rec[S_FN], rec[S_ZDD] = ft, fn, zdd
+    rec[S_HIP] = to_ground(p, hx, hz)[1]
+    if not det > SINGULAR:
+        return SINGULAR_CONTROL
+    if rec[S_HIP] < hip_min:
+        return FELL
+    if zd <= 0.0:
+        return BACKWARDS
+    if np.isfinite(mu) and (fn <= 0.0 or abs(ft) > mu * fn):
+        return STANCE_SLIP
+    return RAN
+
+
+@njit(cache=True, error_model="numpy")
+def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, impacts):
+    """Walk from ``x0`` for up to ``samples.shape[0]`` samples or ``max_impacts`` impacts.
+
+    ``states`` (n+1, 10) gets the state at every sample time, ``samples`` (n, 8) the
+    ``SAMPLE_COLUMNS``, ``impacts`` (max_impacts, IMPACT_SIZE) the ``IMPACT_COLUMNS``. Returns
+    (samples done, impacts, outcome); the rows after those are untouched.
+    """
+    zs, V = np.empty(TABLE), np.empty(TABLE)
+    table(ctrl, p, zs, V)
+    fine = max(1, int(round(dt / impact_dt)))
+    h = dt / fine
+    k1, k2, k3, k4, tmp = np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N)
+    context = (ctrl, np.empty(WORK))
+    x = x0.copy()
+    nxt, post = np.empty(2 * N), np.empty(2 * N)
+    states[0] = x
+    n_imp = 0
+    for j in range(samples.shape[0]):
+        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context[1], k1)
+        if outcome != RAN:
+            return j, n_imp, outcome
+        nxt[:] = x
+        rk4_from(closed_loop, nxt, k1, context, p, dt, k2, k3, k4, tmp)
+        if _struck(nxt, p):
+            nxt[:] = x
+            for k in range(fine):
+                if k > 0:
+                    closed_loop(nxt, context, p, k1)
+                rk4_from(closed_loop, nxt, k1, context, p, h, k2, k3, k4, tmp)
+                if n_imp < max_impacts and _struck(nxt, p):
+                    outcome = _record_impact(nxt, ctrl, p, zs, V, (j * fine + k + 1) * h, j, mu,
+                                             impacts[n_imp], post)
+                    nxt[:] = post
+                    n_imp += 1
+                    if outcome != RAN:
+                        states[j + 1] = nxt
+                        return j + 1, n_imp, outcome
+        x[:] = nxt
+        states[j + 1] = x
+        if n_imp >= max_impacts:
+            return j + 1, n_imp, RAN
+    return samples.shape[0], n_imp, RAN
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def walk_batch(x0, ctrls, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, impacts,
+               done):
+    """``walk`` for every row of ``ctrls`` in parallel; ``done`` (K, 3) gets its returns."""
+    for k in prange(ctrls.shape[0]):
+        a, b, c = walk(x0, ctrls[k], p, dt, impact_dt, mu, hip_min, max_impacts, states[k],
+                       samples[k], impacts[k])
+        done[k, 0], done[k, 1], done[k, 2] = a, b, c

@@ -1,0 +1,241 @@
+"""PI²-WG learning of RABBIT gaits (Anjidani et al. 2017, Table 1 and Sec. 7.1) and the test phase.
+
+Each update walks K noisy gaits Θ + ε_k (ε_k constant along the rollout, σ_d² = share_d ρ) in
+parallel from the current x0, scores them with the Sec. 7.1 cost, moves Θ by the PI²-WG
+update and walks the noiseless gait once for the learning curve. When that noiseless cost is
+the lowest so far and the walk did not fail, x0 becomes the state just after its last strike
+(Remark 5.4). ρ falls linearly from ρ_init to ρ_final over the first ``decay_updates``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from core.models.rabbit import hzd, params
+from core.models.rabbit import walk as W
+from core.models.rabbit.bezier import elevate
+from core.pi2 import scenarios as S
+from core.pi2.cost import CostWeights, last_step_speed, running_costs, terminal_cost
+from core.pi2.update import update
+
+HIP_MIN = 0.5         # m above the ground: below it the robot has fallen
+TEST_LIMIT = 150.0    # N·m, the test phase's saturation
+TEST_SECONDS_PER_STEP = 3.0
+
+
+class LearningStopped(Exception):
+    """``should_stop`` asked the learning to end."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    scenario: str = "flat"
+    model_error: str | None = None
+    updates: int = 1500
+    rollouts: int = 10
+    steps: int = 300
+    dt: float = 0.01
+    impact_dt: float = 0.001
+    test_impact_dt: float = 1e-4
+    rho_init: float | None = None
+    rho_final: float = 1e-4
+    decay_updates: int = 1000
+    v_des: float | None = None
+    degree: int | None = None
+    theta: np.ndarray | None = None
+    x0: np.ndarray | None = None
+    seed: int = 0
+    test_steps: int = 100
+    control_cost: float = 0.0          # λ of the eq. (5.3) control-cost term; 0 leaves it out
+    kp: float = 500.0
+    kd: float = 50.0
+
+    @property
+    def env(self) -> S.Scenario:
+        return S.scenario(self.scenario)
+
+    def rho(self, update: int) -> float:
+        r0 = self.env.rho_init if self.rho_init is None else self.rho_init
+        if update >= self.decay_updates:
+            return self.rho_final
+        return r0 + (self.rho_final - r0) * update / self.decay_updates
+
+    def weights(self) -> CostWeights:
+        env = self.env
+        return CostWeights(v_des=env.v_des if self.v_des is None else self.v_des,
+                           mu_des=env.mu_des, peak_torque=env.peak_torque)
+
+    def initial_theta(self) -> np.ndarray:
+        if self.theta is not None:
+            return np.asarray(self.theta, dtype=np.float64)
+        degree = self.env.degree if self.degree is None else self.degree
+        return elevate(S.INITIAL_THETA, degree)
+
+    def initial_state(self) -> np.ndarray:
+        return S.INITIAL_STATE.copy() if self.x0 is None else np.asarray(self.x0, np.float64)
+
+
+def plant_params(settings: Settings) -> np.ndarray:
+    env = settings.env
+    return params(slope=np.deg2rad(env.slope_deg), external_force=env.force)
+
+
+def controller_params(settings: Settings) -> np.ndarray:
+    """The controller's model: the plant with Table A.2's relative errors, if any."""
+    error = S.model_error(settings.model_error)
+    env = settings.env
+    base = {"slope": np.deg2rad(env.slope_deg), "external_force": env.force}
+    if error is None:
+        return params(**base)
+    from core.models.rabbit.params import DEFAULTS
+    links = ("torso", "femur", "tibia")
+    scaled = {key: tuple(DEFAULTS[key][i] * (1.0 + error[link][col]) for i, link in enumerate(links))
+              for col, key in enumerate(("masses", "inertias", "lengths", "coms"))}
+    return params(**base, **scaled)
+
+
+def make_ctrl(settings: Settings, theta: np.ndarray, torque_limit=np.inf) -> np.ndarray:
+    return hzd.pack(theta, S.Z_PLUS, S.Z_MINUS, controller_params(settings),
+                    settings.model_error is None, settings.kp, settings.kd, torque_limit)
+
+
+@dataclass
+class Walks:
+    """The records of K walks (see ``core.models.rabbit.walk``)."""
+
+    states: np.ndarray
+    samples: np.ndarray
+    impacts: np.ndarray
+    done: np.ndarray            # (K, 3): samples done, impacts, outcome
+
+    @classmethod
+    def empty(cls, k, steps, max_impacts):
+        return cls(np.zeros((k, steps + 1, 10)), np.zeros((k, steps, W.SAMPLE_SIZE)),
+                   np.zeros((k, max_impacts, W.IMPACT_SIZE)), np.zeros((k, 3), dtype=np.int64))
+
+
+def walk_all(settings: Settings, ctrls: np.ndarray, x0: np.ndarray, p: np.ndarray, steps: int,
+             max_impacts: int, impact_dt: float, mu: float) -> Walks:
+    w = Walks.empty(len(ctrls), steps, max_impacts)
+    W.walk_batch(x0, ctrls, p, settings.dt, impact_dt, mu, HIP_MIN, max_impacts, w.states,
+                 w.samples, w.impacts, w.done)
+    return w
+
+
+def rollout_costs(walks: Walks, k: int, weights: CostWeights, steps: int):
+    done, n_imp = walks.done[k, 0], walks.done[k, 1]
+    Q = running_costs(walks.states[k], walks.samples[k], walks.impacts[k], done, n_imp, weights,
+                      steps)
+    return Q, terminal_cost(walks.impacts[k], n_imp, weights)
+
+
+@dataclass
+class LearningResult:
+    settings: Settings
+    thetas: np.ndarray                 # (updates + 1, 4, L + 1)
+    curve: np.ndarray                  # noiseless rollout cost after each update (updates + 1,)
+    rollout_costs: np.ndarray          # (updates, K) total costs of the noisy rollouts
+    rho: np.ndarray                    # (updates,)
+    x0: np.ndarray                     # the final start state
+    best_update: int
+    wall_s: float
+    test: dict = field(default_factory=dict)
+
+
+def better_start(w: Walks, x0: np.ndarray, cost: float, cost_from: Callable):
+    """Remark 5.4: the state just after the last strike of a walk that did not fail, if the
+    same gait started there costs no more than from ``x0``; (start, its cost)."""
+    done, n_imp, outcome = w.done[0]
+    if outcome != W.RAN or n_imp == 0:
+        return x0, cost
+    candidate = w.impacts[0, n_imp - 1, W.I_POST:W.I_POST + 10].copy()
+    c = cost_from(candidate)
+    return (candidate, c) if c <= cost else (x0, cost)
+
+
+def learn(settings: Settings, progress: Callable | None = None,
+          should_stop: Callable[[], bool] | None = None) -> LearningResult:
+    """Run the PI²-WG updates; ``progress(update, cost, rho)`` after each."""
+    rng = np.random.default_rng(settings.seed)
+    theta = settings.initial_theta()
+    x0 = settings.initial_state()
+    p = plant_params(settings)
+    weights = settings.weights()
+    K, N = settings.rollouts, settings.steps
+    max_impacts = max(4, int(N * settings.dt / 0.2) + 2)
+    thetas, curve, costs, rhos = [theta.copy()], [], [], []
+    best = np.inf
+    best_update = 0
+
+    def noiseless(theta, x0):
+        w = walk_all(settings, make_ctrl(settings, theta)[None], x0, p, N, max_impacts,
+                     settings.impact_dt, np.inf)
+        Q, phi = rollout_costs(w, 0, weights, N)
+        return float(Q.sum() + phi), w
+
+    start = time.perf_counter()
+    c, w0 = noiseless(theta, x0)
+    curve.append(c)
+    for u in range(settings.updates):
+        if should_stop is not None and should_stop():
+            raise LearningStopped()
+        rho = settings.rho(u)
+        sigma2 = S.NOISE_SHARES * rho
+        eps = rng.standard_normal((K,) + theta.shape) * np.sqrt(sigma2)[None, :, None]
+        ctrls = np.stack([make_ctrl(settings, theta + e) for e in eps])
+        walks = walk_all(settings, ctrls, x0, p, N, max_impacts, settings.impact_dt, np.inf)
+        gt = np.empty((K, N, theta.shape[1]))
+        Q = np.empty((K, N))
+        phi = np.empty(K)
+        for k in range(K):
+            hzd.transition(walks.states[k], walks.done[k, 0], ctrls[k], gt[k])
+            Q[k], phi[k] = rollout_costs(walks, k, weights, N)
+        theta = theta + update(theta, eps, gt, Q, phi, sigma2, settings.control_cost)
+        c, w0 = noiseless(theta, x0)
+        if c < best:
+            best, best_update = c, u + 1
+            x0, best = better_start(w0, x0, best, lambda x: noiseless(theta, x)[0])
+        thetas.append(theta.copy())
+        curve.append(c)
+        costs.append(Q.sum(axis=1) + phi)
+        rhos.append(rho)
+        if progress is not None:
+            progress(u + 1, c, rho)
+    return LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
+                          np.asarray(rhos), x0, best_update, time.perf_counter() - start)
+
+
+def test_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> tuple[dict, Walks]:
+    """The test phase: ±150 N·m saturation, the scenario's friction, ``test_steps`` strikes."""
+    p = plant_params(settings)
+    n = max(1, settings.test_steps)
+    samples = int(np.ceil(n * TEST_SECONDS_PER_STEP / settings.dt))
+    w = walk_all(settings, make_ctrl(settings, theta, TEST_LIMIT)[None], x0, p, samples, n,
+                 settings.test_impact_dt, settings.env.test_friction)
+    return gait_statistics(settings, w), w
+
+
+def gait_statistics(settings: Settings, w: Walks) -> dict:
+    """Table 3/4's figures of a test walk (the zero-dynamics ones at its last strike)."""
+    from core.pi2.cost import friction_ratio
+    done, n_imp, outcome = (int(v) for v in w.done[0])
+    imp, smp = w.impacts[0, :n_imp], w.samples[0, :done]
+    v_des = settings.weights().v_des
+    speed = last_step_speed(w.impacts[0], n_imp)
+    last = imp[-1] if n_imp else np.full(W.IMPACT_SIZE, np.nan)
+    mu = np.concatenate([friction_ratio(smp[:, W.S_FT], smp[:, W.S_FN]),
+                         friction_ratio(imp[:, W.I_FT], imp[:, W.I_FN])])
+    t_end = imp[-1, W.I_TIME] if n_imp else 0.0
+    distance = float(imp[:, W.I_LENGTH].sum()) if n_imp else 0.0
+    return {"steps_walked": n_imp, "outcome": W.OUTCOMES[outcome],
+            "speed_last_step": speed, "speed_error": abs(speed - v_des),
+            "delta_zero_sq": float(last[W.I_DELTA2]), "cr": float(last[W.I_CR]),
+            "v_zero_minus": float(last[W.I_V_MINUS]), "v_zero_max": float(last[W.I_V_MAX]),
+            "peak_torque": float(np.abs(smp[:, :4]).max()) if done else float("nan"),
+            "mu_req": float(mu.max()) if mu.size else float("nan"),
+            "avg_speed": distance / t_end if t_end > 0 else 0.0,
+            "nec4": bool(last[W.I_CR] < 0), "nec5": bool(0 < last[W.I_DELTA2] < 1)}

@@ -1,0 +1,140 @@
+"""A ``pi2`` job spec (JSON) → learning ``Settings``, and a result → summary and named arrays.
+
+    {"kind": "pi2", "scenario": "flat", "model_error": null, "updates": 1500, "seed": 0}
+
+Every other field has the paper's default (``Settings``); ``theta`` (4 rows of L+1 Bezier
+coefficients) and ``x0`` (10 numbers) replace eq. (A.1) and Appendix A's start, and
+``continue_from`` names an earlier pi2 job whose final Θ and x0 this one starts from (the
+worker loads them and passes them as ``inputs``). Errors name the field.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.ddp.spec import step_axes
+from core.models.rabbit import walk as W
+from core.pi2 import scenarios as S
+from core.pi2.learning import LearningResult, Settings, Walks
+
+FIELDS = ("scenario", "model_error", "updates", "rollouts", "steps", "dt", "impact_dt",
+          "test_impact_dt", "rho_init", "rho_final", "decay_updates", "v_des", "degree", "theta",
+          "x0", "seed", "test_steps", "control_cost")
+STATE_LABELS = tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6))
+JOINTS = ("q1", "q2", "q3", "q4")
+LIMITS = {"updates": (1, 100_000), "rollouts": (2, 1000), "steps": (1, 100_000),
+          "decay_updates": (0, 100_000), "test_steps": (0, 10_000), "degree": (1, 20)}
+
+
+def _positive(values: dict, key: str) -> None:
+    v = values.get(key)
+    if v is not None and not (np.isfinite(v) and v > 0):
+        raise ValueError(f"'{key}' must be a positive number (got {v})")
+
+
+def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
+    """Settings of a pi2 spec; ``inputs`` = {"theta": Θ, "x0": x0} of ``continue_from``."""
+    values = {k: spec[k] for k in FIELDS if spec.get(k) is not None}
+    S.scenario(values.get("scenario", "flat"))
+    S.model_error(values.get("model_error"))
+    for key, (lo, hi) in LIMITS.items():
+        if key in values:
+            v = values[key]
+            if np.ndim(v) != 0 or int(v) != v or not lo <= v <= hi:
+                raise ValueError(f"'{key}' must be an integer in [{lo}, {hi}] (got {v})")
+            values[key] = int(v)
+    for key in ("dt", "impact_dt", "test_impact_dt", "rho_init", "rho_final", "v_des"):
+        _positive(values, key)
+    if values.get("control_cost", 0.0) < 0:
+        raise ValueError("'control_cost' (λ) must be >= 0")
+    if values.get("impact_dt", 0.001) > values.get("dt", 0.01):
+        raise ValueError("'impact_dt' must not exceed 'dt'")
+    if inputs:
+        values.setdefault("theta", np.asarray(inputs["theta"])[-1])
+        values.setdefault("x0", np.asarray(inputs["x0"]))
+    if "theta" in values:
+        theta = np.asarray(values["theta"], dtype=np.float64)
+        if theta.ndim != 2 or theta.shape[0] != 4 or theta.shape[1] < 2:
+            raise ValueError(f"'theta' must be 4 rows (q1..q4) of L+1 >= 2 Bezier coefficients "
+                             f"(got shape {theta.shape})")
+        if "degree" in values and values["degree"] != theta.shape[1] - 1:
+            raise ValueError(f"'degree' {values['degree']} does not match 'theta' "
+                             f"({theta.shape[1]} coefficients per joint)")
+        if not np.all(np.isfinite(theta)):
+            raise ValueError("'theta' must be finite")
+        values["theta"] = theta
+    if "x0" in values:
+        x0 = np.asarray(values["x0"], dtype=np.float64)
+        if x0.shape != (10,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"'x0' must be 10 finite numbers (q1..q5, q̇1..q̇5), got shape {x0.shape}")
+        values["x0"] = x0
+    return Settings(**values)
+
+
+def summary(result: LearningResult) -> dict:
+    s = result.settings
+    rollouts = s.updates * (s.rollouts + 1) + 1
+    return {"scenario": s.scenario, "model_error": s.model_error,
+            "gait": S.gait_of(s.scenario, s.model_error), "updates": s.updates,
+            "degree": int(result.thetas.shape[2] - 1), "wall_s": result.wall_s,
+            "updates_per_s": s.updates / result.wall_s if result.wall_s > 0 else None,
+            "rollouts_per_s": rollouts / result.wall_s if result.wall_s > 0 else None,
+            "cost_initial": float(result.curve[0]), "cost_final": float(result.curve[-1]),
+            "cost_best": float(result.curve.min()), "best_update": result.best_update,
+            "test": result.test}
+
+
+def walk_artifacts(walks: Walks, dt: float, prefix: str) -> dict:
+    """States, torques, contact forces and strikes of the first walk in ``walks``."""
+    done, n_imp, _ = (int(v) for v in walks.done[0])
+    timed = {"dt": float(dt)}
+    smp = walks.samples[0, :done]
+    return {
+        f"{prefix}states": (walks.states[0, :done + 1], step_axes(done + 1, "state", STATE_LABELS), timed),
+        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4], step_axes(done, "joint", JOINTS), timed),
+        f"{prefix}contact_forces": (smp[:, [W.S_FT, W.S_FN]],
+                                    step_axes(done, "force", ("tangential", "normal")), timed),
+        f"{prefix}impacts": (walks.impacts[0, :n_imp],
+                             [{"name": "impact", "unit": "", "divisions": n_imp},
+                              {"name": "field", "unit": "", "divisions": W.IMPACT_SIZE,
+                               "labels": list(W.IMPACT_COLUMNS)}], {}),
+    }
+
+
+def result_artifacts(result: LearningResult, test_walk: Walks | None = None, prefix: str = "") -> dict:
+    s = result.settings
+    updates = {"name": "update", "unit": "", "divisions": len(result.curve)}
+    L1 = result.thetas.shape[2]
+    out = {
+        "theta": (result.thetas, [updates, {"name": "joint", "unit": "", "divisions": 4,
+                                            "labels": list(JOINTS)},
+                                  {"name": "coefficient", "unit": "", "divisions": L1}], {}),
+        "learning_curve": (result.curve, [updates], {}),
+        "rollout_costs": (result.rollout_costs,
+                          [{"name": "update", "unit": "", "divisions": s.updates},
+                           {"name": "rollout", "unit": "", "divisions": s.rollouts}], {}),
+        "rho": (result.rho, [{"name": "update", "unit": "", "divisions": s.updates}], {}),
+        "x0": (result.x0, [{"name": "state", "unit": "", "divisions": 10,
+                            "labels": list(STATE_LABELS)}], {}),
+    }
+    if test_walk is not None:
+        out.update(walk_artifacts(test_walk, s.dt, "test_"))
+    return {prefix + k: v for k, v in out.items()}
+
+
+def run(spec: dict, inputs: dict | None = None, progress=None, should_stop=None):
+    """Learn, then walk the test phase: (summary, artifacts) of a pi2 job.
+
+    ``progress(update, cost, rho)``; ``should_stop()`` ends the learning with LearningStopped.
+    """
+    from core.pi2.learning import learn, test_walk
+
+    settings = settings_from_spec(spec, inputs)
+    result = learn(settings, progress=progress, should_stop=should_stop)
+    walks = None
+    if settings.test_steps > 0:
+        result.test, walks = test_walk(settings, result.thetas[-1], result.x0)
+    return summary(result), result_artifacts(result, walks)
+
+
+__all__ = ["result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts"]

@@ -1,0 +1,47 @@
+"""One PI²-WG parameter update (Anjidani et al. 2017, Table 1, with the shared cost eq. 5.3).
+
+With R_d = (λ/σ_d²) I the projection M_{d,t,k} = R_d⁻¹ g̃ g̃ᵀ / (g̃ᵀ R_d⁻¹ g̃) = g̃ g̃ᵀ/(g̃ᵀg̃)
+is the same for every joint. The exploration noise ε_k is constant along a rollout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def projected_noise(gt: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """M_{t,k} ε_{d,k}: gt (K, N, L+1), eps (K, 4, L+1) → (K, N, 4, L+1)."""
+    norm = np.einsum("knm,knm->kn", gt, gt)
+    along = np.einsum("knm,kdm->knd", gt, eps) / np.where(norm > 0, norm, 1.0)[:, :, None]
+    return along[..., None] * gt[:, :, None, :]
+
+
+def control_costs(theta, m_eps, sigma2, lam):
+    """½ (θ_d + M ε_d)ᵀ R_d (θ_d + M ε_d) summed over d, per (k, t)."""
+    v = theta[None, None] + m_eps
+    return 0.5 * lam * np.einsum("kndm,d->kn", v * v, 1.0 / sigma2)
+
+
+def probabilities(S: np.ndarray) -> np.ndarray:
+    """P(τ_k) at every t from the costs-to-go S (K, N): exp(−10 (S − min)/(max − min))."""
+    lo, hi = S.min(axis=0), S.max(axis=0)
+    spread = np.where(hi > lo, hi - lo, 1.0)
+    e = np.exp(-10.0 * (S - lo) / spread)
+    return e / e.sum(axis=0)
+
+
+def update(theta, eps, gt, Q, phi, sigma2, lam=0.0):
+    """δΘ of Table 1.
+
+    theta (4, L+1); eps (K, 4, L+1); gt (K, N, L+1) the g̃ of each rollout; Q (K, N) the
+    immediate costs; phi (K,) the terminal costs; sigma2 (4,) the noise variances; ``lam``
+    scales the control-cost term of eq. (5.3) (0 leaves it out, as Sec. 7.1 allows).
+    """
+    m_eps = projected_noise(gt, eps)
+    q = Q + (control_costs(theta, m_eps, sigma2, lam) if lam > 0 else 0.0)
+    S = np.cumsum(q[:, ::-1], axis=1)[:, ::-1] + phi[:, None]
+    P = probabilities(S)
+    step = np.einsum("kn,kndm->ndm", P, m_eps)
+    N = Q.shape[1]
+    weights = (N - np.arange(N)).astype(np.float64)
+    return np.einsum("n,ndm->dm", weights, step) / weights.sum()

@@ -1,0 +1,153 @@
+"""PI²-WG (Anjidani et al. 2017): the update of Table 1 against a literal transcription, the
+Sec. 7.1 cost terms, the scenarios, the spec checks and a short learning run."""
+
+import numpy as np
+import pytest
+
+from core.models.rabbit import walk as W
+from core.pi2 import cost as C
+from core.pi2 import scenarios as S
+from core.pi2.learning import Settings, controller_params, learn, plant_params
+from core.pi2.spec import result_artifacts, settings_from_spec, summary
+from core.pi2.update import update
+
+
+def _table1(theta, eps, gt, Q, phi, sigma2, lam):
+    """Table 1 line by line: loops over i, k and d."""
+    K, N, L1 = gt.shape
+    R = [lam / s2 * np.eye(L1) for s2 in sigma2]
+    Rinv = [np.linalg.inv(r) if lam > 0 else s2 * np.eye(L1) for r, s2 in zip(R, sigma2)]
+    M = np.empty((K, N, 4, L1, L1))
+    for k in range(K):
+        for j in range(N):
+            g = gt[k, j]
+            for d in range(4):
+                M[k, j, d] = Rinv[d] @ np.outer(g, g) / (g @ Rinv[d] @ g)
+    dtheta_i = np.zeros((N, 4, L1))
+    for i in range(N):
+        cost = np.empty(K)
+        for k in range(K):
+            cost[k] = phi[k] + Q[k, i:].sum()
+            if lam > 0:
+                for j in range(i, N):
+                    for d in range(4):
+                        v = theta[d] + M[k, j, d] @ eps[k, d]
+                        cost[k] += 0.5 * v @ R[d] @ v
+        expo = -10 * (cost - cost.min()) / (cost.max() - cost.min()) if cost.max() > cost.min() else np.zeros(K)
+        P = np.exp(expo) / np.exp(expo).sum()
+        for d in range(4):
+            dtheta_i[i, d] = sum(P[k] * M[k, i, d] @ eps[k, d] for k in range(K))
+    w = N - np.arange(N)
+    return np.einsum("i,idm->dm", w, dtheta_i) / w.sum()
+
+
+@pytest.mark.parametrize("lam", [0.0, 0.1])
+def test_update_matches_table1(lam):
+    rng = np.random.default_rng(0)
+    K, N, L1 = 5, 12, 4
+    theta = rng.normal(3, 0.2, (4, L1))
+    sigma2 = S.NOISE_SHARES * 0.002
+    eps = rng.standard_normal((K, 4, L1)) * np.sqrt(sigma2)[None, :, None]
+    gt = rng.normal(0, 100, (K, N, L1))
+    Q = rng.uniform(0, 1e4, (K, N))
+    phi = rng.uniform(0, 1e5, K)
+    np.testing.assert_allclose(update(theta, eps, gt, Q, phi, sigma2, lam),
+                               _table1(theta, eps, gt, Q, phi, sigma2, lam), rtol=1e-10, atol=1e-14)
+
+
+def test_update_follows_the_cheapest_rollout():
+    """With one rollout far cheaper at every t, δΘ ≈ that rollout's projected noise."""
+    rng = np.random.default_rng(1)
+    K, N, L1 = 6, 20, 4
+    gt = np.tile(rng.normal(0, 1, L1), (K, N, 1))
+    eps = rng.normal(0, 0.05, (K, 4, L1))
+    Q = np.full((K, N), 1e3)
+    Q[2] = 0.0
+    d = update(np.zeros((4, L1)), eps, gt, Q, np.zeros(K), np.ones(4))
+    g = gt[0, 0]
+    projected = np.outer(eps[2] @ g, g) / (g @ g)
+    weight = 1 / (1 + (K - 1) * np.exp(-10))
+    np.testing.assert_allclose(d, weight * projected + (1 - weight) / (K - 1) * sum(
+        np.outer(eps[k] @ g, g) / (g @ g) for k in range(K) if k != 2), rtol=1e-9)
+
+
+def test_cost_terms():
+    w = C.CostWeights(v_des=0.8, peak_torque=60.0)
+    assert C.friction_ratio(np.array([3.0]), np.array([10.0]))[0] == pytest.approx(0.3)
+    assert C.friction_ratio(np.array([3.0]), np.array([1e-6]))[0] == C.MU_CAP
+    assert C.friction_ratio(np.array([0.0]), np.array([-5.0]))[0] == C.MU_CAP   # pulling
+    imp = np.zeros((2, W.IMPACT_SIZE))
+    imp[:, W.I_TIME] = (0.5, 1.0)
+    imp[:, W.I_LENGTH] = (0.3, 0.4)
+    assert C.last_step_speed(imp, 2) == pytest.approx(0.8)
+    assert C.terminal_cost(imp, 2, w) == pytest.approx(0.0)
+    imp[1, W.I_LENGTH] = 0.3                      # 0.6 m/s: slower, A = 5e6
+    assert C.terminal_cost(imp, 2, w) == pytest.approx(5e6 * 0.04)
+    imp[1, W.I_LENGTH] = 0.5                      # 1.0 m/s: faster, A = 5e4
+    assert C.terminal_cost(imp, 2, w) == pytest.approx(5e4 * 0.04)
+    assert C.terminal_cost(imp, 0, w) == pytest.approx(5e6 * 0.64)
+    # one strike: friction 0.7 (> 0.5), no lift-off, CR > 0, δ² > 1
+    imp[0, [W.I_FT, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_V_MINUS]] = (7.0, 10.0, -0.02, 5.0, 1.5, -3.0)
+    imp[1, [W.I_FT, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_V_MINUS]] = (1.0, 10.0, 0.2, -5.0, 0.5, -4.0)
+    r = C.impact_terms(imp, w)
+    assert r[0] == pytest.approx(15000 * 0.2 + 1.5e6 * 0.03 + 100 * 5 + 100 * 1.5)
+    assert r[1] == pytest.approx(100 * 1.0)        # only the fixed-point term |−4 − (−3)|
+
+
+def test_running_costs_fill_after_a_failure():
+    w = C.CostWeights(v_des=0.8, peak_torque=60.0)
+    steps = 10
+    states = np.zeros((steps + 1, 10))
+    states[:, 2] = -0.01                            # a knee bent backwards: 1e5 × 0.01
+    samples = np.zeros((steps, W.SAMPLE_SIZE))
+    samples[:, W.S_FN] = 100.0
+    samples[:, W.S_U] = 70.0                        # 10 N·m over pick_des: 100 × 10
+    samples[:, W.S_ZDD] = -3.0                      # 2|z̈|
+    Q = C.running_costs(states, samples, np.zeros((0, W.IMPACT_SIZE)), 4, 0, w, steps)
+    np.testing.assert_allclose(Q[:4], 1e3 + 1e3 + 6.0)
+    np.testing.assert_array_equal(Q[4:], C.FILL)
+
+
+def test_model_errors_change_only_the_controller():
+    s = Settings(scenario="force_-30_-100", model_error="ME2")
+    plant, model = plant_params(s), controller_params(s)
+    np.testing.assert_allclose(plant[22:24], (-30.0, -100.0))
+    np.testing.assert_allclose(model[22:24], (-30.0, -100.0))
+    np.testing.assert_allclose(model[:12] / plant[:12],
+                               1 + np.array([0.4, 0.4, -0.4, -0.4, -0.4, -0.4, 0.01, 0.01, 0.01,
+                                             -0.1, 0.1, -0.1]))
+    np.testing.assert_array_equal(plant[:12], [12, 6.8, 3.2, 1.33, 0.47, 0.2, 0.63, 0.4, 0.4, 0.24, 0.11, 0.24])
+
+
+def test_spec_checks_name_the_field():
+    for spec, field in (({"scenario": "moon"}, "scenario"), ({"model_error": "ME9"}, "model error"),
+                        ({"theta": [[1, 2, 3]] * 3}, "theta"), ({"rho_init": -0.1}, "rho_init"),
+                        ({"updates": 0}, "updates"), ({"x0": [0] * 9}, "x0"),
+                        ({"degree": 3, "theta": [[1] * 7] * 4}, "degree"),
+                        ({"impact_dt": 0.1}, "impact_dt")):
+        with pytest.raises(ValueError, match=field):
+            settings_from_spec(spec)
+    s = settings_from_spec({}, inputs={"theta": np.ones((3, 4, 5)), "x0": np.arange(10.0)})
+    np.testing.assert_array_equal(s.initial_theta(), np.ones((4, 5)))
+    np.testing.assert_array_equal(s.initial_state(), np.arange(10.0))
+
+
+def test_rho_schedule_and_the_flat_scenarios_seven_coefficients():
+    s = Settings(scenario="flat")
+    assert s.rho(0) == 0.002 and s.rho(500) == pytest.approx(0.5 * (0.002 + 1e-4))
+    assert s.rho(1000) == s.rho(1499) == 1e-4
+    assert s.initial_theta().shape == (4, 7)
+    assert Settings(scenario="slope_18").initial_theta().shape == (4, 4)
+
+
+def test_a_short_learning_run_is_reproducible():
+    s = Settings(scenario="flat", updates=4, rollouts=3, steps=40, seed=7)
+    a, b = learn(s), learn(s)
+    assert a.thetas.shape == (5, 4, 7) and a.rollout_costs.shape == (4, 3)
+    np.testing.assert_array_equal(a.thetas, b.thetas)
+    np.testing.assert_array_equal(a.curve, b.curve)
+    assert np.all(np.isfinite(a.curve)) and not np.array_equal(a.thetas[0], a.thetas[-1])
+    out = summary(a)
+    assert out["gait"] == "G1" and out["updates"] == 4
+    arrays = result_artifacts(a)
+    assert arrays["theta"][0].shape == (5, 4, 7) and arrays["learning_curve"][0].shape == (5,)

@@ -1,0 +1,50 @@
+"""A pi2 job through the Python client: learn a few updates, walk the test phase, then continue
+the learning in a second job from the first one's final Θ and x0."""
+
+import numpy as np
+
+TINY = {"kind": "pi2", "scenario": "flat", "updates": 2, "rollouts": 2, "steps": 30, "test_steps": 1}
+SUMMARY = {"scenario", "model_error", "gait", "updates", "degree", "wall_s", "updates_per_s",
+           "rollouts_per_s", "cost_initial", "cost_final", "cost_best", "best_update", "test",
+           "continued_from", "job_id", "spec_hash", "code_version", "seed"}
+TEST = {"steps_walked", "outcome", "speed_last_step", "speed_error", "delta_zero_sq", "cr",
+        "v_zero_minus", "v_zero_max", "peak_torque", "mu_req", "avg_speed", "nec4", "nec5"}
+TEST_ARRAYS = {"test_states", "test_torques", "test_contact_forces", "test_impacts"}
+
+
+def test_pi2_job_learns_and_a_second_job_continues_it(client):
+    job = client.submit(TINY).wait(progress=False, timeout=240)
+    assert job.data["kind"] == "pi2"
+    summary = job.result
+    assert SUMMARY <= set(summary), set(summary) ^ SUMMARY
+    assert set(summary["test"]) == TEST
+    assert (summary["scenario"], summary["gait"], summary["updates"], summary["degree"]) == ("flat", "G1", 2, 6)
+    assert summary["continued_from"] is None and summary["seed"] == 0
+    assert job.progress["update"] == 2 and job.progress["cost"] == summary["cost_final"]
+
+    names = {a["name"] for a in job.artifacts}
+    assert names == {"theta", "learning_curve", "rollout_costs", "rho", "x0"} | TEST_ARRAYS
+    theta = job.artifact("theta")
+    assert theta.array.shape == (3, 4, 7)
+    assert theta.axes[1]["labels"] == ["q1", "q2", "q3", "q4"]
+    curve = job.artifact("learning_curve").array
+    assert curve.shape == (3,) and np.isfinite(curve).all()
+    assert curve[0] == summary["cost_initial"] and curve[-1] == summary["cost_final"]
+    assert job.artifact("rollout_costs").array.shape == (2, 2)
+    assert job.artifact("rho").array.shape == (2,)
+    x0 = job.artifact("x0").array
+    assert x0.shape == (10,) and np.isfinite(x0).all()
+    states = job.artifact("test_states")
+    assert states.array.shape[1] == 10 and states.array.shape[0] >= 1
+    assert states.axes[1]["labels"][5] == "q1_dot"
+    torques = job.artifact("test_torques")
+    assert torques.array.shape == (states.array.shape[0] - 1, 4)
+    assert torques.meta["attrs"]["dt"] == states.meta["attrs"]["dt"] == 0.01
+
+    follow = client.submit({**TINY, "continue_from": job.id, "seed": 1}).wait(progress=False, timeout=240)
+    assert follow.result["continued_from"] == job.id
+    assert follow.data["spec"]["continue_from"] == job.id
+    np.testing.assert_array_equal(follow.artifact("theta").array[0], theta.array[-1])
+    # unless the last update moved x0, the second job's first noiseless walk is the first's last
+    if summary["best_update"] < summary["updates"]:
+        assert follow.artifact("learning_curve").array[0] == curve[-1]
