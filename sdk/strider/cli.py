@@ -20,11 +20,16 @@ def _print_json(data) -> None:
 
 def _progress_text(job: dict) -> str:
     prog = job.get("progress") or {}
-    if prog.get("iteration") is None:
+    if prog.get("iteration") is not None:
+        text = f"it {prog['iteration']}"
+    elif prog.get("update") is not None:   # a pi2 job
+        text = f"update {prog['update']}"
+    else:
         return ""
-    text = f"it {prog['iteration']}"
     if prog.get("residual") is not None:
         text += f" res {prog['residual']:.2e}"
+    if prog.get("cost") is not None:
+        text += f" cost {prog['cost']:.3e}"
     return text
 
 

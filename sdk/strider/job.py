@@ -202,10 +202,11 @@ class Job:
 
 
 def _update_bar(bar, data: dict) -> None:
+    spec = data.get("spec") or {}
     if bar.total is None:  # known once the job's spec has been fetched
-        bar.total = (data.get("spec") or {}).get("max_iterations")
+        bar.total = spec.get("max_iterations") or spec.get("updates")  # dp, ddp / pi2
     prog = data.get("progress") or {}
-    iteration = prog.get("iteration")
+    iteration = prog.get("iteration", prog.get("update"))   # a pi2 job counts updates
     if iteration is not None:
         if bar.total is not None and iteration > bar.total:
             bar.total = iteration
@@ -213,6 +214,8 @@ def _update_bar(bar, data: dict) -> None:
     postfix = {"status": data.get("status")}
     if prog.get("residual") is not None:
         postfix["residual"] = f"{prog['residual']:.2e}"
+    if prog.get("cost") is not None:
+        postfix["cost"] = f"{prog['cost']:.3e}"
     if prog.get("eta_s") is not None:
         postfix["eta"] = f"{prog['eta_s']:.1f}s"
     bar.set_postfix(postfix, refresh=False)
