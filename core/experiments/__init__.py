@@ -1,6 +1,6 @@
 """The experiment registry. Adding a recipe: a module with ``EXPERIMENT``, listed here."""
 
-from core.experiments import (martin2019_basins, martin2019_biped_policy, martin2019_fig3_4,
+from core.experiments import (anjidani2017, martin2019_basins, martin2019_biped_policy, martin2019_fig3_4,
                               martin2019_fit, martin2019_gait_events, martin2019_motion_library,
                               morimoto2003, morimoto2003_swing_leg, stilman2005_pendulum)
 from core.experiments.base import Experiment, ExperimentResult
@@ -10,7 +10,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                         martin2019_basins.EXPERIMENT, martin2019_biped_policy.EXPERIMENT,
                         martin2019_fit.EXPERIMENT, martin2019_motion_library.EXPERIMENT,
                         martin2019_gait_events.EXPERIMENT, morimoto2003.EXPERIMENT,
-                        morimoto2003_swing_leg.EXPERIMENT)}
+                        morimoto2003_swing_leg.EXPERIMENT, anjidani2017.EXPERIMENT)}
 
 
 def get_experiment(name: str) -> Experiment:

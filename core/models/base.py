@@ -44,6 +44,7 @@ class Param:
         unit: SI unit, or "" when dimensionless.
         choices: for a named option (a string), the values it accepts.
         text: a free string (an id), not a number.
+        many: with ``choices``, a non-empty list of them rather than one.
     """
 
     name: str
@@ -52,6 +53,7 @@ class Param:
     unit: str = ""
     choices: tuple[str, ...] | None = None
     text: bool = False
+    many: bool = False
 
 
 def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> dict:
@@ -69,9 +71,13 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
                 raise ValueError(f"{owner}: parameter '{key}' must be a non-empty string")
             continue
         if p.choices is not None:
-            if value not in p.choices:
+            if p.many and (not isinstance(value, (list, tuple)) or not value):
+                raise ValueError(f"{owner}: parameter '{key}' must be a non-empty list of "
+                                 f"{list(p.choices)}, got {value!r}")
+            bad = [v for v in (value if p.many else [value]) if v not in p.choices]
+            if bad:
                 raise ValueError(f"{owner}: parameter '{key}' must be one of {list(p.choices)}, "
-                                 f"got {value!r}")
+                                 f"got {bad[0]!r}")
             continue
         try:
             arr = np.asarray(value, dtype=np.float64)
@@ -84,7 +90,8 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
 
 def describe_params(params: tuple[Param, ...]) -> list[dict]:
     return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit,
-             **({"choices": list(p.choices)} if p.choices else {})} for p in params]
+             **({"choices": list(p.choices)} if p.choices else {}),
+             **({"many": True} if p.many else {})} for p in params]
 
 
 @dataclass(frozen=True)

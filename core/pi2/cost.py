@@ -2,7 +2,7 @@
 
 Per sample j: Q_j = r_stance + r_impact + r_knee + r_torque + 2|z̈|, with the impact terms on
 the samples whose interval holds a strike; after a failure every remaining Q_j is the fill
-1.5e6. The terminal cost is φ = A (speed_lastStep − v_des)².
+1.5e6, which also caps every Q_j. The terminal cost is φ = A (speed_lastStep − v_des)².
 """
 
 from __future__ import annotations
@@ -69,7 +69,9 @@ def running_costs(states, samples, impacts, done, n_impacts, w: CostWeights, ste
         imp = impacts[:n_impacts]
         at = imp[:, W.I_SAMPLE].astype(int)
         np.add.at(Q, np.minimum(at, steps - 1), impact_terms(imp, w))
-    return np.where(np.isfinite(Q), Q, FILL)
+    # no sample costs more than a failed one (a near-singular decoupling matrix can ask for
+    # torques of 1e40 N·m)
+    return np.where(np.isfinite(Q), np.minimum(Q, FILL), FILL)
 
 
 def last_step_speed(impacts: np.ndarray, n_impacts: int) -> float:

@@ -15,6 +15,7 @@ from typing import Callable
 
 import numpy as np
 
+from core.dp.problem import SolveCancelled
 from core.models.rabbit import hzd, params
 from core.models.rabbit import walk as W
 from core.models.rabbit.bezier import elevate
@@ -27,8 +28,8 @@ TEST_LIMIT = 150.0    # N·m, the test phase's saturation
 TEST_SECONDS_PER_STEP = 3.0
 
 
-class LearningStopped(Exception):
-    """``should_stop`` asked the learning to end."""
+class LearningStopped(SolveCancelled):
+    """``should_stop`` asked the learning to end (a cancellation, like any solve's)."""
 
 
 @dataclass(frozen=True)
@@ -182,7 +183,7 @@ def learn(settings: Settings, progress: Callable | None = None,
     curve.append(c)
     for u in range(settings.updates):
         if should_stop is not None and should_stop():
-            raise LearningStopped()
+            raise LearningStopped(f"cancelled after {u} updates")
         rho = settings.rho(u)
         sigma2 = S.NOISE_SHARES * rho
         eps = rng.standard_normal((K,) + theta.shape) * np.sqrt(sigma2)[None, :, None]

@@ -119,14 +119,14 @@ def _coupling(p, A, Cm):
 
 
 # scratch of the hot kernels (a walk allocates it once instead of every call allocating)
-TERMS_WORK = 95                          # terms: A, Cm, trig, M_θ
-FORCE_WORK = 15                          # generalized_force: lever, J_top
-DYN_WORK = TERMS_WORK + FORCE_WORK + 3 * N * N   # _accelerations: the above, D, H and Q, L
+TERMS_WORK = 100                         # terms: A, Cm, trig, M_θ, the torso-top lever
+DYN_WORK = TERMS_WORK + 3 * N * N        # _accelerations: the above, D, H and F, L
 
 
 @njit(cache=True, error_model="numpy")
-def terms(q, qd, p, D, H, work):
-    """D(q) and H(q, q̇) = C(q, q̇) q̇ + G(q) in one pass (D depends on q1..q4 only).
+def terms(q, qd, p, D, H, F, work):
+    """D(q), H(q, q̇) = C(q, q̇) q̇ + G(q) and F = −F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext (the
+    generalized forces besides the torques) in one pass; D depends on q1..q4 only.
 
     In absolute angles M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j and
     h_j = Σ_k Cm[j, k] sin(θ_j − θ_k) θ̇_k² − g w_j sin θ_j; then D = Eᵀ M_θ E, H = Eᵀ h.
@@ -167,18 +167,30 @@ def terms(q, qd, p, D, H, work):
                 for k in range(E_COUNT[b]):
                     s += E_VALUES[a, i] * E_VALUES[b, k] * Mth[E_ROWS[a, i], E_ROWS[b, k]]
             D[a, b] = D[b, a] = s
+    lever = work[95:100]
+    torso_top_lever(p, lever)
+    fx, fz = p[FORCE], p[FORCE + 1]
+    for a in range(N):                   # J_topᵀ F_ext, J_top from −Σ_k lever_k u'(θ_k) E[k, a]
+        s = 0.0
+        for i in range(E_COUNT[a]):
+            k = E_ROWS[a, i]
+            s -= E_VALUES[a, i] * lever[k] * (trig[1, k] * fx + trig[0, k] * fz)
+        F[a] = s
+    for j in range(N - 1):
+        v = qd[j]
+        F[j] -= p[VISCOUS + j] * v + p[COULOMB + j] * np.sign(v)
 
 
 @njit(cache=True, error_model="numpy")
 def mass_matrix(q, p, D):
     """The 5×5 inertia matrix D(q) (it depends on q1..q4 only)."""
-    terms(q, np.zeros(N), p, D, np.empty(N), np.empty(TERMS_WORK))
+    terms(q, np.zeros(N), p, D, np.empty(N), np.empty(N), np.empty(TERMS_WORK))
 
 
 @njit(cache=True, error_model="numpy")
 def bias(q, qd, p, H):
     """H(q, q̇) = C(q, q̇) q̇ + G(q)."""
-    terms(q, qd, p, np.empty((N, N)), H, np.empty(TERMS_WORK))
+    terms(q, qd, p, np.empty((N, N)), H, np.empty(N), np.empty(TERMS_WORK))
 
 
 @njit(cache=True, error_model="numpy")
@@ -271,21 +283,6 @@ def swing_foot_height(x, p):
 
 
 @njit(cache=True, error_model="numpy")
-def generalized_force(x, u, p, Q, work):
-    """Q = B u − F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext; ``work``: FORCE_WORK scratch numbers."""
-    lever = work[0:N]
-    torso_top_lever(p, lever)
-    J = work[N:3 * N].reshape((2, N))
-    point_jacobian(x[:N], lever, J)
-    fx, fz = p[FORCE], p[FORCE + 1]
-    for a in range(N):
-        Q[a] = J[0, a] * fx + J[1, a] * fz
-    for j in range(N - 1):
-        v = x[N + j]
-        Q[j] += u[j] - p[VISCOUS + j] * v - p[COULOMB + j] * np.sign(v)
-
-
-@njit(cache=True, error_model="numpy")
 def accelerations(x, u, p, qdd):
     """q̈ of the stance phase."""
     _accelerations(x, u, p, qdd, np.empty(DYN_WORK))
@@ -294,15 +291,14 @@ def accelerations(x, u, p, qdd):
 @njit(cache=True, error_model="numpy")
 def _accelerations(x, u, p, qdd, work):
     """``accelerations`` with DYN_WORK scratch numbers."""
-    o = TERMS_WORK + FORCE_WORK
+    o = TERMS_WORK
     D = work[o:o + N * N].reshape((N, N))
     H = work[o + N * N:o + N * N + N]
     Q = work[o + N * N + N:o + N * N + 2 * N]
     L = work[o + 2 * N * N:o + 3 * N * N].reshape((N, N))
-    terms(x[:N], x[N:], p, D, H, work[:TERMS_WORK])
-    generalized_force(x, u, p, Q, work[TERMS_WORK:o])
-    for a in range(N):
-        Q[a] -= H[a]
+    terms(x[:N], x[N:], p, D, H, Q, work[:TERMS_WORK])
+    for a in range(N):                   # Q = B u + F − H
+        Q[a] += (u[a] if a < N - 1 else 0.0) - H[a]
     cholesky(D, L)
     cholesky_solve(L, Q, qdd)
 

@@ -19,8 +19,7 @@ import numpy as np
 from numba import njit
 
 from core.models.rabbit.bezier import basis
-from core.models.rabbit.dynamics import (DYN_WORK, FORCE_WORK, N, TERMS_WORK, _accelerations,
-                                         generalized_force, terms)
+from core.models.rabbit.dynamics import DYN_WORK, N, TERMS_WORK, _accelerations, terms
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import SIZE as PARAMS
 
@@ -31,9 +30,9 @@ MODEL = 7                                   # the controller's parameter vector 
 THETA = MODEL + PARAMS                      # Θ, row-major (4, L+1)
 SINGULAR = 1e-8                             # scaled |det| below which the decoupling matrix is singular
 MAX_DEGREE = 20
-# scratch of ``control`` and ``evaluate``: D̂, Ĥ_tot, Q̂, h_d and derivatives, the 5×5 system,
-# the Bezier basis, a Cholesky factor, u and q̈, then the dynamics' own scratch
-_D, _HTOT, _Q, _HD, _M, _R, _BASIS = 0, 25, 30, 35, 47, 72, 77
+# scratch of ``control`` and ``evaluate``: D̂, Ĥ_tot, F̂, h_d and derivatives, r, the Bezier
+# basis, a Cholesky factor, u and q̈, then the dynamics' own scratch
+_D, _HTOT, _Q, _HD, _R, _BASIS = 0, 25, 30, 35, 47, 52
 _CHOL = _BASIS + 3 * (MAX_DEGREE + 1)
 _U = _CHOL + 25
 _QDD = _U + NB
@@ -84,39 +83,41 @@ def desired(ctrl, s, h, h1, h2, work):
 
 
 @njit(cache=True, error_model="numpy")
-def _solve(M, r, out):
-    """out = M⁻¹ r by Gaussian elimination with partial pivoting (M and r are overwritten).
-    Returns |det M| divided by the product of its rows' lengths (Hadamard: at most 1)."""
-    n = r.shape[0]
-    det = 1.0
-    for i in range(n):
-        norm = 0.0
-        for j in range(n):
-            norm += M[i, j] * M[i, j]
-        det /= np.sqrt(norm) if norm > 0.0 else 1.0
-    for k in range(n):
-        piv = k
-        for i in range(k + 1, n):
-            if abs(M[i, k]) > abs(M[piv, k]):
-                piv = i
-        if M[piv, k] == 0.0:
-            return 0.0
-        if piv != k:
-            for j in range(n):
-                M[k, j], M[piv, j] = M[piv, j], M[k, j]
-            r[k], r[piv] = r[piv], r[k]
-        det *= abs(M[k, k])
-        for i in range(k + 1, n):
-            f = M[i, k] / M[k, k]
-            for j in range(k, n):
-                M[i, j] -= f * M[k, j]
-            r[i] -= f * r[k]
-    for i in range(n - 1, -1, -1):
-        s = r[i]
-        for j in range(i + 1, n):
-            s -= M[i, j] * out[j]
-        out[i] = s / M[i, i]
-    return det
+def _linearised(x, ctrl, D, htot, h, h1, h2, zd, qdd):
+    """q̈ of [Y; D̂₅] q̈ = [v + h_d'' ż²; −Ĥ_tot,5] with v = −K_P y − K_D ẏ; returns that
+    matrix's |det| over the product of its rows' lengths (Hadamard: at most 1).
+
+    Row d < 4 of Y is e_dᵀ − h1_d c, so q̈_d = r_d + h1_d ζ with ζ = c q̈; with the last row
+    this leaves two equations in ζ and q̈₅, and det[Y; D̂₅] = α D̂₅₅ + c₅ γ with
+    α = 1 − Σ_{d<4} c_d h1_d and γ = Σ_{d<4} D̂₅d h1_d.
+    """
+    alpha, beta, gamma, rhs = 1.0, 0.0, 0.0, -htot[NB]
+    rows = 1.0
+    for d in range(NB):
+        r = (-ctrl[KP] * (x[d] - h[d]) - ctrl[KD] * (x[N + d] - h1[d] * zd) + h2[d] * zd * zd)
+        qdd[d] = r
+        alpha -= C[d] * h1[d]
+        beta += C[d] * r
+        gamma += D[NB, d] * h1[d]
+        rhs -= D[NB, d] * r
+        norm2 = 0.0
+        for a in range(N):
+            e = (1.0 if a == d else 0.0) - h1[d] * C[a]
+            norm2 += e * e
+        rows *= np.sqrt(norm2)
+    last = 0.0
+    for a in range(N):
+        last += D[NB, a] * D[NB, a]
+    rows *= np.sqrt(last)
+    det = alpha * D[NB, NB] + C[NB] * gamma
+    if det == 0.0:
+        return 0.0
+    # α ζ − c₅ q̈₅ = β and γ ζ + D̂₅₅ q̈₅ = rhs
+    zeta = (beta * D[NB, NB] + C[NB] * rhs) / det
+    qdd[NB] = (alpha * rhs - gamma * beta) / det
+    for d in range(NB):
+        qdd[d] += h1[d] * zeta
+    return abs(det) / rows
 
 
 @njit(cache=True, error_model="numpy")
@@ -127,33 +128,19 @@ def control(x, ctrl, u, qdd_model, work):
     WORK scratch numbers.
 
     Unsaturated, the q̈ of exact linearisation solves the four output equations
-    Y q̈ = −K_P y − K_D ẏ + h_d'' ż² with the unactuated row D̂₅ q̈ = −Ĥ_tot,5; then
-    u = (D̂ q̈ + Ĥ_tot)₁..₄. Saturated torques need q̈ = D̂⁻¹(B u − Ĥ_tot) again.
+    Y q̈ = −K_P y − K_D ẏ + h_d'' ż² with the unactuated row D̂₅ q̈ = −Ĥ_tot,5 (``_linearised``);
+    then u = (D̂ q̈ + Ĥ_tot)₁..₄. Saturated torques need q̈ = D̂⁻¹(B u − Ĥ_tot) again.
     """
     p = ctrl[MODEL:MODEL + PARAMS]
     D = work[_D:_D + 25].reshape((N, N))
-    htot, Q = work[_HTOT:_HTOT + N], work[_Q:_Q + N]
-    dyn = work[_DYN:]
-    terms(x[:N], x[N:], p, D, htot, dyn[:TERMS_WORK])
-    zero = work[_CHOL:_CHOL + NB]
-    zero[:] = 0.0
-    generalized_force(x, zero, p, Q, dyn[TERMS_WORK:TERMS_WORK + FORCE_WORK])
+    htot, F = work[_HTOT:_HTOT + N], work[_Q:_Q + N]
+    terms(x[:N], x[N:], p, D, htot, F, work[_DYN:_DYN + TERMS_WORK])
     for a in range(N):
-        htot[a] -= Q[a]                        # friction and J_topᵀF_ext, compensated
+        htot[a] -= F[a]                        # friction and J_topᵀF_ext, compensated
     z, zd, s = phase(x, ctrl)
     h, h1, h2 = work[_HD:_HD + NB], work[_HD + NB:_HD + 2 * NB], work[_HD + 2 * NB:_HD + 3 * NB]
     desired(ctrl, s, h, h1, h2, work[_BASIS:_CHOL])
-    M = work[_M:_M + 25].reshape((N, N))
-    r = work[_R:_R + N]
-    for d in range(NB):
-        for a in range(N):
-            M[d, a] = (1.0 if a == d else 0.0) - h1[d] * C[a]
-        r[d] = (-ctrl[KP] * (x[d] - h[d]) - ctrl[KD] * (x[N + d] - h1[d] * zd)
-                + h2[d] * zd * zd)
-    for a in range(N):
-        M[NB, a] = D[NB, a]
-    r[NB] = -htot[NB]
-    det = _solve(M, r, qdd_model)
+    det = _linearised(x, ctrl, D, htot, h, h1, h2, zd, qdd_model)
     limit = ctrl[UMAX]
     clipped = False
     for d in range(NB):
@@ -167,6 +154,7 @@ def control(x, ctrl, u, qdd_model, work):
     if clipped:
         L = work[_CHOL:_CHOL + 25].reshape((N, N))
         cholesky(D, L)
+        r = work[_R:_R + N]
         for a in range(N):
             r[a] = (u[a] if a < NB else 0.0) - htot[a]
         cholesky_solve(L, r, qdd_model)

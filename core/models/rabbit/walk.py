@@ -1,9 +1,9 @@
 """RABBIT walking under the HZD controller: the hybrid closed loop sampled every δt.
 
 Between samples the closed loop is integrated by one RK4 step of δt. When the swing foot ends a
-step below the ground and ahead of the stance foot, the interval is integrated again in steps
-of ``impact_dt`` (Anjidani et al.'s finer resolution at impact), the impact map Δ is applied
-at the first fine step that crosses, and the interval is finished in fine steps.
+step below the ground and ahead of the stance foot, the interval is integrated again with steps
+of ``impact_dt`` around the strike (Anjidani et al.'s finer resolution at impact), the impact
+map Δ is applied at the first fine step that crosses, and one step finishes the interval.
 
 At every sample the walk records the torques, the stance foot's contact force and z̈; at
 every impact the strike's impulse, the lift-off velocity, the step length and the hybrid zero
@@ -106,6 +106,47 @@ def _sample(x, ctrl, p, mu, hip_min, rec, work, dx):
 
 
 @njit(cache=True, error_model="numpy")
+def _height(x, p):
+    fx, fz, _, _ = swing_foot(x, p)
+    return to_ground(p, fx, fz)[1]
+
+
+@njit(cache=True, error_model="numpy")
+def _through_strike(x, nxt, k1, context, p, dt, fine, j, zs, V, mu, row, post, k2, k3, k4, tmp):
+    """Integrate the sample interval from ``x`` (k1 = f(x)) again, into ``nxt``, now in steps
+    of dt/fine around the strike: one step straight to the last fine step that the linear
+    guess from the two heights puts before the crossing, fine steps until the swing foot is
+    below the ground, Δ there, one step for the rest of the interval. Returns the strike's
+    outcome, or −1 if the fine steps find no strike."""
+    h = dt / fine
+    h0, h1 = _height(x, p), _height(nxt, p)
+    skip = min(max(int(fine * h0 / (h0 - h1)) - 1, 0), fine - 1)
+    nxt[:] = x
+    if skip > 0:
+        rk4_from(closed_loop, nxt, k1, context, p, skip * h, k2, k3, k4, tmp)
+        if _struck(nxt, p):                    # the guess overshot: start again from x
+            nxt[:] = x
+            skip = 0
+        else:
+            closed_loop(nxt, context, p, k1)
+    outcome = -1
+    k = skip
+    while k < fine:
+        if k > skip:
+            closed_loop(nxt, context, p, k1)
+        rk4_from(closed_loop, nxt, k1, context, p, h, k2, k3, k4, tmp)
+        k += 1
+        if _struck(nxt, p):
+            outcome = _record_impact(nxt, context[0], p, zs, V, (j * fine + k) * h, j, mu, row, post)
+            nxt[:] = post
+            break
+    if k < fine and outcome == RAN:
+        closed_loop(nxt, context, p, k1)
+        rk4_from(closed_loop, nxt, k1, context, p, (fine - k) * h, k2, k3, k4, tmp)
+    return outcome
+
+
+@njit(cache=True, error_model="numpy")
 def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, impacts):
     """Walk from ``x0`` for up to ``samples.shape[0]`` samples or ``max_impacts`` impacts.
 
@@ -116,7 +157,6 @@ def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, 
     zs, V = np.empty(TABLE), np.empty(TABLE)
     table(ctrl, p, zs, V)
     fine = max(1, int(round(dt / impact_dt)))
-    h = dt / fine
     k1, k2, k3, k4, tmp = np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N)
     context = (ctrl, np.empty(WORK))
     x = x0.copy()
@@ -129,20 +169,14 @@ def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, 
             return j, n_imp, outcome
         nxt[:] = x
         rk4_from(closed_loop, nxt, k1, context, p, dt, k2, k3, k4, tmp)
-        if _struck(nxt, p):
-            nxt[:] = x
-            for k in range(fine):
-                if k > 0:
-                    closed_loop(nxt, context, p, k1)
-                rk4_from(closed_loop, nxt, k1, context, p, h, k2, k3, k4, tmp)
-                if n_imp < max_impacts and _struck(nxt, p):
-                    outcome = _record_impact(nxt, ctrl, p, zs, V, (j * fine + k + 1) * h, j, mu,
-                                             impacts[n_imp], post)
-                    nxt[:] = post
-                    n_imp += 1
-                    if outcome != RAN:
-                        states[j + 1] = nxt
-                        return j + 1, n_imp, outcome
+        if _struck(nxt, p) and n_imp < max_impacts:
+            outcome = _through_strike(x, nxt, k1, context, p, dt, fine, j, zs, V, mu,
+                                      impacts[n_imp], post, k2, k3, k4, tmp)
+            if outcome >= 0:
+                n_imp += 1
+                if outcome != RAN:
+                    states[j + 1] = nxt
+                    return j + 1, n_imp, outcome
         x[:] = nxt
         states[j + 1] = x
         if n_imp >= max_impacts:

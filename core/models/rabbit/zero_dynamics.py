@@ -15,11 +15,9 @@ CR = V_zero(z⁻) δ²/(1 − δ²) + V_zero^MAX < 0 (NEC4); it is exponentially
 import numpy as np
 from numba import njit
 
-from core.models.rabbit.dynamics import (N, bias, mass_matrix, point_jacobian,
-                                         torso_top_lever)
+from core.models.rabbit.dynamics import N, TERMS_WORK, mass_matrix, terms
 from core.models.rabbit.hzd import C, MAX_DEGREE, NB, ZM, ZP, desired
 from core.models.rabbit.impact import impact
-from core.models.rabbit.params import FORCE
 
 TABLE = 49          # nodes of the V_zero table (Simpson on each interval)
 WIDEN = 0.5         # the table spans the design's [z⁺, z⁻] widened by this share each side
@@ -42,22 +40,15 @@ def surface(ctrl, z, q, dq):
 
 @njit(cache=True, error_model="numpy")
 def integrand(ctrl, p, z):
-    """I(z) κ₂(z)."""
+    """I(z) κ₂(z): at rest, H₅ is q5's gravity torque and F₅ its share of J_topᵀF_ext."""
     q, dq = np.empty(N), np.empty(N)
     surface(ctrl, z, q, dq)
-    D = np.empty((N, N))
-    mass_matrix(q, p, D)
+    D, G, F = np.empty((N, N)), np.empty(N), np.empty(N)
+    terms(q, np.zeros(N), p, D, G, F, np.empty(TERMS_WORK))
     inertia = 0.0
     for a in range(N):
         inertia += D[N - 1, a] * dq[a]
-    G = np.empty(N)
-    bias(q, np.zeros(N), p, G)
-    lever = np.empty(N)
-    torso_top_lever(p, lever)
-    J = np.empty((2, N))
-    point_jacobian(q, lever, J)
-    kappa2 = -G[N - 1] + J[0, N - 1] * p[FORCE] + J[1, N - 1] * p[FORCE + 1]
-    return inertia * kappa2
+    return inertia * (F[N - 1] - G[N - 1])
 
 
 @njit(cache=True, error_model="numpy")

@@ -1,0 +1,95 @@
+"""Anjidani et al. 2017, Tables 3 and 4 and Fig. 7: PI²-WG gaits for RABBIT, one per scenario.
+
+Every gait named in ``scenarios`` (G1…G10 of Table 3: a Table 2 scenario, with or without a
+Table A.2 controller-model error) is learned from eq. (A.1) and then walked in the test phase
+(±150 N·m, the scenario's friction, 100 strikes). One gait can also be learned from several
+seeds, whose noiseless learning curves are averaged as in Fig. 7.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.experiments.base import Experiment, ExperimentResult, require_integers
+from core.models.base import Param
+from core.pi2 import scenarios as S
+from core.pi2.learning import Settings, learn, test_walk
+from core.pi2.spec import result_artifacts
+
+STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
+              "mu_req", "avg_speed", "steps_walked", "speed_last_step", "outcome", "nec4", "nec5")
+
+
+def _settings(values: dict, gait: str, seed: int) -> Settings:
+    scenario, error = S.GAITS[gait]
+    return Settings(scenario=scenario, model_error=error, updates=int(values["updates"]),
+                    rollouts=int(values["rollouts"]), seed=seed,
+                    test_steps=int(values["test_steps"]))
+
+
+def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
+    gaits, seed = list(values["scenarios"]), int(values["seed"])
+    averaged, n_seeds = values["average_gait"], int(values["average_seeds"])
+    runs = [(g, seed) for g in gaits]
+    if n_seeds > 0 and averaged != "none":
+        runs += [(averaged, seed + i) for i in range(n_seeds) if (averaged, seed + i) not in runs]
+    summary = {"gaits": {}, "updates": int(values["updates"])}
+    artifacts, curves = {}, []
+    for i, (gait, s) in enumerate(runs):
+        def report(update, cost, rho, i=i, gait=gait):
+            if progress is not None:
+                progress({"run": i + 1, "runs": len(runs), "gait": gait, "update": update,
+                          "cost": cost})
+
+        settings = _settings(values, gait, s)
+        result = learn(settings, progress=report, should_stop=should_stop)
+        if gait == averaged:
+            curves.append(result.curve)
+        if s != seed or gait not in gaits:
+            continue
+        stats, walks = test_walk(settings, result.thetas[-1], result.x0)
+        result.test = stats
+        summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
+                                  **{k: stats[k] for k in STATISTICS},
+                                  "cost_final": float(result.curve[-1]), "wall_s": result.wall_s}
+        artifacts.update(result_artifacts(result, walks, prefix=f"{gait}_"))
+    if curves and n_seeds > 0:
+        stack = np.asarray(curves)
+        axes = [{"name": "seed", "unit": "", "divisions": len(stack)},
+                {"name": "update", "unit": "", "divisions": stack.shape[1]}]
+        artifacts[f"{averaged}_learning_curves"] = (stack, axes, {})
+        artifacts[f"{averaged}_learning_curve_mean"] = (stack.mean(axis=0), axes[1:], {})
+        summary["learning_curve_mean"] = {"gait": averaged, "seeds": len(stack),
+                                          "initial": float(stack[:, 0].mean()),
+                                          "final": float(stack[:, -1].mean())}
+    return ExperimentResult(summary, artifacts)
+
+
+def check(values: dict) -> None:
+    require_integers(values, ("updates", "rollouts"), 1)
+    require_integers(values, ("test_steps",), 1)
+    require_integers(values, ("seed", "average_seeds"), 0)
+    if values["rollouts"] < 2:
+        raise ValueError("'rollouts' must be at least 2: PI² weighs rollouts against each other")
+
+
+EXPERIMENT = Experiment(
+    name="anjidani2017",
+    description="Anjidani et al. 2017 Tables 3-4 and Fig. 7: PI²-WG learns RABBIT gaits G1-G10 "
+                "(flat, external forces, ±18° slopes, with and without controller-model errors) "
+                "from the unstable eq. (A.1) gait; each is then walked 100 steps with ±150 N·m "
+                "saturation and real friction.",
+    params=(
+        Param("scenarios", list(S.GAITS), "gaits of Table 3 to learn", choices=tuple(S.GAITS),
+              many=True),
+        Param("seed", 0, "seed of the exploration noise"),
+        Param("updates", 1500, "PI²-WG updates per gait (the paper: 1500)"),
+        Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
+        Param("test_steps", 100, "strikes walked in the test phase"),
+        Param("average_gait", "G3", "gait learned from several seeds for the mean learning "
+              "curve (Fig. 7)", choices=tuple(S.GAITS) + ("none",)),
+        Param("average_seeds", 10, "seeds of the mean learning curve (0: none)"),
+    ),
+    run=run,
+    check=check,
+)
