@@ -19,12 +19,17 @@ function fraction(job) {
   if (job.status === "succeeded") return 1;
   const p = job.progress || {};
   if (p.elapsed_s > 0 && p.eta_s !== null && p.eta_s !== undefined) return p.elapsed_s / (p.elapsed_s + p.eta_s);
-  const max = job.spec && job.spec.max_iterations;
-  return p.iteration && max ? Math.min(p.iteration / max, 1) : 0;
+  const max = job.spec && (job.spec.max_iterations || job.spec.updates); // dp, ddp / pi2
+  const done = p.iteration || p.update;
+  return done && max ? Math.min(done / max, 1) : 0;
 }
 
 function progressText(job) {
   const p = job.progress || {};
+  if (p.update !== undefined && p.update !== null) { // a pi2 job: learning updates
+    const cost = p.cost !== undefined && p.cost !== null ? ` · cost ${Number(p.cost).toExponential(2)}` : "";
+    return `update ${p.update}${cost}`;
+  }
   if (p.iteration === undefined || p.iteration === null) return "";
   let text = `it ${p.iteration}`;
   if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
@@ -39,7 +44,8 @@ function jobRow(job, selected, onSelect) {
   tr.dataset.status = job.status;
   if (selected) tr.classList.add("selected");
   const spec = job.spec || {};
-  const model = typeof spec.model === "string" ? spec.model : spec.model ? spec.model.name : spec.name;
+  const model = typeof spec.model === "string" ? spec.model
+    : spec.model ? spec.model.name : spec.name || spec.scenario; // a recipe's name, a pi2 scenario
   const status = cell(job.status, "job-status");
   status.className = `status ${job.status}`;
   const bar = document.createElement("progress");
@@ -153,6 +159,9 @@ function detailProgress(job) {
   const p = job.progress || {};
   const parts = [];
   if (p.iteration !== undefined && p.iteration !== null) parts.push(`iteration ${p.iteration}`);
+  if (p.update !== undefined && p.update !== null) parts.push(`update ${p.update}`);
+  if (p.cost !== undefined && p.cost !== null) parts.push(`cost ${Number(p.cost).toExponential(3)}`);
+  if (p.rho !== undefined && p.rho !== null) parts.push(`ρ ${Number(p.rho).toExponential(2)}`);
   if (p.residual !== undefined && p.residual !== null) parts.push(`residual ${Number(p.residual).toExponential(2)}`);
   if (p.elapsed_s !== undefined && p.elapsed_s !== null) parts.push(`elapsed ${Number(p.elapsed_s).toFixed(1)} s`);
   if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) parts.push(`ETA ${Number(p.eta_s).toFixed(1)} s`);

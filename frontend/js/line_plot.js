@@ -42,8 +42,10 @@ function yTicks(y0, y1, logY) {
 export const allPositive = (values) => values.some(Number.isFinite)
   && values.every((v) => !Number.isFinite(v) || v > 0);
 
-// xs: (n,) shared abscissa; series: [{name, label?, values, colour}]; bands: [{from, to, fill,
-// name}] shaded behind the lines (legend entries once per name); markers: a dot per sample.
+// xs: (n,) shared abscissa; series: [{name, label?, values, colour, xs?}], where a series' own
+// xs (a phase portrait: q̇ against q) replaces the shared one and the x range spans them all;
+// bands: [{from, to, fill, name}] shaded behind the lines (legend entries once per name);
+// markers: a dot per sample.
 export function drawLines(canvas, xs, series, {
   title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false,
 } = {}) {
@@ -55,9 +57,15 @@ export function drawLines(canvas, xs, series, {
   ctx.fillRect(0, 0, width, height);
 
   const value = logY ? (v) => (v > 0 ? Math.log10(v) : NaN) : (v) => v;
-  const finiteXs = xs.filter(Number.isFinite);
-  const x0 = finiteXs.length ? finiteXs[0] : 0;
-  const x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + 1;
+  const xsOf = (s) => s.xs || xs;
+  let x0, x1;
+  if (series.some((s) => s.xs)) {
+    [x0, x1] = range(series.map((s) => ({ values: xsOf(s) })), (v) => v);
+  } else {
+    const finiteXs = xs.filter(Number.isFinite);
+    x0 = finiteXs.length ? finiteXs[0] : 0;
+    x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + 1;
+  }
   const [y0, y1] = range(series, value);
   const px = (x) => MARGIN.left + ((x - x0) / (x1 - x0)) * pw;
   const py = (v) => MARGIN.top + ph - ((v - y0) / (y1 - y0)) * ph;
@@ -97,22 +105,23 @@ export function drawLines(canvas, xs, series, {
   ctx.lineWidth = 2;
   ctx.lineJoin = "round";
   for (const s of series) {
+    const sx = xsOf(s);
     ctx.strokeStyle = s.colour;
     ctx.fillStyle = s.colour;
     ctx.beginPath();
     let pen = false;
-    for (let i = 0; i < xs.length; i++) {
+    for (let i = 0; i < sx.length; i++) {
       const v = value(s.values[i]);
-      if (!Number.isFinite(v) || !Number.isFinite(xs[i])) { pen = false; continue; }
-      if (pen) ctx.lineTo(px(xs[i]), py(v));
-      else ctx.moveTo(px(xs[i]), py(v));
+      if (!Number.isFinite(v) || !Number.isFinite(sx[i])) { pen = false; continue; }
+      if (pen) ctx.lineTo(px(sx[i]), py(v));
+      else ctx.moveTo(px(sx[i]), py(v));
       pen = true;
     }
     ctx.stroke();
     if (markers) {
-      for (let i = 0; i < xs.length; i++) {
+      for (let i = 0; i < sx.length; i++) {
         const v = value(s.values[i]);
-        if (Number.isFinite(v) && Number.isFinite(xs[i])) ctx.fillRect(px(xs[i]) - 2.5, py(v) - 2.5, 5, 5);
+        if (Number.isFinite(v) && Number.isFinite(sx[i])) ctx.fillRect(px(sx[i]) - 2.5, py(v) - 2.5, 5, 5);
       }
     }
   }

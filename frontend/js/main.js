@@ -5,6 +5,7 @@ import { DDPForm } from "./ddp_form.js";
 import { ExperimentForm } from "./experiment_form.js";
 import { JobForm } from "./form.js";
 import { JobDetail, JobList } from "./jobs.js";
+import { PI2Form } from "./pi2_form.js";
 
 const $ = (sel) => document.querySelector(sel);
 
@@ -46,10 +47,12 @@ async function start() {
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
   new DDPForm($("[data-testid=ddp-form]"), (job) => list.select(job.id));
+  new PI2Form($("[data-testid=pi2-form]"), (job) => list.select(job.id));
   const kind = $("[data-testid=job-kind]");
   kind.addEventListener("change", () => {
     $("[data-testid=submit-form]").hidden = kind.value !== "dp";
     $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";
+    $("[data-testid=pi2-form]").hidden = kind.value !== "pi2";
   });
   const connection = $("[data-testid=connection]");
   list.poll(1000, (message) => {

@@ -3,13 +3,19 @@
 // axis is "step" and whose second axis has labels: one line per label, against time when the
 // job's dt is known, else against step. There is one chart per second-axis name (state,
 // control, disturbance, …), each with a selector over the tables of that kind. A cost curve is
-// a 1-D artifact along an "iteration" axis, drawn on a log scale when it stays positive.
+// a 1-D artifact along an "iteration" axis (a pi2 job's learning curve and ρ: "update"), drawn
+// on a log scale when it stays positive. A walking job's (pi2) state tables are also drawn as
+// phase portraits, q̇ against q, one chart per joint whose labels pair up as q and q_dot
+// (Anjidani et al. 2017, Fig. 8).
 
 import { ArtifactChart } from "./artifact_chart.js";
 import { allPositive, COLOURS, drawLines } from "./line_plot.js";
 
-const KNOWN = ["state", "control", "disturbance"]; // chart order; other kinds follow
-const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances" };
+const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart order; other kinds follow
+const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances",
+  joint: "joint torques", force: "contact forces" };
+const CURVE_AXES = ["iteration", "update"];
+const PHASE_PORTRAITS = new Set(["pi2"]); // job kinds whose state tables are walks
 
 const axes = (artifact) => artifact.axes || [];
 
@@ -21,8 +27,20 @@ export function isTrajectory(artifact) {
 
 export function isCostCurve(artifact) {
   return (artifact.shape || []).length === 1 && axes(artifact).length === 1
-    && axes(artifact)[0].name === "iteration";
+    && CURVE_AXES.includes(axes(artifact)[0].name);
 }
+
+// The joints of a state table that has both q and q_dot columns: [{joint, q, qdot}] (indices).
+export function phasePairs(artifact) {
+  const labels = isTrajectory(artifact) ? axes(artifact)[1].labels : [];
+  return labels.flatMap((label, q) => {
+    const qdot = labels.indexOf(`${label}_dot`);
+    return qdot >= 0 ? [{ joint: label, q, qdot }] : [];
+  });
+}
+
+// Costs (costs, learning_curve) before other curves along the same axis (rho).
+const curveRank = (artifact) => (/cost|curve/.test(artifact.name) ? 0 : 1);
 
 // The plain trajectory (x, ddp_u, walk_minimax_states) before the value gradient (value_x).
 const rank = (artifact) => (artifact.name.includes("value") ? 1 : 0);
@@ -56,11 +74,25 @@ function drawTrajectory(job, canvas, table) {
 function drawCosts(canvas, table) {
   const values = table.data.map(nullToNaN);
   const logY = allPositive(values);
-  drawLines(canvas, values.map((_, i) => i), [{ name: "cost", values, colour: COLOURS[0] }], {
-    title: table.name, xTitle: "iteration", yTitle: "cost", logY, markers: values.length <= 60,
+  const name = curveRank(table) === 0 ? "cost" : table.name;
+  drawLines(canvas, values.map((_, i) => i), [{ name, values, colour: COLOURS[0] }], {
+    title: table.name, xTitle: table.axes[0].name, yTitle: name, logY, markers: values.length <= 60,
   });
   const first = values[0], last = values[values.length - 1];
   return `${values.length} values · ${Number(first.toPrecision(4))} → ${Number(last.toPrecision(4))}`;
+}
+
+function drawPhase(canvas, table, joint, colour) {
+  const { q, qdot } = phasePairs(table).find((p) => p.joint === joint);
+  const [, columns] = table.axes;
+  const unit = (k) => columns.units && columns.units[k];
+  const xs = table.data.map((row) => nullToNaN(row[q]));
+  drawLines(canvas, xs, [{ name: joint, label: `${joint}_dot vs ${joint}`, xs,
+    values: table.data.map((row) => nullToNaN(row[qdot])), colour }], {
+    title: `${table.name}: ${joint}`, xTitle: withUnit(joint, unit(q)),
+    yTitle: withUnit(columns.labels[qdot], unit(qdot)), markers: table.data.length <= 60,
+  });
+  return `${table.data.length} samples`;
 }
 
 export class TrajectoryView {
@@ -94,9 +126,10 @@ export class TrajectoryView {
       this.charts.push(chart);
       chart.load(job.id, tables);
     }
-    const costs = artifacts.filter(isCostCurve);
+    if (PHASE_PORTRAITS.has(job.kind)) this.loadPhasePortraits(job, groups.get("state") || []);
+    const costs = artifacts.filter(isCostCurve).sort((a, b) => curveRank(a) - curveRank(b));
     if (costs.length) {
-      const chart = new ArtifactChart("cost", "cost per iteration", {
+      const chart = new ArtifactChart("cost", `cost per ${axes(costs[0])[0].name}`, {
         height: 240, describe: (a) => `${a.name} (${a.shape[0]} values)`, draw: drawCosts,
       });
       this.charts.push(chart);
@@ -105,5 +138,20 @@ export class TrajectoryView {
     if (!this.charts.length) return;
     this.root.querySelector("[data-testid=trajectory-charts]").replaceChildren(...this.charts.map((c) => c.root));
     this.root.hidden = false;
+  }
+
+  // One chart per joint over the state tables that hold it (the plain walk before others).
+  loadPhasePortraits(job, tables) {
+    const joints = [...new Set(tables.flatMap((a) => phasePairs(a).map((p) => p.joint)))];
+    joints.forEach((joint, k) => {
+      const holding = tables.filter((a) => phasePairs(a).some((p) => p.joint === joint));
+      const chart = new ArtifactChart(`phase-${joint}`, `phase portrait ${joint}`, {
+        width: 440, height: 300, describe: (a) => `${a.name} (${a.shape[0]} samples)`,
+        draw: (canvas, table) => drawPhase(canvas, table, joint, COLOURS[k % COLOURS.length]),
+      });
+      chart.root.classList.add("phase");
+      this.charts.push(chart);
+      chart.load(job.id, holding);
+    });
   }
 }

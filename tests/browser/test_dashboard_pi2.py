@@ -1,0 +1,120 @@
+"""The dashboard's pi2 form, its learning curve, phase portraits and test-walk plots in real
+headless Chromium."""
+
+import re
+
+import pytest
+from playwright.sync_api import expect
+
+from core.pi2.scenarios import MODEL_ERRORS, SCENARIOS
+from tests.browser.test_dashboard import open_dashboard, row
+from tests.browser.test_dashboard_ddp import chart
+from tests.browser.test_dashboard_experiments import plot_pixels
+
+SCREENSHOT = "/tmp/strider-pi2-plots.png"
+JOINTS = ["q1", "q2", "q3", "q4", "q5"]
+
+
+def field(page, name):
+    return page.get_by_test_id(f"pi2-{name}")
+
+
+def open_pi2_form(page, url):
+    open_dashboard(page, url)
+    page.select_option("[data-testid=job-kind]", "pi2")
+    expect(page.get_by_test_id("pi2-form")).to_be_visible()
+    expect(page.get_by_test_id("submit-form")).to_be_hidden()
+    expect(page.get_by_test_id("ddp-form")).to_be_hidden()
+
+
+def options(page, testid):
+    return page.locator(f"[data-testid={testid}] option").evaluate_all("os => os.map(o => o.value)")
+
+
+def test_pi2_form_offers_the_cores_scenarios(page, service):
+    open_pi2_form(page, service.url)
+    assert options(page, "pi2-scenario") == list(SCENARIOS)
+    assert options(page, "pi2-model_error") == ["", *MODEL_ERRORS]
+    assert int(field(page, "updates").input_value()) == 20      # a quick try, not the paper's 1500
+    expect(field(page, "hint")).to_contain_text("gait G1")
+    page.select_option("[data-testid=pi2-scenario]", "slope_18")
+    page.select_option("[data-testid=pi2-model_error]", "ME3")
+    expect(field(page, "hint")).to_contain_text("uphill 18°")
+    expect(field(page, "hint")).to_contain_text("gait G10")
+
+
+def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, service, client):
+    open_pi2_form(page, service.url)
+    page.select_option("[data-testid=pi2-scenario]", "slope_18")
+    field(page, "updates").fill("6")
+    field(page, "rollouts").fill("3")
+    field(page, "steps").fill("60")
+    field(page, "test_steps").fill("2")
+    with page.expect_request(lambda r: r.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=pi2-submit]")
+    sent = posted.value.post_data_json
+    assert sent == {"kind": "pi2", "scenario": "slope_18", "updates": 6, "rollouts": 3, "steps": 60,
+                    "seed": 0, "test_steps": 2}
+    title = page.get_by_test_id("detail-title")
+    expect(title).to_have_text(re.compile(r"Job \S+ · pi2 · (succeeded|failed)$"), timeout=240_000)
+    expect(page.get_by_test_id("job-error")).to_be_hidden()
+    job = client.job(title.text_content().split()[1])
+    expect(row(page, job.id).locator("td").nth(2)).to_have_text("slope_18")
+    expect(row(page, job.id).locator("td").nth(4)).to_contain_text("update 6")
+
+    # the test phase's statistics in the summary
+    summary = page.get_by_test_id("result-summary")
+    for key in ("test.steps_walked", "test.outcome", "test.speed_last_step", "cost_final"):
+        expect(summary).to_contain_text(key)
+
+    charts = page.get_by_test_id("artifact-chart")
+    groups = ["state", "joint", "force", *(f"phase-{j}" for j in JOINTS), "cost"]
+    expect(charts).to_have_count(len(groups))
+    assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == groups
+
+    curve = job.artifact("learning_curve").array
+    cost = chart(page, "cost").get_by_test_id("chart-canvas")
+    expect(cost).to_have_attribute("data-artifact", "learning_curve")
+    offered = chart(page, "cost").locator("option").evaluate_all("os => os.map(o => o.value)")
+    assert offered == ["learning_curve", "rho"]
+    assert cost.get_attribute("data-points") == str(len(curve)) == "7"
+    assert cost.get_attribute("data-log-y") == "true"
+    assert cost.get_attribute("data-x-label") == "update"
+    lo, hi = map(float, cost.get_attribute("data-y-range").split(","))
+    assert lo <= curve.min() and hi >= curve.max()
+    assert plot_pixels(cost)["nonWhite"] > 30
+
+    states = job.artifact("test_states").array
+    for k, joint in enumerate(JOINTS):
+        canvas = chart(page, f"phase-{joint}").get_by_test_id("chart-canvas")
+        expect(canvas).to_have_attribute("data-artifact", "test_states")
+        assert canvas.get_attribute("data-series") == joint
+        assert (canvas.get_attribute("data-x-label"), canvas.get_attribute("data-y-label")) == (joint, f"{joint}_dot")
+        assert canvas.get_attribute("data-points") == str(len(states))
+        x0, x1 = map(float, canvas.get_attribute("data-x-range").split(","))
+        y0, y1 = map(float, canvas.get_attribute("data-y-range").split(","))
+        assert x0 <= states[:, k].min() and x1 >= states[:, k].max()          # q on x
+        assert y0 <= states[:, 5 + k].min() and y1 >= states[:, 5 + k].max()  # q̇ on y
+        stats = plot_pixels(canvas)
+        assert stats["near"][0] > 10 and stats["xTicks"] and stats["yTicks"], (joint, stats)
+
+    torques = chart(page, "joint").get_by_test_id("chart-canvas")
+    expect(torques).to_have_attribute("data-artifact", "test_torques")
+    assert torques.get_attribute("data-series") == "q1,q2,q3,q4"
+    assert torques.get_attribute("data-x-label") == "time [s]"
+    assert torques.get_attribute("data-points") == str(job.artifact("test_torques").array.shape[0])
+    page.get_by_test_id("trajectory").screenshot(path=SCREENSHOT)
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("updates", "0", "updates: Input should be greater than or equal to 1"),   # the schema's
+    ("continue_from", "no-such-job", "continue_from: job no-such-job does not exist"),
+])
+def test_bad_pi2_spec_shows_the_api_error(page, service, client, name, value, message):
+    open_pi2_form(page, service.url)
+    before = len(client.jobs())
+    field(page, name).fill(value)
+    page.click("[data-testid=pi2-submit]")
+    expect(field(page, "error")).to_be_visible()
+    expect(field(page, "error")).to_contain_text(message)
+    assert len(client.jobs()) == before
