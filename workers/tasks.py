@@ -158,9 +158,8 @@ def run_ddp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
 
 def run_pi2(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
     """PI²-WG learning of a RABBIT gait; ``continue_from``'s final Θ and x0 start it. A
-    cancelled or shut-down learning ends like a cancelled solve (SolveCancelled)."""
-    from core.dp.problem import SolveCancelled
-    from core.pi2 import LearningStopped
+    cancelled or shut-down learning raises ``core.pi2.LearningStopped``, a SolveCancelled,
+    so it ends cancelled (or goes back to the queue) like any solve."""
     from core.pi2.spec import run
 
     inputs = None
@@ -171,11 +170,7 @@ def run_pi2(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
     def progress(update, cost, rho):
         monitor.report({"update": update, "cost": cost, "rho": rho})
 
-    try:
-        summary, arrays = run(spec, inputs, progress=progress, should_stop=monitor.should_stop)
-    except LearningStopped as exc:
-        update = (monitor.latest or {}).get("update", 0)
-        raise SolveCancelled(f"cancelled after {update} updates") from exc
+    summary, arrays = run(spec, inputs, progress=progress, should_stop=monitor.should_stop)
     return {**summary, "continued_from": spec.get("continue_from")}, arrays
 
 
