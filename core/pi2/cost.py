@@ -41,34 +41,35 @@ def friction_ratio(tangential, normal):
 
 
 def impact_terms(impacts: np.ndarray, w: CostWeights) -> np.ndarray:
-    """r_impact of each strike (rows of the walk's impact records)."""
-    mu2 = friction_ratio(impacts[:, W.I_FT], impacts[:, W.I_FN])
-    vn = impacts[:, W.I_VN]
+    """r_impact of each strike: impacts (..., M, IMPACT_SIZE), the strikes of a walk in order."""
+    mu2 = friction_ratio(impacts[..., W.I_FT], impacts[..., W.I_FN])
+    vn = impacts[..., W.I_VN]
     r = w.strike * np.maximum(mu2 - w.mu_des, 0.0)
     r += np.where(vn <= 0.0, w.lift_off * np.abs(vn - 0.01), 0.0)
-    cr, d2 = impacts[:, W.I_CR], impacts[:, W.I_DELTA2]
+    cr, d2 = impacts[..., W.I_CR], impacts[..., W.I_DELTA2]
     r += w.stability * np.where(cr > 0.0, cr, 0.0)
     r += w.stability * np.where(d2 > 1.0, d2, 0.0)
-    v_minus = impacts[:, W.I_V_MINUS]
-    r[1:] += w.stability * np.abs(np.diff(v_minus))      # r³_FixedPoint, from the second strike on
+    v_minus = impacts[..., W.I_V_MINUS]
+    r[..., 1:] += w.stability * np.abs(np.diff(v_minus, axis=-1))   # r³_FixedPoint, 2nd strike on
     return np.where(np.isfinite(r), r, FILL)
 
 
 def running_costs(states, samples, impacts, done, n_impacts, w: CostWeights, steps: int):
-    """Q_j for j < steps."""
-    Q = np.full(steps, FILL)
-    n = int(done)
-    s = samples[:n]
-    mu1 = friction_ratio(s[:, W.S_FT], s[:, W.S_FN])
-    q = Q[:n]
-    q[:] = w.stance * np.maximum(mu1 - w.mu_des, 0.0)
-    q += w.knee * (np.maximum(-states[:n, 2], 0.0) + np.maximum(-states[:n, 3], 0.0))
-    q += w.torque * np.maximum(np.abs(s[:, W.S_U:W.S_U + 4]) - w.peak_torque, 0.0).sum(axis=1)
-    q += w.z_ddot * np.abs(s[:, W.S_ZDD])
-    if n_impacts:
-        imp = impacts[:n_impacts]
-        at = imp[:, W.I_SAMPLE].astype(int)
-        np.add.at(Q, np.minimum(at, steps - 1), impact_terms(imp, w))
+    """Q (K, steps) of K walks: states (K, ≥steps+1, 10), samples (K, ≥steps, 8), impacts
+    (K, M, IMPACT_SIZE), done and n_impacts (K,) as the walks returned them."""
+    done, n_impacts = np.asarray(done), np.asarray(n_impacts)
+    s, x = samples[:, :steps], states[:, :steps]
+    mu1 = friction_ratio(s[..., W.S_FT], s[..., W.S_FN])
+    Q = w.stance * np.maximum(mu1 - w.mu_des, 0.0)
+    Q += w.knee * (np.maximum(-x[..., 2], 0.0) + np.maximum(-x[..., 3], 0.0))
+    Q += w.torque * np.maximum(np.abs(s[..., W.S_U:W.S_U + 4]) - w.peak_torque, 0.0).sum(axis=-1)
+    Q += w.z_ddot * np.abs(s[..., W.S_ZDD])
+    struck = np.arange(impacts.shape[1])[None, :] < n_impacts[:, None]
+    if struck.any():
+        k, m = np.nonzero(struck)
+        at = np.minimum(impacts[k, m, W.I_SAMPLE].astype(int), steps - 1)
+        np.add.at(Q, (k, at), impact_terms(impacts, w)[k, m])
+    Q[np.arange(steps)[None, :] >= done[:, None]] = FILL
     # no sample costs more than a failed one (a near-singular decoupling matrix can ask for
     # torques of 1e40 N·m)
     return np.where(np.isfinite(Q), np.minimum(Q, FILL), FILL)

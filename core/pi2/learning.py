@@ -104,6 +104,13 @@ def make_ctrl(settings: Settings, theta: np.ndarray, torque_limit=np.inf) -> np.
                     settings.model_error is None, settings.kp, settings.kd, torque_limit)
 
 
+def make_ctrls(template: np.ndarray, thetas: np.ndarray) -> np.ndarray:
+    """``template`` (a ``make_ctrl`` vector) with each of ``thetas`` (K, 4, L+1) in it."""
+    ctrls = np.tile(template, (len(thetas), 1))
+    ctrls[:, hzd.THETA:] = thetas.reshape(len(thetas), -1)
+    return ctrls
+
+
 @dataclass
 class Walks:
     """The records of K walks (see ``core.models.rabbit.walk``)."""
@@ -127,11 +134,13 @@ def walk_all(settings: Settings, ctrls: np.ndarray, x0: np.ndarray, p: np.ndarra
     return w
 
 
-def rollout_costs(walks: Walks, k: int, weights: CostWeights, steps: int):
-    done, n_imp = walks.done[k, 0], walks.done[k, 1]
-    Q = running_costs(walks.states[k], walks.samples[k], walks.impacts[k], done, n_imp, weights,
-                      steps)
-    return Q, terminal_cost(walks.impacts[k], n_imp, weights)
+def rollout_costs(walks: Walks, weights: CostWeights, steps: int):
+    """Q (K, steps) and φ (K,) of every walk."""
+    Q = running_costs(walks.states, walks.samples, walks.impacts, walks.done[:, 0],
+                      walks.done[:, 1], weights, steps)
+    phi = np.array([terminal_cost(walks.impacts[k], walks.done[k, 1], weights)
+                    for k in range(len(walks.done))])
+    return Q, phi
 
 
 @dataclass
@@ -172,11 +181,13 @@ def learn(settings: Settings, progress: Callable | None = None,
     best = np.inf
     best_update = 0
 
+    template = make_ctrl(settings, theta)
+
     def noiseless(theta, x0):
-        w = walk_all(settings, make_ctrl(settings, theta)[None], x0, p, N, max_impacts,
+        w = walk_all(settings, make_ctrls(template, theta[None]), x0, p, N, max_impacts,
                      settings.impact_dt, np.inf)
-        Q, phi = rollout_costs(w, 0, weights, N)
-        return float(Q.sum() + phi), w
+        Q, phi = rollout_costs(w, weights, N)
+        return float(Q.sum() + phi[0]), w
 
     start = time.perf_counter()
     c, w0 = noiseless(theta, x0)
@@ -187,14 +198,12 @@ def learn(settings: Settings, progress: Callable | None = None,
         rho = settings.rho(u)
         sigma2 = S.NOISE_SHARES * rho
         eps = rng.standard_normal((K,) + theta.shape) * np.sqrt(sigma2)[None, :, None]
-        ctrls = np.stack([make_ctrl(settings, theta + e) for e in eps])
+        ctrls = make_ctrls(template, theta[None] + eps)
         walks = walk_all(settings, ctrls, x0, p, N, max_impacts, settings.impact_dt, np.inf)
         gt = np.empty((K, N, theta.shape[1]))
-        Q = np.empty((K, N))
-        phi = np.empty(K)
         for k in range(K):
             hzd.transition(walks.states[k], walks.done[k, 0], ctrls[k], gt[k])
-            Q[k], phi[k] = rollout_costs(walks, k, weights, N)
+        Q, phi = rollout_costs(walks, weights, N)
         theta = theta + update(theta, eps, gt, Q, phi, sigma2, settings.control_cost)
         c, w0 = noiseless(theta, x0)
         if c < best:
@@ -224,7 +233,8 @@ def gait_statistics(settings: Settings, w: Walks) -> dict:
     """Table 3/4's figures of a test walk (the zero-dynamics ones at its last strike)."""
     from core.pi2.cost import friction_ratio
     done, n_imp, outcome = (int(v) for v in w.done[0])
-    imp, smp = w.impacts[0, :n_imp], w.samples[0, :done]
+    recorded = done + 1 if outcome in W.SAMPLE_FAILURES else done
+    imp, smp = w.impacts[0, :n_imp], w.samples[0, :recorded]
     v_des = settings.weights().v_des
     speed = last_step_speed(w.impacts[0], n_imp)
     last = imp[-1] if n_imp else np.full(W.IMPACT_SIZE, np.nan)
@@ -236,7 +246,7 @@ def gait_statistics(settings: Settings, w: Walks) -> dict:
             "speed_last_step": speed, "speed_error": abs(speed - v_des),
             "delta_zero_sq": float(last[W.I_DELTA2]), "cr": float(last[W.I_CR]),
             "v_zero_minus": float(last[W.I_V_MINUS]), "v_zero_max": float(last[W.I_V_MAX]),
-            "peak_torque": float(np.abs(smp[:, :4]).max()) if done else float("nan"),
+            "peak_torque": float(np.abs(smp[:, :4]).max()) if recorded else float("nan"),
             "mu_req": float(mu.max()) if mu.size else float("nan"),
             "avg_speed": distance / t_end if t_end > 0 else 0.0,
             "nec4": bool(last[W.I_CR] < 0), "nec5": bool(0 < last[W.I_DELTA2] < 1)}

@@ -23,7 +23,8 @@ FIELDS = ("scenario", "model_error", "updates", "rollouts", "steps", "dt", "impa
 STATE_LABELS = tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6))
 JOINTS = ("q1", "q2", "q3", "q4")
 LIMITS = {"updates": (1, 100_000), "rollouts": (2, 1000), "steps": (1, 100_000),
-          "decay_updates": (0, 100_000), "test_steps": (0, 10_000), "degree": (1, 20)}
+          "decay_updates": (0, 100_000), "test_steps": (0, 10_000), "degree": (1, 20),
+          "seed": (0, 2**63 - 1)}
 
 
 def _positive(values: dict, key: str) -> None:
@@ -40,7 +41,7 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     for key, (lo, hi) in LIMITS.items():
         if key in values:
             v = values[key]
-            if np.ndim(v) != 0 or int(v) != v or not lo <= v <= hi:
+            if np.ndim(v) != 0 or not np.isfinite(v) or int(v) != v or not lo <= v <= hi:
                 raise ValueError(f"'{key}' must be an integer in [{lo}, {hi}] (got {v})")
             values[key] = int(v)
     for key in ("dt", "impact_dt", "test_impact_dt", "rho_init", "rho_final", "v_des"):
@@ -86,14 +87,15 @@ def summary(result: LearningResult) -> dict:
 
 def walk_artifacts(walks: Walks, dt: float, prefix: str) -> dict:
     """States, torques, contact forces and strikes of the first walk in ``walks``."""
-    done, n_imp, _ = (int(v) for v in walks.done[0])
+    done, n_imp, outcome = (int(v) for v in walks.done[0])
     timed = {"dt": float(dt)}
-    smp = walks.samples[0, :done]
+    recorded = done + 1 if outcome in W.SAMPLE_FAILURES else done   # the failing sample's too
+    smp = walks.samples[0, :recorded]
     return {
         f"{prefix}states": (walks.states[0, :done + 1], step_axes(done + 1, "state", STATE_LABELS), timed),
-        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4], step_axes(done, "joint", JOINTS), timed),
+        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4], step_axes(recorded, "joint", JOINTS), timed),
         f"{prefix}contact_forces": (smp[:, [W.S_FT, W.S_FN]],
-                                    step_axes(done, "force", ("tangential", "normal")), timed),
+                                    step_axes(recorded, "force", ("tangential", "normal")), timed),
         f"{prefix}impacts": (walks.impacts[0, :n_imp],
                              [{"name": "impact", "unit": "", "divisions": n_imp},
                               {"name": "field", "unit": "", "divisions": W.IMPACT_SIZE,

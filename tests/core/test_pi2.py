@@ -90,6 +90,7 @@ def test_cost_terms():
     imp[0, [W.I_FT, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_V_MINUS]] = (7.0, 10.0, -0.02, 5.0, 1.5, -3.0)
     imp[1, [W.I_FT, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_V_MINUS]] = (1.0, 10.0, 0.2, -5.0, 0.5, -4.0)
     r = C.impact_terms(imp, w)
+    np.testing.assert_allclose(C.impact_terms(imp[None], w)[0], r)
     assert r[0] == pytest.approx(15000 * 0.2 + 1.5e6 * 0.03 + 100 * 5 + 100 * 1.5)
     assert r[1] == pytest.approx(100 * 1.0)        # only the fixed-point term |−4 − (−3)|
 
@@ -103,9 +104,16 @@ def test_running_costs_fill_after_a_failure():
     samples[:, W.S_FN] = 100.0
     samples[:, W.S_U] = 70.0                        # 10 N·m over pick_des: 100 × 10
     samples[:, W.S_ZDD] = -3.0                      # 2|z̈|
-    Q = C.running_costs(states, samples, np.zeros((0, W.IMPACT_SIZE)), 4, 0, w, steps)
-    np.testing.assert_allclose(Q[:4], 1e3 + 1e3 + 6.0)
+    impacts = np.zeros((1, 2, W.IMPACT_SIZE))
+    impacts[0, 0, [W.I_SAMPLE, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2]] = (2, 10.0, 0.2, -1.0, 0.5)
+    impacts[0, 1, W.I_CR] = 1e9                     # a second record the walk did not fill
+    Q = C.running_costs(states[None], samples[None], impacts, [4], [1], w, steps)[0]
+    np.testing.assert_allclose(Q[[0, 1, 3]], 1e3 + 1e3 + 6.0)
+    np.testing.assert_allclose(Q[2], 1e3 + 1e3 + 6.0)          # a clean strike costs nothing
     np.testing.assert_array_equal(Q[4:], C.FILL)
+    impacts[0, 0, W.I_CR] = 2.0                     # CR > 0: 100 CR on the strike's sample
+    Q = C.running_costs(states[None], samples[None], impacts, [4], [1], w, steps)[0]
+    np.testing.assert_allclose(Q[2], 1e3 + 1e3 + 6.0 + 200.0)
 
 
 def test_model_errors_change_only_the_controller():
@@ -124,7 +132,8 @@ def test_spec_checks_name_the_field():
                         ({"theta": [[1, 2, 3]] * 3}, "theta"), ({"rho_init": -0.1}, "rho_init"),
                         ({"updates": 0}, "updates"), ({"x0": [0] * 9}, "x0"),
                         ({"degree": 3, "theta": [[1] * 7] * 4}, "degree"),
-                        ({"impact_dt": 0.1}, "impact_dt")):
+                        ({"impact_dt": 0.1}, "impact_dt"), ({"seed": -1}, "seed"),
+                        ({"updates": float("nan")}, "updates")):
         with pytest.raises(ValueError, match=field):
             settings_from_spec(spec)
     s = settings_from_spec({}, inputs={"theta": np.ones((3, 4, 5)), "x0": np.arange(10.0)})

@@ -278,8 +278,19 @@ def to_ground(p, fx, fz):
 @njit(cache=True, error_model="numpy")
 def swing_foot_height(x, p):
     """Distance of the swing foot above the ground line through the stance foot (the guard)."""
-    fx, fz, _, _ = swing_foot(x, p)
-    return to_ground(p, fx, fz)[1]
+    return swing_foot_on_ground(x, p)[1]
+
+
+@njit(cache=True, error_model="numpy")
+def swing_foot_on_ground(x, p):
+    """The swing foot's position (along, above) the ground from the stance foot:
+    l_f (u(θ_femur2) − u(θ_femur1)) + l_t (u(θ_tibia2) − u(θ_tibia1)) in ground axes."""
+    lf, lt = p[LENGTH + FEMUR], p[LENGTH + TIBIA]
+    f1, f2 = x[0] + x[4], x[1] + x[4]
+    t1, t2 = f1 - x[2], f2 - x[3]
+    fx = -lf * (np.sin(f2) - np.sin(f1)) - lt * (np.sin(t2) - np.sin(t1))
+    fz = lf * (np.cos(f2) - np.cos(f1)) + lt * (np.cos(t2) - np.cos(t1))
+    return to_ground(p, fx, fz)
 
 
 @njit(cache=True, error_model="numpy")

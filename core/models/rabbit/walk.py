@@ -1,9 +1,12 @@
-"""RABBIT walking under the HZD controller: the hybrid closed loop sampled every δt.
+"""RABBIT walking under the HZD controller, applied every δt (Anjidani et al. 2017, App. A).
 
-Between samples the closed loop is integrated by one RK4 step of δt. When the swing foot ends a
-step below the ground and ahead of the stance foot, the interval is integrated again with steps
-of ``impact_dt`` around the strike (Anjidani et al.'s finer resolution at impact), the impact
-map Δ is applied at the first fine step that crosses, and one step finishes the interval.
+The controller runs at every sample and its torques are held while one RK4 step of δt
+integrates the plant. When the swing foot ends an interval below the ground and ahead of the
+stance foot, the interval is integrated again, finer around the strike (the paper's smaller time
+resolution at impact): the sample's torques held up to the last ``impact_dt`` step that a
+linear guess from the two heights puts before the crossing, then steps of ``impact_dt``, each
+with fresh torques, until the foot is below the ground; there the impact map Δ is applied and
+one step with fresh torques finishes the interval.
 
 At every sample the walk records the torques, the stance foot's contact force and z̈; at
 every impact the strike's impulse, the lift-off velocity, the step length and the hybrid zero
@@ -17,8 +20,9 @@ import numpy as np
 from numba import njit, prange
 
 from core.integration import rk4_from
-from core.models.rabbit.dynamics import (N, contact_force, hip, swing_foot, to_ground)
-from core.models.rabbit.hzd import C, NB, SINGULAR, WORK, closed_loop, evaluate
+from core.models.rabbit.dynamics import (N, _accelerations, contact_force, hip, swing_foot,
+                                         swing_foot_on_ground, to_ground)
+from core.models.rabbit.hzd import _DYN, C, NB, SINGULAR, WORK, evaluate
 from core.models.rabbit.impact import impact
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
 
@@ -27,6 +31,7 @@ RAN, SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP, STRIKE_SLIP, NO_LIFT_OFF, N
 OUTCOMES = ("ran", "singular decoupling matrix", "fell (hip too low)", "walked backwards",
             "stance foot slipped or lifted", "strike slipped or pulled", "stance foot did not lift off",
             "state not finite")
+SAMPLE_FAILURES = (SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP)   # found at a filled sample record
 # columns of the impact records
 (I_TIME, I_SAMPLE, I_Z_MINUS, I_Z_PLUS, I_FT, I_FN, I_VT, I_VN, I_LENGTH,
  I_DELTA2, I_V_MINUS, I_V_MAX, I_CR, I_POST) = range(14)
@@ -43,9 +48,8 @@ SAMPLE_SIZE = 8
 @njit(cache=True, error_model="numpy")
 def _struck(x, p):
     """The swing foot is below the ground and ahead of the stance foot."""
-    fx, fz, _, _ = swing_foot(x, p)
-    tangential, normal = to_ground(p, fx, fz)
-    return normal < 0.0 and tangential > 0.0
+    along, above = swing_foot_on_ground(x, p)
+    return above < 0.0 and along > 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -75,15 +79,14 @@ def _record_impact(x, ctrl, p, zs, V, t, j, mu, row, post):
 
 
 @njit(cache=True, error_model="numpy")
-def _sample(x, ctrl, p, mu, hip_min, rec, work, dx):
-    """Fill one sample record at ``x`` and its derivative ``dx``; returns an outcome."""
+def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
+    """Fresh torques at ``x`` into context[0] and ẋ under them into ``dx``; fill the sample's
+    record and return an outcome."""
     for v in x:
         if not np.isfinite(v):
             return NOT_FINITE
-    u = np.empty(NB)
-    qdd = dx[N:]
-    det = evaluate(x, ctrl, p, u, qdd, work)
-    dx[:N] = x[N:]
+    det = _control(x, ctrl, p, context, dx)
+    u, qdd = context[0], dx[N:]
     ft, fn = contact_force(x, qdd, p)
     zd, zdd = 0.0, 0.0
     for a in range(N):
@@ -106,43 +109,51 @@ def _sample(x, ctrl, p, mu, hip_min, rec, work, dx):
 
 
 @njit(cache=True, error_model="numpy")
-def _height(x, p):
-    fx, fz, _, _ = swing_foot(x, p)
-    return to_ground(p, fx, fz)[1]
+def _held(x, context, p, dx):
+    """ẋ of the plant with the torques held: ``context`` = (u, WORK scratch numbers)."""
+    u, work = context
+    _accelerations(x, u, p, dx[N:], work[_DYN:])
+    dx[:N] = x[N:]
 
 
 @njit(cache=True, error_model="numpy")
-def _through_strike(x, nxt, k1, context, p, dt, fine, j, zs, V, mu, row, post, k2, k3, k4, tmp):
-    """Integrate the sample interval from ``x`` (k1 = f(x)) again, into ``nxt``, now in steps
-    of dt/fine around the strike: one step straight to the last fine step that the linear
-    guess from the two heights puts before the crossing, fine steps until the swing foot is
-    below the ground, Δ there, one step for the rest of the interval. Returns the strike's
-    outcome, or −1 if the fine steps find no strike."""
+def _control(x, ctrl, p, context, k1):
+    """Fresh torques at ``x`` into context[0], and k1 = ẋ under them; returns the decoupling
+    matrix's scaled |det|."""
+    det = evaluate(x, ctrl, p, context[0], k1[N:], context[1])
+    k1[:N] = x[N:]
+    return det
+
+
+@njit(cache=True, error_model="numpy")
+def _through_strike(x, nxt, k1, ctrl, context, p, dt, fine, j, zs, V, mu, row, post, k2, k3, k4,
+                    tmp):
+    """Integrate the sample interval from ``x`` (held torques context[0], k1 = ẋ) again into
+    ``nxt``, finer around the strike (see the module's doc). Returns the strike's outcome, or
+    −1 if the fine steps find no strike."""
     h = dt / fine
-    h0, h1 = _height(x, p), _height(nxt, p)
+    h0, h1 = swing_foot_on_ground(x, p)[1], swing_foot_on_ground(nxt, p)[1]
     skip = min(max(int(fine * h0 / (h0 - h1)) - 1, 0), fine - 1)
     nxt[:] = x
     if skip > 0:
-        rk4_from(closed_loop, nxt, k1, context, p, skip * h, k2, k3, k4, tmp)
+        rk4_from(_held, nxt, k1, context, p, skip * h, k2, k3, k4, tmp)
         if _struck(nxt, p):                    # the guess overshot: start again from x
             nxt[:] = x
             skip = 0
-        else:
-            closed_loop(nxt, context, p, k1)
     outcome = -1
     k = skip
     while k < fine:
-        if k > skip:
-            closed_loop(nxt, context, p, k1)
-        rk4_from(closed_loop, nxt, k1, context, p, h, k2, k3, k4, tmp)
+        if k > 0:
+            _control(nxt, ctrl, p, context, k1)
+        rk4_from(_held, nxt, k1, context, p, h, k2, k3, k4, tmp)
         k += 1
         if _struck(nxt, p):
-            outcome = _record_impact(nxt, context[0], p, zs, V, (j * fine + k) * h, j, mu, row, post)
+            outcome = _record_impact(nxt, ctrl, p, zs, V, (j * fine + k) * h, j, mu, row, post)
             nxt[:] = post
             break
     if k < fine and outcome == RAN:
-        closed_loop(nxt, context, p, k1)
-        rk4_from(closed_loop, nxt, k1, context, p, (fine - k) * h, k2, k3, k4, tmp)
+        _control(nxt, ctrl, p, context, k1)
+        rk4_from(_held, nxt, k1, context, p, (fine - k) * h, k2, k3, k4, tmp)
     return outcome
 
 
@@ -158,19 +169,19 @@ def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, 
     table(ctrl, p, zs, V)
     fine = max(1, int(round(dt / impact_dt)))
     k1, k2, k3, k4, tmp = np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N)
-    context = (ctrl, np.empty(WORK))
+    context = (np.empty(NB), np.empty(WORK))
     x = x0.copy()
     nxt, post = np.empty(2 * N), np.empty(2 * N)
     states[0] = x
     n_imp = 0
     for j in range(samples.shape[0]):
-        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context[1], k1)
+        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context, k1)
         if outcome != RAN:
             return j, n_imp, outcome
         nxt[:] = x
-        rk4_from(closed_loop, nxt, k1, context, p, dt, k2, k3, k4, tmp)
+        rk4_from(_held, nxt, k1, context, p, dt, k2, k3, k4, tmp)
         if _struck(nxt, p) and n_imp < max_impacts:
-            outcome = _through_strike(x, nxt, k1, context, p, dt, fine, j, zs, V, mu,
+            outcome = _through_strike(x, nxt, k1, ctrl, context, p, dt, fine, j, zs, V, mu,
                                       impacts[n_imp], post, k2, k3, k4, tmp)
             if outcome >= 0:
                 n_imp += 1
