@@ -129,16 +129,23 @@ def torques(x, theta, z_plus, z_minus, model, kp=500.0, kd=50.0, limit=np.inf):
     return np.clip(np.linalg.solve(decoupling, -kp * y - kd * yd - lf2), -limit, limit)
 
 
-def closed_loop(x, theta, z_plus, z_minus, plant, model=None, kp=500.0, kd=50.0, limit=np.inf):
+def closed_loop(x, theta, z_plus, z_minus, plant_params, model=None, kp=500.0, kd=50.0,
+                limit=np.inf):
     """ẋ of the plant under the controller (whose model defaults to the plant)."""
-    u = torques(x, theta, z_plus, z_minus, plant if model is None else model, kp, kd, limit)
-    D, H, F = dynamics_terms(x[:5], x[5:], plant)
+    u = torques(x, theta, z_plus, z_minus, plant_params if model is None else model, kp, kd, limit)
+    return plant(x, u, plant_params)
+
+
+def plant(x, u, p):
+    """ẋ of the plant under torques u."""
+    D, H, F = dynamics_terms(x[:5], x[5:], p)
     return np.concatenate([x[5:], np.linalg.solve(D, np.append(u, 0.0) + F - H)])
 
 
-def rk4_step(x, dt, *args, **kwargs):
-    k1 = closed_loop(x, *args, **kwargs)
-    k2 = closed_loop(x + 0.5 * dt * k1, *args, **kwargs)
-    k3 = closed_loop(x + 0.5 * dt * k2, *args, **kwargs)
-    k4 = closed_loop(x + dt * k3, *args, **kwargs)
+def rk4_held(x, u, dt, p):
+    """One RK4 step of the plant with u held, as the walks apply the controller."""
+    k1 = plant(x, u, p)
+    k2 = plant(x + 0.5 * dt * k1, u, p)
+    k3 = plant(x + 0.5 * dt * k2, u, p)
+    k4 = plant(x + dt * k3, u, p)
     return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)

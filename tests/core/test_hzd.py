@@ -180,3 +180,32 @@ def test_walk_detects_the_strike_and_swaps_the_legs():
     assert strike[W.I_LENGTH] == pytest.approx(np.hypot(*rb.swing_foot(post, P)[:2]), rel=1e-12)
     assert strike[W.I_FN] > 0                          # the ground pushes the striking foot
     assert np.all(np.abs(samples[:done, :4]) > 0)
+
+
+@pytest.mark.parametrize("error, limit", [(False, np.inf), (True, np.inf), (False, 40.0)])
+def test_kernels_match_the_numpy_reference(error, limit):
+    """The controller's torques, the closed loop's ẋ and one held-torque walk sample against
+    core/pi2/numpy_reference.py (complex-step Christoffel terms, an explicit decoupling matrix)."""
+    from core.pi2 import numpy_reference as R
+
+    rng = np.random.default_rng(11)
+    plant = rb.params(slope=0.1, external_force=(-30.0, -100.0))
+    model = rb.params(slope=0.1, external_force=(-30.0, -100.0), masses=(16.8, 4.08, 1.92)) if error else plant
+    theta = elevate(INITIAL_THETA, 6) + rng.normal(0, 0.02, (4, 7))
+    ctrl = hzd.pack(theta, Z_PLUS, Z_MINUS, model, not error, torque_limit=limit)
+    for _ in range(4):
+        x = _near_gait(rng)
+        u, qdd = np.empty(4), np.empty(5)
+        hzd.evaluate(x, ctrl, plant, u, qdd, WORK)
+        ref_u = R.torques(x, theta, Z_PLUS, Z_MINUS, model, limit=limit)
+        np.testing.assert_allclose(u, ref_u, rtol=1e-9, atol=1e-8)
+        dx = np.empty(10)
+        hzd.closed_loop(x, (ctrl, WORK), plant, dx)
+        np.testing.assert_allclose(dx, R.closed_loop(x, theta, Z_PLUS, Z_MINUS, plant, model, limit=limit),
+                                   rtol=1e-9, atol=1e-8)
+    states, samples, impacts = np.zeros((2, 10)), np.zeros((1, W.SAMPLE_SIZE)), np.zeros((1, W.IMPACT_SIZE))
+    x = INITIAL_STATE.copy()
+    W.walk(x, ctrl, plant, 0.01, 0.001, np.inf, 0.0, 1, states, samples, impacts)
+    u = R.torques(x, theta, Z_PLUS, Z_MINUS, model, limit=limit)
+    np.testing.assert_allclose(samples[0, :4], u, rtol=1e-9, atol=1e-8)
+    np.testing.assert_allclose(states[1], R.rk4_held(x, u, 0.01, plant), rtol=1e-9, atol=1e-9)

@@ -1,0 +1,92 @@
+"""PI²-WG on RABBIT: rollouts per second of the Numba walk against a plain-NumPy step of the
+same closed loop (``core/pi2/numpy_reference.py``) in the same run, and the wall time of a
+full learning.
+
+    PYTHONPATH=. .venv/bin/python bench/pi2_rollouts.py [--updates 1500] [--threads 1]
+
+A rollout is N = 300 samples of δt = 0.01 s (3 s of walking) from Appendix A's x0 with the
+eq. (A.1) gait elevated to degree 6, in the learning phase (no saturation, ideal friction).
+The Numba figure is whole walks (strikes, records and the zero-dynamics table included);
+the NumPy one is only the 300 RK4 steps of the held-torque closed loop, timed over
+``--numpy-steps`` steps and scaled. ``--updates`` then runs the flat scenario's learning
+(0 skips it) with ``--threads`` Numba threads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import numba
+import numpy as np
+
+from core.models.rabbit import walk as W
+from core.pi2 import numpy_reference as R
+from core.pi2 import scenarios as S
+from core.pi2.learning import (HIP_MIN, Settings, Walks, learn, make_ctrl, make_ctrls,
+                               plant_params)
+
+
+def numba_rollouts_per_s(settings: Settings, thetas: np.ndarray, repeats: int) -> tuple[float, float]:
+    """(rollouts/s, mean samples walked) of K walks in one batch, best of ``repeats``."""
+    p = plant_params(settings)
+    ctrls = make_ctrls(make_ctrl(settings, thetas[0]), thetas)
+    best = np.inf
+    for _ in range(repeats + 1):            # the first run compiles
+        w = Walks.empty(len(ctrls), settings.steps, 20)
+        t = time.perf_counter()
+        W.walk_batch(S.INITIAL_STATE, ctrls, p, settings.dt, settings.impact_dt, np.inf, HIP_MIN,
+                     20, w.states, w.samples, w.impacts, w.done)
+        best = min(best, time.perf_counter() - t)
+    return len(ctrls) / best, float(w.done[:, 0].mean())
+
+
+def numpy_rollouts_per_s(settings: Settings, theta: np.ndarray, steps: int) -> float:
+    """300-sample rollouts per second of the NumPy closed loop (torques held over each δt)."""
+    p = plant_params(settings)
+    x = S.INITIAL_STATE.copy()
+    t = time.perf_counter()
+    for _ in range(steps):
+        u = R.torques(x, theta, S.Z_PLUS, S.Z_MINUS, p)
+        x = R.rk4_held(x, u, settings.dt, p)
+    per_step = (time.perf_counter() - t) / steps
+    return 1.0 / (per_step * settings.steps)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--updates", type=int, default=1500)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--numpy-steps", type=int, default=20)
+    args = ap.parse_args()
+    numba.set_num_threads(args.threads)
+    settings = Settings(scenario="flat")
+    theta = settings.initial_theta()
+    rng = np.random.default_rng(0)
+    thetas = theta[None] + rng.normal(0, 0.01, (10,) + theta.shape)
+    print(f"machine: {platform.processor() or platform.machine()}, {numba.get_num_threads()} "
+          f"Numba thread(s)")
+    fast, walked = numba_rollouts_per_s(settings, thetas, 5)
+    slow = numpy_rollouts_per_s(settings, theta, args.numpy_steps)
+    print(f"Numba walks: {fast:9.0f} rollouts/s (they walked {walked:.0f} of {settings.steps} "
+          f"samples before failing, as eq. (A.1) does)")
+    # a gait that walks the whole 3 s: the learned one of a short run
+    if args.updates:
+        result = learn(Settings(scenario="flat", updates=2))   # compile outside the timing
+        t = time.perf_counter()
+        result = learn(Settings(scenario="flat", updates=args.updates))
+        wall = time.perf_counter() - t
+        gait = result.thetas[-1][None] + rng.normal(0, 0.01, (10,) + theta.shape)
+        full, walked = numba_rollouts_per_s(settings, gait, 5)
+        print(f"Numba walks of the learned gait: {full:9.0f} rollouts/s ({walked:.0f} samples)")
+        print(f"NumPy closed loop: {slow:9.2f} rollouts/s of {settings.steps} samples "
+              f"(ratio {full / slow:.0f}x)")
+        print(f"learning, flat scenario, {args.updates} updates of {settings.rollouts} rollouts: "
+              f"{wall:.1f} s ({args.updates * (settings.rollouts + 1) / wall:.0f} rollouts/s)")
+    else:
+        print(f"NumPy closed loop: {slow:9.2f} rollouts/s (ratio {fast / slow:.0f}x)")
+
+
+if __name__ == "__main__":
+    main()
