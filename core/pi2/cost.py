@@ -1,7 +1,8 @@
 """The trajectory cost of PI²-WG (Anjidani et al. 2017, Sec. 7.1) from a walk's records.
 
 Per sample j: Q_j = r_stance + r_impact + r_knee + r_torque + 2|z̈|, with the impact terms on
-the samples whose interval holds a strike; after a failure every remaining Q_j is the fill
+the samples whose interval holds a strike (and there also r_stance and r_torque of the instant
+just after the strike, which the finer resolution at impact sees and the 0.01 s grid does not); after a failure every remaining Q_j is the fill
 1.5e6, which also caps every Q_j. The terminal cost is φ = A (speed_lastStep − v_des)².
 """
 
@@ -51,6 +52,11 @@ def impact_terms(impacts: np.ndarray, w: CostWeights) -> np.ndarray:
     r += w.stability * np.where(d2 > 1.0, d2, 0.0)
     v_minus = impacts[..., W.I_V_MINUS]
     r[..., 1:] += w.stability * np.abs(np.diff(v_minus, axis=-1))   # r³_FixedPoint, 2nd strike on
+    # the finer resolution at impact: r_stance and r_torque of the instant after the strike too
+    mu1 = friction_ratio(impacts[..., W.I_POST_FT], impacts[..., W.I_POST_FN])
+    r += w.stance * np.maximum(mu1 - w.mu_des, 0.0)
+    u = impacts[..., W.I_POST_U:W.I_POST_U + 4]
+    r += w.torque * np.maximum(np.abs(u) - w.peak_torque, 0.0).sum(axis=-1)
     return np.where(np.isfinite(r), r, FILL)
 
 

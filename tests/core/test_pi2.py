@@ -86,6 +86,7 @@ def test_cost_terms():
     imp[1, W.I_LENGTH] = 0.5                      # 1.0 m/s: faster, A = 5e4
     assert C.terminal_cost(imp, 2, w) == pytest.approx(5e4 * 0.04)
     assert C.terminal_cost(imp, 0, w) == pytest.approx(5e6 * 0.64)
+    imp[:, W.I_POST_FN] = 100.0                   # the stance foot just after: no friction needed
     # one strike: friction 0.7 (> 0.5), no lift-off, CR > 0, δ² > 1
     imp[0, [W.I_FT, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_V_MINUS]] = (7.0, 10.0, -0.02, 5.0, 1.5, -3.0)
     imp[1, [W.I_FT, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_V_MINUS]] = (1.0, 10.0, 0.2, -5.0, 0.5, -4.0)
@@ -93,6 +94,9 @@ def test_cost_terms():
     np.testing.assert_allclose(C.impact_terms(imp[None], w)[0], r)
     assert r[0] == pytest.approx(15000 * 0.2 + 1.5e6 * 0.03 + 100 * 5 + 100 * 1.5)
     assert r[1] == pytest.approx(100 * 1.0)        # only the fixed-point term |−4 − (−3)|
+    # the instant after the strike: 80 N·m asked of one joint, stance friction 0.6
+    imp[1, [W.I_POST_U, W.I_POST_FT]] = (-80.0, 60.0)
+    assert C.impact_terms(imp, w)[1] == pytest.approx(100 + 100 * 20 + 1500 * 0.1)
 
 
 def test_running_costs_fill_after_a_failure():
@@ -105,7 +109,7 @@ def test_running_costs_fill_after_a_failure():
     samples[:, W.S_U] = 70.0                        # 10 N·m over pick_des: 100 × 10
     samples[:, W.S_ZDD] = -3.0                      # 2|z̈|
     impacts = np.zeros((1, 2, W.IMPACT_SIZE))
-    impacts[0, 0, [W.I_SAMPLE, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2]] = (2, 10.0, 0.2, -1.0, 0.5)
+    impacts[0, 0, [W.I_SAMPLE, W.I_FN, W.I_VN, W.I_CR, W.I_DELTA2, W.I_POST_FN]] = (2, 10.0, 0.2, -1.0, 0.5, 50.0)
     impacts[0, 1, W.I_CR] = 1e9                     # a second record the walk did not fill
     Q = C.running_costs(states[None], samples[None], impacts, [4], [1], w, steps)[0]
     np.testing.assert_allclose(Q[[0, 1, 3]], 1e3 + 1e3 + 6.0)

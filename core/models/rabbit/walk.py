@@ -34,11 +34,15 @@ OUTCOMES = ("ran", "singular decoupling matrix", "fell (hip too low)", "walked b
 SAMPLE_FAILURES = (SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP)   # found at a filled sample record
 # columns of the impact records
 (I_TIME, I_SAMPLE, I_Z_MINUS, I_Z_PLUS, I_FT, I_FN, I_VT, I_VN, I_LENGTH,
- I_DELTA2, I_V_MINUS, I_V_MAX, I_CR, I_POST) = range(14)
+ I_DELTA2, I_V_MINUS, I_V_MAX, I_CR) = range(13)
+I_POST_U, I_POST_FT, I_POST_FN, I_POST = 13, 17, 18, 19   # just after the strike: torques (4),
+                                                          # stance force, the state (10)
 IMPACT_COLUMNS = ("time", "sample", "z_minus", "z_plus", "impulse_tangential", "impulse_normal",
                   "lift_off_tangential", "lift_off_normal", "step_length", "delta_zero_sq",
-                  "v_zero_minus", "v_zero_max", "cr") + tuple(f"post_x{i}" for i in range(1, 11))
-IMPACT_SIZE = len(IMPACT_COLUMNS)       # the last ten: the post-impact state
+                  "v_zero_minus", "v_zero_max", "cr", "post_u1", "post_u2", "post_u3", "post_u4",
+                  "post_stance_tangential", "post_stance_normal") \
+    + tuple(f"post_x{i}" for i in range(1, 11))
+IMPACT_SIZE = len(IMPACT_COLUMNS)
 # columns of the per-sample records (besides the state)
 S_U, S_FT, S_FN, S_ZDD, S_HIP = 0, 4, 5, 6, 7
 SAMPLE_COLUMNS = ("u1", "u2", "u3", "u4", "stance_tangential", "stance_normal", "z_ddot", "hip_height")
@@ -47,14 +51,19 @@ SAMPLE_SIZE = 8
 
 @njit(cache=True, error_model="numpy")
 def _struck(x, p):
-    """The swing foot is below the ground and ahead of the stance foot."""
+    """The swing foot is below the ground, ahead of the stance foot and moving down (a foot
+    that Δ has just left on the ground rises or stays: it does not strike again)."""
     along, above = swing_foot_on_ground(x, p)
-    return above < 0.0 and along > 0.0
+    if not (above < 0.0 and along > 0.0):
+        return False
+    _, _, vx, vz = swing_foot(x, p)
+    return to_ground(p, vx, vz)[1] < 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def _record_impact(x, ctrl, p, zs, V, t, j, mu, row, post):
-    """Apply Δ to ``x`` into ``post`` and fill the impact record; returns an outcome."""
+def _record_impact(x, ctrl, p, context, k1, zs, V, t, j, mu, row, post):
+    """Apply Δ to ``x`` into ``post``, with fresh torques there (context[0], k1 = ẋ), and
+    fill the impact record; returns an outcome."""
     z_minus = 0.0
     for a in range(N):
         z_minus += C[a] * x[a]
@@ -70,11 +79,17 @@ def _record_impact(x, ctrl, p, zs, V, t, j, mu, row, post):
     statistics(ctrl, p, zs, V, z_plus, z_minus, stats)
     row[I_DELTA2], row[I_V_MINUS], row[I_V_MAX], row[I_CR] = stats[0], stats[1], stats[2], stats[3]
     row[I_POST:I_POST + 2 * N] = post
+    _control(post, ctrl, p, context, k1)
+    ft1, fn1 = contact_force(post, k1[N:], p)
+    row[I_POST_U:I_POST_U + NB] = context[0]
+    row[I_POST_FT], row[I_POST_FN] = ft1, fn1
     if np.isfinite(mu):
         if fn <= 0.0 or abs(ft) > mu * fn:
             return STRIKE_SLIP
         if vn <= 0.0:
             return NO_LIFT_OFF
+        if fn1 <= 0.0 or abs(ft1) > mu * fn1:
+            return STANCE_SLIP
     return RAN
 
 
@@ -148,11 +163,11 @@ def _through_strike(x, nxt, k1, ctrl, context, p, dt, fine, j, zs, V, mu, row, p
         rk4_from(_held, nxt, k1, context, p, h, k2, k3, k4, tmp)
         k += 1
         if _struck(nxt, p):
-            outcome = _record_impact(nxt, ctrl, p, zs, V, (j * fine + k) * h, j, mu, row, post)
+            outcome = _record_impact(nxt, ctrl, p, context, k1, zs, V, (j * fine + k) * h, j, mu,
+                                     row, post)
             nxt[:] = post
             break
-    if k < fine and outcome == RAN:
-        _control(nxt, ctrl, p, context, k1)
+    if k < fine and outcome == RAN:             # the torques of the post-impact state
         rk4_from(_held, nxt, k1, context, p, (fine - k) * h, k2, k3, k4, tmp)
     return outcome
 
