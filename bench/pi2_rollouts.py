@@ -28,15 +28,16 @@ from core.pi2.learning import (HIP_MIN, Settings, Walks, learn, make_ctrl, make_
                                plant_params)
 
 
-def numba_rollouts_per_s(settings: Settings, thetas: np.ndarray, repeats: int) -> tuple[float, float]:
-    """(rollouts/s, mean samples walked) of K walks in one batch, best of ``repeats``."""
+def numba_rollouts_per_s(settings: Settings, thetas: np.ndarray, x0: np.ndarray,
+                         repeats: int) -> tuple[float, float]:
+    """(rollouts/s, mean samples walked) of K walks from x0 in one batch, best of ``repeats``."""
     p = plant_params(settings)
     ctrls = make_ctrls(make_ctrl(settings, thetas[0]), thetas)
     best = np.inf
     for _ in range(repeats + 1):            # the first run compiles
         w = Walks.empty(len(ctrls), settings.steps, 20)
         t = time.perf_counter()
-        W.walk_batch(S.INITIAL_STATE, ctrls, p, settings.dt, settings.impact_dt, np.inf, HIP_MIN,
+        W.walk_batch(x0, ctrls, p, settings.dt, settings.impact_dt, np.inf, HIP_MIN,
                      20, w.states, w.samples, w.impacts, w.done)
         best = min(best, time.perf_counter() - t)
     return len(ctrls) / best, float(w.done[:, 0].mean())
@@ -67,18 +68,18 @@ def main() -> None:
     thetas = theta[None] + rng.normal(0, 0.01, (10,) + theta.shape)
     print(f"machine: {platform.processor() or platform.machine()}, {numba.get_num_threads()} "
           f"Numba thread(s)")
-    fast, walked = numba_rollouts_per_s(settings, thetas, 5)
+    fast, walked = numba_rollouts_per_s(settings, thetas, S.INITIAL_STATE, 5)
     slow = numpy_rollouts_per_s(settings, theta, args.numpy_steps)
     print(f"Numba walks: {fast:9.0f} rollouts/s (they walked {walked:.0f} of {settings.steps} "
           f"samples before failing, as eq. (A.1) does)")
-    # a gait that walks the whole 3 s: the learned one of a short run
+    # a gait that walks the whole 3 s: the learned one, from its own start
     if args.updates:
         result = learn(Settings(scenario="flat", updates=2))   # compile outside the timing
         t = time.perf_counter()
         result = learn(Settings(scenario="flat", updates=args.updates))
         wall = time.perf_counter() - t
-        gait = result.thetas[-1][None] + rng.normal(0, 0.01, (10,) + theta.shape)
-        full, walked = numba_rollouts_per_s(settings, gait, 5)
+        gait = result.thetas[-1][None] + rng.normal(0, 1e-4, (10,) + theta.shape)
+        full, walked = numba_rollouts_per_s(settings, gait, result.x0, 5)
         print(f"Numba walks of the learned gait: {full:9.0f} rollouts/s ({walked:.0f} samples)")
         print(f"NumPy closed loop: {slow:9.2f} rollouts/s of {settings.steps} samples "
               f"(ratio {full / slow:.0f}x)")

@@ -8,9 +8,15 @@ import { el } from "./dom.js";
 const $ = (sel, root = document) => root.querySelector(sel);
 const PREFIX = "exp-";
 
-// Numbers get a number input, choices a select, anything else (lists, booleans) JSON text.
+// Numbers get a number input, choices a select (a multiple one for a list of choices),
+// anything else (lists, booleans) JSON text.
 function paramInput(p) {
   const attrs = { name: PREFIX + p.name, title: p.description || "" };
+  if (p.choices && p.many) {
+    const select = el("select", { ...attrs, multiple: "" }, ...p.choices.map((c) => el("option", { value: c }, c)));
+    for (const option of select.options) option.selected = p.default.includes(option.value);
+    return select;
+  }
   if (p.choices) {
     const select = el("select", attrs, ...p.choices.map((c) => el("option", { value: c }, c)));
     select.value = String(p.default);
@@ -23,6 +29,7 @@ function paramInput(p) {
 }
 
 function parse(p, input) {
+  if (p.choices && p.many) return [...input.selectedOptions].map((o) => o.value);
   if (p.choices) return input.value;
   if (typeof p.default === "number") {
     const text = input.value.trim();

@@ -146,3 +146,26 @@ def test_bad_experiment_param_shows_the_server_error(page, service, client):
     # choosing another experiment starts over without the old message
     page.select_option("[data-testid=experiment-select]", "martin2019_biped_policy")
     expect(error).to_be_hidden()
+
+
+def test_a_list_of_choices_is_a_multiple_select(page, service, client):
+    """anjidani2017's ``scenarios``: every gait selected by default, the user's subset sent."""
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=experiment-select]", "anjidani2017")
+    scenarios = param(page, "scenarios")
+    expect(scenarios).to_have_attribute("multiple", "")
+    assert scenarios.evaluate("s => [...s.selectedOptions].map(o => o.value)") == \
+        [f"G{i}" for i in range(1, 11)]
+    scenarios.select_option(["G9"])
+    for name, value in (("updates", "2"), ("rollouts", "2"), ("test_steps", "1"),
+                        ("average_seeds", "0")):
+        param(page, name).fill(value)
+    before = {j.id for j in client.jobs()}
+    with page.expect_response(lambda r: r.request.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=experiment-submit]")
+    assert posted.value.status == 202, posted.value.text()
+    new = [j for j in client.jobs() if j.id not in before]
+    assert len(new) == 1
+    assert new[0].data["spec"]["params"]["scenarios"] == ["G9"]
+    job = new[0].wait(progress=False, timeout=240)
+    assert list(job.result["gaits"]) == ["G9"]
