@@ -3,7 +3,7 @@
 // morimoto2003_swing_leg recipe (tests/browser/test_dashboard_ddp.py holds the two together).
 // Vectors and weights are JSON: a diagonal as a list of n numbers, or a full n×n matrix.
 
-import { submitJob } from "./api.js";
+import { SpecForm } from "./spec_form.js";
 import { el } from "./dom.js";
 
 const rad = (deg) => (deg * Math.PI) / 180;
@@ -39,13 +39,11 @@ function input(name, kind, value) {
   return el("input", { ...attrs, class: "json", value: JSON.stringify(value) });
 }
 
-export class DDPForm {
+export class DDPForm extends SpecForm {
   constructor(form, onSubmitted) {
-    this.form = form;
-    this.onSubmitted = onSubmitted;
+    super(form, "ddp", onSubmitted);
     const task = SWING_LEG_TASK;
-    const q = (id) => form.querySelector(`[data-testid=${id}]`);
-    this.q = q;
+    const q = this.q;
     q("ddp-model").replaceChildren(...MODELS.map((m) => el("option", { value: m.name }, m.name)));
     q("ddp-model").value = task.model;
     q("ddp-method").value = task.method;
@@ -54,7 +52,6 @@ export class DDPForm {
         el("span", {}, label), input(name, kind, task[name]))));
     q("ddp-model").addEventListener("change", () => this.render());
     q("ddp-method").addEventListener("change", () => this.render());
-    form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
     this.render();
   }
 
@@ -76,23 +73,5 @@ export class DDPForm {
       }
     }
     return out;
-  }
-
-  showError(message) {
-    this.q("ddp-error").textContent = message;
-    this.q("ddp-error").hidden = !message;
-  }
-
-  async submit() {
-    this.showError("");
-    const button = this.q("ddp-submit");
-    button.disabled = true;
-    try {
-      this.onSubmitted(await submitJob(this.spec()));
-    } catch (e) {
-      this.showError(e.message);
-    } finally {
-      button.disabled = false;
-    }
   }
 }

@@ -2,7 +2,7 @@
 // docs/architecture.md). Prefilled with small numbers for a quick try (20 updates, a short test
 // walk); every field left out of the form takes the paper's default (core/pi2/learning.py).
 
-import { submitJob } from "./api.js";
+import { SpecForm } from "./spec_form.js";
 import { el } from "./dom.js";
 
 // The API does not list the scenarios; core/pi2/scenarios.py (Table 2) does
@@ -32,12 +32,10 @@ const FIELDS = [
   ["continue_from", "continue from job (id, optional)", "text"],
 ];
 
-export class PI2Form {
+export class PI2Form extends SpecForm {
   constructor(form, onSubmitted) {
-    this.form = form;
-    this.onSubmitted = onSubmitted;
-    const q = (id) => form.querySelector(`[data-testid=${id}]`);
-    this.q = q;
+    super(form, "pi2", onSubmitted);
+    const q = this.q;
     q("pi2-scenario").replaceChildren(...SCENARIOS.map((s) => el("option", { value: s.name }, s.name)));
     q("pi2-model_error").replaceChildren(...MODEL_ERRORS.map((m) => el("option", { value: m }, m || "none")));
     q("pi2-fields").replaceChildren(...FIELDS.map(([name, label, kind]) => el("label", { class: "param", "data-field": name },
@@ -46,7 +44,6 @@ export class PI2Form {
         ...(kind === "number" ? { type: "number", step: "1", required: "" } : { type: "text" }) }))));
     q("pi2-scenario").addEventListener("change", () => this.render());
     q("pi2-model_error").addEventListener("change", () => this.render());
-    form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
     this.render();
   }
 
@@ -67,23 +64,5 @@ export class PI2Form {
       else if (value) out[name] = value;
     }
     return out;
-  }
-
-  showError(message) {
-    this.q("pi2-error").textContent = message;
-    this.q("pi2-error").hidden = !message;
-  }
-
-  async submit() {
-    this.showError("");
-    const button = this.q("pi2-submit");
-    button.disabled = true;
-    try {
-      this.onSubmitted(await submitJob(this.spec()));
-    } catch (e) {
-      this.showError(e.message);
-    } finally {
-      button.disabled = false;
-    }
   }
 }

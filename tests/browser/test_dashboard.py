@@ -196,13 +196,19 @@ def test_heatmap_swaps_axes_and_slices_a_3d_table(page, service, client, spec):
     expect(page.get_by_test_id("heatmap-at")).to_contain_text("x1 = 0")
 
 
-def test_token_prompt(page, token_service, spec):
+def answer_the_token_prompt(page, token_service):
+    """Open the dashboard, see it ask for a token, give it; returns the prompt's locator."""
     page.goto(token_service.url + "/")
     prompt = page.get_by_test_id("token-form")
     expect(prompt).to_be_visible()
     page.fill("[data-testid=token-input]", token_service.token)
     page.click("[data-testid=token-save]")
     expect(prompt).to_be_hidden()
+    return prompt
+
+
+def test_token_prompt(page, token_service, spec):
+    prompt = answer_the_token_prompt(page, token_service)
     expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
     assert page.evaluate("localStorage.getItem('strider.token')") == token_service.token
     job = Client(token_service.url, token=token_service.token).submit(spec)
@@ -230,12 +236,7 @@ def test_a_401_that_arrives_after_the_token_is_saved_retries_without_asking(page
             held.append((route, route.fetch()))  # the tokenless request's 401, not yet delivered
 
     page.route("**/v1/models", hold_first)
-    page.goto(token_service.url + "/")
-    prompt = page.get_by_test_id("token-form")
-    expect(prompt).to_be_visible()
-    page.fill("[data-testid=token-input]", token_service.token)
-    page.click("[data-testid=token-save]")
-    expect(prompt).to_be_hidden()
+    prompt = answer_the_token_prompt(page, token_service)
     assert len(held) == 1
     route, response = held[0]
     assert response.status == 401

@@ -3,6 +3,8 @@ the learning in a second job from the first one's final Θ and x0."""
 
 import numpy as np
 
+from core.models.rabbit import walk as W
+
 TINY = {"kind": "pi2", "scenario": "flat", "updates": 2, "rollouts": 2, "steps": 30, "test_steps": 1}
 SUMMARY = {"scenario", "model_error", "gait", "updates", "degree", "wall_s", "updates_per_s",
            "rollouts_per_s", "cost_initial", "cost_final", "cost_best", "best_update", "test",
@@ -38,7 +40,9 @@ def test_pi2_job_learns_and_a_second_job_continues_it(client):
     assert states.array.shape[1] == 10 and states.array.shape[0] >= 1
     assert states.axes[1]["labels"][5] == "q1_dot"
     torques = job.artifact("test_torques")
-    assert torques.array.shape == (states.array.shape[0] - 1, 4)
+    # a walk that fails at a sample keeps that sample's torques, so one row per state
+    failed_at_sample = summary["test"]["outcome"] in [W.OUTCOMES[o] for o in W.SAMPLE_FAILURES]
+    assert torques.array.shape == (states.array.shape[0] - (0 if failed_at_sample else 1), 4)
     assert torques.meta["attrs"]["dt"] == states.meta["attrs"]["dt"] == 0.01
 
     follow = client.submit({**TINY, "continue_from": job.id, "seed": 1}).wait(progress=False, timeout=240)
