@@ -11,8 +11,10 @@ Y D̂⁻¹ B is the decoupling matrix L_g L_f y. The torques are then saturated 
 and applied to the plant, whose parameters may differ from the controller's (the modelling
 errors of Table A.2).
 
-Everything the closed loop needs travels in one packed float64 vector ``ctrl`` (``pack``), so
-that the shared RK4 integrates ẋ = f_cl(x, ctrl, p).
+Everything the controller needs travels in one packed float64 vector ``ctrl`` (``pack``).
+``closed_loop`` is the continuous-time closed loop f_cl(x) of eq. (3.3), on which the hybrid
+zero dynamics are defined and checked; the walks (``walk.py``) apply the controller every δt
+and hold its torques, as Appendix A does.
 """
 
 import numpy as np
