@@ -51,11 +51,6 @@ def pack(theta, z_plus, z_minus, model, same_model, kp=500.0, kd=50.0, torque_li
     return np.concatenate([np.asarray(head, dtype=np.float64), model, theta.ravel()])
 
 
-def theta_of(ctrl):
-    L = int(ctrl[DEGREE])
-    return ctrl[THETA:THETA + NB * (L + 1)].reshape(NB, L + 1)
-
-
 @njit(cache=True, error_model="numpy")
 def phase(x, ctrl):
     """(z, ż, s)."""
