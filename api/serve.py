@@ -74,9 +74,9 @@ def main(argv: list[str] | None = None) -> None:
         # Compile the kernels once here (seconds when Numba's cache is warm, ~30 s on a fresh
         # checkout) so the workers load them from the cache instead of each compiling them.
         from core.dp.solver import warm_up
-        from core.pi2.spec import run as run_pi2
+        from core.pi2.spec import warm_up as warm_up_pi2
         warm_up()
-        run_pi2({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
+        warm_up_pi2()
     host, port = args.host or settings.host, args.port or settings.port
     # uvicorn re-raises the signal that stopped it once it is done; with this handler in place
     # that becomes SystemExit, so the finally below still stops the workers.

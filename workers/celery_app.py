@@ -37,14 +37,10 @@ app = make_app()
 def _warm_up(**_kwargs) -> None:
     # Compile (or load from Numba's cache) every kernel before the first job arrives.
     from core.dp.solver import warm_up
-    from core.pi2.spec import run as run_pi2
+    from core.pi2.spec import warm_up as warm_up_pi2
     log.info("warming up the solver kernels")
     warm_up()
-    run_pi2(PI2_WARM_UP)  # RABBIT's walk and the PI² update
-
-
-# The smallest pi2 job that runs every kernel of one (learning and test walk).
-PI2_WARM_UP = {"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1}
+    warm_up_pi2()  # RABBIT's walk and the PI² update
 
 
 @worker_shutting_down.connect

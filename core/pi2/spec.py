@@ -139,4 +139,10 @@ def run(spec: dict, inputs: dict | None = None, progress=None, should_stop=None)
     return summary(result), result_artifacts(result, walks)
 
 
-__all__ = ["result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts"]
+def warm_up() -> None:
+    """Compile (or load from Numba's cache) every pi2 kernel: the smallest job that runs them
+    all, a learning update and a test walk."""
+    run({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
+
+
+__all__ = ["result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]
