@@ -13,7 +13,7 @@ import numpy as np
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 from core.pi2 import scenarios as S
-from core.pi2.learning import Settings, learn, test_walk
+from core.pi2.learning import Settings, learn_and_test
 from core.pi2.spec import result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -42,13 +42,13 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
                           "cost": cost})
 
         settings = _settings(values, gait, s)
-        result = learn(settings, progress=report, should_stop=should_stop)
+        tested = s == seed and gait in gaits
+        result, walks = learn_and_test(settings, report, should_stop, test=tested)
         if gait == averaged:
             curves.append(result.curve)
-        if s != seed or gait not in gaits:
+        if not tested:
             continue
-        stats, walks = test_walk(settings, result.thetas[-1], result.x0)
-        result.test = stats
+        stats = result.test
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
                                   **{k: stats[k] for k in STATISTICS},
                                   "cost_final": float(result.curve[-1]), "wall_s": result.wall_s}

@@ -19,8 +19,10 @@ from core.dp.problem import SolveCancelled
 from core.models.rabbit import hzd, params
 from core.models.rabbit import walk as W
 from core.models.rabbit.bezier import elevate
+from core.models.rabbit.params import DEFAULTS
 from core.pi2 import scenarios as S
-from core.pi2.cost import CostWeights, last_step_speed, running_costs, terminal_cost
+from core.pi2.cost import (CostWeights, friction_ratio, last_step_speed, running_costs,
+                           terminal_cost)
 from core.pi2.update import update
 
 HIP_MIN = 0.5         # m above the ground: below it the robot has fallen
@@ -92,7 +94,6 @@ def controller_params(settings: Settings) -> np.ndarray:
     base = {"slope": np.deg2rad(env.slope_deg), "external_force": env.force}
     if error is None:
         return params(**base)
-    from core.models.rabbit.params import DEFAULTS
     links = ("torso", "femur", "tibia")
     scaled = {key: tuple(DEFAULTS[key][i] * (1.0 + error[link][col]) for i, link in enumerate(links))
               for col, key in enumerate(("masses", "inertias", "lengths", "coms"))}
@@ -229,12 +230,22 @@ def test_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> tuple[di
     return gait_statistics(settings, w), w
 
 
+def learn_and_test(settings: Settings, progress: Callable | None = None,
+                   should_stop: Callable[[], bool] | None = None, test: bool = True):
+    """``learn``, then (with ``test`` and test_steps > 0) the test walk of the final gait from
+    the final x0, its statistics in ``result.test``; (result, test walks or None)."""
+    result = learn(settings, progress=progress, should_stop=should_stop)
+    walks = None
+    if test and settings.test_steps > 0:
+        result.test, walks = test_walk(settings, result.thetas[-1], result.x0)
+    return result, walks
+
+
 def gait_statistics(settings: Settings, w: Walks) -> dict:
     """Table 3/4's figures of a test walk (the zero-dynamics ones at its last strike)."""
-    from core.pi2.cost import friction_ratio
     done, n_imp, outcome = (int(v) for v in w.done[0])
-    recorded = done + 1 if outcome in W.SAMPLE_FAILURES else done
-    imp, smp = w.impacts[0, :n_imp], w.samples[0, :recorded]
+    rows = W.recorded(done, outcome)
+    imp, smp = w.impacts[0, :n_imp], w.samples[0, :rows]
     v_des = settings.weights().v_des
     speed = last_step_speed(w.impacts[0], n_imp)
     last = imp[-1] if n_imp else np.full(W.IMPACT_SIZE, np.nan)
@@ -246,7 +257,7 @@ def gait_statistics(settings: Settings, w: Walks) -> dict:
             "speed_last_step": speed, "speed_error": abs(speed - v_des),
             "delta_zero_sq": float(last[W.I_DELTA2]), "cr": float(last[W.I_CR]),
             "v_zero_minus": float(last[W.I_V_MINUS]), "v_zero_max": float(last[W.I_V_MAX]),
-            "peak_torque": float(np.abs(smp[:, :4]).max()) if recorded else float("nan"),
+            "peak_torque": float(np.abs(smp[:, :4]).max()) if rows else float("nan"),
             "mu_req": float(mu.max()) if mu.size else float("nan"),
             "avg_speed": distance / t_end if t_end > 0 else 0.0,
             "nec4": bool(last[W.I_CR] < 0), "nec5": bool(0 < last[W.I_DELTA2] < 1)}

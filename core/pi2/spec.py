@@ -89,13 +89,13 @@ def walk_artifacts(walks: Walks, dt: float, prefix: str) -> dict:
     """States, torques, contact forces and strikes of the first walk in ``walks``."""
     done, n_imp, outcome = (int(v) for v in walks.done[0])
     timed = {"dt": float(dt)}
-    recorded = done + 1 if outcome in W.SAMPLE_FAILURES else done   # the failing sample's too
-    smp = walks.samples[0, :recorded]
+    rows = W.recorded(done, outcome)
+    smp = walks.samples[0, :rows]
     return {
         f"{prefix}states": (walks.states[0, :done + 1], step_axes(done + 1, "state", STATE_LABELS), timed),
-        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4], step_axes(recorded, "joint", JOINTS), timed),
+        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4], step_axes(rows, "joint", JOINTS), timed),
         f"{prefix}contact_forces": (smp[:, [W.S_FT, W.S_FN]],
-                                    step_axes(recorded, "force", ("tangential", "normal")), timed),
+                                    step_axes(rows, "force", ("tangential", "normal")), timed),
         f"{prefix}impacts": (walks.impacts[0, :n_imp],
                              [{"name": "impact", "unit": "", "divisions": n_imp},
                               {"name": "field", "unit": "", "divisions": W.IMPACT_SIZE,
@@ -129,13 +129,9 @@ def run(spec: dict, inputs: dict | None = None, progress=None, should_stop=None)
 
     ``progress(update, cost, rho)``; ``should_stop()`` ends the learning with LearningStopped.
     """
-    from core.pi2.learning import learn, test_walk
+    from core.pi2.learning import learn_and_test
 
-    settings = settings_from_spec(spec, inputs)
-    result = learn(settings, progress=progress, should_stop=should_stop)
-    walks = None
-    if settings.test_steps > 0:
-        result.test, walks = test_walk(settings, result.thetas[-1], result.x0)
+    result, walks = learn_and_test(settings_from_spec(spec, inputs), progress, should_stop)
     return summary(result), result_artifacts(result, walks)
 
 

@@ -32,6 +32,11 @@ OUTCOMES = ("ran", "singular decoupling matrix", "fell (hip too low)", "walked b
             "stance foot slipped or lifted", "strike slipped or pulled", "stance foot did not lift off",
             "state not finite")
 SAMPLE_FAILURES = (SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP)   # found at a filled sample record
+
+
+def recorded(done: int, outcome: int) -> int:
+    """Sample records a walk filled: ``done``, and the failing sample's too if it failed at one."""
+    return done + 1 if outcome in SAMPLE_FAILURES else done
 # columns of the impact records
 (I_TIME, I_SAMPLE, I_Z_MINUS, I_Z_PLUS, I_FT, I_FN, I_VT, I_VN, I_LENGTH,
  I_DELTA2, I_V_MINUS, I_V_MAX, I_CR) = range(13)
