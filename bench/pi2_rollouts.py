@@ -20,8 +20,11 @@ import time
 
 import numba
 import numpy as np
+from numba import njit
 
+from core.models.rabbit import contact_force, hip, hzd
 from core.models.rabbit import walk as W
+from core.models.rabbit.dynamics import DYN_WORK, _accelerations
 from core.pi2 import numpy_reference as R
 from core.pi2 import scenarios as S
 from core.pi2.learning import (HIP_MIN, Settings, Walks, learn, make_ctrl, make_ctrls,
@@ -41,6 +44,56 @@ def numba_rollouts_per_s(settings: Settings, thetas: np.ndarray, x0: np.ndarray,
                      20, w.states, w.samples, w.impacts, w.done)
         best = min(best, time.perf_counter() - t)
     return len(ctrls) / best, float(w.done[:, 0].mean())
+
+
+@njit
+def _controller_loop(x, ctrl, n):
+    u, qdd, work = np.empty(4), np.empty(5), np.empty(hzd.WORK)
+    total = 0.0
+    for _ in range(n):
+        hzd.control(x, ctrl, u, qdd, work)
+        total += qdd[0]
+    return total
+
+
+@njit
+def _plant_loop(x, p, n):
+    u, qdd, work = np.ones(4), np.empty(5), np.empty(DYN_WORK)
+    total = 0.0
+    for _ in range(n):
+        _accelerations(x, u, p, qdd, work)
+        total += qdd[0]
+    return total
+
+
+@njit
+def _sample_extras_loop(x, p, n):
+    qdd = np.ones(5)
+    total = 0.0
+    for _ in range(n):
+        ft, fn = contact_force(x, qdd, p)
+        total += ft + hip(x, p)[0]
+    return total
+
+
+def parts_us(settings: Settings, theta: np.ndarray, n: int = 200_000) -> dict:
+    """Microseconds per call of what a walk's sample costs: one controller evaluation, one
+    plant evaluation (three per sample, for the RK4 stages) and the sample's contact force and
+    hip height; best of three."""
+    p, x = plant_params(settings), S.INITIAL_STATE.copy()
+    ctrl = make_ctrl(settings, theta)
+    out = {}
+    for name, loop, args in (("controller", _controller_loop, (x, ctrl)),
+                             ("plant", _plant_loop, (x, p)),
+                             ("contact force and hip", _sample_extras_loop, (x, p))):
+        loop(*args, 10)
+        best = np.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            loop(*args, n)
+            best = min(best, (time.perf_counter() - t) / n)
+        out[name] = 1e6 * best
+    return out
 
 
 def numpy_rollouts_per_s(settings: Settings, theta: np.ndarray, steps: int) -> float:
@@ -70,6 +123,7 @@ def main() -> None:
           f"Numba thread(s)")
     fast, walked = numba_rollouts_per_s(settings, thetas, S.INITIAL_STATE, 5)
     slow = numpy_rollouts_per_s(settings, theta, args.numpy_steps)
+    print("µs per call: " + ", ".join(f"{k} {v:.2f}" for k, v in parts_us(settings, theta).items()))
     print(f"Numba walks: {fast:9.0f} rollouts/s (they walked {walked:.0f} of {settings.steps} "
           f"samples before failing, as eq. (A.1) does)")
     # a gait that walks the whole 3 s: the learned one, from its own start
