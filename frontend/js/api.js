@@ -50,7 +50,8 @@ export async function request(method, path, body) {
   if (response.status === 401) {
     // A request sent before the user saved a token comes back 401 after the prompt closed;
     // it retries with the new token instead of asking again.
-    const token = getToken() && getToken() !== sent ? getToken() : await askForToken();
+    const now = getToken();
+    const token = now && now !== sent ? now : await askForToken();
     if (token) return request(method, path, body);
   }
   if (!response.ok) {

@@ -34,7 +34,7 @@ SINGULAR = 1e-8                             # scaled |det| below which the decou
 MAX_DEGREE = 20
 # scratch of ``control`` and ``evaluate``: D̂, Ĥ_tot, F̂, h_d and derivatives, r, the Bezier
 # basis, a Cholesky factor, u and q̈, then the dynamics' own scratch
-_D, _HTOT, _Q, _HD, _R, _BASIS = 0, 25, 30, 35, 47, 52
+_D, _HTOT, _F, _HD, _R, _BASIS = 0, 25, 30, 35, 47, 52
 _CHOL = _BASIS + 3 * (MAX_DEGREE + 1)
 _U = _CHOL + 25
 _QDD = _U + NB
@@ -130,7 +130,7 @@ def control(x, ctrl, u, qdd_model, work):
     """
     p = ctrl[MODEL:MODEL + PARAMS]
     D = work[_D:_D + 25].reshape((N, N))
-    htot, F = work[_HTOT:_HTOT + N], work[_Q:_Q + N]
+    htot, F = work[_HTOT:_HTOT + N], work[_F:_F + N]
     terms(x[:N], x[N:], p, D, htot, F, work[_DYN:_DYN + TERMS_WORK])
     for a in range(N):
         htot[a] -= F[a]                        # friction and J_topᵀF_ext, compensated
