@@ -2,7 +2,8 @@
 
 Every gait named in ``scenarios`` (G1…G10 of Table 3: a Table 2 scenario, with or without a
 Table A.2 controller-model error) is learned from eq. (A.1) and then walked in the test phase
-(±150 N·m, the scenario's friction, 100 strikes). One gait can also be learned from several
+(±150 N·m, the scenario's friction, 100 strikes); ``learning_walk`` holds the same figures for
+its noiseless learning-phase rollout. One gait can also be learned from several
 seeds, whose noiseless learning curves are averaged as in Fig. 7.
 """
 
@@ -13,7 +14,7 @@ import numpy as np
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 from core.pi2 import scenarios as S
-from core.pi2.learning import Settings, learn_and_test
+from core.pi2.learning import Settings, learn_and_test, learning_walk
 from core.pi2.spec import result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -51,7 +52,8 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
         stats = result.test
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
                                   **{k: stats[k] for k in STATISTICS},
-                                  "cost_final": float(result.curve[-1]), "wall_s": result.wall_s}
+                                  "cost_final": float(result.curve[-1]), "wall_s": result.wall_s,
+                                  "learning_walk": learning_walk(settings, result.thetas[-1], result.x0)}
         artifacts.update(result_artifacts(result, walks, prefix=f"{gait}_"))
     if curves and n_seeds > 0:
         stack = np.asarray(curves)

@@ -82,6 +82,11 @@ class Settings:
         return S.INITIAL_STATE.copy() if self.x0 is None else np.asarray(self.x0, np.float64)
 
 
+def max_impacts(settings: Settings) -> int:
+    """Strike records a learning rollout keeps room for (steps last 0.2 s or more)."""
+    return max(4, int(settings.steps * settings.dt / 0.2) + 2)
+
+
 def plant_params(settings: Settings) -> np.ndarray:
     env = settings.env
     return params(slope=np.deg2rad(env.slope_deg), external_force=env.force)
@@ -177,7 +182,7 @@ def learn(settings: Settings, progress: Callable | None = None,
     p = plant_params(settings)
     weights = settings.weights()
     K, N = settings.rollouts, settings.steps
-    max_impacts = max(4, int(N * settings.dt / 0.2) + 2)
+    n_impacts = max_impacts(settings)
     thetas, curve, costs, rhos = [theta.copy()], [], [], []
     best = np.inf
     best_update = 0
@@ -185,7 +190,7 @@ def learn(settings: Settings, progress: Callable | None = None,
     template = make_ctrl(settings, theta)
 
     def noiseless(theta, x0):
-        w = walk_all(settings, make_ctrls(template, theta[None]), x0, p, N, max_impacts,
+        w = walk_all(settings, make_ctrls(template, theta[None]), x0, p, N, n_impacts,
                      settings.impact_dt, np.inf)
         Q, phi = rollout_costs(w, weights, N)
         return float(Q.sum() + phi[0]), w
@@ -200,7 +205,7 @@ def learn(settings: Settings, progress: Callable | None = None,
         sigma2 = S.NOISE_SHARES * rho
         eps = rng.standard_normal((K,) + theta.shape) * np.sqrt(sigma2)[None, :, None]
         ctrls = make_ctrls(template, theta[None] + eps)
-        walks = walk_all(settings, ctrls, x0, p, N, max_impacts, settings.impact_dt, np.inf)
+        walks = walk_all(settings, ctrls, x0, p, N, n_impacts, settings.impact_dt, np.inf)
         gt = np.empty((K, N, theta.shape[1]))
         for k in range(K):
             hzd.transition(walks.states[k], walks.done[k, 0], ctrls[k], gt[k])
@@ -218,6 +223,14 @@ def learn(settings: Settings, progress: Callable | None = None,
             progress(u + 1, c, rho)
     return LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
                           np.asarray(rhos), x0, best_update, time.perf_counter() - start)
+
+
+def learning_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> dict:
+    """The statistics of the noiseless learning-phase rollout of a gait: ``steps`` samples,
+    no saturation, ideal friction."""
+    w = walk_all(settings, make_ctrl(settings, theta)[None], x0, plant_params(settings),
+                 settings.steps, max_impacts(settings), settings.impact_dt, np.inf)
+    return {**gait_statistics(settings, w), "samples_walked": int(w.done[0, 0])}
 
 
 def test_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> tuple[dict, Walks]:
@@ -242,22 +255,25 @@ def learn_and_test(settings: Settings, progress: Callable | None = None,
 
 
 def gait_statistics(settings: Settings, w: Walks) -> dict:
-    """Table 3/4's figures of a test walk (the zero-dynamics ones at its last strike)."""
+    """Table 3/4's figures of a walk (the zero-dynamics ones at its last strike)."""
     done, n_imp, outcome = (int(v) for v in w.done[0])
     rows = W.recorded(done, outcome)
     imp, smp = w.impacts[0, :n_imp], w.samples[0, :rows]
     v_des = settings.weights().v_des
     speed = last_step_speed(w.impacts[0], n_imp)
     last = imp[-1] if n_imp else np.full(W.IMPACT_SIZE, np.nan)
+    # the instants just after the strikes are the walk's too (and its largest demands)
     mu = np.concatenate([friction_ratio(smp[:, W.S_FT], smp[:, W.S_FN]),
-                         friction_ratio(imp[:, W.I_FT], imp[:, W.I_FN])])
+                         friction_ratio(imp[:, W.I_FT], imp[:, W.I_FN]),
+                         friction_ratio(imp[:, W.I_POST_FT], imp[:, W.I_POST_FN])])
+    torques = np.concatenate([smp[:, :4], imp[:, W.I_POST_U:W.I_POST_U + 4]])
     t_end = imp[-1, W.I_TIME] if n_imp else 0.0
     distance = float(imp[:, W.I_LENGTH].sum()) if n_imp else 0.0
     return {"steps_walked": n_imp, "outcome": W.OUTCOMES[outcome],
             "speed_last_step": speed, "speed_error": abs(speed - v_des),
             "delta_zero_sq": float(last[W.I_DELTA2]), "cr": float(last[W.I_CR]),
             "v_zero_minus": float(last[W.I_V_MINUS]), "v_zero_max": float(last[W.I_V_MAX]),
-            "peak_torque": float(np.abs(smp[:, :4]).max()) if rows else float("nan"),
+            "peak_torque": float(np.abs(torques).max()) if torques.size else float("nan"),
             "mu_req": float(mu.max()) if mu.size else float("nan"),
             "avg_speed": distance / t_end if t_end > 0 else 0.0,
             "nec4": bool(last[W.I_CR] < 0), "nec5": bool(0 < last[W.I_DELTA2] < 1)}

@@ -7,7 +7,8 @@ import pytest
 from core.models.rabbit import walk as W
 from core.pi2 import cost as C
 from core.pi2 import scenarios as S
-from core.pi2.learning import Settings, controller_params, learn, plant_params
+from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
+                               plant_params)
 from core.pi2.spec import result_artifacts, settings_from_spec, summary
 from core.pi2.update import update
 
@@ -164,3 +165,16 @@ def test_a_short_learning_run_is_reproducible():
     assert out["gait"] == "G1" and out["updates"] == 4
     arrays = result_artifacts(a)
     assert arrays["theta"][0].shape == (5, 4, 7) and arrays["learning_curve"][0].shape == (5,)
+
+
+def test_gait_statistics_count_the_instant_after_each_strike():
+    s = Settings(scenario="flat")
+    w = Walks.empty(1, 10, 2)
+    w.done[0] = (10, 1, W.RAN)
+    w.samples[0, :, W.S_U] = 50.0
+    w.samples[0, :, W.S_FT], w.samples[0, :, W.S_FN] = 10.0, 100.0
+    w.impacts[0, 0, [W.I_TIME, W.I_LENGTH, W.I_FT, W.I_FN]] = (0.05, 0.04, 1.0, 10.0)
+    w.impacts[0, 0, [W.I_POST_U, W.I_POST_FT, W.I_POST_FN]] = (-300.0, 40.0, 100.0)
+    stats = gait_statistics(s, w)
+    assert stats["peak_torque"] == 300.0 and stats["mu_req"] == pytest.approx(0.4)
+    assert stats["speed_last_step"] == pytest.approx(0.8) and stats["steps_walked"] == 1
