@@ -182,6 +182,27 @@ def test_walk_detects_the_strike_and_swaps_the_legs():
     assert np.all(np.abs(samples[:done, :4]) > 0)
 
 
+def _first_sample_outcome(x, ctrl):
+    states, samples, impacts = np.zeros((2, 10)), np.zeros((1, W.SAMPLE_SIZE)), np.zeros((4, W.IMPACT_SIZE))
+    return W.walk(x, ctrl, P, 0.01, 1e-4, np.inf, 0.5, 4, states, samples, impacts)[2]
+
+
+def test_walking_backwards_is_the_hip_moving_backwards():
+    """Just after eq. (A.1)'s strike at s = 1 the new stance knee turns z back (ż < 0) while
+    the hip still moves forward: the walk goes on. The same state moving the other way has
+    walked backwards."""
+    ctrl = hzd.pack(INITIAL_THETA, Z_PLUS, Z_MINUS, P, True)
+    x = np.empty(10)
+    surface(ctrl, Z_MINUS, x[:5], x[5:])
+    x[5:] *= 1.6                                     # ż⁻ = 1.6 rad/s
+    post = np.empty(10)
+    rb.impact(x, P, post)
+    assert hzd.C @ post[5:] < 0 < rb.hip(post, P)[2]
+    assert _first_sample_outcome(post, ctrl) == W.RAN
+    post[5:] *= -1
+    assert _first_sample_outcome(post, ctrl) == W.BACKWARDS
+
+
 @pytest.mark.parametrize("error, limit", [(False, np.inf), (True, np.inf), (False, 40.0)])
 def test_kernels_match_the_numpy_reference(error, limit):
     """The controller's torques, the closed loop's ẋ and one held-torque walk sample against

@@ -13,7 +13,9 @@ every impact the strike's impulse, the lift-off velocity, the step length and th
 dynamics statistics of the gait (``zero_dynamics``). In the test phase (``mu`` finite) a
 slipping or lifting stance foot, a strike the ground cannot hold and a stance foot that does not
 lift off end the walk; so do, in both phases, a singular decoupling matrix, a falling hip and
-walking backwards (ż ≤ 0).
+walking backwards: the hip moving backwards along the ground. (Not ż ≤ 0: just after a strike
+the new stance knee can spin fast enough to turn z back for a moment while the body still
+rotates forward over the foot; a ż test forbids strikes near the end of a step.)
 """
 
 import numpy as np
@@ -108,11 +110,10 @@ def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
     det = _control(x, ctrl, p, context, dx)
     u, qdd = context[0], dx[N:]
     ft, fn = contact_force(x, qdd, p)
-    zd, zdd = 0.0, 0.0
+    zdd = 0.0
     for a in range(N):
-        zd += C[a] * x[N + a]
         zdd += C[a] * qdd[a]
-    hx, hz, _, _ = hip(x, p)
+    hx, hz, hvx, hvz = hip(x, p)
     for j in range(NB):
         rec[S_U + j] = u[j]
     rec[S_FT], rec[S_FN], rec[S_ZDD] = ft, fn, zdd
@@ -121,7 +122,7 @@ def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
         return SINGULAR_CONTROL
     if rec[S_HIP] < hip_min:
         return FELL
-    if zd <= 0.0:
+    if to_ground(p, hvx, hvz)[0] <= 0.0:
         return BACKWARDS
     if np.isfinite(mu) and (fn <= 0.0 or abs(ft) > mu * fn):
         return STANCE_SLIP
