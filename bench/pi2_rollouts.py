@@ -124,8 +124,8 @@ def main() -> None:
     fast, walked = numba_rollouts_per_s(settings, thetas, S.INITIAL_STATE, 5)
     slow = numpy_rollouts_per_s(settings, theta, args.numpy_steps)
     print("µs per call: " + ", ".join(f"{k} {v:.2f}" for k, v in parts_us(settings, theta).items()))
-    print(f"Numba walks: {fast:9.0f} rollouts/s (they walked {walked:.0f} of {settings.steps} "
-          f"samples before failing, as eq. (A.1) does)")
+    print(f"Numba walks of eq. (A.1)'s gait, perturbed: {fast:9.0f} rollouts/s (on average "
+          f"{walked:.0f} of {settings.steps} samples walked)")
     # a gait that walks the whole 3 s: the learned one, from its own start
     if args.updates:
         result = learn(Settings(scenario="flat", updates=2))   # compile outside the timing
