@@ -1,10 +1,11 @@
 """Anjidani et al. 2017, Tables 3 and 4 and Fig. 7: PI²-WG gaits for RABBIT, one per scenario.
 
 Every gait named in ``scenarios`` (G1…G10 of Table 3: a Table 2 scenario, with or without a
-Table A.2 controller-model error) is learned from eq. (A.1) and then walked in the test phase
-(±150 N·m, the scenario's friction, 100 strikes); ``learning_walk`` holds the same figures for
-its noiseless learning-phase rollout. One gait can also be learned from several
-seeds, whose noiseless learning curves are averaged as in Fig. 7.
+Table A.2 controller-model error) is learned from eq. (A.1), from ``restarts`` seeds (``seed``,
+``seed`` + 1, …); the learning whose final noiseless rollout costs least, PI²-WG's own
+objective, is then walked in the test phase (±150 N·m, the scenario's friction, 100 strikes);
+``learning_walk`` holds the same figures for its noiseless learning-phase rollout. One gait can
+also be learned from several seeds, whose noiseless learning curves are averaged as in Fig. 7.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 from core.pi2 import scenarios as S
-from core.pi2.learning import Settings, learn_and_test, learning_walk
+from core.pi2.learning import Settings, learn, learning_walk, test_walk
 from core.pi2.spec import result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -30,33 +31,35 @@ def _settings(values: dict, gait: str, seed: int) -> Settings:
 
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
     gaits, seed = list(values["scenarios"]), int(values["seed"])
+    restarts = int(values["restarts"])
     averaged, n_seeds = values["average_gait"], int(values["average_seeds"])
-    runs = [(g, seed) for g in gaits]
-    if n_seeds > 0 and averaged != "none":
-        runs += [(averaged, seed + i) for i in range(n_seeds) if (averaged, seed + i) not in runs]
-    summary = {"gaits": {}, "updates": int(values["updates"])}
-    artifacts, curves = {}, []
+    if averaged == "none":
+        n_seeds = 0
+    runs = [(g, seed + r) for g in gaits for r in range(restarts)]
+    runs += [(averaged, seed + i) for i in range(n_seeds) if (averaged, seed + i) not in runs]
+    learned = {}
     for i, (gait, s) in enumerate(runs):
         def report(update, cost, rho, i=i, gait=gait):
             if progress is not None:
                 progress({"run": i + 1, "runs": len(runs), "gait": gait, "update": update,
                           "cost": cost})
 
-        settings = _settings(values, gait, s)
-        tested = s == seed and gait in gaits
-        result, walks = learn_and_test(settings, report, should_stop, test=tested)
-        if gait == averaged:
-            curves.append(result.curve)
-        if not tested:
-            continue
-        stats = result.test
+        learned[gait, s] = learn(_settings(values, gait, s), report, should_stop)
+    summary = {"gaits": {}, "updates": int(values["updates"]), "restarts": restarts}
+    artifacts = {}
+    for gait in gaits:
+        costs = {seed + r: float(learned[gait, seed + r].curve[-1]) for r in range(restarts)}
+        chosen = min(costs, key=costs.get)
+        result, settings = learned[gait, chosen], _settings(values, gait, chosen)
+        result.test, walks = test_walk(settings, result.thetas[-1], result.x0)
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
-                                  **{k: stats[k] for k in STATISTICS},
-                                  "cost_final": float(result.curve[-1]), "wall_s": result.wall_s,
+                                  **{k: result.test[k] for k in STATISTICS},
+                                  "seed": chosen, "restart_costs": {str(k): v for k, v in costs.items()},
+                                  "cost_final": costs[chosen], "wall_s": result.wall_s,
                                   "learning_walk": learning_walk(settings, result.thetas[-1], result.x0)}
         artifacts.update(result_artifacts(result, walks, prefix=f"{gait}_"))
-    if curves and n_seeds > 0:
-        stack = np.asarray(curves)
+    if n_seeds > 0:
+        stack = np.asarray([learned[averaged, seed + i].curve for i in range(n_seeds)])
         axes = [{"name": "seed", "unit": "", "divisions": len(stack)},
                 {"name": "update", "unit": "", "divisions": stack.shape[1]}]
         artifacts[f"{averaged}_learning_curves"] = (stack, axes, {})
@@ -69,7 +72,7 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
 
 def check(values: dict) -> None:
     require_integers(values, ("updates", "rollouts"), 1)
-    require_integers(values, ("test_steps",), 1)
+    require_integers(values, ("test_steps", "restarts"), 1)
     require_integers(values, ("seed", "average_seeds"), 0)
     if values["rollouts"] < 2:
         raise ValueError("'rollouts' must be at least 2: PI² weighs rollouts against each other")
@@ -85,6 +88,8 @@ EXPERIMENT = Experiment(
         Param("scenarios", list(S.GAITS), "gaits of Table 3 to learn", choices=tuple(S.GAITS),
               many=True),
         Param("seed", 0, "seed of the exploration noise"),
+        Param("restarts", 3, "seeds each gait is learned from (seed, seed + 1, …); the one whose "
+              "final noiseless rollout costs least is tested"),
         Param("updates", 1500, "PI²-WG updates per gait (the paper: 1500)"),
         Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
         Param("test_steps", 100, "strikes walked in the test phase"),

@@ -178,3 +178,21 @@ def test_gait_statistics_count_the_instant_after_each_strike():
     stats = gait_statistics(s, w)
     assert stats["peak_torque"] == 300.0 and stats["mu_req"] == pytest.approx(0.4)
     assert stats["speed_last_step"] == pytest.approx(0.8) and stats["steps_walked"] == 1
+
+
+def test_the_recipe_tests_each_gaits_cheapest_restart():
+    from core.experiments import anjidani2017
+    values = {"scenarios": ["G1"], "seed": 3, "restarts": 3, "updates": 2, "rollouts": 2,
+              "test_steps": 1, "average_gait": "G1", "average_seeds": 2}
+    anjidani2017.check(values)
+    result = anjidani2017.run(values)
+    gait = result.summary["gaits"]["G1"]
+    costs = {int(k): v for k, v in gait["restart_costs"].items()}
+    assert sorted(costs) == [3, 4, 5] and len(set(costs.values())) == 3
+    assert gait["seed"] == min(costs, key=costs.get) and gait["cost_final"] == costs[gait["seed"]]
+    # the same learning, run alone, is the one tested
+    alone = learn(Settings(scenario="flat", updates=2, rollouts=2, seed=gait["seed"]))
+    np.testing.assert_array_equal(result.artifacts["G1_theta"][0], alone.thetas)
+    assert result.summary["learning_curve_mean"]["seeds"] == 2
+    with pytest.raises(ValueError, match="restarts"):
+        anjidani2017.check({**values, "restarts": 0})
