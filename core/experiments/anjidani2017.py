@@ -15,7 +15,7 @@ import numpy as np
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 from core.pi2 import scenarios as S
-from core.pi2.learning import Settings, learn, learning_walk, test_walk
+from core.pi2.learning import Settings, learn, learning_walk, test_learned
 from core.pi2.spec import result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -50,8 +50,8 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
     for gait in gaits:
         costs = {seed + r: float(learned[gait, seed + r].curve[-1]) for r in range(restarts)}
         chosen = min(costs, key=costs.get)
-        result, settings = learned[gait, chosen], _settings(values, gait, chosen)
-        result.test, walks = test_walk(settings, result.thetas[-1], result.x0)
+        result = learned[gait, chosen]
+        settings, walks = result.settings, test_learned(result)
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
                                   **{k: result.test[k] for k in STATISTICS},
                                   "seed": chosen, "restart_costs": {str(k): v for k, v in costs.items()},

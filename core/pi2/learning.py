@@ -243,15 +243,20 @@ def test_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> tuple[di
     return gait_statistics(settings, w), w
 
 
+def test_learned(result: LearningResult) -> Walks | None:
+    """The test walk of a learning's final gait from its final x0, its statistics put in
+    ``result.test``; None when the settings ask for no test steps."""
+    if result.settings.test_steps <= 0:
+        return None
+    result.test, walks = test_walk(result.settings, result.thetas[-1], result.x0)
+    return walks
+
+
 def learn_and_test(settings: Settings, progress: Callable | None = None,
-                   should_stop: Callable[[], bool] | None = None, test: bool = True):
-    """``learn``, then (with ``test`` and test_steps > 0) the test walk of the final gait from
-    the final x0, its statistics in ``result.test``; (result, test walks or None)."""
+                   should_stop: Callable[[], bool] | None = None):
+    """``learn``, then ``test_learned``; (result, test walks or None)."""
     result = learn(settings, progress=progress, should_stop=should_stop)
-    walks = None
-    if test and settings.test_steps > 0:
-        result.test, walks = test_walk(settings, result.thetas[-1], result.x0)
-    return result, walks
+    return result, test_learned(result)
 
 
 def gait_statistics(settings: Settings, w: Walks) -> dict:
