@@ -22,9 +22,10 @@ import numba
 import numpy as np
 from numba import njit
 
-from core.models.rabbit import contact_force, hip, hzd
+from core.models.rabbit import hzd
 from core.models.rabbit import walk as W
-from core.models.rabbit.dynamics import DYN_WORK, _accelerations
+from core.models.rabbit.dynamics import (DYN_WORK, _accelerations, _contact_force, _point_state,
+                                         com_lever, hip_lever, link_trig)
 from core.pi2 import numpy_reference as R
 from core.pi2 import scenarios as S
 from core.pi2.learning import (HIP_MIN, Settings, Walks, learn, make_ctrl, make_ctrls,
@@ -68,11 +69,17 @@ def _plant_loop(x, p, n):
 
 @njit
 def _sample_extras_loop(x, p, n):
+    """The walk's per-sample contact force and hip, from the controller's sines and cosines."""
     qdd = np.ones(5)
+    com, lever = np.empty(5), np.empty(5)
+    com_lever(p, com)
+    hip_lever(p, lever)
+    trig = np.empty((3, 5))
+    link_trig(x[:5], x[5:], trig)
     total = 0.0
     for _ in range(n):
-        ft, fn = contact_force(x, qdd, p)
-        total += ft + hip(x, p)[0]
+        ft, fn = _contact_force(trig[0], trig[1], trig[2], qdd, com, p)
+        total += ft + _point_state(x, trig[0], trig[1], lever)[0]
     return total
 
 

@@ -207,8 +207,7 @@ def learn(settings: Settings, progress: Callable | None = None,
         ctrls = make_ctrls(template, theta[None] + eps)
         walks = walk_all(settings, ctrls, x0, p, N, n_impacts, settings.impact_dt, np.inf)
         gt = np.empty((K, N, theta.shape[1]))
-        for k in range(K):
-            hzd.transition(walks.states[k], walks.done[k, 0], ctrls[k], gt[k])
+        hzd.transitions(walks.states, walks.done, ctrls, gt)
         Q, phi = rollout_costs(walks, weights, N)
         theta = theta + update(theta, eps, gt, Q, phi, sigma2, settings.control_cost)
         c, w0 = noiseless(theta, x0)

@@ -120,7 +120,19 @@ def _coupling(p, A, Cm):
 
 # scratch of the hot kernels (a walk allocates it once instead of every call allocating)
 TERMS_WORK = 100                         # terms: A, Cm, trig, M_θ, the torso-top lever
+TRIG = 50                                # where terms leaves ``link_trig``'s (3, N) block
 DYN_WORK = TERMS_WORK + 3 * N * N        # _accelerations: the above, D, H and F, L
+
+
+@njit(cache=True, error_model="numpy")
+def link_trig(q, qd, trig):
+    """trig (3, N): sin θ, cos θ and θ̇ of the five absolute angles θ = E q."""
+    for k in range(N):
+        th, thd = 0.0, 0.0
+        for a in range(N):
+            th += E[k, a] * q[a]
+            thd += E[k, a] * qd[a]
+        trig[0, k], trig[1, k], trig[2, k] = np.sin(th), np.cos(th), thd
 
 
 @njit(cache=True, error_model="numpy")
@@ -137,13 +149,8 @@ def terms(q, qd, p, D, H, F, work):
     link_levers(p, A)
     Cm = work[25:50].reshape((N, N))
     _coupling(p, A, Cm)
-    trig = work[50:65].reshape((3, N))   # sin θ, cos θ, θ̇
-    for k in range(N):
-        th, thd = 0.0, 0.0
-        for a in range(N):
-            th += E[k, a] * q[a]
-            thd += E[k, a] * qd[a]
-        trig[0, k], trig[1, k], trig[2, k] = np.sin(th), np.cos(th), thd
+    trig = work[TRIG:TRIG + 3 * N].reshape((3, N))
+    link_trig(q, qd, trig)
     Mth = work[65:95].reshape((N, N + 1))   # last column: h
     for j in range(N):
         sj, cj = trig[0, j], trig[1, j]
@@ -198,10 +205,16 @@ def point_jacobian(q, lever, J):
     """Position (x, z) of Σ_k lever[k] u(θ_k) from the stance foot, and its 2×5 Jacobian in q."""
     theta = np.empty(N)
     absolute_angles(q, theta)
+    return _point_jacobian(np.sin(theta), np.cos(theta), lever, J)
+
+
+@njit(cache=True, error_model="numpy")
+def _point_jacobian(sin, cos, lever, J):
+    """``point_jacobian`` from the angles' sines and cosines."""
     px, pz = 0.0, 0.0
     J[:, :] = 0.0
     for k in range(N):
-        s, c = np.sin(theta[k]), np.cos(theta[k])
+        s, c = sin[k], cos[k]
         px -= lever[k] * s
         pz += lever[k] * c
         for a in range(N):
@@ -213,13 +226,20 @@ def point_jacobian(q, lever, J):
 @njit(cache=True, error_model="numpy")
 def point_acceleration(x, qdd, lever):
     """(ẍ, z̈) of the point Σ_k lever[k] u(θ_k): Σ_k lever[k] (u'(θ_k) θ̈_k − u(θ_k) θ̇_k²)."""
-    theta, thetad, thetadd = np.empty(N), np.empty(N), np.empty(N)
+    theta, thetad = np.empty(N), np.empty(N)
     absolute_angles(x[:N], theta)
     absolute_angles(x[N:], thetad)
+    return _point_acceleration(np.sin(theta), np.cos(theta), thetad, qdd, lever)
+
+
+@njit(cache=True, error_model="numpy")
+def _point_acceleration(sin, cos, thetad, qdd, lever):
+    """``point_acceleration`` from the angles' sines, cosines and rates."""
+    thetadd = np.empty(N)
     absolute_angles(qdd, thetadd)
     ax, az = 0.0, 0.0
     for k in range(N):
-        s, c = np.sin(theta[k]), np.cos(theta[k])
+        s, c = sin[k], cos[k]
         w2 = thetad[k] * thetad[k]
         ax += lever[k] * (-c * thetadd[k] + s * w2)
         az += lever[k] * (-s * thetadd[k] - c * w2)
@@ -228,8 +248,16 @@ def point_acceleration(x, qdd, lever):
 
 @njit(cache=True, error_model="numpy")
 def point_state(x, lever):
+    theta = np.empty(N)
+    absolute_angles(x[:N], theta)
+    return _point_state(x, np.sin(theta), np.cos(theta), lever)
+
+
+@njit(cache=True, error_model="numpy")
+def _point_state(x, sin, cos, lever):
+    """Position and velocity of the point Σ_k lever[k] u(θ_k), given θ's sines and cosines."""
     J = np.empty((2, N))
-    px, pz = point_jacobian(x[:N], lever, J)
+    px, pz = _point_jacobian(sin, cos, lever, J)
     vx, vz = 0.0, 0.0
     for a in range(N):
         vx += J[0, a] * x[N + a]
@@ -342,9 +370,17 @@ def contact_force(x, qdd, p):
     m (a_com + g ẑ) = F₁ + F_ext, so F₁ = m (a_com + g ẑ) − F_ext. Joint torques and friction
     are internal and do not appear.
     """
-    lever = np.empty(N)
+    theta, thetad, lever = np.empty(N), np.empty(N), np.empty(N)
+    absolute_angles(x[:N], theta)
+    absolute_angles(x[N:], thetad)
     com_lever(p, lever)
-    ax, az = point_acceleration(x, qdd, lever)
+    return _contact_force(np.sin(theta), np.cos(theta), thetad, qdd, lever, p)
+
+
+@njit(cache=True, error_model="numpy")
+def _contact_force(sin, cos, thetad, qdd, com, p):
+    """``contact_force`` from θ's sines, cosines and rates and the ``com_lever``."""
+    ax, az = _point_acceleration(sin, cos, thetad, qdd, com)
     m = total_mass(p)
     fx = m * ax - p[FORCE]
     fz = m * (az + p[GRAVITY]) - p[FORCE + 1]

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from core.models.rabbit.bezier import basis
-from core.models.rabbit.dynamics import DYN_WORK, N, TERMS_WORK, _accelerations, terms
+from core.models.rabbit.dynamics import DYN_WORK, N, TERMS_WORK, TRIG, _accelerations, terms
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import SIZE as PARAMS
 
@@ -168,6 +168,13 @@ def evaluate(x, ctrl, p, u, qdd, work):
 
 
 @njit(cache=True, error_model="numpy")
+def last_trig(work):
+    """The (3, N) sin θ, cos θ, θ̇ of the state that ``control`` or ``evaluate`` last saw with
+    this ``work`` (``terms`` leaves them in its scratch; θ does not depend on the model)."""
+    return work[_DYN + TRIG:_DYN + TRIG + 3 * N].reshape((3, N))
+
+
+@njit(cache=True, error_model="numpy")
 def closed_loop(x, context, p, dx):
     """ẋ of the plant in closed loop (the ``dynamics`` the shared RK4 integrates);
     ``context`` = (ctrl, WORK scratch numbers)."""
@@ -195,3 +202,11 @@ def transition(states, n, ctrl, out):
         r = zd / span
         for m in range(L + 1):
             out[j, m] = ctrl[KP] * g[m] + ctrl[KD] * r * dg[m] + r * r * ddg[m]
+
+
+@njit(cache=True, error_model="numpy")
+def transitions(states, done, ctrls, out):
+    """``transition`` of K walks: states (K, ≥n+1, 10), ``done[k, 0]`` samples walked, ctrls
+    (K, ·), out (K, n, L+1)."""
+    for k in range(ctrls.shape[0]):
+        transition(states[k], done[k, 0], ctrls[k], out[k])

@@ -22,9 +22,10 @@ import numpy as np
 from numba import njit, prange
 
 from core.integration import rk4_from
-from core.models.rabbit.dynamics import (N, _accelerations, contact_force, hip, swing_foot,
+from core.models.rabbit.dynamics import (N, _accelerations, _contact_force, _point_state,
+                                         com_lever, contact_force, hip_lever, swing_foot,
                                          swing_foot_on_ground, to_ground)
-from core.models.rabbit.hzd import _DYN, C, NB, SINGULAR, WORK, evaluate
+from core.models.rabbit.hzd import _DYN, C, NB, SINGULAR, WORK, evaluate, last_trig
 from core.models.rabbit.impact import impact
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
 
@@ -101,19 +102,20 @@ def _record_impact(x, ctrl, p, context, k1, zs, V, t, j, mu, row, post):
 
 
 @njit(cache=True, error_model="numpy")
-def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
+def _sample(x, ctrl, p, mu, hip_min, rec, context, dx, levers):
     """Fresh torques at ``x`` into context[0] and ẋ under them into ``dx``; fill the sample's
-    record and return an outcome."""
+    record and return an outcome. ``levers``: the ``com_lever`` and the ``hip_lever``."""
     for v in x:
         if not np.isfinite(v):
             return NOT_FINITE
     det = _control(x, ctrl, p, context, dx)
     u, qdd = context[0], dx[N:]
-    ft, fn = contact_force(x, qdd, p)
+    trig = last_trig(context[1])              # the controller's sines and cosines of x
+    ft, fn = _contact_force(trig[0], trig[1], trig[2], qdd, levers[0], p)
     zdd = 0.0
     for a in range(N):
         zdd += C[a] * qdd[a]
-    hx, hz, hvx, hvz = hip(x, p)
+    hx, hz, hvx, hvz = _point_state(x, trig[0], trig[1], levers[1])
     for j in range(NB):
         rec[S_U + j] = u[j]
     rec[S_FT], rec[S_FN], rec[S_ZDD] = ft, fn, zdd
@@ -191,12 +193,15 @@ def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, 
     fine = max(1, int(round(dt / impact_dt)))
     k1, k2, k3, k4, tmp = np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N)
     context = (np.empty(NB), np.empty(WORK))
+    levers = np.empty((2, N))
+    com_lever(p, levers[0])
+    hip_lever(p, levers[1])
     x = x0.copy()
     nxt, post = np.empty(2 * N), np.empty(2 * N)
     states[0] = x
     n_imp = 0
     for j in range(samples.shape[0]):
-        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context, k1)
+        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context, k1, levers)
         if outcome != RAN:
             return j, n_imp, outcome
         nxt[:] = x

@@ -21,14 +21,22 @@ from core.models.rabbit.impact import impact
 
 TABLE = 49          # nodes of the V_zero table (Simpson on each interval)
 WIDEN = 0.5         # the table spans the design's [z⁺, z⁻] widened by this share each side
+SURFACE_WORK = 3 * NB + 3 * (MAX_DEGREE + 1)
+INTEGRAND_WORK = 3 * N + N * N + 2 * N + TERMS_WORK + SURFACE_WORK
 
 
 @njit(cache=True, error_model="numpy")
 def surface(ctrl, z, q, dq):
     """q(z) and ∂q/∂z on the constraint surface; q5 follows from z = c q."""
+    _surface(ctrl, z, q, dq, np.empty(SURFACE_WORK))
+
+
+@njit(cache=True, error_model="numpy")
+def _surface(ctrl, z, q, dq, work):
+    """``surface`` with SURFACE_WORK scratch numbers."""
     s = (z - ctrl[ZP]) / (ctrl[ZM] - ctrl[ZP])
-    h, h1, h2 = np.empty(NB), np.empty(NB), np.empty(NB)
-    desired(ctrl, s, h, h1, h2, np.empty(3 * (MAX_DEGREE + 1)))
+    h, h1, h2 = work[0:NB], work[NB:2 * NB], work[2 * NB:3 * NB]
+    desired(ctrl, s, h, h1, h2, work[3 * NB:])
     rest, drest = 0.0, 0.0
     for d in range(NB):
         q[d], dq[d] = h[d], h1[d]
@@ -41,10 +49,20 @@ def surface(ctrl, z, q, dq):
 @njit(cache=True, error_model="numpy")
 def integrand(ctrl, p, z):
     """I(z) κ₂(z): at rest, H₅ is q5's gravity torque and F₅ its share of J_topᵀF_ext."""
-    q, dq = np.empty(N), np.empty(N)
-    surface(ctrl, z, q, dq)
-    D, G, F = np.empty((N, N)), np.empty(N), np.empty(N)
-    terms(q, np.zeros(N), p, D, G, F, np.empty(TERMS_WORK))
+    return _integrand(ctrl, p, z, np.empty(INTEGRAND_WORK))
+
+
+@njit(cache=True, error_model="numpy")
+def _integrand(ctrl, p, z, work):
+    """``integrand`` with INTEGRAND_WORK scratch numbers."""
+    q, dq, rest = work[0:N], work[N:2 * N], work[2 * N:3 * N]
+    D = work[3 * N:3 * N + N * N].reshape((N, N))
+    o = 3 * N + N * N
+    G, F = work[o:o + N], work[o + N:o + 2 * N]
+    o += 2 * N
+    _surface(ctrl, z, q, dq, work[o + TERMS_WORK:])
+    rest[:] = 0.0
+    terms(q, rest, p, D, G, F, work[o:o + TERMS_WORK])
     inertia = 0.0
     for a in range(N):
         inertia += D[N - 1, a] * dq[a]
@@ -59,13 +77,14 @@ def table(ctrl, p, zs, V):
     lo = ctrl[ZP] - WIDEN * span
     hi = ctrl[ZM] + WIDEN * span
     prev = 0.0
+    work = np.empty(INTEGRAND_WORK)
     for i in range(TABLE):
         zs[i] = lo + (hi - lo) * i / (TABLE - 1)
-        f = integrand(ctrl, p, zs[i])
+        f = _integrand(ctrl, p, zs[i], work)
         if i == 0:
             V[i] = 0.0
         else:
-            mid = integrand(ctrl, p, 0.5 * (zs[i - 1] + zs[i]))
+            mid = _integrand(ctrl, p, 0.5 * (zs[i - 1] + zs[i]), work)
             V[i] = V[i - 1] - (prev + 4.0 * mid + f) * (zs[i] - zs[i - 1]) / 6.0
         prev = f
 
