@@ -37,7 +37,8 @@ class CostWeights:
 
 def friction_ratio(tangential, normal):
     """μ = |F_T|/(F_N + ε), capped at 200; a foot the ground pulls (F_N ≤ 0) needs the cap."""
-    mu = np.abs(tangential) / (np.maximum(normal, 0.0) + EPS)
+    with np.errstate(over="ignore"):          # a failing walk's forces: μ = inf, then the cap
+        mu = np.abs(tangential) / (np.maximum(normal, 0.0) + EPS)
     return np.where(normal > 0.0, np.minimum(mu, MU_CAP), MU_CAP)
 
 
