@@ -88,7 +88,7 @@ EXPERIMENT = Experiment(
         Param("scenarios", list(S.GAITS), "gaits of Table 3 to learn", choices=tuple(S.GAITS),
               many=True),
         Param("seed", 0, "seed of the exploration noise"),
-        Param("restarts", 3, "seeds each gait is learned from (seed, seed + 1, …); the one whose "
+        Param("restarts", 6, "seeds each gait is learned from (seed, seed + 1, …); the one whose "
               "final noiseless rollout costs least is tested"),
         Param("updates", 1500, "PI²-WG updates per gait (the paper: 1500)"),
         Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
