@@ -6,7 +6,10 @@ is the same for every joint. The exploration noise ε_k is constant along a roll
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 
 def projected_noise(gt: np.ndarray, eps: np.ndarray) -> np.ndarray:
@@ -22,11 +25,23 @@ def control_costs(theta, m_eps, sigma2, lam):
     return 0.5 * lam * np.einsum("kndm,d->kn", v * v, 1.0 / sigma2)
 
 
+@njit(cache=True)
+def libm_exp(a: np.ndarray) -> np.ndarray:
+    """e^a elementwise by the C library's exp. NumPy's own vectorised exp (used where the CPU
+    has AVX-512) rounds some values differently, and PI²'s learning turns such last-bit
+    differences into different gaits: the same seed then learned different gaits on different
+    machines."""
+    out = np.empty(a.size)
+    for i, v in enumerate(a.ravel()):
+        out[i] = math.exp(v)
+    return out.reshape(a.shape)
+
+
 def probabilities(S: np.ndarray) -> np.ndarray:
     """P(τ_k) at every t from the costs-to-go S (K, N): exp(−10 (S − min)/(max − min))."""
     lo, hi = S.min(axis=0), S.max(axis=0)
     spread = np.where(hi > lo, hi - lo, 1.0)
-    e = np.exp(-10.0 * (S - lo) / spread)
+    e = libm_exp(np.ascontiguousarray(-10.0 * (S - lo) / spread))
     return e / e.sum(axis=0)
 
 

@@ -1,6 +1,8 @@
 """PI²-WG (Anjidani et al. 2017): the update of Table 1 against a literal transcription, the
 Sec. 7.1 cost terms, the scenarios, the spec checks and a short learning run."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,7 @@ from core.pi2 import scenarios as S
 from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
                                plant_params)
 from core.pi2.spec import result_artifacts, settings_from_spec, summary
-from core.pi2.update import update
+from core.pi2.update import probabilities, update
 
 
 def _table1(theta, eps, gt, Q, phi, sigma2, lam):
@@ -196,3 +198,15 @@ def test_the_recipe_tests_each_gaits_cheapest_restart():
     assert result.summary["learning_curve_mean"]["seeds"] == 2
     with pytest.raises(ValueError, match="restarts"):
         anjidani2017.check({**values, "restarts": 0})
+
+
+def test_the_rollout_weights_use_the_c_librarys_exp():
+    """NumPy's vectorised exp (on AVX-512 CPUs) rounds some values differently from the C
+    library's, and the learning turns such last bits into different gaits: the weights must be
+    the C library's exp to the last bit on every machine."""
+    S = np.random.default_rng(3).random((10, 300)) * 1e5
+    lo, hi = S.min(axis=0), S.max(axis=0)
+    e = np.array([[math.exp(-10.0 * (S[k, t] - lo[t]) / (hi[t] - lo[t])) for t in range(300)]
+                  for k in range(10)])
+    np.testing.assert_array_equal(probabilities(S), e / e.sum(axis=0))
+
