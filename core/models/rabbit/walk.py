@@ -23,8 +23,8 @@ from numba import njit, prange
 
 from core.integration import rk4_from
 from core.models.rabbit.dynamics import (N, _accelerations, _contact_force, _point_state,
-                                         com_lever, contact_force, hip_lever, swing_foot,
-                                         swing_foot_on_ground, to_ground)
+                                         com_lever, hip_lever, swing_foot, swing_foot_on_ground,
+                                         to_ground)
 from core.models.rabbit.hzd import _DYN, C, NB, SINGULAR, WORK, evaluate, last_trig
 from core.models.rabbit.impact import impact
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
@@ -88,7 +88,7 @@ def _record_impact(x, ctrl, p, context, k1, zs, V, t, j, mu, row, post):
     row[I_DELTA2], row[I_V_MINUS], row[I_V_MAX], row[I_CR] = stats[0], stats[1], stats[2], stats[3]
     row[I_POST:I_POST + 2 * N] = post
     _control(post, ctrl, p, context, k1)
-    ft1, fn1 = contact_force(post, k1[N:], p)
+    ft1, fn1 = _stance_force(context, k1[N:], p)
     row[I_POST_U:I_POST_U + NB] = context[0]
     row[I_POST_FT], row[I_POST_FN] = ft1, fn1
     if np.isfinite(mu):
@@ -102,20 +102,20 @@ def _record_impact(x, ctrl, p, context, k1, zs, V, t, j, mu, row, post):
 
 
 @njit(cache=True, error_model="numpy")
-def _sample(x, ctrl, p, mu, hip_min, rec, context, dx, levers):
+def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
     """Fresh torques at ``x`` into context[0] and ẋ under them into ``dx``; fill the sample's
-    record and return an outcome. ``levers``: the ``com_lever`` and the ``hip_lever``."""
+    record and return an outcome."""
     for v in x:
         if not np.isfinite(v):
             return NOT_FINITE
     det = _control(x, ctrl, p, context, dx)
     u, qdd = context[0], dx[N:]
-    trig = last_trig(context[1])              # the controller's sines and cosines of x
-    ft, fn = _contact_force(trig[0], trig[1], trig[2], qdd, levers[0], p)
+    ft, fn = _stance_force(context, qdd, p)
     zdd = 0.0
     for a in range(N):
         zdd += C[a] * qdd[a]
-    hx, hz, hvx, hvz = _point_state(x, trig[0], trig[1], levers[1])
+    trig = last_trig(context[1])
+    hx, hz, hvx, hvz = _point_state(x, trig[0], trig[1], context[2][1])
     for j in range(NB):
         rec[S_U + j] = u[j]
     rec[S_FT], rec[S_FN], rec[S_ZDD] = ft, fn, zdd
@@ -132,9 +132,17 @@ def _sample(x, ctrl, p, mu, hip_min, rec, context, dx, levers):
 
 
 @njit(cache=True, error_model="numpy")
+def _stance_force(context, qdd, p):
+    """The stance foot's contact force at the state ``_control`` last saw, from the sines and
+    cosines the controller left in its scratch, under q̈ = ``qdd``."""
+    trig = last_trig(context[1])
+    return _contact_force(trig[0], trig[1], trig[2], qdd, context[2][0], p)
+
+
+@njit(cache=True, error_model="numpy")
 def _held(x, context, p, dx):
-    """ẋ of the plant with the torques held: ``context`` = (u, WORK scratch numbers)."""
-    u, work = context
+    """ẋ of the plant with the torques held: ``context`` = (u, WORK scratch numbers, levers)."""
+    u, work, _ = context
     _accelerations(x, u, p, dx[N:], work[_DYN:])
     dx[:N] = x[N:]
 
@@ -192,16 +200,16 @@ def walk(x0, ctrl, p, dt, impact_dt, mu, hip_min, max_impacts, states, samples, 
     table(ctrl, p, zs, V)
     fine = max(1, int(round(dt / impact_dt)))
     k1, k2, k3, k4, tmp = np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N), np.empty(2 * N)
-    context = (np.empty(NB), np.empty(WORK))
-    levers = np.empty((2, N))
+    levers = np.empty((2, N))                 # the com_lever and the hip_lever
     com_lever(p, levers[0])
     hip_lever(p, levers[1])
+    context = (np.empty(NB), np.empty(WORK), levers)
     x = x0.copy()
     nxt, post = np.empty(2 * N), np.empty(2 * N)
     states[0] = x
     n_imp = 0
     for j in range(samples.shape[0]):
-        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context, k1, levers)
+        outcome = _sample(x, ctrl, p, mu, hip_min, samples[j], context, k1)
         if outcome != RAN:
             return j, n_imp, outcome
         nxt[:] = x
