@@ -25,9 +25,10 @@ def open_dashboard(page, url):
 
 def test_job_list_follows_a_job_to_succeeded(page, service, client, spec):
     open_dashboard(page, service.url)
-    # a few seconds of sweeps: the tolerance is out of reach, max_iterations ends it
+    # about ten seconds of sweeps (the tolerance is out of reach, max_iterations ends it), so
+    # the one-second poll sees the progress move even when a busy CI machine slows each poll
     spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
-                tolerance=1e-12, max_iterations=2000)
+                tolerance=1e-12, max_iterations=6000)
     job = client.submit(spec)
     job_row = row(page, job.id)
     expect(job_row).to_have_count(1)
@@ -50,7 +51,7 @@ def test_job_list_follows_a_job_to_succeeded(page, service, client, spec):
     assert len(running) >= 2, seen  # the progress moved while it ran
     expect(job_row.get_by_test_id("job-status")).to_have_text("succeeded")
     assert job_row.get_by_test_id("job-progress").evaluate("p => p.value / p.max") == 1
-    expect(job_row).to_contain_text("it 2000")
+    expect(job_row).to_contain_text("it 6000")
 
 
 def test_form_submits_a_job(page, service, client):
