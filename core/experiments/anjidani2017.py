@@ -15,7 +15,7 @@ import numpy as np
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 from core.pi2 import scenarios as S
-from core.pi2.learning import Settings, learn, learning_walk, test_learned
+from core.pi2.learning import UPDATE_RULES, Settings, learn, learning_walk, test_learned
 from core.pi2.spec import result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -26,7 +26,7 @@ def _settings(values: dict, gait: str, seed: int) -> Settings:
     scenario, error = S.GAITS[gait]
     return Settings(scenario=scenario, model_error=error, updates=int(values["updates"]),
                     rollouts=int(values["rollouts"]), seed=seed,
-                    test_steps=int(values["test_steps"]))
+                    test_steps=int(values["test_steps"]), update_rule=values["update_rule"])
 
 
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
@@ -45,7 +45,8 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
                           "cost": cost})
 
         learned[gait, s] = learn(_settings(values, gait, s), report, should_stop)
-    summary = {"gaits": {}, "updates": int(values["updates"]), "restarts": restarts}
+    summary = {"gaits": {}, "updates": int(values["updates"]), "restarts": restarts,
+               "update_rule": values["update_rule"]}
     artifacts = {}
     for gait in gaits:
         costs = {seed + r: float(learned[gait, seed + r].curve[-1]) for r in range(restarts)}
@@ -91,6 +92,8 @@ EXPERIMENT = Experiment(
         Param("restarts", 6, "seeds each gait is learned from (seed, seed + 1, …); the one whose "
               "final noiseless rollout costs least is tested"),
         Param("updates", 1500, "PI²-WG updates per gait (the paper: 1500)"),
+        Param("update_rule", "table1", "table1: PI²-WG as Table 1; simplified: the simplified "
+              "PI² Remark 7.3 compares it with", choices=UPDATE_RULES),
         Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
         Param("test_steps", 100, "strikes walked in the test phase"),
         Param("average_gait", "G3", "gait learned from several seeds for the mean learning "

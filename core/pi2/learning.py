@@ -2,7 +2,8 @@
 
 Each update walks K noisy gaits Θ + ε_k (ε_k constant along the rollout, σ_d² = share_d ρ) in
 parallel from the current x0, scores them with the Sec. 7.1 cost, moves Θ by the PI²-WG
-update and walks the noiseless gait once for the learning curve. When that noiseless cost is
+update (or, with ``update_rule="simplified"``, the simplified PI² of Remark 7.3) and walks
+the noiseless gait once for the learning curve. When that noiseless cost is
 the lowest so far and the walk did not fail, x0 becomes the state just after its last strike
 (Remark 5.4). ρ falls linearly from ρ_init to ρ_final over the first ``decay_updates``.
 """
@@ -23,11 +24,12 @@ from core.models.rabbit.params import DEFAULTS
 from core.pi2 import scenarios as S
 from core.pi2.cost import (CostWeights, friction_ratio, last_step_speed, running_costs,
                            terminal_cost)
-from core.pi2.update import update
+from core.pi2.update import simplified_update, update
 
 HIP_MIN = 0.5         # m above the ground: below it the robot has fallen
 TEST_LIMIT = 150.0    # N·m, the test phase's saturation
 TEST_SECONDS_PER_STEP = 3.0
+UPDATE_RULES = ("table1", "simplified")
 
 
 class LearningStopped(SolveCancelled):
@@ -54,8 +56,14 @@ class Settings:
     seed: int = 0
     test_steps: int = 100
     control_cost: float = 0.0          # λ of the eq. (5.3) control-cost term; 0 leaves it out
+    update_rule: str = "table1"        # "table1": PI²-WG; "simplified": Remark 7.3's PI²
     kp: float = 500.0
     kd: float = 50.0
+
+    def __post_init__(self):
+        if self.update_rule not in UPDATE_RULES:
+            raise ValueError(f"'update_rule' must be one of {list(UPDATE_RULES)} "
+                             f"(got {self.update_rule!r})")
 
     @property
     def env(self) -> S.Scenario:
@@ -173,6 +181,15 @@ def better_start(w: Walks, x0: np.ndarray, cost: float, cost_from: Callable):
     return (candidate, c) if c <= cost else (x0, cost)
 
 
+def parameter_step(settings: Settings, theta, walks: Walks, ctrls, eps, Q, phi, sigma2):
+    """δΘ by the settings' update rule: Table 1's PI²-WG, or Remark 7.3's simplified PI²."""
+    if settings.update_rule == "simplified":
+        return simplified_update(eps, Q, phi)
+    gt = np.empty((len(eps), Q.shape[1], theta.shape[1]))
+    hzd.transitions(walks.states, walks.done, ctrls, gt)
+    return update(theta, eps, gt, Q, phi, sigma2, settings.control_cost)
+
+
 def learn(settings: Settings, progress: Callable | None = None,
           should_stop: Callable[[], bool] | None = None) -> LearningResult:
     """Run the PI²-WG updates; ``progress(update, cost, rho)`` after each."""
@@ -206,10 +223,8 @@ def learn(settings: Settings, progress: Callable | None = None,
         eps = rng.standard_normal((K,) + theta.shape) * np.sqrt(sigma2)[None, :, None]
         ctrls = make_ctrls(template, theta[None] + eps)
         walks = walk_all(settings, ctrls, x0, p, N, n_impacts, settings.impact_dt, np.inf)
-        gt = np.empty((K, N, theta.shape[1]))
-        hzd.transitions(walks.states, walks.done, ctrls, gt)
         Q, phi = rollout_costs(walks, weights, N)
-        theta = theta + update(theta, eps, gt, Q, phi, sigma2, settings.control_cost)
+        theta = theta + parameter_step(settings, theta, walks, ctrls, eps, Q, phi, sigma2)
         c, w0 = noiseless(theta, x0)
         if c < best:
             best, best_update = c, u + 1

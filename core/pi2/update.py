@@ -1,4 +1,5 @@
-"""One PI²-WG parameter update (Anjidani et al. 2017, Table 1, with the shared cost eq. 5.3).
+"""One PI²-WG parameter update (Anjidani et al. 2017, Table 1, with the shared cost eq. 5.3),
+and the simplified PI² update that Remark 7.3 compares it with.
 
 With R_d = (λ/σ_d²) I the projection M_{d,t,k} = R_d⁻¹ g̃ g̃ᵀ / (g̃ᵀ R_d⁻¹ g̃) = g̃ g̃ᵀ/(g̃ᵀg̃)
 is the same for every joint. The exploration noise ε_k is constant along a rollout.
@@ -60,3 +61,12 @@ def update(theta, eps, gt, Q, phi, sigma2, lam=0.0):
     N = Q.shape[1]
     weights = (N - np.arange(N)).astype(np.float64)
     return np.einsum("n,ndm->dm", weights, step) / weights.sum()
+
+
+def simplified_update(eps, Q, phi):
+    """δΘ of the simplified PI² (Remark 7.3, the paper's ref. [43]): one probability per rollout
+    from its whole cost, normalised like Table 1's, and δΘ = Σ_k P(τ_k) ε_k, with no
+    projection onto g̃ and no time weighting. eps (K, 4, L+1), Q (K, N), phi (K,)."""
+    S = Q.sum(axis=1) + phi
+    P = probabilities(S[:, None])[:, 0]
+    return np.einsum("k,kdm->dm", P, eps)

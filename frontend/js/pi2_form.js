@@ -15,6 +15,12 @@ export const SCENARIOS = [
   { name: "slope_18", hint: "uphill 18°, v_des 0.5 m/s" },
 ];
 const MODEL_ERRORS = ["", "ME1", "ME2", "ME3"]; // Table A.2; "": the controller's model is exact
+// core/pi2/learning.py's UPDATE_RULES: Table 1's PI²-WG (the default, left out of the spec) or
+// the simplified PI² of Remark 7.3
+const UPDATE_RULES = [
+  { name: "table1", label: "PI²-WG (Table 1)" },
+  { name: "simplified", label: "simplified PI² (Remark 7.3)" },
+];
 // Table 3's gaits: "scenario/model error" → name
 const GAITS = {
   "flat/": "G1", "flat/ME1": "G2", "force_-30_-100/": "G3", "force_-30_-100/ME2": "G4",
@@ -38,6 +44,7 @@ export class PI2Form extends SpecForm {
     const q = this.q;
     q("pi2-scenario").replaceChildren(...SCENARIOS.map((s) => el("option", { value: s.name }, s.name)));
     q("pi2-model_error").replaceChildren(...MODEL_ERRORS.map((m) => el("option", { value: m }, m || "none")));
+    q("pi2-update_rule").replaceChildren(...UPDATE_RULES.map((r) => el("option", { value: r.name }, r.label)));
     q("pi2-fields").replaceChildren(...FIELDS.map(([name, label, kind]) => el("label", { class: "param", "data-field": name },
       el("span", {}, label),
       el("input", { name: `pi2-${name}`, testid: `pi2-${name}`, value: String(QUICK_TRY[name]),
@@ -58,6 +65,7 @@ export class PI2Form extends SpecForm {
   spec() {
     const out = { kind: "pi2", scenario: this.q("pi2-scenario").value };
     if (this.q("pi2-model_error").value) out.model_error = this.q("pi2-model_error").value;
+    if (this.q("pi2-update_rule").value !== "table1") out.update_rule = this.q("pi2-update_rule").value;
     for (const [name, , kind] of FIELDS) {
       const value = this.q(`pi2-${name}`).value.trim();
       if (kind === "number") out[name] = Number(value);

@@ -12,7 +12,7 @@ from core.pi2 import scenarios as S
 from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
                                plant_params)
 from core.pi2.spec import result_artifacts, settings_from_spec, summary
-from core.pi2.update import probabilities, update
+from core.pi2.update import probabilities, simplified_update, update
 
 
 def _table1(theta, eps, gt, Q, phi, sigma2, lam):
@@ -134,6 +134,34 @@ def test_model_errors_change_only_the_controller():
     np.testing.assert_array_equal(plant[:12], [12, 6.8, 3.2, 1.33, 0.47, 0.2, 0.63, 0.4, 0.4, 0.24, 0.11, 0.24])
 
 
+def test_simplified_update_weighs_whole_rollouts():
+    """Remark 7.3's PI²: P_k from each rollout's total cost, δΘ = Σ_k P_k ε_k."""
+    rng = np.random.default_rng(2)
+    K, N, L1 = 6, 15, 7
+    eps = rng.normal(0, 0.05, (K, 4, L1))
+    Q = rng.uniform(0, 1e4, (K, N))
+    phi = rng.uniform(0, 1e5, K)
+    total = Q.sum(axis=1) + phi
+    e = np.exp(-10 * (total - total.min()) / (total.max() - total.min()))
+    expected = sum(e[k] / e.sum() * eps[k] for k in range(K))
+    np.testing.assert_allclose(simplified_update(eps, Q, phi), expected, rtol=1e-12)
+    # Table 1 differs: it projects the noise onto g̃ and weighs costs-to-go per time
+    gt = rng.normal(0, 100, (K, N, L1))
+    assert not np.allclose(update(np.zeros((4, L1)), eps, gt, Q, phi, np.ones(4)), expected)
+
+
+def test_the_update_rule_is_chosen_by_the_settings():
+    base = dict(scenario="flat", updates=3, rollouts=3, steps=40, seed=7, test_steps=0)
+    table1, simple = learn(Settings(**base)), learn(Settings(**base, update_rule="simplified"))
+    np.testing.assert_array_equal(table1.thetas[0], simple.thetas[0])
+    assert not np.allclose(table1.thetas[-1], simple.thetas[-1])
+    assert summary(simple)["update_rule"] == "simplified"
+    with pytest.raises(ValueError, match="'update_rule' must be one of"):
+        Settings(update_rule="pi3")
+    with pytest.raises(ValueError, match="'update_rule' must be one of"):
+        settings_from_spec({"update_rule": "pi3"})
+
+
 def test_spec_checks_name_the_field():
     for spec, field in (({"scenario": "moon"}, "scenario"), ({"model_error": "ME9"}, "model error"),
                         ({"theta": [[1, 2, 3]] * 3}, "theta"), ({"rho_init": -0.1}, "rho_init"),
@@ -186,8 +214,7 @@ def test_the_recipe_tests_each_gaits_cheapest_restart():
     from core.experiments import anjidani2017
     values = {"scenarios": ["G1"], "seed": 3, "restarts": 3, "updates": 2, "rollouts": 2,
               "test_steps": 1, "average_gait": "G1", "average_seeds": 2}
-    anjidani2017.check(values)
-    result = anjidani2017.run(values)
+    result = anjidani2017.run(anjidani2017.EXPERIMENT.validate(values))
     gait = result.summary["gaits"]["G1"]
     costs = {int(k): v for k, v in gait["restart_costs"].items()}
     assert sorted(costs) == [3, 4, 5] and len(set(costs.values())) == 3
@@ -196,8 +223,11 @@ def test_the_recipe_tests_each_gaits_cheapest_restart():
     alone = learn(Settings(scenario="flat", updates=2, rollouts=2, seed=gait["seed"]))
     np.testing.assert_array_equal(result.artifacts["G1_theta"][0], alone.thetas)
     assert result.summary["learning_curve_mean"]["seeds"] == 2
+    assert result.summary["update_rule"] == "table1"
     with pytest.raises(ValueError, match="restarts"):
-        anjidani2017.check({**values, "restarts": 0})
+        anjidani2017.EXPERIMENT.validate({**values, "restarts": 0})
+    with pytest.raises(ValueError, match="update_rule"):
+        anjidani2017.EXPERIMENT.validate({**values, "update_rule": "pi3"})
 
 
 def test_the_rollout_weights_use_the_c_librarys_exp():

@@ -6,9 +6,9 @@ import numpy as np
 from core.models.rabbit import walk as W
 
 TINY = {"kind": "pi2", "scenario": "flat", "updates": 2, "rollouts": 2, "steps": 30, "test_steps": 1}
-SUMMARY = {"scenario", "model_error", "gait", "updates", "degree", "wall_s", "updates_per_s",
-           "rollouts_per_s", "cost_initial", "cost_final", "cost_best", "best_update", "test",
-           "continued_from", "job_id", "spec_hash", "code_version", "seed"}
+SUMMARY = {"scenario", "model_error", "gait", "updates", "update_rule", "degree", "wall_s",
+           "updates_per_s", "rollouts_per_s", "cost_initial", "cost_final", "cost_best",
+           "best_update", "test", "continued_from", "job_id", "spec_hash", "code_version", "seed"}
 TEST = {"steps_walked", "outcome", "speed_last_step", "speed_error", "delta_zero_sq", "cr",
         "v_zero_minus", "v_zero_max", "peak_torque", "mu_req", "avg_speed", "nec4", "nec5"}
 TEST_ARRAYS = {"test_states", "test_torques", "test_contact_forces", "test_impacts"}
