@@ -189,9 +189,8 @@ class PI2JobSpec(Strict):
     seed: int = Field(default=0, ge=0)
     test_steps: int = Field(default=100, ge=0, le=10_000, description="strikes of the test walk; 0: none")
     control_cost: float = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
-    update_rule: Literal["table1", "simplified"] = Field(
-        default="table1", description="table1: PI²-WG as Table 1; simplified: Remark 7.3's PI² "
-                                      "(one weight per rollout, no projection)")
+    update_rule: str = Field(default="table1", description="table1: PI²-WG as Table 1; "
+                             "simplified: Remark 7.3's PI² (one weight per rollout, no projection)")
     continue_from: str | None = Field(default=None, description="a succeeded pi2 job whose final "
                                       "Θ and x0 this job starts from")
 
