@@ -2,10 +2,9 @@
 
 Each update walks K noisy gaits Θ + ε_k (ε_k constant along the rollout, σ_d² = share_d ρ) in
 parallel from the current x0, scores them with the Sec. 7.1 cost, moves Θ by the PI²-WG
-update (or, with ``update_rule="simplified"``, the simplified PI² of Remark 7.3) and walks
-the noiseless gait once for the learning curve. When that noiseless cost is
-the lowest so far and the walk did not fail, x0 becomes the state just after its last strike
-(Remark 5.4). ρ falls linearly from ρ_init to ρ_final over the first ``decay_updates``.
+update (or, with ``update_rule="simplified"``, the simplified PI² of Remark 7.3) and walks the
+noiseless gait once for the learning curve. When that noiseless cost is the lowest so far and
+the walk did not fail, x0 becomes the state just after its last strike (Remark 5.4). ρ falls linearly from ρ_init to ρ_final over the first ``decay_updates``.
 """
 
 from __future__ import annotations
