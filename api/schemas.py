@@ -154,6 +154,8 @@ class DDPJobSpec(Strict):
     R: Matrix
     P_N: Matrix
     G: Matrix | None = None
+    raise_G: bool = Field(default=False, description="minimax only: raise G at the steps where "
+                          "the game has no saddle for it, instead of failing there")
     max_iterations: int = Field(default=100, ge=1, le=10_000)
     tolerance: float = Field(default=1e-7, gt=0)
 

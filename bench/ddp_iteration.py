@@ -44,7 +44,8 @@ def walking_problem(second: int, minimax: bool, iterations: int):
     G = np.diag([v["G_ankle"]] + [v["G_joint"]] * 4) if minimax else np.zeros((0, 0))
     PN = np.diag([1e4] * 5 + [10.0, 10.0, 10.0, 5.0, 5.0])
     return DDPProblem(five_link.step, p, v["dt"], x[0], u, x, 0.25 * np.eye(10), 3 * np.eye(4),
-                      PN, G, second_order=bool(second), max_iterations=iterations), \
+                      PN, G, second_order=bool(second), max_iterations=iterations,
+                      raise_G=minimax and bool(v["raise_G"])), \
         numpy_reference.five_link_step
 
 

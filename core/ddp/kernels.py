@@ -4,7 +4,7 @@ Running cost (Morimoto et al. eq. 9, 10, 13) and terminal cost (eq. 14):
 
     r(x, u, w, i) = (x − x^d_i)ᵀ P (x − x^d_i) + uᵀ R u − wᵀ G w + (φ(x) − φ^d)ᵀ S (φ(x) − φ^d)
 
-(G = 0 with no disturbance inputs is standard DDP; φ a model feature such as the centre of
+(G = 0 with no disturbance inputs is standard DDP, and G may differ per step: G_i; φ a model feature such as the centre of
 mass velocity of eq. 9, ``feature(x, p, out)``, with Gauss–Newton second derivatives). The
 terminal cost is the caller's: the backward pass starts from its V_x(N), V_xx(N). With z = (u, w), the backward pass builds
 the Q-function model of Appendix A eq. (15), with the second-order terms V_x(i+1)·F_vv or
@@ -18,6 +18,12 @@ from substituting δz back into eq. (3):
 which is eq. (5) where Q_uw = 0 and exact otherwise. Regularisation adds μ to the diagonal of
 Q_uu and subtracts it from that of Q_ww; a pass fails (returns False) when Q_ww is not negative
 definite or the Schur complement Q_uu − Q_uw Q_ww⁻¹ Q_wu is not positive definite.
+
+Where a step's game has no saddle because Q_ww is not negative definite, the backward pass can
+instead raise that step's disturbance weight (``raise_floor`` > 0): wherever Q_ww is not at most
+−raise_floor·I, G_i += ν_i I with the least ν_i that makes it so (a barely concave maximiser
+would make the gains ill-conditioned). The raised G_i is part of the objective from then on,
+so the design is the exact minimax solution of the game with those weights.
 """
 
 import numpy as np
@@ -131,18 +137,25 @@ def _saddle(quu, quw, qww):
 
 
 @njit(cache=True, error_model="numpy")
-def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_n, vxx_n, mu,
-             second_order, k_out, gain_out, vx_out, vxx_out):
+def _raise(qww, floor):
+    """The least ν with Q_ww − 2ν I ≤ −floor·I (ν ≥ 0)."""
+    return max(0.0, 0.5 * (np.linalg.eigvalsh(qww)[-1] + floor))
+
+
+@njit(cache=True, error_model="numpy")
+def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx_n, vxx_n, mu,
+             second_order, raise_floor, k_out, gain_out, vx_out, vxx_out):
     """One backward pass; returns (ok, ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k), the expected change
     terms, or (False, the step where Q_zz is no saddle, 0).
 
-    Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
+    ``gs`` (N, k, k) holds G_i, raised in place where ``raise_floor`` > 0 (see the module's
+    doc). Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
     steps, n, m = us.shape[0], xs.shape[1], us.shape[1]
     nz = m + ws.shape[1]
     vx_out[steps], vxx_out[steps] = vx_n, vxx_n
     hess, out = np.zeros((n + nz, n + nz)), np.empty(n)
     r_zz = np.zeros((nz, nz))
-    r_zz[:m, :m], r_zz[m:, m:] = 2.0 * R, -2.0 * G
+    r_zz[:m, :m] = 2.0 * R
     dv1, dv2 = 0.0, 0.0
     for i in range(steps - 1, -1, -1):
         vx, vxx = vx_out[i + 1], vxx_out[i + 1]
@@ -151,7 +164,8 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_
             contracted_hessian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, vx, hess, out)
         qx = 2.0 * P @ (xs[i] - xref[i]) + fx.T @ vx
         qz = np.empty(nz)
-        qz[:m], qz[m:] = 2.0 * R @ us[i], -2.0 * G @ ws[i]
+        r_zz[m:, m:] = -2.0 * gs[i]
+        qz[:m], qz[m:] = 2.0 * R @ us[i], -2.0 * gs[i] @ ws[i]
         qz += fz.T @ vx
         qxx = 2.0 * P + fx.T @ vxx @ fx
         _feature_terms(feature, p, xs[i], S, fref, qx, qxx)
@@ -163,6 +177,12 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_
             qzz += hess[n:, n:]
         for j in range(nz):
             qzz[j, j] += mu if j < m else -mu
+        nu = _raise(qzz[m:, m:].copy(), raise_floor) if raise_floor > 0.0 and nz > m else 0.0
+        if nu > 0.0:
+            for j in range(m, nz):
+                gs[i][j - m, j - m] += nu
+                qzz[j, j] -= 2.0 * nu
+                qz[j] -= 2.0 * nu * ws[i][j - m]
         if not _saddle(qzz[:m, :m].copy(), qzz[:m, m:].copy(), qzz[m:, m:].copy()):
             return False, float(i), 0.0
         k = -np.linalg.solve(qzz, qz)
@@ -177,7 +197,7 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, G, S, fref, vx_
 
 
 @njit(cache=True, error_model="numpy")
-def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, xref, P, R, G,
+def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, xref, P, R, gs,
             S, fref, new_x, new_u, new_w):
     """Roll the model out from ``x0`` under z = z̄ + α k + K (x − x̄); returns the running
     cost (inf if it diverges)."""
@@ -188,7 +208,7 @@ def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, x
         dz = alpha * k[i] + gains[i] @ (new_x[i] - xs[i])
         new_u[i] = us[i] + dz[:m]
         new_w[i] = ws[i] + dz[m:]
-        cost += running_cost(feature, p, new_x[i], new_u[i], new_w[i], xref[i], P, R, G, S, fref)
+        cost += running_cost(feature, p, new_x[i], new_u[i], new_w[i], xref[i], P, R, gs[i], S, fref)
         advance(step, correction, i, new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
         if not np.all(np.isfinite(new_x[i + 1])):
             return np.inf

@@ -45,6 +45,9 @@ class DDPProblem:
         second_order: keep the dynamics' second derivatives in Q (eq. 15); False is iLQR.
         max_iterations, tolerance: stop when the relative change of the cost is below it.
         regularisation: initial μ added to Q_uu (and subtracted from Q_ww).
+        raise_G: minimax only: where a step's game has no saddle for G (Q_ww not negative
+            definite), raise that step's G instead of failing the pass (``kernels``); the
+            design is then the minimax solution for the raised weights it reports.
         correction: (N, n, n + m + 1) a learned affine error model added to every step,
             x_{i+1} = F(x_i, u_i, w_i) + C_i (x_i, u_i, 1) (eq. 11, ``error_model``); empty
             for none.
@@ -69,6 +72,7 @@ class DDPProblem:
     max_iterations: int = 100
     tolerance: float = 1e-7
     regularisation: float = 1e-6
+    raise_G: bool = False
     correction: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
 
     def __post_init__(self) -> None:
@@ -83,6 +87,11 @@ class DDPProblem:
     @property
     def minimax(self) -> bool:
         return self.G.shape[0] > 0
+
+    @property
+    def raise_floor(self) -> float:
+        """What ``raise_G`` leaves Q_ww at, at most: −(G's smallest eigenvalue); 0 for off."""
+        return float(np.linalg.eigvalsh(self.G)[0]) if self.raise_G and self.minimax else 0.0
 
     @property
     def steps(self) -> int:
@@ -125,6 +134,8 @@ def validate(pb: DDPProblem) -> None:
                                        or not np.all(np.isfinite(c)))):
         raise ValueError(f"'correction' must be finite with shape (N, n, n + m + 1) = "
                          f"({steps}, {n}, {n + m + 1}) (got {c.shape})")
+    if pb.raise_G and not pb.minimax:
+        raise ValueError("'raise_G' needs a disturbance weight G (minimax DDP)")
     if not (pb.dt > 0 and pb.max_iterations >= 1 and pb.tolerance > 0 and pb.regularisation >= 0):
         raise ValueError("dt, max_iterations and tolerance must be positive, regularisation >= 0")
 

@@ -4,6 +4,10 @@ passes with a backtracking line search, with Levenberg–Marquardt regularisatio
 A step of length α is accepted when the cost moves the way the quadratic model predicts,
 (J_new − J) / (α ΔV1 + α² ΔV2) > ``ACCEPT``; for standard DDP that is a decrease, for minimax
 DDP the saddle objective may move either way as u descends and w ascends.
+
+With ``raise_G`` a minimax backward pass raises the disturbance weight of the steps where the
+game has no saddle (``kernels``), to a floor of G's smallest eigenvalue; the weights only grow,
+and the objective is re-evaluated with them before the line search.
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ class DDPResult:
 
     ``gains`` (N, m, n) is the control part of the joint gain; ``disturbance_gains`` (N, k, n)
     the disturbance's. ``value`` holds V_x and V_xx along the trajectory (N + 1 rows).
+    ``disturbance_weights`` (N, k, k) are the G_i of the design, G + ``weight_raise``[i] I:
+    G, raised where ``raise_G`` needed it.
     """
 
     x: np.ndarray
@@ -41,10 +47,19 @@ class DDPResult:
     converged: bool
     iterations: int
     wall_s: float
+    disturbance_weights: np.ndarray
+    weight_raise: np.ndarray
     timings: dict = field(default_factory=dict)
 
     def policy(self, i: int, x: np.ndarray) -> np.ndarray:
         return self.u[i] + self.gains[i] @ (np.asarray(x) - self.x[i])
+
+    def raise_summary(self) -> dict:
+        """How many steps had G raised, and by how much (median and largest ν_i of those)."""
+        raised = self.weight_raise[self.weight_raise > 0]
+        return {"G_raised_steps": int(raised.size),
+                "G_raise_median": float(np.median(raised)) if raised.size else 0.0,
+                "G_raise_max": float(raised.max()) if raised.size else 0.0}
 
 
 def _arrays(pb: DDPProblem):
@@ -54,12 +69,17 @@ def _arrays(pb: DDPProblem):
             np.zeros((steps + 1, n, n)), np.zeros((steps, n, n + m + k)))
 
 
-def _rollout(pb: DDPProblem, x0, u, w):
+def _weights(pb: DDPProblem) -> np.ndarray:
+    """G_i (N, k, k): G at every step, before any raise."""
+    return np.ascontiguousarray(np.repeat(pb.G[None], pb.steps, axis=0))
+
+
+def _rollout(pb: DDPProblem, x0, u, w, gs):
     n, steps, nz = pb.x0.shape[0], pb.steps, u.shape[1] + w.shape[1]
     x = np.zeros((steps + 1, n))
     running = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, pb.correction,
                               x0, np.zeros((steps + 1, n)), u, w, np.zeros((steps, nz)),
-                              np.zeros((steps, nz, n)), 0.0, pb.x_ref, pb.P, pb.R, pb.G, pb.S,
+                              np.zeros((steps, nz, n)), 0.0, pb.x_ref, pb.P, pb.R, gs, pb.S,
                               pb.feature_ref, x, np.empty_like(u), np.empty_like(w))
     return x, running + pb.boundary_terms(x0, x[-1])[0]
 
@@ -70,7 +90,8 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     u = np.ascontiguousarray(pb.u_init, dtype=np.float64).copy()
     w = np.zeros((pb.steps, pb.G.shape[0]))
     x0 = pb.x0.astype(np.float64).copy()
-    x, cost = _rollout(pb, x0, u, w)
+    gs = _weights(pb)
+    x, cost = _rollout(pb, x0, u, w, gs)
     if not np.isfinite(cost):
         raise ValueError("the initial controls make the model diverge")
     k, gains, vx, vxx, jacs = _arrays(pb)
@@ -86,21 +107,24 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
         t1 = time.perf_counter()
         timings["derivatives_s"] += t1 - t0
-        ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx)
+        raised = gs.copy()
+        ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs)
         while not ok and mu < MU_MAX:
             mu = max(mu * MU_FACTOR, MU_MIN)
-            ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx)
+            ok, dv1, dv2 = _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs)
         t2 = time.perf_counter()
         timings["backward_s"] += t2 - t1
         if not ok:
             break
+        if not np.array_equal(raised, gs):     # the objective changed with the weights
+            cost = _rollout(pb, x0, u, w, gs)[1]
         dx0, dv1, dv2 = _initial_step(pb, x0, x, vx[0], vxx[0], mu, dv1, dv2)
         accepted = False
         for alpha in ALPHAS:
             start = x0 + alpha * dx0
             trial = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, pb.correction,
                                     start, x, u, w, k, gains, alpha, pb.x_ref, pb.P, pb.R,
-                                    pb.G, pb.S, pb.feature_ref, new_x, new_u, new_w)
+                                    gs, pb.S, pb.feature_ref, new_x, new_u, new_w)
             trial += pb.boundary_terms(start, new_x[-1])[0] if np.isfinite(trial) else 0.0
             expected = alpha * dv1 + alpha * alpha * dv2
             if np.isfinite(trial) and (abs(expected) < 1e-12 * max(1.0, abs(cost))
@@ -125,18 +149,19 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
     kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
-    _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx)
+    _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
     m = u.shape[1]
+    raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
                      vxx.copy(), costs, converged, iterations, time.perf_counter() - started,
-                     timings)
+                     gs, raise_, timings)
 
 
-def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx):
+def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs):
     _, g_n, h_n, _, _ = pb.boundary_terms(x0, x[-1])
     return kernels.backward(pb.step, pb.feature_kernel(), pb.params, pb.dt, x, u, w, jacs,
-                            pb.x_ref, pb.P, pb.R, pb.G, pb.S, pb.feature_ref, g_n, h_n, mu,
-                            pb.second_order, k, gains, vx, vxx)
+                            pb.x_ref, pb.P, pb.R, gs, pb.S, pb.feature_ref, g_n, h_n, mu,
+                            pb.second_order, pb.raise_floor, k, gains, vx, vxx)
 
 
 def _initial_step(pb, x0, x, vx0, vxx0, mu, dv1, dv2):

@@ -102,6 +102,7 @@ def problem_from_spec(spec: dict) -> DDPProblem:
     return DDPProblem(model.step, params, float(spec["dt"]), x0, u_init, x_ref,
                       _weight(spec, "P", n), _weight(spec, "R", m), _weight(spec, "P_N", n), G,
                       second_order=bool(spec.get("second_order", True)),
+                      raise_G=bool(spec.get("raise_G", False)),
                       max_iterations=int(spec.get("max_iterations", 100)),
                       tolerance=float(spec.get("tolerance", 1e-7)))
 
@@ -133,6 +134,9 @@ def trajectory_artifacts(model_name: str, result: DDPResult, dt: float, prefix: 
         out["disturbance_gains"] = (result.disturbance_gains,
                                     step_axes(steps, "disturbance", model.disturbances) + [state],
                                     timed)
+    if result.weight_raise.any():              # raise_G raised G_i = G + ν_i I somewhere
+        out["weight_raise"] = (result.weight_raise,
+                               [{"name": "step", "unit": "", "divisions": steps}], timed)
     return {prefix + name: value for name, value in out.items()}
 
 
@@ -146,6 +150,7 @@ def summary(result: DDPResult) -> dict:
     return {"iterations": result.iterations, "converged": bool(result.converged),
             "cost_initial": result.costs[0], "cost_final": result.costs[-1],
             "wall_s": result.wall_s, "ms_per_iteration": 1e3 * result.wall_s / max(result.iterations, 1),
+            **(result.raise_summary() if result.w.size else {}),
             **{k: round(v, 4) for k, v in result.timings.items()}}
 
 

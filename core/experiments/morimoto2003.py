@@ -12,7 +12,9 @@ where h is the swing-foot height and Δ the heel-strike impact with the exchange
 paper writes the periodic term as x_N − H(x0); Δ(x_N) − x0 states the same condition (the
 state after the strike is the step's start) without inverting the impact, which is not
 invertible in the velocities. Minimax DDP adds −wᵀGw with G = diag(5, 20, 20, 20, 20), w0 at
-the ankle and w1..w4 at the joints (eq. 7, 10).
+the ankle and w1..w4 at the joints (eq. 7, 10). For this model that game has no saddle at most
+steps (a disturbance on the light distal links moves the end state more than G charges), so by
+default the design raises G where it must (``raise_G``) and reports the raised weights.
 
 Each controller, the DDP ones as their local policies (eq. 2) indexed by the time since the
 last strike, then walks the model with unmodelled viscous joint friction (eq. 12, Table III):
@@ -97,7 +99,7 @@ def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None):
                     feature_ref=np.array([v["v_desired"]]),
                     boundary=periodic_boundary(p, v["P0"], PN), optimise_x0=True,
                     second_order=bool(v["second_order"]),
-                    max_iterations=int(v["max_iterations"]),
+                    max_iterations=int(v["max_iterations"]), raise_G=minimax and bool(v["raise_G"]),
                     **({} if correction is None else {"correction": correction}))
     return solve(pb)
 
@@ -115,7 +117,8 @@ def _walks(v, p, designs, friction, steps, x_ref):
 
 def _design_summary(r) -> dict:
     return {"iterations": r.iterations, "converged": r.converged, "cost_initial": r.costs[0],
-            "cost_final": r.costs[-1], "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
+            "cost_final": r.costs[-1], "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1),
+            **r.raise_summary()}
 
 
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
@@ -211,7 +214,7 @@ def _artifacts(x_ref, u_init, designs, dt) -> dict:
 def check(v: dict) -> None:
     require_integers(v, ("steps", "max_steps", "settle_steps", "max_iterations", "basis",
                          "learning_steps", "learning_rounds"), 1)
-    require_integers(v, ("stored_steps", "swing_leg", "friction_sweep"), 0)
+    require_integers(v, ("stored_steps", "swing_leg", "friction_sweep", "raise_G"), 0)
     if not 0 < v["dt"] <= 0.005:
         raise ValueError("'dt' must lie in (0, 0.005] s (the PD walker falls at coarser steps)")
     for name in ("P", "R", "S", "P0", "P_N_angle", "G_ankle", "G_joint"):
@@ -237,9 +240,10 @@ EXPERIMENT = Experiment(
         Param("P0", 1e6, "swing-foot height penalty at x0 (eq. 17)"),
         Param("P_N_angle", 1e4, "periodicity weight on the angles (eq. 18; rates: 10, 10, 10, "
               "5, 5)"),
-        Param("G_ankle", 500.0, "disturbance weight at the ankle (eq. 10; the paper: 5, which "
-              "leaves this model's game without a saddle)"),
-        Param("G_joint", 2000.0, "disturbance weight at the joints (the paper: 20)"),
+        Param("G_ankle", 5.0, "disturbance weight at the ankle (eq. 10, the paper's)"),
+        Param("G_joint", 20.0, "disturbance weight at the joints (the paper's)"),
+        Param("raise_G", 1, "1: raise G at the steps where the game has no saddle for it "
+              "(this model's, at the paper's G); 0: regularise instead, which fails there"),
         Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR"),
         Param("max_iterations", 20, "DDP iterations (more lower the half-cycle cost further "
               "but reach gaits whose local policies do not hold over many steps)"),

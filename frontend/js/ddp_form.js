@@ -18,7 +18,7 @@ export const SWING_LEG_TASK = {
   model: "swing_leg", method: "minimax", params: {}, dt: 0.001, steps: 300,
   x0: [rad(15), 0, 0, 0], x_goal: [rad(-20), rad(20), 0, 0],
   P: [0.1, 0.1, 0.1, 0.1], R: [10, 10], P_N: [5000, 5000, 10, 10], G: [20, 20],
-  max_iterations: 100, tolerance: 1e-7, second_order: true,
+  max_iterations: 100, tolerance: 1e-7, second_order: true, raise_G: false,
 };
 
 // [name, label, kind]: "number" inputs, "json" text, "check" boxes; in the order shown.
@@ -28,6 +28,7 @@ const FIELDS = [
   ["x0", "x0", "json"], ["x_goal", "x_goal", "json"],
   ["P", "P (running, state)", "json"], ["R", "R (running, control)", "json"],
   ["P_N", "P_N (terminal)", "json"], ["G", "G (disturbance, minimax)", "json"],
+  ["raise_G", "raise G where the game has no saddle (minimax)", "check"],
   ["max_iterations", "max iterations", "number"], ["tolerance", "tolerance", "number"],
   ["second_order", "second-order dynamics terms (off: iLQR)", "check"],
 ];
@@ -58,7 +59,9 @@ export class DDPForm extends SpecForm {
   render() {
     const model = MODELS.find((m) => m.name === this.q("ddp-model").value);
     this.q("ddp-model-hint").textContent = model.hint;
-    this.q("ddp-G").disabled = this.q("ddp-method").value !== "minimax";
+    const minimax = this.q("ddp-method").value === "minimax";
+    this.q("ddp-G").disabled = !minimax;
+    this.q("ddp-raise_G").disabled = !minimax;
   }
 
   spec() {

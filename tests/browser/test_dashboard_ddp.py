@@ -53,11 +53,12 @@ def test_ddp_form_holds_the_swing_leg_recipes_task(page, service, client):
     assert json_field(page, "G") == [v["G"]] * 2
     assert int(field(page, "max_iterations").input_value()) == v["max_iterations"]
     assert field(page, "second_order").is_checked() == bool(v["second_order"])
-    # G is a minimax weight only
+    assert not field(page, "raise_G").is_checked()
+    # G and raising it are minimax settings only
     page.select_option("[data-testid=ddp-method]", "ddp")
-    assert field(page, "G").is_disabled()
+    assert field(page, "G").is_disabled() and field(page, "raise_G").is_disabled()
     page.select_option("[data-testid=ddp-method]", "minimax")
-    assert field(page, "G").is_enabled()
+    assert field(page, "G").is_enabled() and field(page, "raise_G").is_enabled()
 
 
 def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, client):
@@ -68,7 +69,7 @@ def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, clien
         page.click("[data-testid=ddp-submit]")
     sent = posted.value.post_data_json
     assert (sent["kind"], sent["model"], sent["method"], sent["steps"]) == ("ddp", "swing_leg", "minimax", 60)
-    assert sent["G"] == [20, 20] and sent["dt"] == 0.005
+    assert sent["G"] == [20, 20] and sent["dt"] == 0.005 and sent["raise_G"] is False
     title = page.get_by_test_id("detail-title")
     expect(title).to_have_text(re.compile(r"Job \S+ · ddp · (succeeded|failed)$"), timeout=240_000)
     expect(page.get_by_test_id("job-error")).to_be_hidden()

@@ -107,6 +107,47 @@ def test_a_disturbance_weight_too_small_for_a_saddle_is_regularised_not_accepted
     assert np.all(np.isfinite(r.x)) and np.isfinite(r.costs[-1])
 
 
+def _raised_game(a, b, bw, P, R, PN, weights, mu):
+    """Gains and value of the LQ game with G_i per step, regularised by μ like the solver."""
+    bz, s, gains = np.hstack([b, bw]), PN, []
+    for G in weights[::-1]:
+        rz = np.block([[R + 0.5 * mu * np.eye(2), np.zeros((2, 2))],
+                       [np.zeros((2, 2)), -G - 0.5 * mu * np.eye(2)]])
+        q = rz + bz.T @ s @ bz
+        assert np.linalg.eigvalsh(q[2:, 2:]).max() < 0        # the maximiser's stage is concave
+        k = -np.linalg.solve(q, bz.T @ s @ a)
+        s = P + a.T @ s @ a + a.T @ s @ bz @ k
+        gains.append(k)
+    return np.array(gains[::-1]), s
+
+
+def test_raising_G_where_there_is_no_saddle_solves_the_raised_game_exactly():
+    """G = 0.2 I leaves this game without a saddle at most steps. With ``raise_G`` those
+    steps' weights rise (the last few, where V is still small, keep G), and the design is the
+    saddle point of the game with the weights it reports: its value and, at the solver's
+    final regularisation, its gains are that game's Riccati solution."""
+    from core.ddp.solver import MU_MIN
+    G = 0.2 * np.eye(2)
+    plain = solve(_problem(G, second_order=False))      # regularised: w grows without bound
+    assert not plain.converged and plain.costs[-1] > 1e6
+    base = _problem(G, second_order=False)
+    pb = DDPProblem(base.step, base.params, base.dt, base.x0, base.u_init, base.x_ref, base.P,
+                    base.R, base.P_N, G, second_order=False, raise_G=True)
+    r = solve(pb)
+    assert r.converged and np.all(r.weight_raise >= 0)
+    assert r.weight_raise[:20].min() > 0 and np.all(r.weight_raise[-3:] == 0)
+    assert np.allclose(r.disturbance_weights, G + r.weight_raise[:, None, None] * np.eye(2))
+    a, b, bw, _ = _system()
+    _, value = _raised_game(a, b, bw, pb.P, pb.R, pb.P_N, r.disturbance_weights, 0.0)
+    assert np.isclose(r.costs[-1], pb.x0 @ value @ pb.x0, rtol=1e-9)
+    gains, _ = _raised_game(a, b, bw, pb.P, pb.R, pb.P_N, r.disturbance_weights, MU_MIN)
+    assert np.allclose(r.gains, gains[:, :2], atol=1e-5)
+    assert np.allclose(r.disturbance_gains, gains[:, 2:], atol=1e-5)
+    with pytest.raises(ValueError, match="raise_G"):
+        DDPProblem(base.step, base.params, base.dt, base.x0, base.u_init, base.x_ref, base.P,
+                   base.R, base.P_N, np.zeros((0, 0)), raise_G=True)
+
+
 def test_finite_difference_derivatives_match_the_analytic_ones():
     x, u, w = np.array([0.3, -0.7, 1.1]), np.array([0.4, 0.9]), np.array([-0.6])
     v, dt = np.concatenate([x, u, w]), 0.1
@@ -218,10 +259,11 @@ def test_one_numba_iteration_matches_the_numpy_reference():
                             10 * np.eye(2), np.diag([5000.0, 5000.0, 10.0, 10.0]), G,
                             second_order=second_order)
             w = np.zeros((steps, G.shape[0]))
-            x, _ = solver._rollout(pb, pb.x0, u, w)
+            gs = solver._weights(pb)
+            x, _ = solver._rollout(pb, pb.x0, u, w, gs)
             k, gains, vx, vxx, jacs = solver._arrays(pb)
             kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
-            ok, dv1, _ = solver._backward(pb, pb.x0, x, u, w, jacs, 0.0, k, gains, vx, vxx)
+            ok, dv1, _ = solver._backward(pb, pb.x0, x, u, w, jacs, 0.0, k, gains, vx, vxx, gs)
             ref_k, ref_gains, ref_dv1, _ = numpy_reference.backward(
                 numpy_reference.swing_leg_step, pb, x, u, w)
             assert ok
@@ -233,16 +275,31 @@ def test_one_numba_iteration_matches_the_numpy_reference():
 
 def test_ddp_policies_walk_the_five_link_biped_at_a_fraction_of_the_servos_cost():
     """Tables II and IV: the DDP designs' local policies walk and cost well below the servo.
-    Table VI: one round of learning the large friction's error lowers minimax's cost."""
+    Table VI: one round of learning the large friction's error lowers minimax's cost. (With
+    G at 100 times the paper's, where the game has a saddle without raising G.)"""
     recipe = get_experiment("morimoto2003")
     s = recipe.run(recipe.validate({"second_order": 0, "steps": 30, "max_steps": 30,
-                                    "swing_leg": 0, "learning_rounds": 1})).summary
+                                    "swing_leg": 0, "learning_rounds": 1, "friction_sweep": 0,
+                                    "G_ankle": 500.0, "G_joint": 2000.0, "raise_G": 0})).summary
+    assert s["designs"]["minimax"]["G_raised_steps"] == 0
     for table in ("table2", "table4"):
         assert s[f"{table}_steps"] == {"pd": 30, "ddp": 30, "minimax": 30}
         for m in ("ddp", "minimax"):
             assert s[table][m] < 0.5 * s[table]["pd"], s[table]
     assert s["table6_steps"] == {"without": 30, "with": 30}
     assert s["table6"]["with"] < 0.9 * s["table6"]["without"], s["table6"]
+
+
+def test_minimax_with_the_papers_G_raised_outlasts_ddp_under_large_friction():
+    """Table V's contrast, at 9.5 times the base friction: the servo and standard DDP fall,
+    minimax DDP (the paper's G, raised where the game has no saddle) walks the 1000 steps."""
+    recipe = get_experiment("morimoto2003")
+    s = recipe.run(recipe.validate({"steps": 2, "large_factor": 9.5, "swing_leg": 0,
+                                    "friction_sweep": 0, "learning_rounds": 1,
+                                    "learning_steps": 2, "stored_steps": 1})).summary
+    assert s["designs"]["minimax"]["G_raised_steps"] > 0
+    assert s["table5"]["minimax"] == 1000
+    assert s["table5"]["ddp"] < 50 and s["table5"]["pd"] < 50, s["table5"]
 
 
 def test_integer_weights_are_taken_as_floats():

@@ -42,7 +42,8 @@ def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):
     cases = [({"model": "hexapod"}, "unknown DDP model"), ({"R": [10.0]}, "'R' needs 2"),
              ({"P_N": [[1.0, 0.0], [0.0, 1.0]]}, "4×4"), ({"R": [10.0, -1.0]}, "positive definite"),
              ({"x0": [0.0, 0.0]}, "'x0' needs 4"), ({"G": None}, "needs the disturbance weight"),
-             ({"params": {"thigh_mass": -1.0}}, "positive")]
+             ({"params": {"thigh_mass": -1.0}}, "positive"),
+             ({"method": "ddp", "raise_G": True}, "'raise_G' needs a disturbance weight")]
     with sqlite_service.client() as http:
         for change, reason in cases:
             response = http.post("/v1/jobs", json={**SWING, **change})
