@@ -4,9 +4,10 @@ Running cost (Morimoto et al. eq. 9, 10, 13) and terminal cost (eq. 14):
 
     r(x, u, w, i) = (x − x^d_i)ᵀ P (x − x^d_i) + uᵀ R u − wᵀ G w + (φ(x) − φ^d)ᵀ S (φ(x) − φ^d)
 
-(G = 0 with no disturbance inputs is standard DDP, and G may differ per step: G_i; φ a model feature such as the centre of
-mass velocity of eq. 9, ``feature(x, p, out)``, with Gauss–Newton second derivatives). The
-terminal cost is the caller's: the backward pass starts from its V_x(N), V_xx(N). With z = (u, w), the backward pass builds
+(G = 0 with no disturbance inputs is standard DDP, and G may differ per step, G_i; φ a model
+feature such as the centre of mass velocity of eq. 9, ``feature(x, p, out)``, with Gauss–Newton
+second derivatives). The terminal cost is the caller's: the backward pass starts from its
+V_x(N), V_xx(N). With z = (u, w), the backward pass builds
 the Q-function model of Appendix A eq. (15), with the second-order terms V_x(i+1)·F_vv or
 without them (Gauss–Newton / iLQR), and solves the minimising δu and the maximising δw of eq.
 (4) jointly: δz = k + K δx, k = −Q_zz⁻¹ Q_z, K = −Q_zz⁻¹ Q_zx. The value model then follows

@@ -46,8 +46,9 @@ class DDPProblem:
         max_iterations, tolerance: stop when the relative change of the cost is below it.
         regularisation: initial μ added to Q_uu (and subtracted from Q_ww).
         raise_G: minimax only: where a step's game has no saddle for G (Q_ww not negative
-            definite), raise that step's G instead of failing the pass (``kernels``); the
-            design is then the minimax solution for the raised weights it reports.
+            definite) or only a barely concave one, raise that step's G until Q_ww ≤ −λ_min(G) I
+            instead of failing the pass (``kernels``); the design is then the minimax solution
+            for the raised weights it reports.
         correction: (N, n, n + m + 1) a learned affine error model added to every step,
             x_{i+1} = F(x_i, u_i, w_i) + C_i (x_i, u_i, 1) (eq. 11, ``error_model``); empty
             for none.

@@ -6,8 +6,8 @@ A step of length α is accepted when the cost moves the way the quadratic model 
 DDP the saddle objective may move either way as u descends and w ascends.
 
 With ``raise_G`` a minimax backward pass raises the disturbance weight of the steps where the
-game has no saddle (``kernels``), to a floor of G's smallest eigenvalue; the weights only grow,
-and the objective is re-evaluated with them before the line search.
+game has no saddle, or a barely concave one, until Q_ww ≤ −λ_min(G) I there (``kernels``); the
+weights only grow, and the objective is re-evaluated with them before the line search.
 """
 
 from __future__ import annotations
