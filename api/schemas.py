@@ -193,6 +193,8 @@ class PI2JobSpec(Strict):
     control_cost: float = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
     update_rule: str = Field(default="table1", description="table1: PI²-WG as Table 1; "
                              "simplified: Remark 7.3's PI² (one weight per rollout, no projection)")
+    learned_gait: str = Field(default="final", description="final: the last Θ is the gait tested; "
+                              "best: the Θ of the cheapest noiseless rollout (whose walk gave x0)")
     continue_from: str | None = Field(default=None, description="a succeeded pi2 job whose final "
                                       "Θ and x0 this job starts from")
 

@@ -2,8 +2,9 @@
 
 Every gait named in ``scenarios`` (G1…G10 of Table 3: a Table 2 scenario, with or without a
 Table A.2 controller-model error) is learned from eq. (A.1), from ``restarts`` seeds (``seed``,
-``seed`` + 1, …); the learning whose final noiseless rollout costs least, PI²-WG's own
-objective, is then walked in the test phase (±150 N·m, the scenario's friction, 100 strikes);
+``seed`` + 1, …); the learning whose gait's noiseless rollout costs least, PI²-WG's own
+objective, is then walked in the test phase (±150 N·m, the scenario's friction, 100 strikes;
+the gait is the last Θ, or with ``learned_gait`` "best" the cheapest one);
 ``learning_walk`` holds the same figures for its noiseless learning-phase rollout. One gait can
 also be learned from several seeds, whose noiseless learning curves are averaged as in Fig. 7.
 """
@@ -15,7 +16,8 @@ import numpy as np
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 from core.pi2 import scenarios as S
-from core.pi2.learning import UPDATE_RULES, Settings, learn, learning_walk, test_learned
+from core.pi2.learning import (LEARNED_GAITS, UPDATE_RULES, Settings, learn, learning_walk,
+                               test_learned)
 from core.pi2.spec import result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -26,7 +28,8 @@ def _settings(values: dict, gait: str, seed: int) -> Settings:
     scenario, error = S.GAITS[gait]
     return Settings(scenario=scenario, model_error=error, updates=int(values["updates"]),
                     rollouts=int(values["rollouts"]), seed=seed,
-                    test_steps=int(values["test_steps"]), update_rule=values["update_rule"])
+                    test_steps=int(values["test_steps"]), update_rule=values["update_rule"],
+                    learned_gait=values["learned_gait"])
 
 
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
@@ -46,18 +49,21 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
 
         learned[gait, s] = learn(_settings(values, gait, s), report, should_stop)
     summary = {"gaits": {}, "updates": int(values["updates"]), "restarts": restarts,
-               "update_rule": values["update_rule"]}
+               "update_rule": values["update_rule"], "learned_gait": values["learned_gait"]}
     artifacts = {}
     for gait in gaits:
-        costs = {seed + r: float(learned[gait, seed + r].curve[-1]) for r in range(restarts)}
+        costs = {seed + r: float(learned[gait, seed + r].curve[learned[gait, seed + r].gait_update])
+                 for r in range(restarts)}
         chosen = min(costs, key=costs.get)
         result = learned[gait, chosen]
         settings, walks = result.settings, test_learned(result)
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
                                   **{k: result.test[k] for k in STATISTICS},
                                   "seed": chosen, "restart_costs": {str(k): v for k, v in costs.items()},
-                                  "cost_final": costs[chosen], "wall_s": result.wall_s,
-                                  "learning_walk": learning_walk(settings, result.thetas[-1], result.x0)}
+                                  "cost_gait": costs[chosen], "cost_final": float(result.curve[-1]),
+                                  "wall_s": result.wall_s,
+                                  "gait_update": result.gait_update,
+                                  "learning_walk": learning_walk(settings, result.gait, result.x0)}
         artifacts.update(result_artifacts(result, walks, prefix=f"{gait}_"))
     if n_seeds > 0:
         stack = np.asarray([learned[averaged, seed + i].curve for i in range(n_seeds)])
@@ -90,10 +96,13 @@ EXPERIMENT = Experiment(
               many=True),
         Param("seed", 0, "seed of the exploration noise"),
         Param("restarts", 6, "seeds each gait is learned from (seed, seed + 1, …); the one whose "
-              "final noiseless rollout costs least is tested"),
+              "gait's noiseless rollout costs least is tested"),
         Param("updates", 1500, "PI²-WG updates per gait (the paper: 1500)"),
         Param("update_rule", "table1", "table1: PI²-WG as Table 1; simplified: the simplified "
               "PI² Remark 7.3 compares it with", choices=UPDATE_RULES),
+        Param("learned_gait", "final", "final: each learning's last Θ is its gait; best: the "
+              "Θ of its cheapest noiseless rollout, whose walk gave x0 (Remark 5.4)",
+              choices=LEARNED_GAITS),
         Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
         Param("test_steps", 100, "strikes walked in the test phase"),
         Param("average_gait", "G3", "gait learned from several seeds for the mean learning "

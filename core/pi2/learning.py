@@ -29,6 +29,7 @@ HIP_MIN = 0.5         # m above the ground: below it the robot has fallen
 TEST_LIMIT = 150.0    # N·m, the test phase's saturation
 TEST_SECONDS_PER_STEP = 3.0
 UPDATE_RULES = ("table1", "simplified")
+LEARNED_GAITS = ("final", "best")   # which Θ of a learning is its gait
 
 
 class LearningStopped(SolveCancelled):
@@ -56,6 +57,7 @@ class Settings:
     test_steps: int = 100
     control_cost: float = 0.0          # λ of the eq. (5.3) control-cost term; 0 leaves it out
     update_rule: str = "table1"        # "table1": PI²-WG; "simplified": Remark 7.3's PI²
+    learned_gait: str = "final"        # "final": the last Θ; "best": the cheapest noiseless one
     kp: float = 500.0
     kd: float = 50.0
 
@@ -63,6 +65,9 @@ class Settings:
         if self.update_rule not in UPDATE_RULES:
             raise ValueError(f"'update_rule' must be one of {list(UPDATE_RULES)} "
                              f"(got {self.update_rule!r})")
+        if self.learned_gait not in LEARNED_GAITS:
+            raise ValueError(f"'learned_gait' must be one of {list(LEARNED_GAITS)} "
+                             f"(got {self.learned_gait!r})")
 
     @property
     def env(self) -> S.Scenario:
@@ -168,6 +173,16 @@ class LearningResult:
     wall_s: float
     test: dict = field(default_factory=dict)
 
+    @property
+    def gait_update(self) -> int:
+        """The update whose Θ is the learned gait: the last, or (``learned_gait`` "best") the
+        one with the cheapest noiseless rollout, whose walk Remark 5.4 took x0 from."""
+        return len(self.curve) - 1 if self.settings.learned_gait == "final" else self.best_update
+
+    @property
+    def gait(self) -> np.ndarray:
+        return self.thetas[self.gait_update]
+
 
 def better_start(w: Walks, x0: np.ndarray, cost: float, cost_from: Callable):
     """Remark 5.4: the state just after the last strike of a walk that did not fail, if the
@@ -257,11 +272,11 @@ def test_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> tuple[di
 
 
 def test_learned(result: LearningResult) -> Walks | None:
-    """The test walk of a learning's final gait from its final x0, its statistics put in
-    ``result.test``; None when the settings ask for no test steps."""
+    """The test walk of a learning's gait (``LearningResult.gait``) from its final x0, its
+    statistics put in ``result.test``; None when the settings ask for no test steps."""
     if result.settings.test_steps <= 0:
         return None
-    result.test, walks = test_walk(result.settings, result.thetas[-1], result.x0)
+    result.test, walks = test_walk(result.settings, result.gait, result.x0)
     return walks
 
 

@@ -19,7 +19,7 @@ from core.pi2.learning import LearningResult, Settings, Walks
 
 FIELDS = ("scenario", "model_error", "updates", "rollouts", "steps", "dt", "impact_dt",
           "test_impact_dt", "rho_init", "rho_final", "decay_updates", "v_des", "degree", "theta",
-          "x0", "seed", "test_steps", "control_cost", "update_rule")
+          "x0", "seed", "test_steps", "control_cost", "update_rule", "learned_gait")
 STATE_LABELS = tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6))
 JOINTS = ("q1", "q2", "q3", "q4")
 LIMITS = {"updates": (1, 100_000), "rollouts": (2, 1000), "steps": (1, 100_000),
@@ -77,7 +77,8 @@ def summary(result: LearningResult) -> dict:
     rollouts = s.updates * (s.rollouts + 1) + 1
     return {"scenario": s.scenario, "model_error": s.model_error,
             "gait": S.gait_of(s.scenario, s.model_error), "updates": s.updates,
-            "update_rule": s.update_rule,
+            "update_rule": s.update_rule, "learned_gait": s.learned_gait,
+            "gait_update": result.gait_update, "cost_gait": float(result.curve[result.gait_update]),
             "degree": int(result.thetas.shape[2] - 1), "wall_s": result.wall_s,
             "updates_per_s": s.updates / result.wall_s if result.wall_s > 0 else None,
             "rollouts_per_s": rollouts / result.wall_s if result.wall_s > 0 else None,

@@ -8,6 +8,7 @@ import pytest
 
 from core.models.rabbit import walk as W
 from core.pi2 import cost as C
+from core.pi2 import learning
 from core.pi2 import scenarios as S
 from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
                                plant_params)
@@ -162,6 +163,26 @@ def test_the_update_rule_is_chosen_by_the_settings():
         settings_from_spec({"update_rule": "pi3"})
 
 
+def test_the_learned_gait_is_the_last_or_the_cheapest_theta():
+    """"best" tests the Θ of the cheapest noiseless rollout (the one Remark 5.4 took x0 from),
+    "final" the last; the learning itself is the same."""
+    base = dict(scenario="flat", updates=12, rollouts=3, steps=60, seed=5, test_steps=1)
+    final, best = learn(Settings(**base)), learn(Settings(**base, learned_gait="best"))
+    np.testing.assert_array_equal(final.thetas, best.thetas)
+    assert final.gait_update == 12 and best.gait_update == best.best_update < 12
+    np.testing.assert_array_equal(best.gait, best.thetas[best.best_update])
+    learning.test_learned(final), learning.test_learned(best)
+    same = ("steps_walked", "outcome", "peak_torque", "mu_req")
+    for result, theta in ((best, best.thetas[best.best_update]), (final, final.thetas[-1])):
+        alone = learning.test_walk(result.settings, theta, result.x0)[0]
+        assert [result.test[k] for k in same] == [alone[k] for k in same]
+    out = summary(best)
+    assert (out["learned_gait"], out["gait_update"]) == ("best", best.best_update)
+    assert out["cost_gait"] == best.curve[best.best_update] < best.curve[-1]
+    with pytest.raises(ValueError, match="'learned_gait' must be one of"):
+        settings_from_spec({"learned_gait": "median"})
+
+
 def test_spec_checks_name_the_field():
     for spec, field in (({"scenario": "moon"}, "scenario"), ({"model_error": "ME9"}, "model error"),
                         ({"theta": [[1, 2, 3]] * 3}, "theta"), ({"rho_init": -0.1}, "rho_init"),
@@ -218,7 +239,8 @@ def test_the_recipe_tests_each_gaits_cheapest_restart():
     gait = result.summary["gaits"]["G1"]
     costs = {int(k): v for k, v in gait["restart_costs"].items()}
     assert sorted(costs) == [3, 4, 5] and len(set(costs.values())) == 3
-    assert gait["seed"] == min(costs, key=costs.get) and gait["cost_final"] == costs[gait["seed"]]
+    assert gait["seed"] == min(costs, key=costs.get) and gait["cost_gait"] == costs[gait["seed"]]
+    assert gait["cost_final"] == gait["cost_gait"] and gait["gait_update"] == 2   # "final"
     # the same learning, run alone, is the one tested
     alone = learn(Settings(scenario="flat", updates=2, rollouts=2, seed=gait["seed"]))
     np.testing.assert_array_equal(result.artifacts["G1_theta"][0], alone.thetas)
@@ -228,6 +250,8 @@ def test_the_recipe_tests_each_gaits_cheapest_restart():
         anjidani2017.EXPERIMENT.validate({**values, "restarts": 0})
     with pytest.raises(ValueError, match="update_rule"):
         anjidani2017.EXPERIMENT.validate({**values, "update_rule": "pi3"})
+    with pytest.raises(ValueError, match="learned_gait"):
+        anjidani2017.EXPERIMENT.validate({**values, "learned_gait": "median"})
 
 
 def test_the_rollout_weights_use_the_c_librarys_exp():

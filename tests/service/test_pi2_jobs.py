@@ -20,6 +20,7 @@ def test_bad_pi2_specs_are_refused_with_the_field(sqlite_service):
              ({"rollouts": 1}, "rollouts"),
              ({"control_cost": -1.0}, "control_cost"),
              ({"update_rule": "pi3"}, "update_rule"),
+             ({"learned_gait": "median"}, "learned_gait"),
              ({"steps": 2.5}, "steps"),
              ({"impact_dt": 0.1}, "'impact_dt' must not exceed 'dt'"),
              ({"rollouts": 1000, "steps": 100_000}, "pi2 job too large"),
