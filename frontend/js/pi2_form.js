@@ -21,6 +21,12 @@ const UPDATE_RULES = [
   { name: "table1", label: "PI²-WG (Table 1)" },
   { name: "simplified", label: "simplified PI² (Remark 7.3)" },
 ];
+// core/pi2/learning.py's LEARNED_GAITS: which Θ is tested, the last (the default, left out of
+// the spec) or the one of the cheapest noiseless rollout
+const LEARNED_GAITS = [
+  { name: "final", label: "the last Θ" },
+  { name: "best", label: "the cheapest Θ" },
+];
 // Table 3's gaits: "scenario/model error" → name
 const GAITS = {
   "flat/": "G1", "flat/ME1": "G2", "force_-30_-100/": "G3", "force_-30_-100/ME2": "G4",
@@ -45,6 +51,7 @@ export class PI2Form extends SpecForm {
     q("pi2-scenario").replaceChildren(...SCENARIOS.map((s) => el("option", { value: s.name }, s.name)));
     q("pi2-model_error").replaceChildren(...MODEL_ERRORS.map((m) => el("option", { value: m }, m || "none")));
     q("pi2-update_rule").replaceChildren(...UPDATE_RULES.map((r) => el("option", { value: r.name }, r.label)));
+    q("pi2-learned_gait").replaceChildren(...LEARNED_GAITS.map((g) => el("option", { value: g.name }, g.label)));
     q("pi2-fields").replaceChildren(...FIELDS.map(([name, label, kind]) => el("label", { class: "param", "data-field": name },
       el("span", {}, label),
       el("input", { name: `pi2-${name}`, testid: `pi2-${name}`, value: String(QUICK_TRY[name]),
@@ -66,6 +73,7 @@ export class PI2Form extends SpecForm {
     const out = { kind: "pi2", scenario: this.q("pi2-scenario").value };
     if (this.q("pi2-model_error").value) out.model_error = this.q("pi2-model_error").value;
     if (this.q("pi2-update_rule").value !== "table1") out.update_rule = this.q("pi2-update_rule").value;
+    if (this.q("pi2-learned_gait").value !== "final") out.learned_gait = this.q("pi2-learned_gait").value;
     for (const [name, , kind] of FIELDS) {
       const value = this.q(`pi2-${name}`).value.trim();
       if (kind === "number") out[name] = Number(value);

@@ -6,7 +6,7 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from core.pi2.learning import UPDATE_RULES
+from core.pi2.learning import LEARNED_GAITS, UPDATE_RULES
 from core.pi2.scenarios import MODEL_ERRORS, SCENARIOS
 from tests.browser.test_dashboard import open_dashboard, row
 from tests.browser.test_dashboard_ddp import chart
@@ -37,6 +37,7 @@ def test_pi2_form_offers_the_cores_scenarios(page, service):
     assert options(page, "pi2-scenario") == list(SCENARIOS)
     assert options(page, "pi2-model_error") == ["", *MODEL_ERRORS]
     assert options(page, "pi2-update_rule") == list(UPDATE_RULES)
+    assert options(page, "pi2-learned_gait") == list(LEARNED_GAITS)
     assert int(field(page, "updates").input_value()) == 20      # a quick try, not the paper's 1500
     expect(field(page, "hint")).to_contain_text("gait G1")
     page.select_option("[data-testid=pi2-scenario]", "slope_18")
@@ -53,16 +54,17 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
     field(page, "steps").fill("60")
     field(page, "test_steps").fill("2")
     page.select_option("[data-testid=pi2-update_rule]", "simplified")
+    page.select_option("[data-testid=pi2-learned_gait]", "best")
     with page.expect_request(lambda r: r.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
         page.click("[data-testid=pi2-submit]")
     sent = posted.value.post_data_json
     assert sent == {"kind": "pi2", "scenario": "slope_18", "updates": 6, "rollouts": 3, "steps": 60,
-                    "seed": 0, "test_steps": 2, "update_rule": "simplified"}
+                    "seed": 0, "test_steps": 2, "update_rule": "simplified", "learned_gait": "best"}
     title = page.get_by_test_id("detail-title")
     expect(title).to_have_text(re.compile(r"Job \S+ · pi2 · (succeeded|failed)$"), timeout=240_000)
     expect(page.get_by_test_id("job-error")).to_be_hidden()
     job = client.job(title.text_content().split()[1])
-    assert job.result["update_rule"] == "simplified"
+    assert job.result["update_rule"] == "simplified" and job.result["learned_gait"] == "best"
     expect(row(page, job.id).locator("td").nth(2)).to_have_text("slope_18")
     expect(row(page, job.id).locator("td").nth(4)).to_contain_text("update 6")
 
