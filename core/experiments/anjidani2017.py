@@ -52,8 +52,7 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
                "update_rule": values["update_rule"], "learned_gait": values["learned_gait"]}
     artifacts = {}
     for gait in gaits:
-        costs = {seed + r: float(learned[gait, seed + r].curve[learned[gait, seed + r].gait_update])
-                 for r in range(restarts)}
+        costs = {seed + r: learned[gait, seed + r].gait_cost for r in range(restarts)}
         chosen = min(costs, key=costs.get)
         result = learned[gait, chosen]
         settings, walks = result.settings, test_learned(result)

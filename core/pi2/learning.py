@@ -171,6 +171,7 @@ class LearningResult:
     x0: np.ndarray                     # the final start state
     best_update: int
     wall_s: float
+    best_cost: float                   # Θ of best_update's noiseless cost from the final x0
     test: dict = field(default_factory=dict)
 
     @property
@@ -182,6 +183,12 @@ class LearningResult:
     @property
     def gait(self) -> np.ndarray:
         return self.thetas[self.gait_update]
+
+    @property
+    def gait_cost(self) -> float:
+        """The gait's noiseless cost from the final x0 (the best's is the lowest of the
+        learning: Remark 5.4 moved x0 only where that lowered it)."""
+        return float(self.curve[-1] if self.settings.learned_gait == "final" else self.best_cost)
 
 
 def better_start(w: Walks, x0: np.ndarray, cost: float, cost_from: Callable):
@@ -250,7 +257,7 @@ def learn(settings: Settings, progress: Callable | None = None,
         if progress is not None:
             progress(u + 1, c, rho)
     return LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
-                          np.asarray(rhos), x0, best_update, time.perf_counter() - start)
+                          np.asarray(rhos), x0, best_update, time.perf_counter() - start, best)
 
 
 def learning_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> dict:

@@ -78,7 +78,7 @@ def summary(result: LearningResult) -> dict:
     return {"scenario": s.scenario, "model_error": s.model_error,
             "gait": S.gait_of(s.scenario, s.model_error), "updates": s.updates,
             "update_rule": s.update_rule, "learned_gait": s.learned_gait,
-            "gait_update": result.gait_update, "cost_gait": float(result.curve[result.gait_update]),
+            "gait_update": result.gait_update, "cost_gait": result.gait_cost,
             "degree": int(result.thetas.shape[2] - 1), "wall_s": result.wall_s,
             "updates_per_s": s.updates / result.wall_s if result.wall_s > 0 else None,
             "rollouts_per_s": rollouts / result.wall_s if result.wall_s > 0 else None,

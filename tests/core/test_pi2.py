@@ -178,7 +178,8 @@ def test_the_learned_gait_is_the_last_or_the_cheapest_theta():
         assert [result.test[k] for k in same] == [alone[k] for k in same]
     out = summary(best)
     assert (out["learned_gait"], out["gait_update"]) == ("best", best.best_update)
-    assert out["cost_gait"] == best.curve[best.best_update] < best.curve[-1]
+    assert out["cost_gait"] == best.best_cost <= best.curve[best.best_update] < best.curve[-1]
+    assert summary(final)["cost_gait"] == final.curve[-1]
     with pytest.raises(ValueError, match="'learned_gait' must be one of"):
         settings_from_spec({"learned_gait": "median"})
 
