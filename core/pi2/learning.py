@@ -171,7 +171,7 @@ class LearningResult:
     x0: np.ndarray                     # the final start state
     best_update: int
     wall_s: float
-    best_cost: float                   # Θ of best_update's noiseless cost from the final x0
+    best_cost: float                   # the noiseless cost of thetas[best_update] from x0
     test: dict = field(default_factory=dict)
 
     @property
