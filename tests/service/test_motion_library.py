@@ -28,12 +28,15 @@ def test_library_chunks_run_on_both_workers_and_the_nearest_trajectory_is_return
         assert source["status"] == "succeeded", source["error"]
         params = {"job": source["id"], "gait": "policy", "apex_z_divisions": 4,
                   "stance_z_divisions": 4, "x_dot_divisions": 25, "chunk_size": 5,
-                  "duration": 3.0}
+                  "duration": 6.0}
         response = http.post("/v1/jobs", json={"kind": "experiment",
                                                "name": "martin2019_motion_library", "params": params})
         assert response.status_code == 202, response.text
         job = wait_status(http, response.json()["id"], {"succeeded", "failed"}, timeout=600)
         assert job["status"] == "succeeded", job["error"]
+        # 6 s per trajectory (113 k rows, twice 3 s's): enough work that the second worker is
+        # ready, its kernels loaded, before the first has run every chunk alone (with 3 s a
+        # busy CI machine once saw one worker take all 40)
         assert job["result"]["trajectories"] == 200 and job["result"]["chunks"] == 40
         assert job["result"]["chunk_workers"] == 2, job["result"]
         starts = _array(http, job["id"], "library_starts")
