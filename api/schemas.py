@@ -194,7 +194,9 @@ class PI2JobSpec(Strict):
     update_rule: str = Field(default="table1", description="table1: PI²-WG as Table 1; "
                              "simplified: Remark 7.3's PI² (one weight per rollout, no projection)")
     learned_gait: str = Field(default="final", description="final: the last Θ is the gait tested; "
-                              "best: the Θ of the cheapest noiseless rollout (whose walk gave x0)")
+                              "best: the Θ of the cheapest noiseless rollout (whose walk gave x0); "
+                              "passing: the cheapest Θ whose test walk passes (all test_steps "
+                              "strikes, NEC4, NEC5), else the cheapest")
     continue_from: str | None = Field(default=None, description="a succeeded pi2 job whose final "
                                       "Θ and x0 this job starts from")
 

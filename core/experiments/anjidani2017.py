@@ -4,7 +4,8 @@ Every gait named in ``scenarios`` (G1…G10 of Table 3: a Table 2 scenario, with
 Table A.2 controller-model error) is learned from eq. (A.1), from ``restarts`` seeds (``seed``,
 ``seed`` + 1, …); the learning whose gait's noiseless rollout costs least, PI²-WG's own
 objective, is then walked in the test phase (±150 N·m, the scenario's friction, 100 strikes;
-the gait is the last Θ, or with ``learned_gait`` "best" the cheapest one);
+the gait is the last Θ, or with ``learned_gait`` "best" the cheapest one, or with "passing"
+the cheapest that passes that test, and restarts whose gait passed rank first);
 ``learning_walk`` holds the same figures for its noiseless learning-phase rollout. One gait can
 also be learned from several seeds, whose noiseless learning curves are averaged as in Fig. 7.
 """
@@ -18,7 +19,7 @@ from core.models.base import Param
 from core.pi2 import scenarios as S
 from core.pi2.learning import (LEARNED_GAITS, UPDATE_RULES, Settings, learn, learning_walk,
                                test_learned)
-from core.pi2.spec import result_artifacts
+from core.pi2.spec import passing_summary, result_artifacts
 
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
               "mu_req", "avg_speed", "steps_walked", "speed_last_step", "outcome", "nec4", "nec5")
@@ -30,6 +31,13 @@ def _settings(values: dict, gait: str, seed: int) -> Settings:
                     rollouts=int(values["rollouts"]), seed=seed,
                     test_steps=int(values["test_steps"]), update_rule=values["update_rule"],
                     learned_gait=values["learned_gait"])
+
+
+def _rank(result) -> tuple:
+    """Restarts rank by their gait's noiseless cost; with learned_gait "passing", those whose
+    gait passed the test come first."""
+    failed = result.passing is not None and result.passing.update is None
+    return failed, result.gait_cost
 
 
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
@@ -53,7 +61,7 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
     artifacts = {}
     for gait in gaits:
         costs = {seed + r: learned[gait, seed + r].gait_cost for r in range(restarts)}
-        chosen = min(costs, key=costs.get)
+        chosen = min(costs, key=lambda s: _rank(learned[gait, s]))
         result = learned[gait, chosen]
         settings, walks = result.settings, test_learned(result)
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
@@ -61,7 +69,7 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
                                   "seed": chosen, "restart_costs": {str(k): v for k, v in costs.items()},
                                   "cost_gait": costs[chosen], "cost_final": float(result.curve[-1]),
                                   "wall_s": result.wall_s,
-                                  "gait_update": result.gait_update,
+                                  "gait_update": result.gait_update, **passing_summary(result),
                                   "learning_walk": learning_walk(settings, result.gait, result.x0)}
         artifacts.update(result_artifacts(result, walks, prefix=f"{gait}_"))
     if n_seeds > 0:
@@ -100,7 +108,9 @@ EXPERIMENT = Experiment(
         Param("update_rule", "table1", "table1: PI²-WG as Table 1; simplified: the simplified "
               "PI² Remark 7.3 compares it with", choices=UPDATE_RULES),
         Param("learned_gait", "final", "final: each learning's last Θ is its gait; best: the "
-              "Θ of its cheapest noiseless rollout, whose walk gave x0 (Remark 5.4)",
+              "Θ of its cheapest noiseless rollout, whose walk gave x0 (Remark 5.4); passing: "
+              "the cheapest Θ that passes the test phase (else the cheapest), chosen by the "
+              "test itself",
               choices=LEARNED_GAITS),
         Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
         Param("test_steps", 100, "strikes walked in the test phase"),

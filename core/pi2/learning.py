@@ -29,7 +29,7 @@ HIP_MIN = 0.5         # m above the ground: below it the robot has fallen
 TEST_LIMIT = 150.0    # N·m, the test phase's saturation
 TEST_SECONDS_PER_STEP = 3.0
 UPDATE_RULES = ("table1", "simplified")
-LEARNED_GAITS = ("final", "best")   # which Θ of a learning is its gait
+LEARNED_GAITS = ("final", "best", "passing")   # which Θ of a learning is its gait
 
 
 class LearningStopped(SolveCancelled):
@@ -57,7 +57,8 @@ class Settings:
     test_steps: int = 100
     control_cost: float = 0.0          # λ of the eq. (5.3) control-cost term; 0 leaves it out
     update_rule: str = "table1"        # "table1": PI²-WG; "simplified": Remark 7.3's PI²
-    learned_gait: str = "final"        # "final": the last Θ; "best": the cheapest noiseless one
+    learned_gait: str = "final"        # "final": the last Θ; "best": the cheapest noiseless one;
+                                       # "passing": the cheapest one that passes the test phase
     kp: float = 500.0
     kd: float = 50.0
 
@@ -68,6 +69,8 @@ class Settings:
         if self.learned_gait not in LEARNED_GAITS:
             raise ValueError(f"'learned_gait' must be one of {list(LEARNED_GAITS)} "
                              f"(got {self.learned_gait!r})")
+        if self.learned_gait == "passing" and self.test_steps < 1:
+            raise ValueError("'learned_gait' \"passing\" needs a test walk ('test_steps' >= 1)")
 
     @property
     def env(self) -> S.Scenario:
@@ -173,12 +176,18 @@ class LearningResult:
     wall_s: float
     best_cost: float                   # the noiseless cost of thetas[best_update] from x0
     test: dict = field(default_factory=dict)
+    passing: "Passing | None" = None   # learned_gait "passing": the search's outcome
 
     @property
     def gait_update(self) -> int:
         """The update whose Θ is the learned gait: the last, or (``learned_gait`` "best") the
-        one with the cheapest noiseless rollout, whose walk Remark 5.4 took x0 from."""
-        return len(self.curve) - 1 if self.settings.learned_gait == "final" else self.best_update
+        one with the cheapest noiseless rollout, whose walk Remark 5.4 took x0 from, or
+        ("passing") the cheapest that passes the test phase, else the cheapest."""
+        if self.settings.learned_gait == "final":
+            return len(self.curve) - 1
+        if self.passing is not None and self.passing.update is not None:
+            return self.passing.update
+        return self.best_update
 
     @property
     def gait(self) -> np.ndarray:
@@ -188,7 +197,48 @@ class LearningResult:
     def gait_cost(self) -> float:
         """The gait's noiseless cost from the final x0 (the best's is the lowest of the
         learning: Remark 5.4 moved x0 only where that lowered it)."""
+        if self.passing is not None and self.passing.update is not None:
+            return self.passing.cost
         return float(self.curve[-1] if self.settings.learned_gait == "final" else self.best_cost)
+
+
+@dataclass(frozen=True)
+class Passing:
+    """The search of ``learned_gait`` "passing": every Θ of the learning, walked noiselessly from
+    the final x0 and taken in order of that cost, is tested until one passes."""
+
+    update: int | None     # the cheapest Θ that passes; None: none does
+    cost: float            # its noiseless cost from x0
+    tested: int            # test walks the search ran
+    wall_s: float = 0.0
+
+
+def passes(stats: dict, test_steps: int) -> bool:
+    """A test walk passes when it walks every strike asked of it with NEC4 and NEC5 met."""
+    return stats["steps_walked"] >= test_steps and stats["nec4"] and stats["nec5"]
+
+
+def noiseless_costs(settings: Settings, thetas: np.ndarray, x0: np.ndarray, chunk: int = 256):
+    """The noiseless learning-phase cost of each of ``thetas`` (n, 4, L+1) from ``x0``."""
+    template, p, weights = make_ctrl(settings, thetas[0]), plant_params(settings), settings.weights()
+    out = []
+    for lo in range(0, len(thetas), chunk):
+        w = walk_all(settings, make_ctrls(template, thetas[lo:lo + chunk]), x0, p, settings.steps,
+                     max_impacts(settings), settings.impact_dt, np.inf)
+        Q, phi = rollout_costs(w, weights, settings.steps)
+        out.append(Q.sum(axis=1) + phi)
+    return np.concatenate(out)
+
+
+def cheapest_passing(result: LearningResult) -> Passing:
+    """Test a learning's Θs from its final x0, cheapest first, until one passes the test phase."""
+    settings, start = result.settings, time.perf_counter()
+    costs = noiseless_costs(settings, result.thetas, result.x0)
+    for n, u in enumerate(np.argsort(costs, kind="stable")):
+        stats, _ = test_walk(settings, result.thetas[u], result.x0)
+        if passes(stats, settings.test_steps):
+            return Passing(int(u), float(costs[u]), n + 1, time.perf_counter() - start)
+    return Passing(None, float("nan"), len(costs), time.perf_counter() - start)
 
 
 def better_start(w: Walks, x0: np.ndarray, cost: float, cost_from: Callable):
@@ -256,8 +306,11 @@ def learn(settings: Settings, progress: Callable | None = None,
         rhos.append(rho)
         if progress is not None:
             progress(u + 1, c, rho)
-    return LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
-                          np.asarray(rhos), x0, best_update, time.perf_counter() - start, best)
+    result = LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
+                            np.asarray(rhos), x0, best_update, time.perf_counter() - start, best)
+    if settings.learned_gait == "passing":
+        result.passing = cheapest_passing(result)
+    return result
 
 
 def learning_walk(settings: Settings, theta: np.ndarray, x0: np.ndarray) -> dict:

@@ -72,10 +72,19 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     return Settings(**values)
 
 
+def passing_summary(result: LearningResult) -> dict:
+    """learned_gait "passing": whether a Θ passed the test, and the test walks it took."""
+    if result.passing is None:
+        return {}
+    found = result.passing.update is not None
+    return {"passing": {"found": found, "tested": result.passing.tested,
+                        "wall_s": result.passing.wall_s}}
+
+
 def summary(result: LearningResult) -> dict:
     s = result.settings
     rollouts = s.updates * (s.rollouts + 1) + 1
-    return {"scenario": s.scenario, "model_error": s.model_error,
+    return {**passing_summary(result), "scenario": s.scenario, "model_error": s.model_error,
             "gait": S.gait_of(s.scenario, s.model_error), "updates": s.updates,
             "update_rule": s.update_rule, "learned_gait": s.learned_gait,
             "gait_update": result.gait_update, "cost_gait": result.gait_cost,
@@ -143,4 +152,4 @@ def warm_up() -> None:
     run({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
 
 
-__all__ = ["result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]
+__all__ = ["passing_summary", "result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]

@@ -22,10 +22,11 @@ const UPDATE_RULES = [
   { name: "simplified", label: "simplified PI² (Remark 7.3)" },
 ];
 // core/pi2/learning.py's LEARNED_GAITS: which Θ is tested, the last (the default, left out of
-// the spec) or the one of the cheapest noiseless rollout
+// the spec), the one of the cheapest noiseless rollout, or the cheapest that passes the test
 const LEARNED_GAITS = [
   { name: "final", label: "the last Θ" },
   { name: "best", label: "the cheapest Θ" },
+  { name: "passing", label: "the cheapest Θ that passes the test" },
 ];
 // Table 3's gaits: "scenario/model error" → name
 const GAITS = {

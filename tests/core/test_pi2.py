@@ -1,7 +1,9 @@
 """PI²-WG (Anjidani et al. 2017): the update of Table 1 against a literal transcription, the
 Sec. 7.1 cost terms, the scenarios, the spec checks and a short learning run."""
 
+import json
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -182,6 +184,39 @@ def test_the_learned_gait_is_the_last_or_the_cheapest_theta():
     assert summary(final)["cost_gait"] == final.curve[-1]
     with pytest.raises(ValueError, match="'learned_gait' must be one of"):
         settings_from_spec({"learned_gait": "median"})
+
+
+def test_passing_takes_the_cheapest_theta_whose_test_walk_passes():
+    """Four Θs of a learned G7 (slope −18°), cheapest first: two walk 2 strikes and one 22,
+    then one walks the 30 asked; the search stops at that one."""
+    data = json.loads((pathlib.Path(__file__).parent / "data" / "pi2_g7_candidates.json").read_text())
+    settings = Settings(scenario="slope_-18", updates=3, test_steps=30, learned_gait="passing")
+    thetas, x0 = np.asarray(data["thetas"]), np.asarray(data["x0"])
+    result = learning.LearningResult(settings, thetas, np.zeros(4), np.zeros((3, 10)), np.zeros(3),
+                                     x0, 0, 0.0, 0.0)
+    costs = learning.noiseless_costs(settings, thetas, x0)
+    walked = [learning.test_walk(settings, t, x0)[0]["steps_walked"] for t in thetas]
+    order = list(np.argsort(costs))
+    assert [walked[u] for u in order] == [2, 22, 2, 30]
+    found = learning.cheapest_passing(result)
+    assert (found.update, found.tested) == (order[3], 4)
+    assert found.cost == costs[order[3]]
+    result.passing = found
+    assert result.gait_update == order[3] and result.gait_cost == found.cost
+
+
+def test_passing_falls_back_to_the_cheapest_theta_and_needs_a_test():
+    """A short learning from eq. (A.1) has no Θ that walks the test: the gait is the cheapest,
+    and the summary says none passed."""
+    result = learn(Settings(scenario="flat", updates=6, rollouts=3, steps=60, seed=1,
+                            test_steps=1, learned_gait="passing"))
+    assert result.passing.update is None and result.passing.tested == 7
+    assert result.gait_update == result.best_update and result.gait_cost == result.best_cost
+    costs = learning.noiseless_costs(result.settings, result.thetas, result.x0)
+    assert costs[result.best_update] == result.best_cost == costs.min()
+    assert summary(result)["passing"]["found"] is False
+    with pytest.raises(ValueError, match="needs a test walk"):
+        settings_from_spec({"learned_gait": "passing", "test_steps": 0})
 
 
 def test_spec_checks_name_the_field():

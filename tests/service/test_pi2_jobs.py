@@ -21,6 +21,7 @@ def test_bad_pi2_specs_are_refused_with_the_field(sqlite_service):
              ({"control_cost": -1.0}, "control_cost"),
              ({"update_rule": "pi3"}, "update_rule"),
              ({"learned_gait": "median"}, "learned_gait"),
+             ({"learned_gait": "passing", "test_steps": 0}, "needs a test walk"),
              ({"steps": 2.5}, "steps"),
              ({"impact_dt": 0.1}, "'impact_dt' must not exceed 'dt'"),
              ({"rollouts": 1000, "steps": 100_000}, "pi2 job too large"),
