@@ -205,6 +205,22 @@ def test_passing_takes_the_cheapest_theta_whose_test_walk_passes():
     assert result.gait_update == order[3] and result.gait_cost == found.cost
 
 
+def test_the_recipe_ranks_restarts_whose_gait_passed_first():
+    from core.experiments import anjidani2017
+
+    def fake(cost, passed):
+        settings = Settings(test_steps=1, learned_gait="passing")
+        r = learning.LearningResult(settings, np.zeros((2, 4, 4)), np.array([9.0, cost]),
+                                    np.zeros((1, 2)), np.zeros(1), np.zeros(10), 1, 0.0, cost)
+        r.passing = learning.Passing(1 if passed else None, cost if passed else math.nan, 1)
+        return r
+
+    results = [fake(5.0, False), fake(7.0, True), fake(6.0, True)]
+    assert min(results, key=anjidani2017._rank) is results[2]
+    ranked = sorted(results, key=anjidani2017._rank)
+    assert [next(i for i, x in enumerate(results) if x is r) for r in ranked] == [2, 1, 0]
+
+
 def test_passing_falls_back_to_the_cheapest_theta_and_needs_a_test():
     """A short learning from eq. (A.1) has no Θ that walks the test: the gait is the cheapest,
     and the summary says none passed."""
