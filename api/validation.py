@@ -65,11 +65,10 @@ def check_ddp(stored: dict) -> None:
         raise SpecError(str(exc)) from None
 
 
-PI2_INPUTS = ("theta", "x0")
 
 
 def check_pi2(stored: dict, settings: Settings, session=None) -> None:
-    """The core's checks of the fields (with ``continue_from``'s Θ and x0, which must come
+    """The core's checks of the fields (with ``continue_from``'s gait and x0, which must come
     from a succeeded pi2 job), and the memory of one update's rollout records."""
     from core.pi2.spec import settings_from_spec
 
@@ -89,7 +88,8 @@ def check_pi2(stored: dict, settings: Settings, session=None) -> None:
 
 
 def pi2_inputs(session, settings: Settings, source: str) -> dict:
-    """``continue_from``'s final Θ and x0, as ``core.pi2.spec.settings_from_spec`` takes them."""
+    """``continue_from``'s gait and x0, as ``core.pi2.spec.settings_from_spec`` takes them."""
+    from core.pi2.spec import continuation, continuation_names
     from storage import artifacts, jobs
 
     job = jobs.get(session, source)
@@ -100,11 +100,12 @@ def pi2_inputs(session, settings: Settings, source: str) -> dict:
     if job.status != "succeeded":
         raise SpecError(f"continue_from: job {source} is {job.status}; it must have succeeded")
     found = {a.name: a.path for a in job.artifacts}
-    missing = [n for n in PI2_INPUTS if n not in found]
+    names = continuation_names(found)
+    missing = [n for n in names if n not in found]
     if missing:
         raise SpecError(f"continue_from: job {source} has no artifact(s) {missing}")
     try:
-        return {n: artifacts.read_array(settings.artifact_dir, found[n]) for n in PI2_INPUTS}
+        return continuation({n: artifacts.read_array(settings.artifact_dir, found[n]) for n in names})
     except artifacts.ArtifactMissing as exc:
         raise SpecError(f"continue_from: {exc}") from None
 

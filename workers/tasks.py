@@ -157,15 +157,14 @@ def run_ddp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
 
 
 def run_pi2(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
-    """PI²-WG learning of a RABBIT gait; ``continue_from``'s final Θ and x0 start it. A
+    """PI²-WG learning of a RABBIT gait; ``continue_from``'s gait and x0 start it. A
     cancelled or shut-down learning raises ``core.pi2.LearningStopped``, a SolveCancelled,
     so it ends cancelled (or goes back to the queue) like any solve."""
     from core.pi2.spec import run
 
     inputs = None
     if spec.get("continue_from"):
-        loaded = load_inputs(settings, spec["continue_from"], ["theta", "x0"])
-        inputs = {"theta": loaded["theta"][0], "x0": loaded["x0"][0]}
+        inputs = pi2_continuation(settings, spec["continue_from"])
 
     def progress(update, cost, rho):
         monitor.report({"update": update, "cost": cost, "rho": rho})
@@ -193,6 +192,18 @@ def run_experiment(settings: Settings, job_id: str, spec: dict, monitor: JobMoni
             outcome = experiment.run(params, progress=monitor.report,
                                      should_stop=monitor.should_stop, **extra)
     return dict(outcome.summary), outcome.artifacts
+
+
+def pi2_continuation(settings: Settings, source: str) -> dict:
+    """The gait and x0 a ``continue_from`` job left (``core.pi2.spec.continuation``)."""
+    from core.pi2.spec import continuation, continuation_names
+
+    with session_for(settings.database_url) as session:
+        job = jobs.get(session, source)
+        stored = {a.name for a in job.artifacts} if job is not None else set()
+    names = continuation_names(stored)
+    loaded = load_inputs(settings, source, names)
+    return continuation({n: loaded[n][0] for n in names})
 
 
 def load_inputs(settings: Settings, source: str, names: list[str]) -> dict:

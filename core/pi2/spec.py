@@ -4,8 +4,8 @@
 
 Every other field has the paper's default (``Settings``); ``theta`` (4 rows of L+1 Bezier
 coefficients) and ``x0`` (10 numbers) replace eq. (A.1) and Appendix A's start, and
-``continue_from`` names an earlier pi2 job whose final Θ and x0 this one starts from (the
-worker loads them and passes them as ``inputs``). Errors name the field.
+``continue_from`` names an earlier pi2 job whose gait (the Θ it tested) and final x0 this one
+starts from (the worker loads them and passes them as ``inputs``). Errors name the field.
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ def _positive(values: dict, key: str) -> None:
 
 
 def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
-    """Settings of a pi2 spec; ``inputs`` = {"theta": Θ, "x0": x0} of ``continue_from``."""
+    """Settings of a pi2 spec; ``inputs`` = {"theta": Θ, "x0": x0} of ``continue_from``
+    (``continuation``)."""
     values = {k: spec[k] for k in FIELDS if spec.get(k) is not None}
     S.scenario(values.get("scenario", "flat"))
     S.model_error(values.get("model_error"))
@@ -51,7 +52,7 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     if values.get("impact_dt", 0.001) > values.get("dt", 0.01):
         raise ValueError("'impact_dt' must not exceed 'dt'")
     if inputs:
-        values.setdefault("theta", np.asarray(inputs["theta"])[-1])
+        values.setdefault("theta", np.asarray(inputs["theta"]))
         values.setdefault("x0", np.asarray(inputs["x0"]))
     if "theta" in values:
         theta = np.asarray(values["theta"], dtype=np.float64)
@@ -70,6 +71,19 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
             raise ValueError(f"'x0' must be 10 finite numbers (q1..q5, q̇1..q̇5), got shape {x0.shape}")
         values["x0"] = x0
     return Settings(**values)
+
+
+def continuation_names(stored) -> list[str]:
+    """The artifacts of an earlier job a continuation reads, given the names ``stored``:
+    ``gait`` and ``x0`` (jobs stored before there was a ``gait``: ``theta`` and ``x0``)."""
+    return ["gait" if "gait" in stored else "theta", "x0"]
+
+
+def continuation(arrays: dict) -> dict:
+    """The ``inputs`` of ``settings_from_spec`` from an earlier job's artifacts: its ``gait``
+    (jobs stored before there was one: the last row of ``theta``) and its ``x0``."""
+    theta = arrays["gait"] if "gait" in arrays else np.asarray(arrays["theta"])[-1]
+    return {"theta": np.asarray(theta), "x0": np.asarray(arrays["x0"])}
 
 
 def passing_summary(result: LearningResult) -> dict:
@@ -129,6 +143,9 @@ def result_artifacts(result: LearningResult, test_walk: Walks | None = None, pre
         "rho": (result.rho, [{"name": "update", "unit": "", "divisions": s.updates}], {}),
         "x0": (result.x0, [{"name": "state", "unit": "", "divisions": 10,
                             "labels": list(STATE_LABELS)}], {}),
+        "gait": (result.gait, [{"name": "joint", "unit": "", "divisions": 4, "labels": list(JOINTS)},
+                               {"name": "coefficient", "unit": "", "divisions": L1}],
+                 {"update": result.gait_update}),
     }
     if test_walk is not None:
         out.update(walk_artifacts(test_walk, s.dt, "test_"))
@@ -152,4 +169,4 @@ def warm_up() -> None:
     run({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
 
 
-__all__ = ["passing_summary", "result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]
+__all__ = ["continuation", "continuation_names", "passing_summary", "result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]

@@ -14,7 +14,8 @@ from core.pi2 import learning
 from core.pi2 import scenarios as S
 from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
                                plant_params)
-from core.pi2.spec import result_artifacts, settings_from_spec, summary
+from core.pi2.spec import (continuation, continuation_names, result_artifacts, settings_from_spec,
+                           summary)
 from core.pi2.update import probabilities, simplified_update, update
 
 
@@ -235,6 +236,14 @@ def test_passing_falls_back_to_the_cheapest_theta_and_needs_a_test():
         settings_from_spec({"learned_gait": "passing", "test_steps": 0})
 
 
+def test_a_continuation_starts_from_the_gait_or_from_an_older_jobs_last_theta():
+    thetas, gait, x0 = np.arange(24.0).reshape(3, 2, 4), np.full((2, 4), 7.0), np.ones(10)
+    assert continuation_names({"theta", "gait", "x0", "rho"}) == ["gait", "x0"]
+    assert continuation_names({"theta", "x0"}) == ["theta", "x0"]
+    np.testing.assert_array_equal(continuation({"gait": gait, "theta": thetas, "x0": x0})["theta"], gait)
+    np.testing.assert_array_equal(continuation({"theta": thetas, "x0": x0})["theta"], thetas[-1])
+
+
 def test_spec_checks_name_the_field():
     for spec, field in (({"scenario": "moon"}, "scenario"), ({"model_error": "ME9"}, "model error"),
                         ({"theta": [[1, 2, 3]] * 3}, "theta"), ({"rho_init": -0.1}, "rho_init"),
@@ -244,7 +253,7 @@ def test_spec_checks_name_the_field():
                         ({"updates": float("nan")}, "updates")):
         with pytest.raises(ValueError, match=field):
             settings_from_spec(spec)
-    s = settings_from_spec({}, inputs={"theta": np.ones((3, 4, 5)), "x0": np.arange(10.0)})
+    s = settings_from_spec({}, inputs={"theta": np.ones((4, 5)), "x0": np.arange(10.0)})
     np.testing.assert_array_equal(s.initial_theta(), np.ones((4, 5)))
     np.testing.assert_array_equal(s.initial_state(), np.arange(10.0))
 
