@@ -5,7 +5,9 @@ Table A.2 controller-model error) is learned from eq. (A.1), from ``restarts`` s
 ``seed`` + 1, …); the learning whose gait's noiseless rollout costs least, PI²-WG's own
 objective, is then walked in the test phase (±150 N·m, the scenario's friction, 100 strikes;
 the gait is the last Θ, or with ``learned_gait`` "best" the cheapest one, or with "passing"
-the cheapest that passes that test, and restarts whose gait passed rank first);
+the cheapest that passes that test, and restarts whose gait passed rank first). With
+``error_gaits_from`` "twin" a gait with a model error starts from its error-free twin's tested
+gait and x0 instead of eq. (A.1) (Remark 7.4: learning goes on on the changed robot);
 ``learning_walk`` holds the same figures for its noiseless learning-phase rollout. One gait can
 also be learned from several seeds, whose noiseless learning curves are averaged as in Fig. 7.
 """
@@ -25,12 +27,12 @@ STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max"
               "mu_req", "avg_speed", "steps_walked", "speed_last_step", "outcome", "nec4", "nec5")
 
 
-def _settings(values: dict, gait: str, seed: int) -> Settings:
+def _settings(values: dict, gait: str, seed: int, start: dict) -> Settings:
     scenario, error = S.GAITS[gait]
     return Settings(scenario=scenario, model_error=error, updates=int(values["updates"]),
                     rollouts=int(values["rollouts"]), seed=seed,
                     test_steps=int(values["test_steps"]), update_rule=values["update_rule"],
-                    learned_gait=values["learned_gait"])
+                    learned_gait=values["learned_gait"], **start)
 
 
 def _rank(result) -> tuple:
@@ -40,40 +42,67 @@ def _rank(result) -> tuple:
     return failed, result.gait_cost
 
 
+def error_free_twin(gait: str) -> str | None:
+    """The gait of the same scenario without a model error (G8 → G7), for a gait with one."""
+    scenario, error = S.GAITS[gait]
+    return S.gait_of(scenario, None) if error is not None else None
+
+
+def _order(values: dict) -> list[str]:
+    """The gaits in learning order: with ``error_gaits_from`` "twin", the error-free first."""
+    gaits = list(values["scenarios"])
+    if values["error_gaits_from"] == "twin":
+        gaits.sort(key=lambda g: error_free_twin(g) is not None)
+    return gaits
+
+
+def _twin(values: dict, gait: str) -> str | None:
+    """The gait a listed gait's learnings start from, if not eq. (A.1)."""
+    return error_free_twin(gait) if values["error_gaits_from"] == "twin" else None
+
+
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
     gaits, seed = list(values["scenarios"]), int(values["seed"])
     restarts = int(values["restarts"])
+    seeds = range(seed, seed + restarts)
     averaged, n_seeds = values["average_gait"], int(values["average_seeds"])
     if averaged == "none":
         n_seeds = 0
-    runs = [(g, seed + r) for g in gaits for r in range(restarts)]
-    runs += [(averaged, seed + i) for i in range(n_seeds) if (averaged, seed + i) not in runs]
-    learned = {}
-    for i, (gait, s) in enumerate(runs):
+    # a learning is (gait, seed, the gait whose chosen learning it starts from or None)
+    runs = [(g, s, _twin(values, g)) for g in _order(values) for s in seeds]
+    averaged_runs = [(averaged, seed + i, None) for i in range(n_seeds)]
+    runs += [r for r in averaged_runs if r not in runs]
+    learned, chosen = {}, {}
+    for i, (gait, s, twin) in enumerate(runs):
         def report(update, cost, rho, i=i, gait=gait):
             if progress is not None:
                 progress({"run": i + 1, "runs": len(runs), "gait": gait, "update": update,
                           "cost": cost})
 
-        learned[gait, s] = learn(_settings(values, gait, s), report, should_stop)
+        start = {} if twin is None else {"theta": chosen[twin].gait, "x0": chosen[twin].x0}
+        learned[gait, s, twin] = learn(_settings(values, gait, s, start), report, should_stop)
+        if gait in gaits and twin == _twin(values, gait) and s == seeds[-1]:
+            chosen[gait] = min((learned[gait, r, twin] for r in seeds), key=_rank)
     summary = {"gaits": {}, "updates": int(values["updates"]), "restarts": restarts,
-               "update_rule": values["update_rule"], "learned_gait": values["learned_gait"]}
+               "update_rule": values["update_rule"], "learned_gait": values["learned_gait"],
+               "error_gaits_from": values["error_gaits_from"]}
     artifacts = {}
     for gait in gaits:
-        costs = {seed + r: learned[gait, seed + r].gait_cost for r in range(restarts)}
-        chosen = min(costs, key=lambda s: _rank(learned[gait, s]))
-        result = learned[gait, chosen]
+        twin = _twin(values, gait)
+        costs = {r: learned[gait, r, twin].gait_cost for r in seeds}
+        result = chosen[gait]
         settings, walks = result.settings, test_learned(result)
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
                                   **{k: result.test[k] for k in STATISTICS},
-                                  "seed": chosen, "restart_costs": {str(k): v for k, v in costs.items()},
-                                  "cost_gait": costs[chosen], "cost_final": float(result.curve[-1]),
+                                  "seed": settings.seed, "continued_from": twin,
+                                  "restart_costs": {str(k): v for k, v in costs.items()},
+                                  "cost_gait": result.gait_cost, "cost_final": float(result.curve[-1]),
                                   "wall_s": result.wall_s,
                                   "gait_update": result.gait_update, **passing_summary(result),
                                   "learning_walk": learning_walk(settings, result.gait, result.x0)}
         artifacts.update(result_artifacts(result, walks, prefix=f"{gait}_"))
     if n_seeds > 0:
-        stack = np.asarray([learned[averaged, seed + i].curve for i in range(n_seeds)])
+        stack = np.asarray([learned[r].curve for r in averaged_runs])
         axes = [{"name": "seed", "unit": "", "divisions": len(stack)},
                 {"name": "update", "unit": "", "divisions": stack.shape[1]}]
         artifacts[f"{averaged}_learning_curves"] = (stack, axes, {})
@@ -86,6 +115,11 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
 
 def check(values: dict) -> None:
     require_integers(values, ("updates", "rollouts"), 1)
+    for gait in values["scenarios"]:
+        twin = _twin(values, gait)
+        if twin is not None and twin not in values["scenarios"]:
+            raise ValueError(f"'error_gaits_from' \"twin\" learns {gait} from {twin}'s gait: "
+                             f"add {twin} to 'scenarios'")
     require_integers(values, ("test_steps", "restarts"), 1)
     require_integers(values, ("seed", "average_seeds"), 0)
     if values["rollouts"] < 2:
@@ -112,6 +146,10 @@ EXPERIMENT = Experiment(
               "the cheapest Θ that passes the test phase (else the cheapest), chosen by the "
               "test itself",
               choices=LEARNED_GAITS),
+        Param("error_gaits_from", "eq_A1", "eq_A1: every gait is learned from eq. (A.1), as in "
+              "the paper; twin: a gait with a model error (G2, G4, G6, G8, G10) goes on from "
+              "the tested gait and x0 of its error-free twin (G1, G3, G5, G7, G9), learning on "
+              "the changed robot as Remark 7.4 proposes", choices=("eq_A1", "twin")),
         Param("rollouts", 10, "noisy rollouts per update, K (the paper: 10)"),
         Param("test_steps", 100, "strikes walked in the test phase"),
         Param("average_gait", "G3", "gait learned from several seeds for the mean learning "

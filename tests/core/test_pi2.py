@@ -315,6 +315,27 @@ def test_the_recipe_tests_each_gaits_cheapest_restart():
         anjidani2017.EXPERIMENT.validate({**values, "learned_gait": "median"})
 
 
+def test_the_recipe_can_learn_a_model_error_gait_on_from_its_error_free_twin():
+    """error_gaits_from "twin": G8 (−18°, ME3) starts from G7's tested gait and x0; the
+    averaged learning curve still starts from eq. (A.1)."""
+    from core.experiments import anjidani2017
+    values = {"scenarios": ["G8", "G7"], "seed": 0, "restarts": 2, "updates": 2, "rollouts": 2,
+              "test_steps": 1, "learned_gait": "best", "error_gaits_from": "twin",
+              "average_gait": "G8", "average_seeds": 1}
+    result = anjidani2017.run(anjidani2017.EXPERIMENT.validate(values))
+    g7, g8 = result.summary["gaits"]["G7"], result.summary["gaits"]["G8"]
+    assert (g7["continued_from"], g8["continued_from"]) == (None, "G7")
+    np.testing.assert_array_equal(result.artifacts["G8_theta"][0][0], result.artifacts["G7_gait"][0])
+    np.testing.assert_array_equal(result.artifacts["G8_theta"][0][0],
+                                  result.artifacts["G7_theta"][0][g7["gait_update"]])
+    alone = learn(Settings(scenario="slope_-18", model_error="ME3", updates=2, rollouts=2, seed=0))
+    np.testing.assert_array_equal(result.artifacts["G8_learning_curves"][0][0], alone.curve)
+    with pytest.raises(ValueError, match="add G7 to 'scenarios'"):
+        anjidani2017.EXPERIMENT.validate({**values, "scenarios": ["G8"]})
+    with pytest.raises(ValueError, match="error_gaits_from"):
+        anjidani2017.EXPERIMENT.validate({**values, "error_gaits_from": "G1"})
+
+
 def test_the_rollout_weights_use_the_c_librarys_exp():
     """NumPy's vectorised exp (on AVX-512 CPUs) rounds some values differently from the C
     library's, and the learning turns such last bits into different gaits: the weights must be
