@@ -65,8 +65,6 @@ def check_ddp(stored: dict) -> None:
         raise SpecError(str(exc)) from None
 
 
-
-
 def check_pi2(stored: dict, settings: Settings, session=None) -> None:
     """The core's checks of the fields (with ``continue_from``'s gait and x0, which must come
     from a succeeded pi2 job), and the memory of one update's rollout records."""

@@ -48,17 +48,14 @@ def error_free_twin(gait: str) -> str | None:
     return S.gait_of(scenario, None) if error is not None else None
 
 
-def _order(values: dict) -> list[str]:
-    """The gaits in learning order: with ``error_gaits_from`` "twin", the error-free first."""
-    gaits = list(values["scenarios"])
-    if values["error_gaits_from"] == "twin":
-        gaits.sort(key=lambda g: error_free_twin(g) is not None)
-    return gaits
-
-
 def _twin(values: dict, gait: str) -> str | None:
     """The gait a listed gait's learnings start from, if not eq. (A.1)."""
     return error_free_twin(gait) if values["error_gaits_from"] == "twin" else None
+
+
+def _order(values: dict) -> list[str]:
+    """The gaits in learning order: those that start from another gait's after it."""
+    return sorted(values["scenarios"], key=lambda g: _twin(values, g) is not None)
 
 
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
