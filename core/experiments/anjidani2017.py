@@ -69,17 +69,23 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
     runs = [(g, s, _twin(values, g)) for g in _order(values) for s in seeds]
     averaged_runs = [(averaged, seed + i, None) for i in range(n_seeds)]
     runs += [r for r in averaged_runs if r not in runs]
-    learned, chosen = {}, {}
+    learned = {}
+
+    def chosen(gait):
+        """The tested learning of a listed gait: its best-ranked restart."""
+        return min((learned[gait, r, _twin(values, gait)] for r in seeds), key=_rank)
+
     for i, (gait, s, twin) in enumerate(runs):
         def report(update, cost, rho, i=i, gait=gait):
             if progress is not None:
                 progress({"run": i + 1, "runs": len(runs), "gait": gait, "update": update,
                           "cost": cost})
 
-        start = {} if twin is None else {"theta": chosen[twin].gait, "x0": chosen[twin].x0}
+        start = {}
+        if twin is not None:
+            base = chosen(twin)
+            start = {"theta": base.gait, "x0": base.x0}
         learned[gait, s, twin] = learn(_settings(values, gait, s, start), report, should_stop)
-        if gait in gaits and twin == _twin(values, gait) and s == seeds[-1]:
-            chosen[gait] = min((learned[gait, r, twin] for r in seeds), key=_rank)
     summary = {"gaits": {}, "updates": int(values["updates"]), "restarts": restarts,
                "update_rule": values["update_rule"], "learned_gait": values["learned_gait"],
                "error_gaits_from": values["error_gaits_from"]}
@@ -87,7 +93,7 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
     for gait in gaits:
         twin = _twin(values, gait)
         costs = {r: learned[gait, r, twin].gait_cost for r in seeds}
-        result = chosen[gait]
+        result = chosen(gait)
         settings, walks = result.settings, test_learned(result)
         summary["gaits"][gait] = {"scenario": settings.scenario, "model_error": settings.model_error,
                                   **{k: result.test[k] for k in STATISTICS},
