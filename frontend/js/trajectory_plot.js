@@ -4,7 +4,9 @@
 // job's dt is known, else against step. There is one chart per second-axis name (state,
 // control, disturbance, …), each with a selector over the tables of that kind. A cost curve is
 // a 1-D artifact along an "iteration" axis (a pi2 job's learning curve and ρ: "update"), drawn
-// on a log scale when it stays positive. A walking job's (pi2) state tables are also drawn as
+// on a log scale when it stays positive. A profile is a 1-D artifact along "step" (a minimax
+// design's weight_raise, the ν_i of G_i = G + ν_i I), drawn against time like a trajectory's
+// lines. A walking job's (pi2) state tables are also drawn as
 // phase portraits, q̇ against q, one chart per joint whose labels pair up as q and q_dot
 // (Anjidani et al. 2017, Fig. 8).
 
@@ -23,6 +25,11 @@ export function isTrajectory(artifact) {
   const [step, columns] = axes(artifact);
   return (artifact.shape || []).length === 2 && axes(artifact).length === 2 && step.name === "step"
     && Array.isArray(columns.labels) && columns.labels.length === artifact.shape[1];
+}
+
+export function isProfile(artifact) {
+  return (artifact.shape || []).length === 1 && axes(artifact).length === 1
+    && axes(artifact)[0].name === "step";
 }
 
 export function isCostCurve(artifact) {
@@ -69,6 +76,17 @@ function drawTrajectory(job, canvas, table) {
     title: table.name, xTitle: dt ? "time [s]" : "step", yTitle: withUnit(columns.name, columns.unit),
   });
   return dt ? `${table.data.length} steps of ${dt} s` : `${table.data.length} steps (no dt known)`;
+}
+
+function drawProfile(job, canvas, table) {
+  const dt = timeStep(job, table);
+  const values = table.data.map(nullToNaN);
+  drawLines(canvas, values.map((_, i) => (dt ? i * dt : i)),
+    [{ name: table.name, values, colour: COLOURS[0] }],
+    { title: table.name, xTitle: dt ? "time [s]" : "step", yTitle: table.name });
+  const finite = values.filter(Number.isFinite);
+  const largest = finite.length ? Number(Math.max(...finite).toPrecision(4)) : "none finite";
+  return `${values.length} steps · largest ${largest}`;
 }
 
 function drawCosts(canvas, table) {
@@ -127,6 +145,15 @@ export class TrajectoryView {
       chart.load(job.id, tables);
     }
     if (PHASE_PORTRAITS.has(job.kind)) this.loadPhasePortraits(job, groups.get("state") || []);
+    const profiles = artifacts.filter(isProfile);
+    if (profiles.length) {
+      const chart = new ArtifactChart("profile", "per-step profiles", {
+        height: 240, describe: (a) => `${a.name} (${a.shape[0]} steps)`,
+        draw: (canvas, table) => drawProfile(job, canvas, table),
+      });
+      this.charts.push(chart);
+      chart.load(job.id, profiles);
+    }
     const costs = artifacts.filter(isCostCurve).sort((a, b) => curveRank(a) - curveRank(b));
     if (costs.length) {
       const chart = new ArtifactChart("cost", `cost per ${axes(costs[0])[0].name}`, {

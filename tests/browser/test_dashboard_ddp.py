@@ -172,3 +172,32 @@ def test_recipe_trajectories_are_grouped_and_timed(page, service, client):
     drawn = np.array(states.get_attribute("data-y-range").split(","), dtype=float)
     x = job.artifact("minimax_x").array
     assert drawn[0] <= x.min() and drawn[1] >= x.max()
+
+
+def test_raised_disturbance_weights_are_plotted_per_step(page, service, client):
+    """A minimax design with raise_G stores ν_i of G_i = G + ν_i I (weight_raise) along the
+    steps; the detail view draws it against time in its own chart."""
+    spec = {"kind": "ddp", "model": "swing_leg", "method": "minimax", "steps": 60, "dt": 0.005,
+            "x0": [math.radians(15), 0, 0, 0], "x_goal": [math.radians(-20), math.radians(20), 0, 0],
+            "P": [0.1] * 4, "R": [10] * 2, "P_N": [5000, 5000, 10, 10], "G": [20, 20],
+            "raise_G": True, "max_iterations": 40}
+    job = client.submit(spec).wait(progress=False, timeout=240)
+    raised = job.artifact("weight_raise").array
+    assert raised.shape == (60,) and raised.max() > 0
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text("succeeded")
+    profile = chart(page, "profile").get_by_test_id("chart-canvas")
+    expect(profile).to_have_attribute("data-artifact", "weight_raise")
+    assert profile.get_attribute("data-points") == "60"
+    assert profile.get_attribute("data-x-label") == "time [s]"
+    t0, t1 = map(float, profile.get_attribute("data-x-range").split(","))
+    assert (t0, t1) == pytest.approx((0, 59 * 0.005))
+    lo, hi = map(float, profile.get_attribute("data-y-range").split(","))
+    assert lo <= raised.min() and hi >= raised.max()
+    assert plot_pixels(profile)["near"][0] > 50
+    expect(chart(page, "profile").get_by_test_id("chart-message")).to_contain_text(
+        f"largest {float(f'{raised.max():.4g}'):g}")
+    # the cost curve still comes last
+    groups = page.get_by_test_id("artifact-chart").evaluate_all("cs => cs.map(c => c.dataset.group)")
+    assert groups[-2:] == ["profile", "cost"]
