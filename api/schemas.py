@@ -144,8 +144,8 @@ class DDPJobSpec(Strict):
     method: Literal["ddp", "minimax"] = "ddp"
     second_order: bool = Field(default=True, description="keep the dynamics' second "
                                "derivatives (eq. 15); false: Gauss–Newton / iLQR")
-    dt: float = Field(gt=0)
-    steps: int = Field(ge=1)
+    dt: float = Field(gt=0, le=1.0)                 # core.ddp.spec MAX_DT
+    steps: int = Field(ge=1, le=20_000)             # core.ddp.spec MAX_STEPS
     x0: list[float]
     x_goal: list[float] | None = None
     x_ref: list[list[float]] | None = None
@@ -188,7 +188,7 @@ class PI2JobSpec(Strict):
     theta: list[list[float]] | None = Field(default=None, description="initial Θ: 4 rows (q1..q4) "
                                             "of L+1 coefficients; null: eq. (A.1)")
     x0: list[float] | None = Field(default=None, description="initial state (q1..q5, q̇1..q̇5); null: Appendix A's")
-    seed: int = Field(default=0, ge=0)
+    seed: int = Field(default=0, ge=0, le=2**63 - 1)
     test_steps: int = Field(default=100, ge=0, le=10_000, description="strikes of the test walk; 0: none")
     control_cost: float = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
     update_rule: str = Field(default="table1", description="table1: PI²-WG as Table 1; "
@@ -197,8 +197,9 @@ class PI2JobSpec(Strict):
                               "best: the Θ of the cheapest noiseless rollout (whose walk gave x0); "
                               "passing: the cheapest Θ whose test walk passes (all test_steps "
                               "strikes, NEC4, NEC5), else the cheapest")
-    continue_from: str | None = Field(default=None, description="a succeeded pi2 job whose gait "
-                                      "(the Θ it tested) and final x0 this job starts from")
+    continue_from: str | None = Field(default=None, max_length=64,
+                                      description="a succeeded pi2 job whose gait (the Θ it "
+                                      "tested) and final x0 this job starts from")
 
     @field_validator("theta")
     @classmethod

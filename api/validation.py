@@ -68,17 +68,18 @@ def check_ddp(stored: dict) -> None:
 def check_pi2(stored: dict, settings: Settings, session=None) -> None:
     """The core's checks of the fields (with ``continue_from``'s gait and x0, which must come
     from a succeeded pi2 job), and the memory of one update's rollout records."""
-    from core.pi2.spec import settings_from_spec
+    from core.pi2.spec import check_start, record_bytes, settings_from_spec
 
-    inputs = None
-    source = stored.get("continue_from")
-    if source is not None and session is not None:
-        inputs = pi2_inputs(session, settings, source)
     try:
+        check_start(stored)
+        inputs = None
+        source = stored.get("continue_from")
+        if source is not None and session is not None:
+            inputs = pi2_inputs(session, settings, source)
         learning = settings_from_spec(stored, inputs)
     except (ValueError, TypeError) as exc:
         raise SpecError(str(exc)) from None
-    need = pi2_bytes(learning)
+    need = record_bytes(learning)
     if need > settings.max_table_bytes:
         raise SpecError(f"pi2 job too large: needs {size(need)} of rollout and test-walk records "
                         f"(rollouts × steps = {learning.rollouts:,} × {learning.steps:,}); budget "
@@ -108,20 +109,6 @@ def pi2_inputs(session, settings: Settings, source: str) -> dict:
         raise SpecError(f"continue_from: {exc}") from None
 
 
-def pi2_bytes(learning) -> int:
-    """Bytes of the largest arrays of a pi2 job: one update's K walks (states, samples, g̃,
-    costs and the projected noise M ε of (K, N, 4, L+1), twice for its temporaries) and the
-    test walk's records (3 s of samples per strike)."""
-    from core.pi2.learning import TEST_SECONDS_PER_STEP
-
-    coefficients = learning.initial_theta().shape[1]
-    per_sample = 10 + 8 + coefficients + 2 + 2 * 4 * coefficients
-    learn = learning.rollouts * (learning.steps + 1) * per_sample * 8
-    test_samples = math.ceil(max(1, learning.test_steps) * TEST_SECONDS_PER_STEP / learning.dt)
-    test = (test_samples + 1) * (10 + 8) * 8 if learning.test_steps > 0 else 0
-    return learn + test
-
-
 def budget_message(need: int, divisions: list[int], settings: Settings) -> str:
     shape = (f"{divisions[0]}^{len(divisions)}" if len(set(divisions)) == 1
              else "×".join(map(str, divisions)))
@@ -142,7 +129,7 @@ def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) 
     try:
         experiment = get_experiment(spec.name)
         params = experiment.validate(dict(spec.params))
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         raise SpecError(str(exc)) from None
     need = experiment.memory(params) if experiment.memory else 0
     if need > settings.max_table_bytes:

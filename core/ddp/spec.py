@@ -11,6 +11,7 @@ controls start at zero. Errors name the field.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 from typing import Callable
 
@@ -19,6 +20,7 @@ import numpy as np
 from core.ddp.problem import DDPProblem
 from core.ddp.solver import DDPResult
 from core.models import five_link, swing_leg
+from core.models.base import numeric_form, numeric_like, short
 
 
 @dataclass(frozen=True)
@@ -40,6 +42,9 @@ MODELS = {
                           ("ankle", "knee_stance", "hip_stance", "hip_swing", "knee_swing")),
 }
 MAX_STEPS = 20_000
+MAX_DT = 1.0           # s
+MAX_STATE = 1e3        # rad or rad/s: a state beyond it is a typo, and only overflows the model
+MAX_WEIGHT = 1e12      # entries of P, R, P_N, G (and u_init): larger ones overflow the costs
 
 
 def _model(spec: dict) -> DDPModel:
@@ -49,8 +54,41 @@ def _model(spec: dict) -> DDPModel:
     return MODELS[name]
 
 
+def _numbers(spec: dict, key: str, bound: float) -> np.ndarray:
+    """spec[key] as a float array, with an error naming the field for ragged lists, text or
+    entries beyond ±``bound`` (which only overflow inside the solve)."""
+    try:
+        value = np.asarray(spec[key], dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"'{key}' must be a regular (not ragged) list of numbers, got "
+                         f"{short(spec[key])}") from None
+    if not np.all(np.abs(value) <= bound):
+        raise ValueError(f"'{key}' must hold finite numbers within ±{bound:g}")
+    return value
+
+
+def _model_params(model: DDPModel, spec: dict) -> np.ndarray:
+    """The model's packed parameters from spec["params"], each checked to be a number (or a
+    list of numbers where the model's default is a list) before the model's own checks."""
+    given = spec.get("params") or {}
+    defaults = inspect.signature(model.params).parameters
+    for key, value in given.items():
+        if key not in defaults:
+            raise ValueError(f"model {spec['model']} has no parameter {key!r}; known: "
+                             f"{sorted(defaults)}")
+        default = defaults[key].default
+        form = [0.0] if default is None else default
+        if not numeric_like(value, form):
+            raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
+                             f"{short(value)}")
+    try:
+        return model.params(**given)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"bad model params for {spec['model']}: {exc}") from None
+
+
 def _weight(spec: dict, key: str, size: int) -> np.ndarray:
-    value = np.asarray(spec[key], dtype=np.float64)
+    value = _numbers(spec, key, MAX_WEIGHT)
     if value.ndim == 1:
         if value.shape != (size,):
             raise ValueError(f"'{key}' needs {size} diagonal entries (got {value.shape[0]})")
@@ -62,15 +100,15 @@ def _weight(spec: dict, key: str, size: int) -> np.ndarray:
 
 
 def _vector(spec: dict, key: str, size: int) -> np.ndarray:
-    value = np.asarray(spec[key], dtype=np.float64)
+    value = _numbers(spec, key, MAX_STATE)
     if value.shape != (size,):
         raise ValueError(f"'{key}' needs {size} numbers, the model's state (got shape "
                          f"{value.shape})")
     return value
 
 
-def _array(spec: dict, key: str, shape: tuple[int, int]) -> np.ndarray:
-    value = np.asarray(spec[key], dtype=np.float64)
+def _array(spec: dict, key: str, shape: tuple[int, int], bound: float) -> np.ndarray:
+    value = _numbers(spec, key, bound)
     if value.shape != shape:
         raise ValueError(f"'{key}' must have shape {shape} (got {value.shape})")
     return value
@@ -79,23 +117,27 @@ def _array(spec: dict, key: str, shape: tuple[int, int]) -> np.ndarray:
 def problem_from_spec(spec: dict) -> DDPProblem:
     """Build the problem; ValueError with the field's name for anything that does not fit."""
     model = _model(spec)
-    try:
-        params = model.params(**(spec.get("params") or {}))
-    except TypeError as exc:
-        raise ValueError(f"bad model params for {spec['model']}: {exc}") from None
+    params = _model_params(model, spec)
     n, m, k = len(model.states), len(model.controls), len(model.disturbances)
     steps = int(spec["steps"])
     if not 1 <= steps <= MAX_STEPS:
         raise ValueError(f"'steps' must lie in [1, {MAX_STEPS}]")
+    if not 0 < spec["dt"] <= MAX_DT:
+        raise ValueError(f"'dt' must lie in (0, {MAX_DT:g}] s")
+    if spec.get("x_goal") is not None and spec.get("x_ref") is not None:
+        raise ValueError("give 'x_goal' (a straight reference to it) or 'x_ref', not both")
+    minimax = spec.get("method", "ddp") == "minimax"
+    if not minimax and spec.get("G") is not None:
+        raise ValueError("'G' weighs the disturbance of minimax DDP: leave it out, or set "
+                         "'method' to \"minimax\"")
     x0 = _vector(spec, "x0", n)
     goal = _vector(spec, "x_goal", n) if spec.get("x_goal") is not None else x0
     if spec.get("x_ref") is not None:
-        x_ref = _array(spec, "x_ref", (steps + 1, n))
+        x_ref = _array(spec, "x_ref", (steps + 1, n), MAX_STATE)
     else:
         x_ref = x0 + (goal - x0) * np.linspace(0.0, 1.0, steps + 1)[:, None]
-    u_init = (_array(spec, "u_init", (steps, m)) if spec.get("u_init") is not None
+    u_init = (_array(spec, "u_init", (steps, m), MAX_WEIGHT) if spec.get("u_init") is not None
               else np.zeros((steps, m)))
-    minimax = spec.get("method", "ddp") == "minimax"
     if minimax and spec.get("G") is None:
         raise ValueError("minimax DDP needs the disturbance weight 'G'")
     G = _weight(spec, "G", k) if minimax else np.zeros((0, 0))

@@ -21,8 +21,9 @@ from core.models.base import Param
 from core.pi2 import scenarios as S
 from core.pi2.learning import (LEARNED_GAITS, UPDATE_RULES, Settings, learn, learning_walk,
                                test_learned)
-from core.pi2.spec import passing_summary, result_artifacts
+from core.pi2.spec import LIMITS, passing_summary, record_bytes, result_artifacts
 
+MAX_SEEDS = 100      # restarts per gait, and seeds of the mean learning curve
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
               "mu_req", "avg_speed", "steps_walked", "speed_last_step", "outcome", "nec4", "nec5")
 
@@ -33,6 +34,13 @@ def _settings(values: dict, gait: str, seed: int, start: dict) -> Settings:
                     rollouts=int(values["rollouts"]), seed=seed,
                     test_steps=int(values["test_steps"]), update_rule=values["update_rule"],
                     learned_gait=values["learned_gait"], **start)
+
+
+def memory(values: dict) -> int:
+    """The records of one update's walks and of a test walk, for the gait with the most
+    Bezier coefficients (the learnings run one at a time)."""
+    gaits = list(values["scenarios"]) + [g for g in (values["average_gait"],) if g != "none"]
+    return max(record_bytes(_settings(values, g, 0, {})) for g in gaits)
 
 
 def _rank(result) -> tuple:
@@ -117,14 +125,18 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
 
 
 def check(values: dict) -> None:
-    require_integers(values, ("updates", "rollouts"), 1)
+    for key, least in (("updates", 1), ("rollouts", 1), ("test_steps", 1), ("seed", 0)):
+        require_integers(values, (key,), least, LIMITS[key][1])     # a pi2 job's bounds
+    require_integers(values, ("restarts",), 1, MAX_SEEDS)
+    require_integers(values, ("average_seeds",), 0, MAX_SEEDS)
+    repeated = sorted({g for g in values["scenarios"] if values["scenarios"].count(g) > 1})
+    if repeated:
+        raise ValueError(f"'scenarios' names {repeated} more than once")
     for gait in values["scenarios"]:
         twin = _twin(values, gait)
         if twin is not None and twin not in values["scenarios"]:
             raise ValueError(f"'error_gaits_from' \"twin\" learns {gait} from {twin}'s gait: "
                              f"add {twin} to 'scenarios'")
-    require_integers(values, ("test_steps", "restarts"), 1)
-    require_integers(values, ("seed", "average_seeds"), 0)
     if values["rollouts"] < 2:
         raise ValueError("'rollouts' must be at least 2: PI² weighs rollouts against each other")
 
@@ -161,4 +173,5 @@ EXPERIMENT = Experiment(
     ),
     run=run,
     check=check,
+    memory=memory,
 )

@@ -10,12 +10,23 @@ import numpy as np
 from core.models.base import Param, describe_params, fill_params
 
 
-def require_integers(values: dict, keys, minimum: int) -> None:
-    """Raise ValueError unless every ``values[key]`` is a whole number >= ``minimum``."""
+def require_integers(values: dict, keys, minimum: int, maximum: int | None = None) -> None:
+    """Raise ValueError unless every ``values[key]`` is a whole number >= ``minimum`` (and
+    <= ``maximum``: counts that size a run's memory or time are bounded)."""
     for key in keys:
         v = values[key]
-        if np.ndim(v) != 0 or int(v) != v or v < minimum:
-            raise ValueError(f"'{key}' must be an integer >= {minimum}")
+        whole = np.ndim(v) == 0 and not isinstance(v, (bool, np.bool_)) and int(v) == v
+        if not whole or v < minimum or (maximum is not None and v > maximum):
+            span = f"in [{minimum}, {maximum}]" if maximum is not None else f">= {minimum}"
+            raise ValueError(f"'{key}' must be an integer {span} (got {v!r})")
+
+
+def require_flags(values: dict, keys) -> None:
+    """Raise ValueError unless every ``values[key]`` is 0 or 1."""
+    for key in keys:
+        v = values[key]
+        if isinstance(v, (bool, np.bool_)) or v not in (0, 1):
+            raise ValueError(f"'{key}' must be 0 or 1 (got {v!r})")
 
 
 class NoCheckpoints:

@@ -35,7 +35,8 @@ from numba import njit
 from core.ddp import DDPProblem, solve
 from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
-from core.experiments.base import Experiment, ExperimentResult, require_integers
+from core.experiments.base import (Experiment, ExperimentResult, require_flags,
+                                   require_integers)
 from core.models import five_link
 from core.models.base import Param
 from core.models.five_link.dynamics import com_velocity, step, swing_foot
@@ -211,12 +212,26 @@ def _artifacts(x_ref, u_init, designs, dt) -> dict:
     return out
 
 
+def memory(v: dict) -> int:
+    """The records of the three controllers' longest walks, held together for a table."""
+    steps = max(int(v["steps"]), int(v["max_steps"]), int(v["settle_steps"]) + 1)
+    return 3 * five_link.walk_bytes(steps, v["dt"])
+
+
+MAX_WALK_STEPS = 100_000     # steps of one walk (Table V's trials: 1000)
+MAX_COUNT = 1000             # iterations, receptive fields, steps per learning round
+MIN_DT = 1e-4                # s
+
+
 def check(v: dict) -> None:
-    require_integers(v, ("steps", "max_steps", "settle_steps", "max_iterations", "basis",
-                         "learning_steps", "learning_rounds"), 1)
-    require_integers(v, ("stored_steps", "swing_leg", "friction_sweep", "raise_G"), 0)
-    if not 0 < v["dt"] <= 0.005:
-        raise ValueError("'dt' must lie in (0, 0.005] s (the PD walker falls at coarser steps)")
+    require_integers(v, ("steps", "max_steps", "settle_steps"), 1, MAX_WALK_STEPS)
+    require_integers(v, ("max_iterations", "basis", "learning_steps", "learning_rounds"), 1,
+                     MAX_COUNT)
+    require_integers(v, ("stored_steps",), 0, MAX_WALK_STEPS)
+    require_flags(v, ("swing_leg", "friction_sweep", "raise_G", "second_order"))
+    if not MIN_DT <= v["dt"] <= 0.005:
+        raise ValueError(f"'dt' must lie in [{MIN_DT:g}, 0.005] s (the PD walker falls at "
+                         f"coarser steps)")
     for name in ("P", "R", "S", "P0", "P_N_angle", "G_ankle", "G_joint"):
         if not v[name] > 0:
             raise ValueError(f"'{name}' must be positive (the weights must be definite)")
@@ -263,4 +278,5 @@ EXPERIMENT = Experiment(
     ),
     run=run,
     check=check,
+    memory=memory,
 )

@@ -18,7 +18,8 @@ import numpy as np
 
 from core.ddp import DDPProblem, solve
 from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
-from core.experiments.base import Experiment, ExperimentResult, require_integers
+from core.experiments.base import (Experiment, ExperimentResult, require_flags,
+                                   require_integers)
 from core.models import swing_leg as leg
 from core.models.base import Param
 
@@ -114,8 +115,10 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
 
 
 def check(v: dict) -> None:
-    require_integers(v, ("trials", "max_iterations"), 1)
-    require_integers(v, ("seed",), 0)
+    require_integers(v, ("trials",), 1, 1000)
+    require_integers(v, ("max_iterations",), 1, 10_000)
+    require_integers(v, ("seed",), 0, 2**63 - 1)
+    require_flags(v, ("second_order",))
     if not (v["dt"] > 0 and v["duration"] >= v["dt"]):
         raise ValueError("'dt' must be positive and 'duration' at least one step")
     if v["duration"] / v["dt"] > 5000:

@@ -79,13 +79,46 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
                 raise ValueError(f"{owner}: parameter '{key}' must be one of {list(p.choices)}, "
                                  f"got {bad[0]!r}")
             continue
+        if not numeric_like(value, p.default):
+            raise ValueError(f"{owner}: parameter '{key}' must be {numeric_form(p.default)}, "
+                             f"got {short(value)}")
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"{owner}: parameter '{key}' must be numeric, got {value!r}") from None
+            raise ValueError(f"{owner}: parameter '{key}' must be a regular (not ragged) list "
+                             f"of numbers, got {short(value)}") from None
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{owner}: parameter '{key}' must be finite")
     return full
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+def _numbers(v) -> bool:
+    """A number, or a (nested) list of them."""
+    if isinstance(v, (list, tuple)):
+        return all(_numbers(e) for e in v)
+    return _is_number(v)
+
+
+def numeric_like(value, default) -> bool:
+    """A number where the default is one, a (nested) list of numbers where it is a list:
+    "0.3" or [0.3] for a scalar parameter is a mistake, not a value."""
+    if isinstance(default, (list, tuple, np.ndarray)):
+        return isinstance(value, (list, tuple)) and _numbers(value)
+    return _is_number(value)
+
+
+def numeric_form(default) -> str:
+    return "a list of numbers" if isinstance(default, (list, tuple, np.ndarray)) else "a number"
+
+
+def short(value, limit: int = 60) -> str:
+    """repr(value), cut to ``limit`` characters for an error message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "…"
 
 
 def describe_params(params: tuple[Param, ...]) -> list[dict]:

@@ -10,12 +10,14 @@ starts from (the worker loads them and passes them as ``inputs``). Errors name t
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from core.ddp.spec import step_axes
 from core.models.rabbit import walk as W
 from core.pi2 import scenarios as S
-from core.pi2.learning import LearningResult, Settings, Walks
+from core.pi2.learning import TEST_SECONDS_PER_STEP, LearningResult, Settings, Walks
 
 FIELDS = ("scenario", "model_error", "updates", "rollouts", "steps", "dt", "impact_dt",
           "test_impact_dt", "rho_init", "rho_final", "decay_updates", "v_des", "degree", "theta",
@@ -25,6 +27,24 @@ JOINTS = ("q1", "q2", "q3", "q4")
 LIMITS = {"updates": (1, 100_000), "rollouts": (2, 1000), "steps": (1, 100_000),
           "decay_updates": (0, 100_000), "test_steps": (0, 10_000), "degree": (1, 20),
           "seed": (0, 2**63 - 1)}
+FINE_STEPS = 1000          # sub-steps of one sample around a strike: dt / impact_dt at most
+BOUNDS = {"v_des": 10.0, "rho_init": 1.0, "rho_final": 1.0, "control_cost": 1e6}
+MAX_ANGLE = 100.0          # rad (Θ and q of x0) or rad/s (q̇ of x0)
+
+
+def _integer(key: str, v, lo: int, hi: int) -> int:
+    whole = (isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+             and math.isfinite(v) and int(v) == v)
+    if not whole or not lo <= v <= hi:
+        raise ValueError(f"'{key}' must be an integer in [{lo}, {hi}] (got {v})")
+    return int(v)
+
+
+def _source(inputs, spec: dict, key: str) -> str:
+    """Where a Θ or x0 came from, when it was ``continue_from``'s."""
+    if inputs and spec.get(key) is None:
+        return f" (it is job {spec.get('continue_from')}'s, which 'continue_from' names)"
+    return ""
 
 
 def _positive(values: dict, key: str) -> None:
@@ -33,45 +53,74 @@ def _positive(values: dict, key: str) -> None:
         raise ValueError(f"'{key}' must be a positive number (got {v})")
 
 
+def check_start(spec: dict) -> None:
+    """A learning starts from ``continue_from``'s gait and x0, or from 'theta' and 'x0'."""
+    if spec.get("continue_from") is not None and (spec.get("theta") is not None
+                                                  or spec.get("x0") is not None):
+        raise ValueError("'continue_from' starts from that job's gait and x0: leave out "
+                         "'theta' and 'x0', or 'continue_from'")
+
+
 def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     """Settings of a pi2 spec; ``inputs`` = {"theta": Θ, "x0": x0} of ``continue_from``
     (``continuation``)."""
+    check_start(spec)
     values = {k: spec[k] for k in FIELDS if spec.get(k) is not None}
     S.scenario(values.get("scenario", "flat"))
     S.model_error(values.get("model_error"))
     for key, (lo, hi) in LIMITS.items():
         if key in values:
-            v = values[key]
-            if np.ndim(v) != 0 or not np.isfinite(v) or int(v) != v or not lo <= v <= hi:
-                raise ValueError(f"'{key}' must be an integer in [{lo}, {hi}] (got {v})")
-            values[key] = int(v)
+            values[key] = _integer(key, values[key], lo, hi)
     for key in ("dt", "impact_dt", "test_impact_dt", "rho_init", "rho_final", "v_des"):
         _positive(values, key)
     if values.get("control_cost", 0.0) < 0:
         raise ValueError("'control_cost' (λ) must be >= 0")
-    if values.get("impact_dt", 0.001) > values.get("dt", 0.01):
-        raise ValueError("'impact_dt' must not exceed 'dt'")
+    for key, most in BOUNDS.items():
+        if values.get(key, 0.0) > most:
+            raise ValueError(f"'{key}' must be at most {most:g} (got {values[key]})")
+    dt = values.get("dt", Settings.dt)
+    for key in ("impact_dt", "test_impact_dt"):
+        fine = values.get(key, getattr(Settings, key))
+        if not dt / FINE_STEPS <= fine <= dt:
+            raise ValueError(f"'{key}' must lie in [dt/{FINE_STEPS}, dt] = "
+                             f"[{dt / FINE_STEPS:g}, {dt:g}] s (got {fine})")
     if inputs:
         values.setdefault("theta", np.asarray(inputs["theta"]))
         values.setdefault("x0", np.asarray(inputs["x0"]))
     if "theta" in values:
         theta = np.asarray(values["theta"], dtype=np.float64)
-        if theta.ndim != 2 or theta.shape[0] != 4 or theta.shape[1] < 2:
-            raise ValueError(f"'theta' must be 4 rows (q1..q4) of L+1 >= 2 Bezier coefficients "
-                             f"(got shape {theta.shape})")
+        lo, hi = LIMITS["degree"]
+        if theta.ndim != 2 or theta.shape[0] != 4 or not lo + 1 <= theta.shape[1] <= hi + 1:
+            raise ValueError(f"'theta' must be 4 rows (q1..q4) of L+1 Bezier coefficients, "
+                             f"L in [{lo}, {hi}] (got shape {theta.shape})")
         if "degree" in values and values["degree"] != theta.shape[1] - 1:
             raise ValueError(f"'degree' {values['degree']} does not match 'theta' "
                              f"({theta.shape[1]} coefficients per joint)")
-        if not np.all(np.isfinite(theta)):
-            raise ValueError("'theta' must be finite")
+        if not np.all(np.abs(theta) <= MAX_ANGLE):
+            raise ValueError(f"'theta' must be finite angles within ±{MAX_ANGLE:g} rad"
+                             f"{_source(inputs, spec, 'theta')}")
         values["theta"] = theta
     if "x0" in values:
         x0 = np.asarray(values["x0"], dtype=np.float64)
-        if x0.shape != (10,) or not np.all(np.isfinite(x0)):
-            raise ValueError(f"'x0' must be 10 finite numbers (q1..q5, q̇1..q̇5), got shape {x0.shape}")
+        if x0.shape != (10,):
+            raise ValueError(f"'x0' must be 10 numbers (q1..q5, q̇1..q̇5), got shape {x0.shape}")
+        if not np.all(np.abs(x0) <= MAX_ANGLE):
+            raise ValueError(f"'x0' must be finite, within ±{MAX_ANGLE:g} (rad, rad/s)"
+                             f"{_source(inputs, spec, 'x0')}")
         values["x0"] = x0
     return Settings(**values)
 
+
+def record_bytes(learning: Settings) -> int:
+    """Bytes of the largest arrays of a learning: one update's K walks (states, samples, g̃,
+    costs and the projected noise M ε of (K, N, 4, L+1), twice for its temporaries) and the
+    test walk's records (3 s of samples per strike)."""
+    coefficients = learning.initial_theta().shape[1]
+    per_sample = 10 + 8 + coefficients + 2 + 2 * 4 * coefficients
+    learn = learning.rollouts * (learning.steps + 1) * per_sample * 8
+    test_samples = math.ceil(max(1, learning.test_steps) * TEST_SECONDS_PER_STEP / learning.dt)
+    test = (test_samples + 1) * (10 + 8) * 8 if learning.test_steps > 0 else 0
+    return learn + test
 
 def continuation_names(stored) -> list[str]:
     """The artifacts of an earlier job a continuation reads, given the names ``stored``:
@@ -169,4 +218,4 @@ def warm_up() -> None:
     run({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
 
 
-__all__ = ["continuation", "continuation_names", "passing_summary", "result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]
+__all__ = ["check_start", "continuation", "continuation_names", "passing_summary", "record_bytes", "result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]

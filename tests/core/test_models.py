@@ -82,7 +82,7 @@ def test_pendulum_energy_is_conserved_without_torque_or_damping():
     ("linear", {"A": [[0] * 7] * 7, "B": [[1]] * 7}, "1 to 6"),
     ("linear", {"B": [[1], [0], [0]]}, "2 rows"),
     ("linear", {"Q": [[1, 0, 0]]}, "2x2"),
-    ("linear", {"A": "eye"}, "numeric"),
+    ("linear", {"A": "eye"}, "list of numbers"),
 ])
 def test_bad_parameters_are_rejected_with_a_clear_message(name, params, message):
     with pytest.raises(ValueError, match=message):

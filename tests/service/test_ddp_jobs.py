@@ -43,7 +43,16 @@ def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):
              ({"P_N": [[1.0, 0.0], [0.0, 1.0]]}, "4×4"), ({"R": [10.0, -1.0]}, "positive definite"),
              ({"x0": [0.0, 0.0]}, "'x0' needs 4"), ({"G": None}, "needs the disturbance weight"),
              ({"params": {"thigh_mass": -1.0}}, "positive"),
-             ({"method": "ddp", "raise_G": True}, "'raise_G' needs a disturbance weight")]
+             ({"method": "ddp", "G": None, "raise_G": True}, "'raise_G' needs a disturbance weight"),
+             ({"method": "ddp"}, "'G' weighs the disturbance of minimax DDP"),
+             ({"P": [1e308] * 4}, "'P' must hold finite numbers within ±1e+12"),
+             ({"P": [[1, 0, 0, 0], [0, 1], [0, 0, 1, 0], [1]]}, "'P' must be a regular (not ragged)"),
+             ({"x0": [1e300, 0, 0, 0]}, "'x0' must hold finite numbers within ±1000"),
+             ({"dt": 10.0}, "dt"),
+             ({"x_ref": [[0.0] * 4] * 301}, "or 'x_ref', not both"),
+             ({"params": {"thigh_mass": "abc"}}, "model parameter 'thigh_mass' must be a number"),
+             ({"params": {"thigh_mass": [1, 2]}}, "model parameter 'thigh_mass' must be a number"),
+             ({"params": {"wings": 2}}, "has no parameter 'wings'")]
     with sqlite_service.client() as http:
         for change, reason in cases:
             response = http.post("/v1/jobs", json={**SWING, **change})

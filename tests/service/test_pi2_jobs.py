@@ -15,7 +15,12 @@ def test_bad_pi2_specs_are_refused_with_the_field(sqlite_service):
              ({"theta": [[3.4, 3.3, 3.4]] * 3}, "'theta' must be 4 rows"),
              ({"theta": [[3.4, 3.3], [3.4]] * 2}, "theta's rows must have the same length"),
              ({"theta": [[3.4, 3.3, 3.4, 2.9]] * 4, "degree": 6}, "'degree' 6 does not match 'theta'"),
-             ({"x0": [0.0, 1.0]}, "'x0' must be 10 finite numbers"),
+             ({"x0": [0.0, 1.0]}, "'x0' must be 10 numbers"),
+             ({"x0": [1e300] + [0.0] * 9}, "'x0' must be finite, within ±100"),
+             ({"theta": [[0.1] * 30] * 4}, "L in [1, 20]"),
+             ({"v_des": 1e300}, "'v_des' must be at most 10"),
+             ({"rho_init": 1e300}, "'rho_init' must be at most 1"),
+             ({"seed": 2**64}, "seed"),
              ({"rho_init": -0.01}, "rho_init"),
              ({"rollouts": 1}, "rollouts"),
              ({"control_cost": -1.0}, "control_cost"),
@@ -23,9 +28,12 @@ def test_bad_pi2_specs_are_refused_with_the_field(sqlite_service):
              ({"learned_gait": "median"}, "learned_gait"),
              ({"learned_gait": "passing", "test_steps": 0}, "needs a test walk"),
              ({"steps": 2.5}, "steps"),
-             ({"impact_dt": 0.1}, "'impact_dt' must not exceed 'dt'"),
+             ({"impact_dt": 0.1}, "'impact_dt' must lie in [dt/1000, dt]"),
+             ({"impact_dt": 1e-9}, "'impact_dt' must lie in [dt/1000, dt]"),
+             ({"test_impact_dt": 1.0}, "'test_impact_dt' must lie in [dt/1000, dt]"),
              ({"rollouts": 1000, "steps": 100_000}, "pi2 job too large"),
              ({"continue_from": "no-such-job"}, "continue_from: job no-such-job does not exist"),
+             ({"continue_from": "x" * 100}, "continue_from"),
              ({"learning_rate": 1.0}, "learning_rate")]
     with sqlite_service.client() as http:
         before = len(http.get("/v1/jobs").json()["jobs"])
@@ -53,6 +61,10 @@ def test_continue_from_must_be_a_succeeded_pi2_job(sqlite_service):
         assert wait_status(http, first, {"cancelled", "failed", "succeeded"}, 60)["status"] == "cancelled"
         response = http.post("/v1/jobs", json={**TINY, "continue_from": first})
         assert response.status_code == 422 and "is cancelled" in response.text
+        # the source's gait and x0 replace theta and x0: giving both is a contradiction
+        response = http.post("/v1/jobs", json={**TINY, "continue_from": first,
+                                               "theta": [[3.4, 3.3, 3.4, 2.9]] * 4})
+        assert response.status_code == 422 and "leave out 'theta' and 'x0'" in response.text
 
 
 def test_cancel_running_learning(sqlite_service):

@@ -12,8 +12,8 @@ from core.models.five_link.dynamics import (accelerations, bias, com, com_veloci
                                             step, swing_foot)
 from core.models.five_link.impact import impact, relabel
 from core.models.five_link.mjcf import mjcf
-from core.models.five_link.walker import walk
+from core.models.five_link.walker import walk, walk_bytes
 
 __all__ = ["accelerations", "bias", "com", "com_velocity", "continuous", "energy", "hip",
            "impact", "mass_matrix", "mjcf", "params", "relabel", "step",
-           "swing_foot", "walk"]
+           "swing_foot", "walk", "walk_bytes"]

@@ -199,6 +199,16 @@ def initial_state(p, gait=GAIT, speed=1.8):
     return out
 
 
+def _capacity(steps: int, dt: float) -> int:
+    """Samples a walk of ``steps`` steps can need (each lasts MAX_STEP_TIME at most)."""
+    return int(steps * MAX_STEP_TIME / dt) + 2
+
+
+def walk_bytes(steps: int, dt: float) -> int:
+    """Bytes of the records ``walk`` allocates: states (10), torques (4), stance foot (1)."""
+    return _capacity(steps, dt) * (2 * N + 4 + 1) * 8 + steps * 3 * 8
+
+
 def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None,
          policy=None) -> dict:
     """Walk the PD controller, or the local ``policy`` (its table for ``policy_controller``,
@@ -220,7 +230,7 @@ def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None,
         p = p.copy()
         p[FRICTION:FRICTION + 4] = friction
     x0 = initial_state(p, gait) if x0 is None else np.asarray(x0, dtype=np.float64)
-    capacity = int(steps * MAX_STEP_TIME / dt) + 2
+    capacity = _capacity(steps, dt)
     states = np.empty((capacity, 2 * N))
     torques = np.empty((capacity, 4))
     feet = np.empty(capacity)
