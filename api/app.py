@@ -40,7 +40,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI):
-        import core.dp.spec  # noqa: F401 — load the models' kernels now, not on the first submit
+        # load the models' and recipes' kernels now, not on the first submit
+        import core.dp.spec  # noqa: F401
+        import core.experiments  # noqa: F401
         task = asyncio.create_task(requeue.loop(settings))
         try:
             yield

@@ -16,7 +16,7 @@ Arrivals outside their phase's grid, and falls, are worth the fail value (eq. 3.
 """
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, prange
 
 from core.dp.kernels import uniform
 from core.interpolation import interpolate, locate, state_at
@@ -108,14 +108,7 @@ def _start(q, s0, feet, u, cur, c):
     c[0], c[1], c[2], c[3], c[4] = q, feet[0], feet[1], u[0], u[1]
 
 
-@njit(types.UniTuple(types.float64, 2)(
-    types.float32[::1], types.float32[::1], types.float32[:, ::1], types.int8[::1],
-    types.float32[:, ::1], types.float32[::1], types.float32[::1], types.float64[::1],
-    types.float64[::1], types.float64[:, ::1], types.float64[:, ::1], types.int64[:, ::1],
-    types.int64[:, ::1], types.int64[::1], types.uint8[::1], types.float64, types.float64,
-    types.float64, types.int64, types.int64, types.int64, types.boolean, types.float64,
-    types.int64, types.float64, types.int64),
-    parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, error_model="numpy")
 def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p, w, lowers,
             spacings, ns, strides, offsets, target, k_lo, k_hi, k_scale, samples, seed,
             iteration, incumbent, threshold, chunks, dt, substeps):
@@ -192,11 +185,7 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
     return worst.max(), total.sum()
 
 
-@njit(types.UniTuple(types.float64, 2)(
-    types.float32[::1], types.float32[::1], types.int8[::1], types.float32[:, ::1],
-    types.float32[::1], types.float32[::1], types.int64[:, ::1], types.int64[:, ::1],
-    types.int64[::1], types.int64[::1], types.uint8[::1], types.int64),
-    parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, error_model="numpy")
 def evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns, strides, offsets,
              dims, target, chunks):
     """One policy-evaluation sweep over the cached arrivals; returns (max, sum) of changes.

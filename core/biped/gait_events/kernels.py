@@ -11,7 +11,7 @@ held in ``ret``, so a rollout can go on from the target.
 """
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, prange
 
 from core.biped.kernels import NO_ARRIVAL, SNAP, backed_up, biased_draw, phase_of
 from core.dp.kernels import uniform
@@ -54,14 +54,7 @@ def arrive(q, cur, c, lowers, spacings, ns, dims, e, pos):
     return True
 
 
-@njit(types.UniTuple(types.float64, 2)(
-    types.float32[::1], types.float32[::1], types.float32[::1], types.float32[:, ::1],
-    types.int8[::1], types.float32[:, ::1], types.float32[::1], types.float32[::1],
-    types.float64[::1], types.float64[::1], types.float64[:, ::1], types.float64[:, ::1],
-    types.int64[:, ::1], types.int64[:, ::1], types.int64[::1], types.int64[::1],
-    types.uint8[::1], types.float64[:, ::1], types.float64, types.int64, types.int64,
-    types.int64, types.int64, types.float64, types.float64, types.float64),
-    parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, error_model="numpy")
 def improve(value, value_new, ret, policy, arr_phase, arr_pos, arr_cost, arr_decay, p, w,
             lowers, spacings, ns, strides, offsets, dims, target, bounds, k_scale, samples,
             seed, iteration, chunks, step, max_interval, min_leg):
