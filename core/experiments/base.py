@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from core.models.base import Param, describe_params, fill_params
+from core.models.base import Param, describe_params, fill_params, is_number
 
 
 def require_integers(values: dict, keys, minimum: int, maximum: int | None = None) -> None:
@@ -15,7 +16,7 @@ def require_integers(values: dict, keys, minimum: int, maximum: int | None = Non
     <= ``maximum``: counts that size a run's memory or time are bounded)."""
     for key in keys:
         v = values[key]
-        whole = np.ndim(v) == 0 and not isinstance(v, (bool, np.bool_)) and int(v) == v
+        whole = is_number(v) and math.isfinite(v) and int(v) == v
         if not whole or v < minimum or (maximum is not None and v > maximum):
             span = f"in [{minimum}, {maximum}]" if maximum is not None else f">= {minimum}"
             raise ValueError(f"'{key}' must be an integer {span} (got {v!r})")

@@ -92,7 +92,8 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
     return full
 
 
-def _is_number(v) -> bool:
+def is_number(v) -> bool:
+    """A real number (bools are not)."""
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
 
 
@@ -100,7 +101,7 @@ def _numbers(v) -> bool:
     """A number, or a (nested) list of them."""
     if isinstance(v, (list, tuple)):
         return all(_numbers(e) for e in v)
-    return _is_number(v)
+    return is_number(v)
 
 
 def numeric_like(value, default) -> bool:
@@ -108,7 +109,7 @@ def numeric_like(value, default) -> bool:
     "0.3" or [0.3] for a scalar parameter is a mistake, not a value."""
     if isinstance(default, (list, tuple, np.ndarray)):
         return isinstance(value, (list, tuple)) and _numbers(value)
-    return _is_number(value)
+    return is_number(value)
 
 
 def numeric_form(default) -> str:

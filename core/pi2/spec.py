@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from core.ddp.spec import step_axes
+from core.models.base import is_number
 from core.models.rabbit import walk as W
 from core.pi2 import scenarios as S
 from core.pi2.learning import TEST_SECONDS_PER_STEP, LearningResult, Settings, Walks
@@ -33,8 +34,7 @@ MAX_ANGLE = 100.0          # rad (Θ and q of x0) or rad/s (q̇ of x0)
 
 
 def _integer(key: str, v, lo: int, hi: int) -> int:
-    whole = (isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-             and math.isfinite(v) and int(v) == v)
+    whole = is_number(v) and math.isfinite(v) and int(v) == v
     if not whole or not lo <= v <= hi:
         raise ValueError(f"'{key}' must be an integer in [{lo}, {hi}] (got {v})")
     return int(v)
