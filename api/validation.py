@@ -71,7 +71,7 @@ def check_pi2(stored: dict, settings: Settings, session=None) -> None:
     from core.pi2.spec import check_start, record_bytes, settings_from_spec
 
     try:
-        check_start(stored)
+        check_start(stored)            # before reading the job continue_from names
         inputs = None
         source = stored.get("continue_from")
         if source is not None and session is not None:
