@@ -2,24 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from core.models.base import Param, describe_params, fill_params, is_number
-
-
-def require_integers(values: dict, keys, minimum: int, maximum: int | None = None) -> None:
-    """Raise ValueError unless every ``values[key]`` is a whole number >= ``minimum`` (and
-    <= ``maximum``: counts that size a run's memory or time are bounded)."""
-    for key in keys:
-        v = values[key]
-        whole = is_number(v) and math.isfinite(v) and int(v) == v
-        if not whole or v < minimum or (maximum is not None and v > maximum):
-            span = f"in [{minimum}, {maximum}]" if maximum is not None else f">= {minimum}"
-            raise ValueError(f"'{key}' must be an integer {span} (got {v!r})")
+# require_integers lives with the parameter checks; the recipes import it from here
+from core.models.base import Param, describe_params, fill_params, require_integers  # noqa: F401
 
 
 def require_flags(values: dict, keys) -> None:

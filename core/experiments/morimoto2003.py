@@ -212,15 +212,15 @@ def _artifacts(x_ref, u_init, designs, dt) -> dict:
     return out
 
 
+MAX_WALK_STEPS = 100_000     # steps of one walk (Table V's trials: 1000)
+MAX_COUNT = 1000             # iterations, receptive fields, steps per learning round
+MIN_DT = 1e-4                # s
+
+
 def memory(v: dict) -> int:
     """The records of the three controllers' longest walks, held together for a table."""
     steps = max(int(v["steps"]), int(v["max_steps"]), int(v["settle_steps"]) + 1)
     return 3 * five_link.walk_bytes(steps, v["dt"])
-
-
-MAX_WALK_STEPS = 100_000     # steps of one walk (Table V's trials: 1000)
-MAX_COUNT = 1000             # iterations, receptive fields, steps per learning round
-MIN_DT = 1e-4                # s
 
 
 def check(v: dict) -> None:

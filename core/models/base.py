@@ -19,6 +19,7 @@ parameter vector (see ``Model.resolve``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -95,6 +96,17 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
 def is_number(v) -> bool:
     """A real number (bools are not)."""
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+def require_integers(values: dict, keys, minimum: int, maximum: int | None = None) -> None:
+    """Raise ValueError unless every ``values[key]`` is a whole number >= ``minimum`` (and
+    <= ``maximum``: counts that size a run's memory or time are bounded)."""
+    for key in keys:
+        v = values[key]
+        whole = is_number(v) and math.isfinite(v) and int(v) == v
+        if not whole or v < minimum or (maximum is not None and v > maximum):
+            span = f"in [{minimum}, {maximum}]" if maximum is not None else f">= {minimum}"
+            raise ValueError(f"'{key}' must be an integer {span} (got {v!r})")
 
 
 def _numbers(v) -> bool:

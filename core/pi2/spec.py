@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from core.ddp.spec import step_axes
-from core.models.base import is_number
+from core.models.base import require_integers
 from core.models.rabbit import walk as W
 from core.pi2 import scenarios as S
 from core.pi2.learning import TEST_SECONDS_PER_STEP, LearningResult, Settings, Walks
@@ -31,13 +31,6 @@ LIMITS = {"updates": (1, 100_000), "rollouts": (2, 1000), "steps": (1, 100_000),
 FINE_STEPS = 1000          # sub-steps of one sample around a strike: dt / impact_dt at most
 BOUNDS = {"v_des": 10.0, "rho_init": 1.0, "rho_final": 1.0, "control_cost": 1e6}
 MAX_ANGLE = 100.0          # rad (Θ and q of x0) or rad/s (q̇ of x0)
-
-
-def _integer(key: str, v, lo: int, hi: int) -> int:
-    whole = is_number(v) and math.isfinite(v) and int(v) == v
-    if not whole or not lo <= v <= hi:
-        raise ValueError(f"'{key}' must be an integer in [{lo}, {hi}] (got {v})")
-    return int(v)
 
 
 def _source(inputs, spec: dict, key: str) -> str:
@@ -70,7 +63,8 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     S.model_error(values.get("model_error"))
     for key, (lo, hi) in LIMITS.items():
         if key in values:
-            values[key] = _integer(key, values[key], lo, hi)
+            require_integers(values, (key,), lo, hi)
+            values[key] = int(values[key])
     for key in ("dt", "impact_dt", "test_impact_dt", "rho_init", "rho_final", "v_des"):
         _positive(values, key)
     if values.get("control_cost", 0.0) < 0:
