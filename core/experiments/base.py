@@ -19,6 +19,29 @@ def require_flags(values: dict, keys) -> None:
             raise ValueError(f"'{key}' must be 0 or 1 (got {v!r})")
 
 
+@dataclass
+class Stages:
+    """A recipe that runs as a sequence of named stages: before each one a cancel is honoured
+    and the stage is reported as progress ``{"stage", "stage_index", "stages"}``."""
+
+    total: int
+    progress: Callable | None = None
+    should_stop: Callable[[], bool] | None = None
+    done: int = 0
+
+    def begin(self, name: str) -> None:
+        self.check(f"before {name}")
+        self.done += 1
+        if self.progress is not None:
+            self.progress({"stage": name, "stage_index": self.done, "stages": self.total})
+
+    def check(self, where: str) -> None:
+        """Raise SolveCancelled if a stop was asked for; ``where`` ends its message."""
+        if self.should_stop is not None and self.should_stop():
+            from core.dp.problem import SolveCancelled
+            raise SolveCancelled(f"cancelled after {self.done} of {self.total} stages, {where}")
+
+
 class NoCheckpoints:
     """The ``checkpoints`` of a resumable recipe run outside a worker: start fresh, report
     to ``progress``."""

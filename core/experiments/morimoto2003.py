@@ -35,7 +35,7 @@ from numba import njit
 from core.ddp import DDPProblem, solve
 from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
-from core.experiments.base import (Experiment, ExperimentResult, require_flags,
+from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
 from core.models import five_link
 from core.models.base import Param
@@ -90,7 +90,7 @@ def nominal(v: dict, p: np.ndarray):
     return walk["states"][a:b].copy(), walk["torques"][a:b - 1].copy(), walk
 
 
-def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None):
+def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None, should_stop=None):
     """One half-cycle design from ``x0`` (default x^d_0), on F + ``correction`` if given."""
     G = np.diag([v["G_ankle"]] + [v["G_joint"]] * 4) if minimax else np.zeros((0, 0))
     PN = np.diag([v["P_N_angle"]] * 5 + [10.0, 10.0, 10.0, 5.0, 5.0])
@@ -102,7 +102,7 @@ def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None):
                     second_order=bool(v["second_order"]),
                     max_iterations=int(v["max_iterations"]), raise_G=minimax and bool(v["raise_G"]),
                     **({} if correction is None else {"correction": correction}))
-    return solve(pb)
+    return solve(pb, should_stop=should_stop)
 
 
 def _walk(v, p, result, friction, steps, x0):
@@ -122,10 +122,20 @@ def _design_summary(r) -> dict:
             **r.raise_summary()}
 
 
+def _stage_count(v: dict) -> int:
+    """nominal, two designs, Tables II, IV, V, the friction sweep, Table VI, the swing leg."""
+    return 7 + (len(SWEEP_FACTORS) if v["friction_sweep"] else 0) + (1 if v["swing_leg"] else 0)
+
+
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
+    stages = Stages(_stage_count(v), progress, should_stop)
     p = five_link.params()
+    stages.begin("the PD servo's nominal step")
     x_ref, u_init, pd_walk = nominal(v, p)
-    designs = {m: design(v, p, x_ref, u_init, m == "minimax") for m in METHODS[1:]}
+    designs = {}
+    for m in METHODS[1:]:
+        stages.begin(f"the {m} design")
+        designs[m] = design(v, p, x_ref, u_init, m == "minimax", should_stop=should_stop)
     base = (v["friction_knee"], v["friction_hip"], v["friction_hip"], v["friction_knee"])
     large = tuple(v["large_factor"] * f for f in base)
     steps = int(v["steps"])
@@ -133,37 +143,43 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                            "speed": float(pd_walk["speed"])}}
     stored = {}
     for key, friction in (("table2", None), ("table4", base)):
+        stages.begin(f"the walks of {key}")
         walks = _walks(v, p, designs, friction, steps, x_ref)
         summary[key] = {m: _cost(w, steps) for m, w in walks.items()}
         summary[f"{key}_speed"] = {m: float(w["speed"]) for m, w in walks.items()}
         summary[f"{key}_steps"] = {m: int(w["steps"]) for m, w in walks.items()}
         stored = walks if key == "table4" else stored
+    stages.begin("the walks of table5")
     falls = _walks(v, p, designs, large, int(v["max_steps"]), x_ref)
     summary["table5"] = {m: int(w["steps"]) for m, w in falls.items()}
     if v["friction_sweep"]:
-        summary["table5_by_factor"] = {
-            str(f): {m: int(w["steps"]) for m, w in _walks(
-                v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref).items()}
-            for f in SWEEP_FACTORS}
-    learned, history = _table6(v, p, designs["minimax"], large, summary)
+        summary["table5_by_factor"] = {}
+        for f in SWEEP_FACTORS:
+            stages.begin(f"the walks at {f} times the base friction")
+            walks = _walks(v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref)
+            summary["table5_by_factor"][str(f)] = {m: int(w["steps"]) for m, w in walks.items()}
+    stages.begin("table6: learning the error model")
+    learned, history = _table6(v, p, designs["minimax"], large, summary, should_stop)
     summary["table6_rounds"] = history
     summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
     summary["designs"]["minimax_learned"] = _design_summary(learned)
     artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned}, v["dt"])
     artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
     if v["swing_leg"]:
-        swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None))
+        stages.begin("the swing leg")
+        swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None),
+                                           should_stop=should_stop)
         summary.update({k: swing.summary[k] for k in ("table7", "table8", "table7_sd")})
         artifacts.update({f"swing_{k}": a for k, a in swing.artifacts.items()})
     return ExperimentResult(summary, artifacts)
 
 
-def _table6(v, p, without, friction, summary):
+def _table6(v, p, without, friction, summary, should_stop=None):
     """Minimax DDP without and with the error model learned under ``friction`` (Sec. III-C)."""
     def redesign(step_x, u, correction):
         if correction is None:
             return without
-        return design(v, p, step_x, u, True, step_x[0], correction)
+        return design(v, p, step_x, u, True, step_x[0], correction, should_stop)
 
     learned, history = morimoto2003_learning.learn(
         redesign, p, v["dt"], friction, int(v["learning_steps"]), int(v["learning_rounds"]),

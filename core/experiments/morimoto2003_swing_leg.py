@@ -18,7 +18,7 @@ import numpy as np
 
 from core.ddp import DDPProblem, solve
 from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
-from core.experiments.base import (Experiment, ExperimentResult, require_flags,
+from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
 from core.models import swing_leg as leg
 from core.models.base import Param
@@ -73,13 +73,13 @@ def trial_legs(v: dict) -> list[np.ndarray]:
     return legs
 
 
-def design(v: dict, nominal_x, nominal_u, minimax: bool):
+def design(v: dict, nominal_x, nominal_u, minimax: bool, should_stop=None):
     G = v["G"] * np.eye(2) if minimax else np.zeros((0, 0))
     pb = DDPProblem(leg.step, leg.params(), v["dt"], nominal_x[0], nominal_u, nominal_x,
                     v["P"] * np.eye(4), v["R"] * np.eye(2),
                     np.diag([v["P_N_angle"]] * 2 + [v["P_N_rate"]] * 2), G,
                     second_order=bool(v["second_order"]), max_iterations=int(v["max_iterations"]))
-    return solve(pb)
+    return solve(pb, should_stop=should_stop)
 
 
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
@@ -90,9 +90,14 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     kp, kd = np.array([v["kp_hip"], v["kp_knee"]]), np.array([v["kd_hip"], v["kd_knee"]])
     nominal_x, nominal_u = run_pd(leg.params(), path, kp, kd, dt)
     nominal_x[-1] = [*goal, 0.0, 0.0]  # the terminal target of eq. (14)
-    designs = {m: design(v, nominal_x, nominal_u, m == "minimax") for m in METHODS[1:]}
+    stages, designs = Stages(len(METHODS), progress, should_stop), {}
+    for m in METHODS[1:]:
+        stages.begin(f"the {m} design")
+        designs[m] = design(v, nominal_x, nominal_u, m == "minimax", should_stop)
+    stages.begin("the trials")
     deviation, cost = {m: [] for m in METHODS}, {m: [] for m in METHODS}
-    for p in trial_legs(v):
+    for n, p in enumerate(trial_legs(v)):
+        stages.check(f"{n} trials run")
         for m in METHODS:
             x, u = run_pd(p, path, kp, kd, dt) if m == "pd" else run_policy(p, designs[m], dt)
             deviation[m].append(float(np.degrees(np.abs(x[-1, :2] - goal).sum())))

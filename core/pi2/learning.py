@@ -230,11 +230,17 @@ def noiseless_costs(settings: Settings, thetas: np.ndarray, x0: np.ndarray, chun
     return np.concatenate(out)
 
 
-def cheapest_passing(result: LearningResult) -> Passing:
-    """Test a learning's Θs from its final x0, cheapest first, until one passes the test phase."""
+def cheapest_passing(result: LearningResult,
+                     should_stop: Callable[[], bool] | None = None) -> Passing:
+    """Test a learning's Θs from its final x0, cheapest first, until one passes the test phase.
+    ``should_stop()`` is asked before each test walk: with long test walks the search can take
+    longer than the learning."""
     settings, start = result.settings, time.perf_counter()
     costs = noiseless_costs(settings, result.thetas, result.x0)
     for n, u in enumerate(np.argsort(costs, kind="stable")):
+        if should_stop is not None and should_stop():
+            raise LearningStopped(f"cancelled after {settings.updates} updates, while testing "
+                                  f"their gaits ({n} of {len(costs)} tested)")
         stats, _ = test_walk(settings, result.thetas[u], result.x0)
         if passes(stats, settings.test_steps):
             return Passing(int(u), float(costs[u]), n + 1, time.perf_counter() - start)
@@ -309,7 +315,7 @@ def learn(settings: Settings, progress: Callable | None = None,
     result = LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
                             np.asarray(rhos), x0, best_update, time.perf_counter() - start, best)
     if settings.learned_gait == "passing":
-        result.passing = cheapest_passing(result)
+        result.passing = cheapest_passing(result, should_stop)
     return result
 
 

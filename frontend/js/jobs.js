@@ -19,6 +19,7 @@ function fraction(job) {
   if (job.status === "succeeded") return 1;
   const p = job.progress || {};
   if (p.elapsed_s > 0 && p.eta_s !== null && p.eta_s !== undefined) return p.elapsed_s / (p.elapsed_s + p.eta_s);
+  if (p.stages > 0 && p.stage_index > 0) return (p.stage_index - 1) / p.stages; // a staged recipe
   const max = job.spec && (job.spec.max_iterations || job.spec.updates); // dp, ddp / pi2
   const done = p.iteration || p.update;
   return done && max ? Math.min(done / max, 1) : 0;
@@ -30,11 +31,17 @@ function progressText(job) {
     const cost = p.cost !== undefined && p.cost !== null ? ` · cost ${Number(p.cost).toExponential(2)}` : "";
     return `update ${p.update}${cost}`;
   }
+  if (p.stage) return stageText(p);
   if (p.iteration === undefined || p.iteration === null) return "";
   let text = `it ${p.iteration}`;
   if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
   if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) text += ` · eta ${Number(p.eta_s).toFixed(1)} s`;
   return text;
+}
+
+// A recipe that runs as named stages (e.g. morimoto2003) reports the one under way.
+function stageText(p) {
+  return `stage ${p.stage_index} of ${p.stages}: ${p.stage}`;
 }
 
 function jobRow(job, selected, onSelect) {
@@ -158,6 +165,7 @@ function flatten(result) {
 function detailProgress(job) {
   const p = job.progress || {};
   const parts = [];
+  if (p.stage) parts.push(stageText(p));
   if (p.iteration !== undefined && p.iteration !== null) parts.push(`iteration ${p.iteration}`);
   if (p.update !== undefined && p.update !== null) parts.push(`update ${p.update}`);
   if (p.cost !== undefined && p.cost !== null) parts.push(`cost ${Number(p.cost).toExponential(3)}`);

@@ -169,3 +169,21 @@ def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     assert new[0].data["spec"]["params"]["scenarios"] == ["G9"]
     job = new[0].wait(progress=False, timeout=240)
     assert list(job.result["gaits"]) == ["G9"]
+
+
+def test_a_staged_recipe_shows_its_stage_and_the_cancel_button_stops_it(page, service, client):
+    """morimoto2003 runs as named stages: the row and the detail name the one under way, and
+    Cancel stops the recipe inside its design (1000 iterations each would take many minutes)."""
+    job = client.submit({"kind": "experiment", "name": "morimoto2003",
+                         "params": {"max_iterations": 1000}})
+    open_dashboard(page, service.url)
+    page.locator(f"[data-testid=job-row][data-job-id='{job.id}']").click()
+    detail = page.get_by_test_id("detail-progress")
+    expect(detail).to_contain_text(re.compile(r"stage [23] of 13: the (ddp|minimax) design"),
+                                   timeout=180_000)
+    bar = page.get_by_test_id("detail-progress-bar")
+    assert 1 / 13 <= bar.evaluate("b => b.value / b.max") <= 2 / 13
+    page.get_by_test_id("cancel-button").click()
+    row = page.locator(f"[data-testid=job-row][data-job-id='{job.id}']")
+    expect(row).to_have_attribute("data-status", "cancelled", timeout=60_000)
+    assert job.status() == "cancelled"

@@ -8,6 +8,7 @@ from numba import njit
 
 from core.ddp import DDPProblem, solve
 from core.ddp.derivatives import contracted_hessian, jacobian
+from core.dp.problem import SolveCancelled
 from core.experiments import get_experiment
 from core.models import swing_leg as leg
 
@@ -218,14 +219,20 @@ def test_the_swing_leg_recipe_keeps_the_papers_ordering():
     assert {"ddp_gains", "minimax_w", "minimax_costs", "nominal_x"} <= set(result.artifacts)
     with pytest.raises(ValueError, match="positive"):
         recipe.validate({"R": 0.0})
+    reported = []
+    with pytest.raises(SolveCancelled, match="cancelled after 3 of 3 stages, 0 trials run"):
+        recipe.run(recipe.validate({"trials": 4}), reported.append, lambda: len(reported) == 3)
+    assert [r["stage"] for r in reported] == ["the ddp design", "the minimax design", "the trials"]
 
 
 def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     recipe = get_experiment("morimoto2003")
-    result = recipe.run(recipe.validate({"max_iterations": 4, "steps": 3, "max_steps": 3,
-                                         "settle_steps": 8, "second_order": 0, "swing_leg": 0,
-                                         "friction_sweep": 0, "learning_rounds": 1,
-                                         "learning_steps": 2, "stored_steps": 2}))
+    values = recipe.validate({"max_iterations": 4, "steps": 3, "max_steps": 3,
+                              "settle_steps": 8, "second_order": 0, "swing_leg": 0,
+                              "friction_sweep": 0, "learning_rounds": 1,
+                              "learning_steps": 2, "stored_steps": 2})
+    reported = []
+    result = recipe.run(values, reported.append)
     s = result.summary
     for m in ("ddp", "minimax"):
         assert s["designs"][m]["cost_final"] < 0.6 * s["designs"][m]["cost_initial"]
@@ -242,6 +249,17 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     assert "table7" not in s
     with pytest.raises(ValueError, match="dt"):
         recipe.validate({"dt": 0.01})
+    assert [(r["stage"], r["stage_index"], r["stages"]) for r in reported] == [
+        (name, i + 1, 7) for i, name in enumerate(
+            ["the PD servo's nominal step", "the ddp design", "the minimax design",
+             "the walks of table2", "the walks of table4", "the walks of table5",
+             "table6: learning the error model"])]
+
+    # a cancel is honoured between the stages and inside a design
+    reported.clear()
+    with pytest.raises(SolveCancelled, match="cancelled after 0 iterations"):
+        recipe.run(values, reported.append, lambda: len(reported) == 3)
+    assert [r["stage"] for r in reported][-1] == "the minimax design"
 
 
 def test_one_numba_iteration_matches_the_numpy_reference():

@@ -205,6 +205,15 @@ def test_passing_takes_the_cheapest_theta_whose_test_walk_passes():
     result.passing = found
     assert result.gait_update == order[3] and result.gait_cost == found.cost
 
+    asked = []
+
+    def stop_after_two_walks():
+        asked.append(1)
+        return len(asked) > 2
+    stopped = r"while testing their gaits \(2 of 4 tested\)"
+    with pytest.raises(learning.LearningStopped, match=stopped):
+        learning.cheapest_passing(result, stop_after_two_walks)
+
 
 def test_the_recipe_ranks_restarts_whose_gait_passed_first():
     from core.experiments import anjidani2017

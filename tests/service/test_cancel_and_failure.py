@@ -77,3 +77,25 @@ def test_a_diverging_solve_submitted_over_http_fails_with_its_reason(sqlite_serv
         assert failed["status"] == "failed"
         assert "SolveDiverged" in failed["error"] and "infinite or NaN" in failed["error"]
         assert failed["artifacts"] == []
+
+
+def test_cancel_running_walking_recipe_stops_inside_its_designs(sqlite_service):
+    """morimoto2003 reports its stages; a cancel stops it at the design's next iteration.
+    Left alone these settings would run for many minutes (1000 iterations per design)."""
+    spec = {"kind": "experiment", "name": "morimoto2003",
+            "params": {"max_iterations": 1000}}
+    with sqlite_service.client() as http:
+        job_id = http.post("/v1/jobs", json=spec).json()["id"]
+        deadline = time.monotonic() + 180
+        while True:
+            job = http.get(f"/v1/jobs/{job_id}").json()
+            if job["status"] == "running" and (job["progress"] or {}).get("stage_index", 0) >= 2:
+                break
+            assert job["status"] in ("queued", "running"), job
+            assert time.monotonic() < deadline, f"never reached a design: {job}"
+            time.sleep(0.2)
+        assert job["progress"]["stages"] == 13 and job["progress"]["stage"].endswith("design")
+        http.post(f"/v1/jobs/{job_id}/cancel")
+        job = wait_status(http, job_id, {"cancelled", "succeeded", "failed"}, timeout=60)
+        assert job["status"] == "cancelled", job
+        assert job["error"].startswith("cancelled after") and job["artifacts"] == []
