@@ -28,6 +28,8 @@ class Settings(BaseSettings):
             and may be claimed again (and resumed from its checkpoint).
         reenqueue_after_s: the API re-sends queued jobs whose last enqueue is older than this.
         checkpoint_every_s: how often a worker saves value/policy of a long solve.
+        max_run_s: a job still running after this many seconds (per attempt) is stopped at
+            its next check, like a cancel, and marked failed; unset: no limit.
     """
 
     model_config = SettingsConfigDict(env_prefix="STRIDER_", extra="ignore")
@@ -44,6 +46,7 @@ class Settings(BaseSettings):
     heartbeat_stale_s: float = 60.0
     reenqueue_after_s: float = 30.0
     checkpoint_every_s: float = 30.0
+    max_run_s: float | None = Field(default=None, gt=0)
 
     @model_validator(mode="after")
     def _derive_defaults(self) -> "Settings":

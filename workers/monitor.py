@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
+import time
 
 from storage import jobs
 from storage.db import session_for
@@ -33,8 +34,11 @@ def progress_dict(progress) -> dict:
 
 
 class JobMonitor:
-    def __init__(self, database_url: str, job_id: str, worker: str, interval: float = 0.5):
+    def __init__(self, database_url: str, job_id: str, worker: str, interval: float = 0.5,
+                 max_run_s: float | None = None):
         self.database_url, self.job_id, self.worker, self.interval = database_url, job_id, worker, interval
+        self.max_run_s = max_run_s
+        self._started = time.monotonic()
         self._latest: dict | None = None
         self._written: dict | None = None
         self._cancel = threading.Event()
@@ -43,6 +47,7 @@ class JobMonitor:
         self._thread = threading.Thread(target=self._run, name=f"monitor-{job_id}", daemon=True)
 
     def __enter__(self) -> "JobMonitor":
+        self._started = time.monotonic()
         self._thread.start()
         return self
 
@@ -60,7 +65,12 @@ class JobMonitor:
             return self._latest
 
     def should_stop(self) -> bool:
-        return self._cancel.is_set() or SHUTTING_DOWN.is_set()
+        return self._cancel.is_set() or SHUTTING_DOWN.is_set() or self.timed_out
+
+    @property
+    def timed_out(self) -> bool:
+        """Whether the job has run past ``max_run_s``."""
+        return self.max_run_s is not None and time.monotonic() - self._started > self.max_run_s
 
     @property
     def cancelled(self) -> bool:

@@ -43,7 +43,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
         job = jobs.get(session, job_id)
         kind, spec, spec_hash = job.kind, job.spec, job.spec_hash
 
-    with JobMonitor(settings.database_url, job_id, worker) as monitor:
+    with JobMonitor(settings.database_url, job_id, worker, max_run_s=settings.max_run_s) as monitor:
         status, result, error = "failed", None, None
         try:
             run = {"dp": run_dp, "ddp": run_ddp, "pi2": run_pi2}.get(kind, run_experiment)
@@ -54,10 +54,13 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             result, status = {**summary, **provenance}, "succeeded"
         except Exception as exc:  # noqa: BLE001 — every failure is recorded, the worker stays up
             from core.dp.problem import SolveCancelled
-            if isinstance(exc, SolveCancelled) and not monitor.cancelled:
-                status = "interrupted"
-            elif isinstance(exc, SolveCancelled):
+            if isinstance(exc, SolveCancelled) and monitor.cancelled:
                 status, error = "cancelled", str(exc) or "cancelled"
+            elif isinstance(exc, SolveCancelled) and monitor.timed_out:
+                error = (f"stopped at the run-time limit of {settings.max_run_s:g} s "
+                         f"(STRIDER_MAX_RUN_S); the solve reported: {exc}")
+            elif isinstance(exc, SolveCancelled):
+                status = "interrupted"
             else:
                 log.error("job %s failed:\n%s", job_id, traceback.format_exc())
                 error = f"{type(exc).__name__}: {exc}"
@@ -233,7 +236,7 @@ def _saving_on_shutdown(ckpts: checkpoint.Checkpoints, monitor: JobMonitor):
     try:
         yield
     except SolveCancelled:
-        if not monitor.cancelled:
+        if not (monitor.cancelled or monitor.timed_out):
             ckpts.save_latest()
         raise
 

@@ -6,7 +6,7 @@ import time
 from storage import jobs
 from storage.db import session_for
 from storage.queue import enqueue
-from tests.conftest import DIVERGING, LINEAR_MIN_TIME, wait_status
+from tests.conftest import DIVERGING, LINEAR_MIN_TIME, start_service, wait_status
 
 # Slow to converge on purpose: γ close to 1 and a tight tolerance mean ~10⁵ sweeps.
 LONG_SOLVE = {**LINEAR_MIN_TIME,
@@ -99,3 +99,21 @@ def test_cancel_running_walking_recipe_stops_inside_its_designs(sqlite_service):
         job = wait_status(http, job_id, {"cancelled", "succeeded", "failed"}, timeout=60)
         assert job["status"] == "cancelled", job
         assert job["error"].startswith("cancelled after") and job["artifacts"] == []
+
+
+def test_a_job_past_the_run_time_limit_is_stopped_and_failed(tmp_path):
+    """STRIDER_MAX_RUN_S stops a job like a cancel and records why; the worker goes on."""
+    service = start_service(tmp_path / "limited", env={"STRIDER_MAX_RUN_S": "3"})
+    try:
+        with service.client() as http:
+            started = time.monotonic()
+            job_id = http.post("/v1/jobs", json=LONG_SOLVE).json()["id"]
+            job = wait_status(http, job_id, {"cancelled", "succeeded", "failed"}, timeout=60)
+            assert job["status"] == "failed", job
+            assert job["error"].startswith("stopped at the run-time limit of 3 s (STRIDER_MAX_RUN_S)")
+            assert "cancelled after" in job["error"] and job["progress"]["iteration"] > 5
+            assert job["artifacts"] == [] and time.monotonic() - started < 30
+            short = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+            assert wait_status(http, short, {"succeeded", "failed"})["status"] == "succeeded"
+    finally:
+        service.stop()
