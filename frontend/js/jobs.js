@@ -20,6 +20,10 @@ function fraction(job) {
   const p = job.progress || {};
   if (p.elapsed_s > 0 && p.eta_s !== null && p.eta_s !== undefined) return p.elapsed_s / (p.elapsed_s + p.eta_s);
   if (p.stages > 0 && p.stage_index > 0) return (p.stage_index - 1) / p.stages; // a staged recipe
+  const updates = job.spec && job.spec.params && job.spec.params.updates;
+  if (p.runs > 0 && p.run > 0 && updates > 0) { // a recipe of several learnings (anjidani2017)
+    return Math.min((p.run - 1 + (p.update || 0) / updates) / p.runs, 1);
+  }
   const max = job.spec && (job.spec.max_iterations || job.spec.updates); // dp, ddp / pi2
   const done = p.iteration || p.update;
   return done && max ? Math.min(done / max, 1) : 0;
@@ -29,7 +33,8 @@ function progressText(job) {
   const p = job.progress || {};
   if (p.update !== undefined && p.update !== null) { // a pi2 job: learning updates
     const cost = p.cost !== undefined && p.cost !== null ? ` · cost ${Number(p.cost).toExponential(2)}` : "";
-    return `update ${p.update}${cost}`;
+    const run = p.runs > 0 ? `${runText(p)} · ` : "";
+    return `${run}update ${p.update}${cost}`;
   }
   if (p.stage) return stageText(p);
   if (p.iteration === undefined || p.iteration === null) return "";
@@ -37,6 +42,11 @@ function progressText(job) {
   if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
   if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) text += ` · eta ${Number(p.eta_s).toFixed(1)} s`;
   return text;
+}
+
+// A recipe of several learnings (anjidani2017) reports which one runs.
+function runText(p) {
+  return `run ${p.run} of ${p.runs}${p.gait ? ` (${p.gait})` : ""}`;
 }
 
 // A recipe that runs as named stages (e.g. morimoto2003) reports the one under way.
@@ -166,6 +176,7 @@ function detailProgress(job) {
   const p = job.progress || {};
   const parts = [];
   if (p.stage) parts.push(stageText(p));
+  if (p.runs > 0) parts.push(runText(p));
   if (p.iteration !== undefined && p.iteration !== null) parts.push(`iteration ${p.iteration}`);
   if (p.update !== undefined && p.update !== null) parts.push(`update ${p.update}`);
   if (p.cost !== undefined && p.cost !== null) parts.push(`cost ${Number(p.cost).toExponential(3)}`);

@@ -212,6 +212,10 @@ def _update_bar(bar, data: dict) -> None:
             bar.total = iteration
         bar.n = iteration
     postfix = {"status": data.get("status")}
+    if prog.get("stages"):  # a recipe run as named stages: the bar counts those done
+        bar.total = prog["stages"]
+        bar.n = bar.total if data.get("status") == "succeeded" else prog["stage_index"] - 1
+        postfix["stage"] = prog["stage"]
     if prog.get("residual") is not None:
         postfix["residual"] = f"{prog['residual']:.2e}"
     if prog.get("cost") is not None:

@@ -187,3 +187,19 @@ def test_a_staged_recipe_shows_its_stage_and_the_cancel_button_stops_it(page, se
     row = page.locator(f"[data-testid=job-row][data-job-id='{job.id}']")
     expect(row).to_have_attribute("data-status", "cancelled", timeout=60_000)
     assert job.status() == "cancelled"
+
+
+def test_a_recipe_of_several_learnings_shows_which_one_runs(page, service, client):
+    """anjidani2017 learns one gait per (scenario, seed): the row names the run and its gait,
+    and the bar counts the runs done."""
+    job = client.submit({"kind": "experiment", "name": "anjidani2017",
+                         "params": {"scenarios": ["G1"], "restarts": 3, "updates": 400,
+                                    "average_seeds": 0, "learned_gait": "final"}})
+    open_dashboard(page, service.url)
+    row = page.locator(f"[data-testid=job-row][data-job-id='{job.id}']")
+    expect(row).to_contain_text(re.compile(r"run 2 of 3 \(G1\) · update \d+"), timeout=180_000)
+    assert 1 / 3 <= row.get_by_test_id("job-progress").evaluate("b => b.value / b.max") <= 2 / 3
+    row.click()
+    expect(page.get_by_test_id("detail-progress")).to_contain_text(re.compile(r"run [23] of 3 \(G1\)"))
+    page.get_by_test_id("cancel-button").click()
+    expect(row).to_have_attribute("data-status", "cancelled", timeout=60_000)

@@ -35,6 +35,14 @@ def test_wait_shows_a_progress_bar(client, make_spec, capsys):
     assert "residual=" in err
 
 
+def test_wait_counts_the_stages_of_a_staged_recipe(client, capsys):
+    job = client.submit({"kind": "experiment", "name": "morimoto2003_swing_leg",
+                         "params": {"trials": 2}}).wait(progress=True, timeout=300)
+    err = capsys.readouterr().err
+    assert job.progress["stage"] == "the trials" and job.progress["stages"] == 3
+    assert "3/3" in err and "stage=the trials" in err
+
+
 def test_artifact_is_the_value_table_with_its_axes(client, finished_job):
     job = client.job(finished_job["id"])
     value = job.artifact("value")
