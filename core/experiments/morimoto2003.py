@@ -90,7 +90,8 @@ def nominal(v: dict, p: np.ndarray):
     return walk["states"][a:b].copy(), walk["torques"][a:b - 1].copy(), walk
 
 
-def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None, should_stop=None):
+def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None,
+           should_stop=None):
     """One half-cycle design from ``x0`` (default x^d_0), on F + ``correction`` if given."""
     G = np.diag([v["G_ankle"]] + [v["G_joint"]] * 4) if minimax else np.zeros((0, 0))
     PN = np.diag([v["P_N_angle"]] * 5 + [10.0, 10.0, 10.0, 5.0, 5.0])
@@ -138,10 +139,28 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
         designs[m] = design(v, p, x_ref, u_init, m == "minimax", should_stop=should_stop)
     base = (v["friction_knee"], v["friction_hip"], v["friction_hip"], v["friction_knee"])
     large = tuple(v["large_factor"] * f for f in base)
-    steps = int(v["steps"])
     summary = {"nominal": {"samples": len(u_init), "step_s": float(pd_walk["step_durations"][-1]),
                            "speed": float(pd_walk["speed"])}}
-    stored = {}
+    stored = _walk_tables(v, p, designs, x_ref, base, large, stages, summary)
+    stages.begin("table6: learning the error model")
+    learned, history = _table6(v, p, designs["minimax"], large, summary, should_stop)
+    summary["table6_rounds"] = history
+    summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
+    summary["designs"]["minimax_learned"] = _design_summary(learned)
+    artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned}, v["dt"])
+    artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
+    if v["swing_leg"]:
+        stages.begin("the swing leg")
+        swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None),
+                                           should_stop=should_stop)
+        summary.update({k: swing.summary[k] for k in ("table7", "table8", "table7_sd")})
+        artifacts.update({f"swing_{k}": a for k, a in swing.artifacts.items()})
+    return ExperimentResult(summary, artifacts)
+
+
+def _walk_tables(v, p, designs, x_ref, base, large, stages, summary) -> dict:
+    """Tables II, IV, V and the friction sweep into ``summary``; returns Table IV's walks."""
+    steps, stored = int(v["steps"]), {}
     for key, friction in (("table2", None), ("table4", base)):
         stages.begin(f"the walks of {key}")
         walks = _walks(v, p, designs, friction, steps, x_ref)
@@ -158,20 +177,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
             stages.begin(f"the walks at {f} times the base friction")
             walks = _walks(v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref)
             summary["table5_by_factor"][str(f)] = {m: int(w["steps"]) for m, w in walks.items()}
-    stages.begin("table6: learning the error model")
-    learned, history = _table6(v, p, designs["minimax"], large, summary, should_stop)
-    summary["table6_rounds"] = history
-    summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
-    summary["designs"]["minimax_learned"] = _design_summary(learned)
-    artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned}, v["dt"])
-    artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
-    if v["swing_leg"]:
-        stages.begin("the swing leg")
-        swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None),
-                                           should_stop=should_stop)
-        summary.update({k: swing.summary[k] for k in ("table7", "table8", "table7_sd")})
-        artifacts.update({f"swing_{k}": a for k, a in swing.artifacts.items()})
-    return ExperimentResult(summary, artifacts)
+    return stored
 
 
 def _table6(v, p, without, friction, summary, should_stop=None):
