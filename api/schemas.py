@@ -7,7 +7,8 @@ import math
 from datetime import datetime
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt,
+                      field_validator, model_validator)
 
 from storage.models import JOB_STATUSES
 
@@ -39,9 +40,15 @@ class ModelRef(Strict):
         return reject_non_finite(v, "params")
 
 
+# Grid and action bounds: beyond this the float32 tables cannot resolve the spacing.
+MAX_COORDINATE = 1e9
+Coordinate = Annotated[StrictFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+MAX_ACTION_CANDIDATES = 10_000_000   # points of an exhaustive action grid, or samples per state
+
+
 class Box(Strict):
-    lower: list[float] = Field(min_length=1)
-    upper: list[float] = Field(min_length=1)
+    lower: list[Coordinate] = Field(min_length=1)
+    upper: list[Coordinate] = Field(min_length=1)
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -51,8 +58,8 @@ class Box(Strict):
 
 
 class GridSpec(Box):
-    divisions: list[int] = Field(min_length=1)
-    periodic: list[bool] | None = Field(default=None, description="default: the model's angle axes, when the grid spans one full turn")
+    divisions: list[StrictInt] = Field(min_length=1)
+    periodic: list[StrictBool] | None = Field(default=None, description="default: the model's angle axes, when the grid spans one full turn")
 
     @model_validator(mode="after")
     def _check(self):
@@ -68,9 +75,10 @@ class GridSpec(Box):
 
 
 class ActionSpec(Box):
-    divisions: list[int] | None = Field(default=None, description="exhaustive action grid")
-    samples: int = Field(default=0, ge=0, description="K random actions per state and sweep (0: grid)")
-    seed: int = 0
+    divisions: list[StrictInt] | None = Field(default=None, description="exhaustive action grid")
+    samples: StrictInt = Field(default=0, ge=0, le=MAX_ACTION_CANDIDATES,
+                               description="K random actions per state and sweep (0: grid)")
+    seed: StrictInt = Field(default=0, ge=0, le=2**63 - 1)
 
     @model_validator(mode="after")
     def _check(self):
@@ -84,6 +92,11 @@ class ActionSpec(Box):
                 raise ValueError("actions: divisions must have one entry per action axis")
             if any(n < 1 for n in self.divisions):
                 raise ValueError("action divisions must be >= 1")
+            if math.prod(self.divisions) > MAX_ACTION_CANDIDATES:
+                raise ValueError(f"actions: at most {MAX_ACTION_CANDIDATES:,} grid points")
+        elif self.divisions is not None:
+            raise ValueError("actions take 'divisions' (exhaustive grid) or 'samples' (random), "
+                             "not both")
         return self
 
 
@@ -94,9 +107,10 @@ class MinTimeCostSpec(Strict):
 
 class DiscountedCostSpec(Strict):
     type: Literal["discounted"]
-    gamma: float = Field(gt=0, lt=1, description="discount per step of dt")
-    outside_value: float | None = Field(default=None, description="value of leaving the grid; "
-                                        "null clamps arrivals onto the grid")
+    gamma: StrictFloat = Field(gt=0, lt=1, description="discount per step of dt")
+    outside_value: StrictFloat | None = Field(default=None, ge=-1e9, le=1e9,
+                                              description="value of leaving the grid (the tables "
+                                              "are float32); null clamps arrivals onto the grid")
 
 
 CostSpec = Annotated[Union[MinTimeCostSpec, DiscountedCostSpec], Field(discriminator="type")]
@@ -110,12 +124,12 @@ class DPJobSpec(Strict):
     grid: GridSpec
     actions: ActionSpec
     cost: CostSpec
-    dt: float = Field(gt=0)
-    substeps: int = Field(default=1, ge=1)
-    tolerance: float = Field(default=1e-6, gt=0)
-    max_iterations: int = Field(default=10_000, ge=1)
-    basin_epsilon: float = Field(default=1e-4, gt=0, lt=1)
-    cache_transitions: bool | None = Field(default=None, description="cache f̂(x, u) for the action "
+    dt: StrictFloat = Field(ge=1e-9, le=1e3, description="time step [s]")
+    substeps: StrictInt = Field(default=1, ge=1, le=10_000)
+    tolerance: StrictFloat = Field(default=1e-6, gt=0)
+    max_iterations: StrictInt = Field(default=10_000, ge=1, le=10**9)
+    basin_epsilon: StrictFloat = Field(default=1e-4, gt=0, lt=1)
+    cache_transitions: StrictBool | None = Field(default=None, description="cache f̂(x, u) for the action "
                                            "grid (Stilman's cached model); null: by memory")
 
 
@@ -213,6 +227,7 @@ JobSpec = Annotated[Union[DPJobSpec, ExperimentJobSpec, DDPJobSpec, PI2JobSpec],
                     Field(discriminator="kind")]
 
 JobStatus = Literal[JOB_STATUSES]
+JobKind = Literal["dp", "experiment", "ddp", "pi2"]
 
 
 class Accepted(BaseModel):

@@ -44,9 +44,13 @@ def check(spec: AnySpec, settings: Settings, session=None) -> dict:
 
 
 def check_dp(stored: dict, settings: Settings) -> None:
+    from core.dp.solver import MAX_SWEEP_STEPS, VALUE_TABLE_BYTES, sweep_steps
     from core.dp.spec import problem_from_spec, table_bytes
 
     divisions = stored["grid"]["divisions"]
+    floor = math.prod(divisions) * VALUE_TABLE_BYTES   # before building the grid's axes
+    if floor > settings.max_table_bytes:
+        raise SpecError(budget_message(floor, divisions, settings))
     try:
         problem = problem_from_spec(stored)
     except ValueError as exc:
@@ -54,6 +58,12 @@ def check_dp(stored: dict, settings: Settings) -> None:
     need = table_bytes(problem)
     if need > settings.max_table_bytes:
         raise SpecError(budget_message(need, divisions, settings))
+    steps = sweep_steps(problem)
+    if steps > MAX_SWEEP_STEPS:
+        raise SpecError(f"one sweep would simulate {steps:,} model steps (states × candidate "
+                        f"actions × substeps); at most {MAX_SWEEP_STEPS:,}, since a cancel waits "
+                        "for the sweep: use fewer states, actions or substeps, or cached "
+                        "transitions (exhaustive actions)")
 
 
 def check_ddp(stored: dict) -> None:

@@ -7,6 +7,7 @@ A non-periodic axis with ``n`` divisions holds ``n`` points from ``lower`` to
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,8 +39,8 @@ class Grid:
             raise ValueError("lower, upper, divisions and periodic must have the same length")
         for i in range(d):
             lo, hi, n = self.lower[i], self.upper[i], self.divisions[i]
-            if not (np.isfinite(lo) and np.isfinite(hi)):
-                raise ValueError(f"axis {i}: bounds must be finite")
+            if not (np.isfinite(lo) and np.isfinite(hi) and np.isfinite(hi - lo)):
+                raise ValueError(f"axis {i}: bounds and their span must be finite")
             if not lo < hi:
                 raise ValueError(f"axis {i}: lower ({lo}) must be below upper ({hi})")
             if int(n) != n or n < 2:
@@ -62,7 +63,7 @@ class Grid:
 
     @property
     def size(self) -> int:
-        return int(np.prod(self.divisions, dtype=np.int64))
+        return math.prod(int(n) for n in self.divisions)   # a Python int: it cannot overflow
 
     @property
     def spacing(self) -> np.ndarray:
@@ -75,6 +76,14 @@ class Grid:
     def axis(self, i: int) -> np.ndarray:
         """Coordinates of the points on axis ``i``."""
         return self.lower[i] + self.spacing[i] * np.arange(self.divisions[i])
+
+    def has_point_in(self, i: int, lo: float, hi: float) -> bool:
+        """Whether a point of axis ``i`` lies in [lo, hi], without building the axis (a huge
+        grid's axis may not fit in memory)."""
+        start, spacing, n = self.lower[i], self.spacing[i], self.divisions[i]
+        first = math.ceil((lo - start) / spacing) if lo > start else 0
+        return any(0 <= k < n and lo <= start + spacing * k <= hi
+                   for k in (first - 1, first, first + 1))
 
     def points(self) -> np.ndarray:
         """(size, d) coordinates of every point, in C (row-major) order."""
@@ -96,10 +105,11 @@ class Grid:
 
     def nearest_index(self, i: int, x: float) -> int:
         """Index of the point on axis ``i`` nearest to coordinate ``x`` (wrapping if periodic)."""
-        k = (x - self.lower[i]) / self.spacing[i]
-        if self.periodic[i]:
-            return int(np.round(k)) % self.divisions[i]
-        return int(np.clip(np.round(k), 0, self.divisions[i] - 1))
+        if self.periodic[i]:          # wrap first: a far-away x would overflow the index
+            period = self.spacing[i] * self.divisions[i]
+            return int(np.round(math.fmod(x - self.lower[i], period) / self.spacing[i])) % self.divisions[i]
+        x = min(max(x, self.lower[i]), self.upper[i])
+        return int(np.clip(np.round((x - self.lower[i]) / self.spacing[i]), 0, self.divisions[i] - 1))
 
     def describe(self, names=None, units=None) -> list[dict]:
         """Axis metadata stored beside every artifact laid out on this grid."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 from typing import Literal
 
 import numpy as np
@@ -84,17 +85,22 @@ def _axis_index(token: str, axes: list[dict]) -> int:
     return i
 
 
+# a plain decimal number: float() would also take '1_0', 'inf' and non-ASCII digits
+NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+
+
 def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dict[int, float]:
     """Parse ``at``: positional coordinates for every other axis, or axis:value pairs."""
+    if not others:
+        raise HTTPException(422, "at: this array has no axes besides the two sliced")
     tokens = [t.strip() for t in at.split(",")]
-    pairs = [t.rpartition(":") if ":" in t else ("", "", t) for t in tokens]
+    pairs = [t.rpartition(":") if ":" in t else (None, "", t) for t in tokens]
     named = [key for key, _, _ in pairs]
-    if any(named) and not all(named):
+    if "" in named or (any(named) and not all(named)):
         raise HTTPException(422, "at: give either every coordinate in axis order or axis:value pairs")
-    try:
-        values = [float(v) for _, _, v in pairs]
-    except ValueError:
-        raise HTTPException(422, f"at: '{at}' holds something that is not a number") from None
+    if not all(NUMBER.fullmatch(v.strip()) for _, _, v in pairs):
+        raise HTTPException(422, f"at: {at[:200]!r} holds something that is not a number")
+    values = [float(v) for _, _, v in pairs]
     if not all(math.isfinite(v) for v in values):
         raise HTTPException(422, "at: coordinates must be finite")
     if not any(named):
@@ -102,7 +108,10 @@ def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dic
             raise HTTPException(422, f"at: give {len(others)} coordinate(s), for axes "
                                      f"{[grid_axes[k]['name'] for k in others]}")
         return dict(zip(others, values))
-    fixed = {_axis_index(key, grid_axes): v for key, v in zip(named, values)}
+    indices = [_axis_index(key, grid_axes) for key in named]
+    if len(set(indices)) < len(indices):
+        raise HTTPException(422, "at: each axis may be fixed once")
+    fixed = dict(zip(indices, values))
     if not set(fixed) <= set(others):
         raise HTTPException(422, f"at: only the axes not sliced can be fixed: "
                                  f"{[grid_axes[k]['name'] for k in others]}")
@@ -128,12 +137,14 @@ def slice_2d(job_id: str, name: str,
         raise HTTPException(422, "axes: the two axes must differ")
     others = [k for k in range(len(grid_axes)) if k not in (i, j)]
     fixed = _fixed_coordinates(at, grid_axes, others) if at else {}
+    has_trailing = len(artifact.shape) > len(grid_axes)
+    if component and not has_trailing:
+        raise HTTPException(422, f"component: '{name}' has no axis besides the grid's, so only 0")
     try:
         cut = store.read_slice(settings.artifact_dir, artifact.path, grid_axes, i, j, fixed, component)
     except ValueError as exc:
         raise HTTPException(422, str(exc)) from None
     finite = cut.values[np.isfinite(cut.values)] if cut.values.dtype.kind == "f" else cut.values.ravel()
-    has_trailing = len(artifact.shape) > len(grid_axes)
     return SliceOut(
         name=name, axes=[grid_axes[i], grid_axes[j]],
         coords={"x": cut.coords[0].tolist(), "y": cut.coords[1].tolist()},

@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session
 
 from api import validation
 from api.deps import get_session, get_settings
-from api.schemas import Accepted, JobList, JobOut, JobSpec, JobStatus
+from api.schemas import Accepted, JobKind, JobList, JobOut, JobSpec, JobStatus
 from api.views import job_out
 from storage import jobs
 from storage.db import session_for
@@ -38,8 +38,9 @@ def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"
            settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     try:
         stored = validation.check(spec, settings, session)
-    except validation.SpecError as exc:
-        return JSONResponse({"detail": str(exc)}, status_code=422)
+    except validation.SpecError as exc:  # a lone surrogate in a quoted name cannot be encoded
+        detail = str(exc).encode("utf-8", "backslashreplace").decode("utf-8")
+        return JSONResponse({"detail": detail}, status_code=422)
     job = jobs.create(session, stored["kind"], stored, validation.spec_hash(stored))
     try:
         enqueue(settings.broker_url, settings.queue, job.id)
@@ -50,7 +51,7 @@ def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"
 
 
 @router.get("", response_model=JobList)
-def list_jobs(status: JobStatus | None = None, kind: str | None = None,
+def list_jobs(status: JobStatus | None = None, kind: JobKind | None = None,
               limit: int = Query(100, ge=1, le=1000), session: Session = Depends(get_session)):
     return JobList(jobs=[job_out(j) for j in jobs.list_jobs(session, status, kind, limit)])
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Union
 
@@ -70,7 +71,7 @@ class ActionSet:
 
     @property
     def candidates_per_state(self) -> int:
-        return self.samples + 1 if self.samples else int(np.prod(self.divisions))
+        return self.samples + 1 if self.samples else math.prod(int(n) for n in self.divisions)
 
 
 @dataclass(frozen=True)

@@ -32,13 +32,27 @@ def uses_cache(problem: DPProblem) -> bool:
     return problem.cache_transitions
 
 
+VALUE_TABLE_BYTES = 4 * 2   # per state: the two float32 value tables every solve holds
+# Model steps one sweep may simulate: a cancel waits for the sweep it arrives in, and on this
+# machine's two cores 2e9 steps take 2–6 minutes (docs/benchmarks.md, on-the-fly sweeps).
+MAX_SWEEP_STEPS = 2_000_000_000
+
+
 def table_bytes(problem: DPProblem) -> int:
     """Bytes of the arrays a solve allocates: two value tables, policy, target, outputs."""
     s = problem.grid.size
-    per_state = 4 * 2 + 4 * problem.model.action_dim + 1
+    per_state = VALUE_TABLE_BYTES + 4 * problem.model.action_dim + 1
     if problem.min_time:
         per_state += 1 + 4  # basin and time outputs
     return s * per_state + (_cache_bytes(problem) if uses_cache(problem) else 0)
+
+
+def sweep_steps(problem: DPProblem) -> int:
+    """Model steps one sweep simulates: every candidate of every state, substeps each, unless
+    the transitions are cached (then the caching pass simulates them once, in blocks)."""
+    if uses_cache(problem):
+        return 0
+    return problem.grid.size * problem.actions.candidates_per_state * problem.substeps
 
 
 def target_mask(grid: Grid, cost) -> np.ndarray:

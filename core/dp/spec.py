@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem, DPResult, MinTimeCost
 from core.dp.solver import table_bytes
 from core.grid import Grid
@@ -78,9 +76,8 @@ def _cost(spec: dict, grid: Grid):
         target = spec.get("target") or {}
         lo = _floats("cost.target.lower", target.get("lower"), grid.ndim)
         hi = _floats("cost.target.upper", target.get("upper"), grid.ndim)
-        for i in range(grid.ndim):  # per axis: a full mask of a huge grid would not fit
-            ax = grid.axis(i)
-            if not np.any((ax >= lo[i]) & (ax <= hi[i])):
+        for i in range(grid.ndim):
+            if not grid.has_point_in(i, lo[i], hi[i]):
                 raise ValueError(f"the target box holds no grid point on axis {i}: "
                                  "enlarge it or refine the grid")
         return MinTimeCost(lo, hi)

@@ -73,6 +73,9 @@ def _build(v: dict) -> ModelInstance:
     m = b.shape[1]
     q = np.eye(n) if np.size(v["Q"]) == 0 else _matrix("Q", v["Q"], (n, n))
     r = np.eye(m) if np.size(v["R"]) == 0 else _matrix("R", v["R"], (m, m))
+    for name, w in (("Q", q), ("R", r)):   # a negative cost would reward leaving the grid
+        if np.linalg.eigvalsh((w + w.T) / 2).min() < -1e-12 * max(1.0, np.abs(w).max()):
+            raise ValueError(f"linear parameter '{name}' must be positive semi-definite")
     params = np.concatenate([[n, m], a.ravel(), b.ravel(), q.ravel(), r.ravel()]).astype(np.float64)
     values = {"A": a.tolist(), "B": b.tolist(), "Q": q.tolist(), "R": r.tolist()}
     return ModelInstance(

@@ -96,6 +96,14 @@ def test_slice_at_fixes_the_other_axis(client, make_spec):
     np.testing.assert_allclose(np.array(by_name["values"], dtype=float), whole[2], rtol=1e-6)  # x0 = -1.2
     with pytest.raises(StriderError, match="not sliced"):
         job.slice("value", axes=(0, 2), at={0: 0.5})
+    path = f"/v1/jobs/{job.id}/artifacts/value/slice"
+    for at, message in (("x2:0.5,x2:-0.5", "fixed once"), (":0.5", "axis:value pairs"),
+                        ("1_0", "not a number"), ("\u0663", "not a number"),
+                        ("inf", "not a number"), ("1e999", "finite")):
+        with pytest.raises(StriderError, match=message):
+            client.request("GET", path, params={"axes": "0,1", "at": at})
+    with pytest.raises(StriderError, match="has no axis besides the grid's"):
+        client.request("GET", path, params={"axes": "0,1", "component": 1})
 
 
 def test_bad_spec_raises_with_the_server_message(client, make_spec):

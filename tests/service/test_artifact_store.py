@@ -64,3 +64,18 @@ def test_slice_rejects_bad_axes(tmp_path):
     artifacts.write_array(tmp_path, "b.zarr", np.zeros((4, 5), np.float32), axes_for((4, 5)))
     with pytest.raises(ValueError):
         artifacts.read_slice(tmp_path, "b.zarr", axes_for((4, 5)), 0, 0, {})
+
+
+def test_a_slice_far_out_on_a_periodic_axis_wraps_and_on_a_bounded_axis_clamps(tmp_path):
+    """Coordinates near the float limit used to overflow the index (a 500 at the API)."""
+    array = np.arange(4 * 5 * 6, dtype=np.float32).reshape(4, 5, 6)
+    axes = axes_for((4, 5, 6))
+    axes[2].update(lower=0.0, upper=0.6, periodic=True)   # points 0, 0.1, …, 0.5; 0.6 ≡ 0
+    artifacts.write_array(tmp_path, "c.zarr", array, axes)
+    for x, k in ((1e308, None), (-1e308, None), (1.32, 1), (-0.09, 5)):
+        cut = artifacts.read_slice(tmp_path, "c.zarr", axes, 0, 1, {2: x})
+        n = cut.at[2][0]
+        assert 0 <= n < 6 and (k is None or n == k)
+        np.testing.assert_array_equal(cut.values, array[:, :, n])
+    assert artifacts.read_slice(tmp_path, "c.zarr", axes, 0, 2, {1: 1e308}).at[1][0] == 4
+    assert artifacts.read_slice(tmp_path, "c.zarr", axes, 0, 2, {1: -1e308}).at[1][0] == 0

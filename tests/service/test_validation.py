@@ -35,6 +35,28 @@ CASES = {
     "target outside grid": (spec_with(cost__target={"lower": [10, 10], "upper": [11, 11]}), "target"),
     "unknown field": ({**LINEAR_MIN_TIME, "tolerence": 1e-3}, "tolerence"),
     "negative dt": (spec_with(dt=-0.1), "dt"),
+    # found by probing the API (2026-12-14): each was a 500, a worker failure or a hang
+    "grid size past int64": (spec_with(grid__divisions=[2**32, 2**32]), "grid too large"),
+    "one huge min-time axis": (spec_with(grid__divisions=[10**9, 2]), "grid too large"),
+    "an integer too big for C": (spec_with(grid__divisions=[10**20, 31]), "grid too large"),
+    "a sweep that never ends": (spec_with(actions={"lower": [-1], "upper": [1],
+                                                   "samples": 2_000_000}), "one sweep would"),
+    "too many samples": (spec_with(actions={"lower": [-1], "upper": [1], "samples": 2**63}),
+                         "samples"),
+    "seed past int64": (spec_with(actions={"lower": [-1], "upper": [1], "samples": 3,
+                                           "seed": 2**64}), "seed"),
+    "huge action grid": (spec_with(actions__divisions=[10**12]), "at most 10,000,000"),
+    "divisions and samples": (spec_with(actions={"lower": [-1], "upper": [1], "divisions": [5],
+                                                 "samples": 5}), "not both"),
+    "substeps past int64": (spec_with(substeps=2**63), "substeps"),
+    "bounds beyond 1e9": (spec_with(grid__lower=[-1e308, -3], grid__upper=[1e308, 3]), "lower"),
+    "outside value beyond float32": (spec_with(cost={"type": "discounted", "gamma": 0.9,
+                                                     "outside_value": 1e39}), "outside_value"),
+    "dt that moves nothing": (spec_with(dt=1e-320), "dt"),
+    "text where a number goes": (spec_with(cost={"type": "discounted", "gamma": "0.9"}), "gamma"),
+    "text where a flag goes": (spec_with(grid__periodic=["yes", "no"]), "periodic"),
+    "negative cost weight": (spec_with(model__params={"A": [[0, 1], [0, 0]], "B": [[0], [1]],
+                                                      "R": [[-1]]}), "semi-definite"),
 }
 
 RAW_CASES = {
@@ -44,6 +66,8 @@ RAW_CASES = {
     "NaN in model params": (json.dumps(LINEAR_MIN_TIME).replace("[[0, 1], [0, 0]]", "[[0, NaN], [0, 0]]"),
                             "params"),
     "not JSON": ("{kind: dp", "json"),
+    "a lone surrogate in a name": (json.dumps(LINEAR_MIN_TIME).replace('"linear"', '"\\ud800"'),
+                                   "ud800"),
 }
 
 
@@ -116,3 +140,10 @@ def test_huge_min_time_grid_is_refused_without_allocating(sqlite_service):
     assert response.status_code == 422, response.text
     assert "201^6" in response.json()["detail"] and "STRIDER_MAX_TABLE_BYTES" in response.json()["detail"]
     assert job_count(sqlite_service) == before
+
+
+def test_job_list_refuses_an_unknown_kind(sqlite_service):
+    with sqlite_service.client() as http:
+        response = http.get("/v1/jobs", params={"kind": "bogus"})
+        assert response.status_code == 422 and "kind" in response.text
+        assert http.get("/v1/jobs", params={"kind": "dp"}).status_code == 200
