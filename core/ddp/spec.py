@@ -45,6 +45,7 @@ MAX_STEPS = 20_000
 MAX_DT = 1.0           # s
 MAX_STATE = 1e3        # rad or rad/s: a state beyond it is a typo, and only overflows the model
 MAX_WEIGHT = 1e12      # entries of P, R, P_N, G (and u_init): larger ones overflow the costs
+MAX_MODEL_PARAM = 1e6  # masses, lengths, inertias, frictions: beyond it the model under- or overflows
 
 
 def _model(spec: dict) -> DDPModel:
@@ -81,6 +82,9 @@ def _model_params(model: DDPModel, spec: dict) -> np.ndarray:
         if not numeric_like(value, form):
             raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
                              f"{short(value)}")
+        if np.abs(np.asarray(value, dtype=float)).max(initial=0.0) > MAX_MODEL_PARAM:
+            raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g} "
+                             "(masses, lengths, inertias and frictions of a robot)")
     try:
         return model.params(**given)
     except (TypeError, ValueError) as exc:

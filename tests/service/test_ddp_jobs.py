@@ -52,7 +52,8 @@ def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):
              ({"x_ref": [[0.0] * 4] * 301}, "or 'x_ref', not both"),
              ({"params": {"thigh_mass": "abc"}}, "model parameter 'thigh_mass' must be a number"),
              ({"params": {"thigh_mass": [1, 2]}}, "model parameter 'thigh_mass' must be a number"),
-             ({"params": {"wings": 2}}, "has no parameter 'wings'")]
+             ({"params": {"wings": 2}}, "has no parameter 'wings'"),
+             ({"params": {"thigh_mass": 1e308}}, "'thigh_mass' must lie within")]
     with sqlite_service.client() as http:
         for change, reason in cases:
             response = http.post("/v1/jobs", json={**SWING, **change})
