@@ -7,7 +7,7 @@ import math
 from datetime import datetime
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt,
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictFloat,
                       field_validator, model_validator)
 
 from storage.models import JOB_STATUSES
@@ -40,6 +40,15 @@ class ModelRef(Strict):
         return reject_non_finite(v, "params")
 
 
+def _number_not_text(value: Any) -> Any:
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"must be a JSON number, not {type(value).__name__} {value!r:.40}")
+    return value
+
+
+# a count or seed: a JSON integer, or a whole number written as a float (31.0); no text
+Whole = Annotated[int, BeforeValidator(_number_not_text)]
+
 # Grid and action bounds: beyond this the float32 tables cannot resolve the spacing.
 MAX_COORDINATE = 1e9
 Coordinate = Annotated[StrictFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
@@ -58,7 +67,7 @@ class Box(Strict):
 
 
 class GridSpec(Box):
-    divisions: list[StrictInt] = Field(min_length=1)
+    divisions: list[Whole] = Field(min_length=1)
     periodic: list[StrictBool] | None = Field(default=None, description="default: the model's angle axes, when the grid spans one full turn")
 
     @model_validator(mode="after")
@@ -75,10 +84,10 @@ class GridSpec(Box):
 
 
 class ActionSpec(Box):
-    divisions: list[StrictInt] | None = Field(default=None, description="exhaustive action grid")
-    samples: StrictInt = Field(default=0, ge=0, le=MAX_ACTION_CANDIDATES,
+    divisions: list[Whole] | None = Field(default=None, description="exhaustive action grid")
+    samples: Whole = Field(default=0, ge=0, le=MAX_ACTION_CANDIDATES,
                                description="K random actions per state and sweep (0: grid)")
-    seed: StrictInt = Field(default=0, ge=0, le=2**63 - 1)
+    seed: Whole = Field(default=0, ge=0, le=2**63 - 1)
 
     @model_validator(mode="after")
     def _check(self):
@@ -125,9 +134,9 @@ class DPJobSpec(Strict):
     actions: ActionSpec
     cost: CostSpec
     dt: StrictFloat = Field(ge=1e-9, le=1e3, description="time step [s]")
-    substeps: StrictInt = Field(default=1, ge=1, le=10_000)
+    substeps: Whole = Field(default=1, ge=1, le=10_000)
     tolerance: StrictFloat = Field(default=1e-6, gt=0)
-    max_iterations: StrictInt = Field(default=10_000, ge=1, le=10**9)
+    max_iterations: Whole = Field(default=10_000, ge=1, le=10**9)
     basin_epsilon: StrictFloat = Field(default=1e-4, gt=0, lt=1)
     cache_transitions: StrictBool | None = Field(default=None, description="cache f̂(x, u) for the action "
                                            "grid (Stilman's cached model); null: by memory")

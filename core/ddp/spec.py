@@ -20,7 +20,7 @@ import numpy as np
 from core.ddp.problem import DDPProblem
 from core.ddp.solver import DDPResult
 from core.models import five_link, swing_leg
-from core.models.base import numeric_form, numeric_like, short
+from core.models.base import MAX_MODEL_PARAM, numeric_form, numeric_like, short
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,6 @@ MAX_STEPS = 20_000
 MAX_DT = 1.0           # s
 MAX_STATE = 1e3        # rad or rad/s: a state beyond it is a typo, and only overflows the model
 MAX_WEIGHT = 1e12      # entries of P, R, P_N, G (and u_init): larger ones overflow the costs
-MAX_MODEL_PARAM = 1e6  # masses, lengths, inertias, frictions: beyond it the model under- or overflows
 
 
 def _model(spec: dict) -> DDPModel:
@@ -83,8 +82,7 @@ def _model_params(model: DDPModel, spec: dict) -> np.ndarray:
             raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
                              f"{short(value)}")
         if np.abs(np.asarray(value, dtype=float)).max(initial=0.0) > MAX_MODEL_PARAM:
-            raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g} "
-                             "(masses, lengths, inertias and frictions of a robot)")
+            raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g}")
     try:
         return model.params(**given)
     except (TypeError, ValueError) as exc:

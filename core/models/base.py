@@ -26,6 +26,9 @@ from typing import Any, Callable
 import numpy as np
 from numba import types
 
+# A model's physical parameters (masses, lengths, gains, weights): beyond it a model's
+# dynamics only overflow, and the solve fails in its first sweep.
+MAX_MODEL_PARAM = 1e9
 VECTOR = types.float64[::1]
 DYNAMICS_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR)
 COST_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR)
@@ -200,8 +203,14 @@ class Model:
     build: Callable[[dict], ModelInstance]
 
     def resolve(self, values: dict | None = None) -> ModelInstance:
-        """Fill defaults, reject unknown or non-finite parameters, build the instance."""
-        return self.build(fill_params(f"model '{self.name}'", self.params, values))
+        """Fill defaults, reject unknown, non-finite or absurdly large parameters, build the
+        instance."""
+        full = fill_params(f"model '{self.name}'", self.params, values)
+        for key, value in full.items():
+            if np.size(value) and np.abs(np.asarray(value, dtype=float)).max() > MAX_MODEL_PARAM:
+                raise ValueError(f"model '{self.name}': parameter '{key}' must lie within "
+                                 f"±{MAX_MODEL_PARAM:g}")
+        return self.build(full)
 
     def describe(self) -> dict:
         """JSON description for ``GET /v1/models``."""

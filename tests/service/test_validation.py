@@ -55,6 +55,8 @@ CASES = {
     "dt that moves nothing": (spec_with(dt=1e-320), "dt"),
     "text where a number goes": (spec_with(cost={"type": "discounted", "gamma": "0.9"}), "gamma"),
     "text where a flag goes": (spec_with(grid__periodic=["yes", "no"]), "periodic"),
+    "a parameter that only overflows": (spec_with(model__params={"A": [[0, 1], [0, 1e300]],
+                                                                 "B": [[0], [1]]}), "within"),
     "negative cost weight": (spec_with(model__params={"A": [[0, 1], [0, 0]], "B": [[0], [1]],
                                                       "R": [[-1]]}), "semi-definite"),
 }
