@@ -39,7 +39,7 @@ LINEAR_MIN_TIME = {
 # Passes every check the API makes, but its values overflow in the first sweeps: the worker
 # records the job as failed with SolveDiverged.
 DIVERGING = {**LINEAR_MIN_TIME,
-             "model": {"name": "linear", "params": {"A": [[1e300, 0], [0, 0]], "B": [[0], [1]]}},
+             "model": {"name": "linear", "params": {"A": [[1e9, 0], [0, 0]], "B": [[0], [1]]}},
              "cost": {"type": "discounted", "gamma": 0.9}, "substeps": 2}
 
 

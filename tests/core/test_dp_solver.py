@@ -143,7 +143,7 @@ def test_cancel_is_noticed_while_transitions_are_cached():
 
 
 def test_a_diverging_solve_raises_instead_of_succeeding():
-    inst = get_model("linear").resolve({"A": [[1e300]], "B": [[1.0]]})
+    inst = get_model("linear").resolve({"A": [[1e9]], "B": [[1.0]]})  # stiff and unstable
     problem = DPProblem(inst, Grid.create([-1], [1], [11]), ActionSet((-1.0,), (1.0,), (3,)),
                         DiscountedCost(0.9), dt=0.1, substeps=2)
     with pytest.raises(SolveDiverged, match="infinite or NaN"):
