@@ -47,7 +47,6 @@ class JobMonitor:
         self._thread = threading.Thread(target=self._run, name=f"monitor-{job_id}", daemon=True)
 
     def __enter__(self) -> "JobMonitor":
-        self._started = time.monotonic()
         self._thread.start()
         return self
 
