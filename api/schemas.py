@@ -67,7 +67,7 @@ class Box(Strict):
 
 
 class GridSpec(Box):
-    divisions: list[Whole] = Field(min_length=1)
+    divisions: list[Annotated[Whole, Field(le=2**40)]] = Field(min_length=1)   # the budget decides
     periodic: list[StrictBool] | None = Field(default=None, description="default: the model's angle axes, when the grid spans one full turn")
 
     @model_validator(mode="after")

@@ -49,10 +49,6 @@ def interpolate(table, pos, n, periodic, strides, frac, offsets):
         if not periodic[i] and base >= n[i] - 1:
             base = n[i] - 2
         frac[i] = pos[i] - base
-        if periodic[i] and base >= n[i]:
-            # n itself is point 0: a coordinate just below n, rounded when the transitions
-            # are cached in float32, would otherwise index past the table
-            base -= n[i]
         index += base * strides[i]
         # the upper neighbour, wrapping from the last point to the first on a periodic axis
         offsets[i] = strides[i] if base + 1 < n[i] else -base * strides[i]

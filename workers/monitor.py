@@ -37,7 +37,7 @@ class JobMonitor:
     def __init__(self, database_url: str, job_id: str, worker: str, interval: float = 0.5,
                  max_run_s: float | None = None):
         self.database_url, self.job_id, self.worker, self.interval = database_url, job_id, worker, interval
-        self.max_run_s = max_run_s
+        self.max_run_s, self.timed_out = max_run_s, False
         self._started = time.monotonic()
         self._latest: dict | None = None
         self._written: dict | None = None
@@ -64,12 +64,13 @@ class JobMonitor:
             return self._latest
 
     def should_stop(self) -> bool:
-        return self._cancel.is_set() or SHUTTING_DOWN.is_set() or self.timed_out
-
-    @property
-    def timed_out(self) -> bool:
-        """Whether the job has run past ``max_run_s``."""
-        return self.max_run_s is not None and time.monotonic() - self._started > self.max_run_s
+        """A cancel or a shutdown stops the job; so does running past ``max_run_s``, which
+        then sets ``timed_out`` (the reason is fixed when the stop is asked for)."""
+        if self._cancel.is_set() or SHUTTING_DOWN.is_set():
+            return True
+        if self.max_run_s is not None and time.monotonic() - self._started > self.max_run_s:
+            self.timed_out = True
+        return self.timed_out
 
     @property
     def cancelled(self) -> bool:

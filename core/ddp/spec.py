@@ -20,7 +20,8 @@ import numpy as np
 from core.ddp.problem import DDPProblem
 from core.ddp.solver import DDPResult
 from core.models import five_link, swing_leg
-from core.models.base import MAX_MODEL_PARAM, numeric_form, numeric_like, short
+from core.models.base import (MAX_MODEL_PARAM, largest_magnitude, numeric_form, numeric_like,
+                              short)
 
 
 @dataclass(frozen=True)
@@ -81,7 +82,7 @@ def _model_params(model: DDPModel, spec: dict) -> np.ndarray:
         if not numeric_like(value, form):
             raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
                              f"{short(value)}")
-        if np.abs(np.asarray(value, dtype=float)).max(initial=0.0) > MAX_MODEL_PARAM:
+        if largest_magnitude(value) > MAX_MODEL_PARAM:
             raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g}")
     try:
         return model.params(**given)

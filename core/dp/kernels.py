@@ -158,7 +158,10 @@ def fill_transitions(step, p, lower, spacing, n, periodic, table, dt, substeps,
                 inside, cost = transition(step, p, x, table[a], dt, substeps,
                                           lower, spacing, n, periodic, clamp, work, arrival, pos)
                 for i in range(d):
-                    positions[s, a, i] = pos[i] if inside else np.nan
+                    stored = np.float32(pos[i] if inside else np.nan)
+                    if periodic[i] and stored >= n[i]:   # float32 rounded it up to n, point 0
+                        stored = np.float32(0.0)
+                    positions[s, a, i] = stored
                 costs[s, a] = cost
 
 

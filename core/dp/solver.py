@@ -47,12 +47,12 @@ def table_bytes(problem: DPProblem) -> int:
     return s * per_state + (_cache_bytes(problem) if uses_cache(problem) else 0)
 
 
-def sweep_steps(problem: DPProblem) -> int:
-    """Model steps one sweep simulates: every candidate of every state, substeps each, unless
-    the transitions are cached (then the caching pass simulates them once, in blocks)."""
-    if uses_cache(problem):
-        return 0
-    return problem.grid.size * problem.actions.candidates_per_state * problem.substeps
+def steps_between_checks(problem: DPProblem) -> int:
+    """Model steps simulated between two looks at ``should_stop``: an uncached sweep
+    simulates every candidate of every state; the caching pass works in blocks of states
+    that keep below MAX_SWEEP_STEPS, one state at least (its cached sweeps only interpolate)."""
+    per_state = problem.actions.candidates_per_state * problem.substeps
+    return per_state * (1 if uses_cache(problem) else problem.grid.size)
 
 
 def target_mask(grid: Grid, cost) -> np.ndarray:
@@ -160,7 +160,8 @@ def _cached_transitions(problem: DPProblem, table: np.ndarray, clamp: int, chunk
     lower, spacing, n, periodic, _ = grid.kernel_arrays()
     positions = np.empty((grid.size, table.shape[0], grid.ndim), dtype=np.float32)
     costs = np.empty((grid.size, table.shape[0]), dtype=np.float32)
-    block = max(CACHE_BLOCK_STATES, grid.size // 64)
+    per_state = table.shape[0] * problem.substeps
+    block = max(1, min(max(CACHE_BLOCK_STATES, grid.size // 64), MAX_SWEEP_STEPS // per_state))
     for first in range(0, grid.size, block):
         _check_stop(should_stop, "cancelled while caching transitions")
         last = min(grid.size, first + block)

@@ -28,18 +28,24 @@ class Stages:
     progress: Callable | None = None
     should_stop: Callable[[], bool] | None = None
     done: int = 0
+    current: str = ""
 
     def begin(self, name: str) -> None:
-        self.check(f"before {name}")
+        self._stop_if_asked(f"cancelled after {self.done} of {self.total} stages, before {name}")
         self.done += 1
+        self.current = name
         if self.progress is not None:
             self.progress({"stage": name, "stage_index": self.done, "stages": self.total})
 
     def check(self, where: str) -> None:
-        """Raise SolveCancelled if a stop was asked for; ``where`` ends its message."""
+        """Within the current stage: raise SolveCancelled if a stop was asked for."""
+        self._stop_if_asked(f"cancelled in stage {self.done} of {self.total} ({self.current}), "
+                            f"{where}")
+
+    def _stop_if_asked(self, message: str) -> None:
         if self.should_stop is not None and self.should_stop():
             from core.dp.problem import SolveCancelled
-            raise SolveCancelled(f"cancelled after {self.done} of {self.total} stages, {where}")
+            raise SolveCancelled(message)
 
 
 class NoCheckpoints:

@@ -90,7 +90,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     kp, kd = np.array([v["kp_hip"], v["kp_knee"]]), np.array([v["kd_hip"], v["kd_knee"]])
     nominal_x, nominal_u = run_pd(leg.params(), path, kp, kd, dt)
     nominal_x[-1] = [*goal, 0.0, 0.0]  # the terminal target of eq. (14)
-    stages, designs = Stages(len(METHODS), progress, should_stop), {}
+    stages, designs = Stages(len(METHODS[1:]) + 1, progress, should_stop), {}   # designs, trials
     for m in METHODS[1:]:
         stages.begin(f"the {m} design")
         designs[m] = design(v, nominal_x, nominal_u, m == "minimax", should_stop)

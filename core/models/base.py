@@ -29,6 +29,13 @@ from numba import types
 # A model's physical parameters (masses, lengths, gains, weights): beyond it a model's
 # dynamics only overflow, and the solve fails in its first sweep.
 MAX_MODEL_PARAM = 1e9
+
+
+def largest_magnitude(value) -> float:
+    """The largest |x| in a number or a (nested, possibly ragged) list of numbers."""
+    if isinstance(value, (list, tuple)):
+        return max((largest_magnitude(v) for v in value), default=0.0)
+    return abs(float(value))
 VECTOR = types.float64[::1]
 DYNAMICS_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR)
 COST_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR)
@@ -206,9 +213,9 @@ class Model:
         """Fill defaults, reject unknown, non-finite or absurdly large parameters, build the
         instance."""
         full = fill_params(f"model '{self.name}'", self.params, values)
-        for key, value in full.items():
-            if np.size(value) and np.abs(np.asarray(value, dtype=float)).max() > MAX_MODEL_PARAM:
-                raise ValueError(f"model '{self.name}': parameter '{key}' must lie within "
+        for p in self.params:
+            if not (p.text or p.choices) and largest_magnitude(full[p.name]) > MAX_MODEL_PARAM:
+                raise ValueError(f"model '{self.name}': parameter '{p.name}' must lie within "
                                  f"±{MAX_MODEL_PARAM:g}")
         return self.build(full)
 

@@ -220,7 +220,8 @@ def test_the_swing_leg_recipe_keeps_the_papers_ordering():
     with pytest.raises(ValueError, match="positive"):
         recipe.validate({"R": 0.0})
     reported = []
-    with pytest.raises(SolveCancelled, match="cancelled after 3 of 3 stages, 0 trials run"):
+    stopped = r"cancelled in stage 3 of 3 \(the trials\), 0 trials run"
+    with pytest.raises(SolveCancelled, match=stopped):
         recipe.run(recipe.validate({"trials": 4}), reported.append, lambda: len(reported) == 3)
     assert [r["stage"] for r in reported] == ["the ddp design", "the minimax design", "the trials"]
 

@@ -142,9 +142,39 @@ def test_cancel_is_noticed_while_transitions_are_cached():
     assert len(calls) == 4
 
 
+def test_caching_blocks_keep_their_model_steps_below_the_bound(monkeypatch):
+    """With room for 300 model steps between two checks, 3 candidates × 1 substep each, the
+    caching pass checks every 100 states: 17 blocks of 1681 states, then the one sweep."""
+    from core.dp import solver
+    problem = DPProblem(get_model("linear").resolve({}), Grid.create([-2, -2], [2, 2], [41, 41]),
+                        ActionSet((-1.0,), (1.0,), (3,)), MinTimeCost((-0.1, -0.1), (0.1, 0.1)),
+                        dt=0.05, max_iterations=1)
+    monkeypatch.setattr(solver, "MAX_SWEEP_STEPS", 300)
+    calls = []
+    fresh = solve(problem, should_stop=lambda: calls.append(1))   # None: never stop
+    assert fresh.cached_transitions and len(calls) == 17 + 1
+    monkeypatch.undo()
+    np.testing.assert_array_equal(fresh.value, solve(problem).value)   # the blocks change nothing
+
+
 def test_a_diverging_solve_raises_instead_of_succeeding():
     inst = get_model("linear").resolve({"A": [[1e9]], "B": [[1.0]]})  # stiff and unstable
     problem = DPProblem(inst, Grid.create([-1], [1], [11]), ActionSet((-1.0,), (1.0,), (3,)),
                         DiscountedCost(0.9), dt=0.1, substeps=2)
     with pytest.raises(SolveDiverged, match="infinite or NaN"):
         solve(problem)
+
+
+def test_cached_arrivals_on_a_periodic_axis_stay_below_its_last_point_plus_one():
+    """Cached positions are float32: a pendulum at dt 1e-6 arrives just below θ's point 31,
+    which float32 rounds to 31 itself; stored as 31 the sweep read past the value table."""
+    from core.dp import solver
+    grid = Grid.create([-np.pi, -8], [np.pi, 8], [31, 31], [True, False])
+    problem = DPProblem(get_model("pendulum").resolve({}), grid,
+                        ActionSet((-1.8,), (1.8,), (5,)), DiscountedCost(0.95), dt=1e-6)
+    positions, _ = solver._cached_transitions(problem, problem.actions.table(),
+                                              problem.backup_constants()[3], 4, None)
+    theta = positions[..., 0]
+    assert np.all(theta[np.isfinite(theta)] < 31) and np.any(theta == 0)
+    assert solve(problem).iterations == solve(problem).iterations == 88
+

@@ -61,21 +61,6 @@ def test_periodic_axis_wraps_between_last_and_first_point():
     assert pos[0] == pytest.approx(2.0)
 
 
-def test_a_periodic_coordinate_rounded_up_to_n_reads_point_zero():
-    """Cached transitions are float32: a coordinate just below n can round to n itself.
-    The table sits in a larger buffer whose next entries are huge, so reading past it shows."""
-    grid = Grid.create([0.0, -1.0], [2 * np.pi, 1.0], [31, 3], [True, False])
-    _lower, _spacing, n, periodic, strides = grid.kernel_arrays()
-    buffer = np.full(31 * 3 * 2, 1e30)
-    table = buffer[:31 * 3]
-    table[:] = np.arange(31 * 3, dtype=float)
-    k = np.float32(31 - 1e-7)           # float32 of the coordinate 31 − 1e-7
-    assert k == 31.0
-    for j, expected in ((0.0, table[0]), (1.5, 0.5 * (table[1] + table[2]))):
-        pos = np.array([float(k), j])
-        assert interpolate(table, pos, n, periodic, strides, *_scratch(2)) == pytest.approx(expected)
-
-
 def test_points_outside_a_bounded_axis_are_flagged_unless_clamped():
     grid = Grid.create([0.0], [1.0], [11])
     lower, spacing, n, periodic, _ = grid.kernel_arrays()
