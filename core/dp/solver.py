@@ -33,8 +33,9 @@ def uses_cache(problem: DPProblem) -> bool:
 
 
 VALUE_TABLE_BYTES = 4 * 2   # per state: the two float32 value tables every solve holds
-# Model steps one sweep may simulate: a cancel waits for the sweep it arrives in, and on this
-# machine's two cores 2e9 steps take 2–6 minutes (docs/benchmarks.md, on-the-fly sweeps).
+# Model steps between two looks at should_stop: a cancel waits for them. At the 5.3–17.7 M
+# on-the-fly backups/s measured on this machine's two cores (docs/benchmarks.md), 2e9 of
+# them take 2–6 minutes.
 MAX_SWEEP_STEPS = 2_000_000_000
 
 
@@ -51,8 +52,11 @@ def steps_between_checks(problem: DPProblem) -> int:
     """Model steps simulated between two looks at ``should_stop``: an uncached sweep
     simulates every candidate of every state; the caching pass works in blocks of states
     that keep below MAX_SWEEP_STEPS, one state at least (its cached sweeps only interpolate)."""
-    per_state = problem.actions.candidates_per_state * problem.substeps
-    return per_state * (1 if uses_cache(problem) else problem.grid.size)
+    return _steps_per_state(problem) * (1 if uses_cache(problem) else problem.grid.size)
+
+
+def _steps_per_state(problem: DPProblem) -> int:
+    return problem.actions.candidates_per_state * problem.substeps
 
 
 def target_mask(grid: Grid, cost) -> np.ndarray:
@@ -160,8 +164,8 @@ def _cached_transitions(problem: DPProblem, table: np.ndarray, clamp: int, chunk
     lower, spacing, n, periodic, _ = grid.kernel_arrays()
     positions = np.empty((grid.size, table.shape[0], grid.ndim), dtype=np.float32)
     costs = np.empty((grid.size, table.shape[0]), dtype=np.float32)
-    per_state = table.shape[0] * problem.substeps
-    block = max(1, min(max(CACHE_BLOCK_STATES, grid.size // 64), MAX_SWEEP_STEPS // per_state))
+    block = max(1, min(max(CACHE_BLOCK_STATES, grid.size // 64),
+                       MAX_SWEEP_STEPS // _steps_per_state(problem)))
     for first in range(0, grid.size, block):
         _check_stop(should_stop, "cancelled while caching transitions")
         last = min(grid.size, first + block)

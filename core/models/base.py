@@ -29,13 +29,6 @@ from numba import types
 # A model's physical parameters (masses, lengths, gains, weights): beyond it a model's
 # dynamics only overflow, and the solve fails in its first sweep.
 MAX_MODEL_PARAM = 1e9
-
-
-def largest_magnitude(value) -> float:
-    """The largest |x| in a number or a (nested, possibly ragged) list of numbers."""
-    if isinstance(value, (list, tuple)):
-        return max((largest_magnitude(v) for v in value), default=0.0)
-    return abs(float(value))
 VECTOR = types.float64[::1]
 DYNAMICS_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR)
 COST_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR)
@@ -65,6 +58,13 @@ class Param:
     choices: tuple[str, ...] | None = None
     text: bool = False
     many: bool = False
+
+
+def largest_magnitude(value) -> float:
+    """The largest |x| in a number or a (nested, possibly ragged) list of numbers."""
+    if isinstance(value, (list, tuple)):
+        return max((largest_magnitude(v) for v in value), default=0.0)
+    return abs(float(value))
 
 
 def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> dict:
