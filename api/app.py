@@ -22,11 +22,15 @@ FRONTEND_DIR = Path(__file__).resolve().parent.parent / "frontend"
 log = logging.getLogger(__name__)
 
 
+def _cut(part, limit: int = 100):
+    return part[:limit] + "…" if isinstance(part, str) and len(part) > limit else part
+
+
 async def validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
     """422 listing each bad field. The offending input is left out: it may be NaN or inf,
-    which JSON cannot carry back."""
-    errors = [{"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
-              for e in exc.errors()]
+    which JSON cannot carry back. A key in the path (an unknown field's name) is cut short."""
+    errors = [{"loc": [_cut(part) for part in e.get("loc", ())], "msg": e.get("msg", ""),
+               "type": e.get("type", "")} for e in exc.errors()]
     return JSONResponse({"detail": errors}, status_code=422)
 
 

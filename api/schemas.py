@@ -30,9 +30,14 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+# a model, recipe, scenario or parameter name: short, so that no error message quoting it is long
+Name = Annotated[str, Field(min_length=1, max_length=100)]
+Params = dict[Name, Any]
+
+
 class ModelRef(Strict):
-    name: str = Field(description="a model from GET /v1/models")
-    params: dict[str, Any] = Field(default_factory=dict, description="overrides of the model's defaults")
+    name: Name = Field(description="a model from GET /v1/models")
+    params: Params = Field(default_factory=dict, description="overrides of the model's defaults")
 
     @field_validator("params")
     @classmethod
@@ -146,8 +151,8 @@ class ExperimentJobSpec(Strict):
     """A named recipe from GET /v1/experiments that runs one or more solves."""
 
     kind: Literal["experiment"]
-    name: str
-    params: dict[str, Any] = Field(default_factory=dict)
+    name: Name
+    params: Params = Field(default_factory=dict)
 
     @field_validator("params")
     @classmethod
@@ -162,8 +167,8 @@ class DDPJobSpec(Strict):
     """DDP or minimax DDP (Morimoto et al. 2003) of a trajectory of a DDP model."""
 
     kind: Literal["ddp"]
-    model: str = Field(description="swing_leg or five_link")
-    params: dict[str, Any] = Field(default_factory=dict, description="the model's parameters")
+    model: Name = Field(description="swing_leg or five_link")
+    params: Params = Field(default_factory=dict, description="the model's parameters")
     method: Literal["ddp", "minimax"] = "ddp"
     second_order: bool = Field(default=True, description="keep the dynamics' second "
                                "derivatives (eq. 15); false: Gauss–Newton / iLQR")
@@ -193,9 +198,9 @@ class PI2JobSpec(Strict):
     Bezier coefficients Θ from noisy rollouts, then a test walk with the learned gait."""
 
     kind: Literal["pi2"]
-    scenario: str = Field(default="flat", description="flat, force_-30_-100, force_40_-100, "
+    scenario: Name = Field(default="flat", description="flat, force_-30_-100, force_40_-100, "
                           "slope_-18 or slope_18 (Table 2)")
-    model_error: str | None = Field(default=None, description="ME1, ME2 or ME3 (Table A.2): "
+    model_error: Name | None = Field(default=None, description="ME1, ME2 or ME3 (Table A.2): "
                                     "the controller's model errors; null: exact model")
     updates: int = Field(default=1500, ge=1, le=100_000, description="PI² updates")
     rollouts: int = Field(default=10, ge=2, le=1000, description="noisy rollouts K per update")

@@ -29,6 +29,7 @@ from numba import types
 # A model's physical parameters (masses, lengths, gains, weights): beyond it a model's
 # dynamics only overflow, and the solve fails in its first sweep.
 MAX_MODEL_PARAM = 1e9
+MAX_TEXT = 100       # a free-text parameter (an id): no error message quoting it is long
 VECTOR = types.float64[::1]
 DYNAMICS_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR)
 COST_SIGNATURE = types.float64(VECTOR, VECTOR, VECTOR)
@@ -67,28 +68,41 @@ def largest_magnitude(value) -> float:
     return abs(float(value))
 
 
+def _short_text(value) -> bool:
+    """A non-empty string of at most MAX_TEXT characters that UTF-8 can encode (no lone
+    surrogates, which SQL drivers cannot store or look up)."""
+    if not isinstance(value, str) or not value.strip() or len(value) > MAX_TEXT:
+        return False
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> dict:
     """``values`` with defaults filled in; unknown, non-numeric or non-finite ones rejected."""
     values = dict(values or {})
     known = {p.name for p in params}
     unknown = sorted(set(values) - known)
     if unknown:
-        raise ValueError(f"{owner} has no parameter(s) {unknown}; known: {sorted(known)}")
+        raise ValueError(f"{owner} has no parameter(s) {short(unknown, 300)}; known: {sorted(known)}")
     full = {p.name: values.get(p.name, p.default) for p in params}
     for p in params:
         key, value = p.name, full[p.name]
         if p.text:
-            if not isinstance(value, str) or not value.strip():
-                raise ValueError(f"{owner}: parameter '{key}' must be a non-empty string")
+            if not _short_text(value):
+                raise ValueError(f"{owner}: parameter '{key}' must be a non-empty string of at "
+                                 f"most {MAX_TEXT} characters of Unicode text")
             continue
         if p.choices is not None:
             if p.many and (not isinstance(value, (list, tuple)) or not value):
                 raise ValueError(f"{owner}: parameter '{key}' must be a non-empty list of "
-                                 f"{list(p.choices)}, got {value!r}")
+                                 f"{list(p.choices)}, got {short(value)}")
             bad = [v for v in (value if p.many else [value]) if v not in p.choices]
             if bad:
                 raise ValueError(f"{owner}: parameter '{key}' must be one of {list(p.choices)}, "
-                                 f"got {bad[0]!r}")
+                                 f"got {short(bad[0])}")
             continue
         if not numeric_like(value, p.default):
             raise ValueError(f"{owner}: parameter '{key}' must be {numeric_form(p.default)}, "

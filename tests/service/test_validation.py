@@ -74,8 +74,36 @@ RAW_CASES = {
                             "params"),
     "not JSON": ("{kind: dp", "json"),
     "a lone surrogate in a name": (json.dumps(LINEAR_MIN_TIME).replace('"linear"', '"\\ud800"'),
-                                   "ud800"),
+                                   "unicode"),
+    "a lone surrogate in a job id": ('{"kind": "experiment", "name": "martin2019_fit", '
+                                     '"params": {"job": "\\ud800"}}', "unicode text"),
+    "a lone surrogate in continue_from": ('{"kind": "pi2", "continue_from": "\\ud800"}',
+                                          "continue_from"),
 }
+
+
+LONG = "x" * 1_000_000
+# found by probing the API: a 1 MB name came back whole in its 422
+LONG_INPUT_CASES = {
+    "model name": spec_with(model__name=LONG),
+    "parameter name": spec_with(model__params={LONG: 1.0}),
+    "unknown field": {**LINEAR_MIN_TIME, LONG: 1},
+    "recipe name": {"kind": "experiment", "name": LONG},
+    "recipe's job id": {"kind": "experiment", "name": "martin2019_fit", "params": {"job": LONG}},
+    "recipe's choice": {"kind": "experiment", "name": "martin2019_fit",
+                        "params": {"job": "j", "gait": LONG}},
+    "pi2 scenario": {"kind": "pi2", "scenario": LONG},
+}
+
+
+@pytest.mark.parametrize("case", sorted(LONG_INPUT_CASES))
+def test_a_huge_name_gets_a_short_answer(sqlite_service, case):
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=LONG_INPUT_CASES[case])
+    assert response.status_code == 422, response.text[:300]
+    assert len(response.content) < 2000, response.text[:300]
+    assert job_count(sqlite_service) == before
 
 
 def job_count(service) -> int:
