@@ -13,16 +13,22 @@ from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, StrictBool,
 from storage.models import JOB_STATUSES
 
 
-def reject_non_finite(value: Any, where: str = "") -> Any:
-    """Walk free-form JSON (model or recipe params) and refuse NaN / ±inf anywhere."""
+MAX_DEPTH = 32       # nesting of free-form params (a matrix is 2; storing a deep one fails)
+
+
+def reject_non_finite(value: Any, where: str = "", depth: int = 0) -> Any:
+    """Walk free-form JSON (model or recipe params) and refuse NaN / ±inf anywhere, and
+    nesting deeper than MAX_DEPTH."""
+    if depth > MAX_DEPTH:
+        raise ValueError(f"{where or 'value'} is nested more than {MAX_DEPTH} deep")
     if isinstance(value, float) and not math.isfinite(value):
         raise ValueError(f"{where or 'value'} must be finite, got {value}")
     if isinstance(value, dict):
         for k, v in value.items():
-            reject_non_finite(v, f"{where}.{k}" if where else str(k))
+            reject_non_finite(v, f"{where}.{k}" if where else str(k), depth + 1)
     elif isinstance(value, (list, tuple)):
         for i, v in enumerate(value):
-            reject_non_finite(v, f"{where}[{i}]")
+            reject_non_finite(v, f"{where}[{i}]", depth + 1)
     return value
 
 
@@ -160,7 +166,7 @@ class ExperimentJobSpec(Strict):
         return reject_non_finite(v, "params")
 
 
-Matrix = Union[list[float], list[list[float]]]
+Matrix = Union[list[StrictFloat], list[list[StrictFloat]]]
 
 
 class DDPJobSpec(Strict):
@@ -170,22 +176,22 @@ class DDPJobSpec(Strict):
     model: Name = Field(description="swing_leg or five_link")
     params: Params = Field(default_factory=dict, description="the model's parameters")
     method: Literal["ddp", "minimax"] = "ddp"
-    second_order: bool = Field(default=True, description="keep the dynamics' second "
+    second_order: StrictBool = Field(default=True, description="keep the dynamics' second "
                                "derivatives (eq. 15); false: Gauss–Newton / iLQR")
-    dt: float = Field(gt=0, le=1.0)                 # core.ddp.spec MAX_DT
-    steps: int = Field(ge=1, le=20_000)             # core.ddp.spec MAX_STEPS
-    x0: list[float]
-    x_goal: list[float] | None = None
-    x_ref: list[list[float]] | None = None
-    u_init: list[list[float]] | None = None
+    dt: StrictFloat = Field(gt=0, le=1.0)           # core.ddp.spec MAX_DT
+    steps: Whole = Field(ge=1, le=20_000)           # core.ddp.spec MAX_STEPS
+    x0: list[StrictFloat]
+    x_goal: list[StrictFloat] | None = None
+    x_ref: list[list[StrictFloat]] | None = None
+    u_init: list[list[StrictFloat]] | None = None
     P: Matrix
     R: Matrix
     P_N: Matrix
     G: Matrix | None = None
-    raise_G: bool = Field(default=False, description="minimax only: raise G at the steps where "
+    raise_G: StrictBool = Field(default=False, description="minimax only: raise G at the steps where "
                           "the game has no saddle for it, instead of failing there")
-    max_iterations: int = Field(default=100, ge=1, le=10_000)
-    tolerance: float = Field(default=1e-7, gt=0)
+    max_iterations: Whole = Field(default=100, ge=1, le=10_000)
+    tolerance: StrictFloat = Field(default=1e-7, gt=0)
 
     @field_validator("params")
     @classmethod
@@ -202,23 +208,23 @@ class PI2JobSpec(Strict):
                           "slope_-18 or slope_18 (Table 2)")
     model_error: Name | None = Field(default=None, description="ME1, ME2 or ME3 (Table A.2): "
                                     "the controller's model errors; null: exact model")
-    updates: int = Field(default=1500, ge=1, le=100_000, description="PI² updates")
-    rollouts: int = Field(default=10, ge=2, le=1000, description="noisy rollouts K per update")
-    steps: int = Field(default=300, ge=1, le=100_000, description="samples per rollout")
-    dt: float = Field(default=0.01, gt=0, le=1, description="sample time [s]")
-    impact_dt: float = Field(default=0.001, gt=0, description="fine step at strikes [s]")
-    test_impact_dt: float = Field(default=1e-4, gt=0, description="fine step at strikes in the test walk [s]")
-    rho_init: float | None = Field(default=None, gt=0, description="initial noise level; null: the scenario's")
-    rho_final: float = Field(default=1e-4, gt=0)
-    decay_updates: int = Field(default=1000, ge=0, le=100_000, description="updates over which ρ falls to rho_final")
-    v_des: float | None = Field(default=None, gt=0, description="desired speed [m/s]; null: the scenario's")
-    degree: int | None = Field(default=None, ge=1, le=20, description="Bezier degree L; null: the scenario's")
-    theta: list[list[float]] | None = Field(default=None, description="initial Θ: 4 rows (q1..q4) "
+    updates: Whole = Field(default=1500, ge=1, le=100_000, description="PI² updates")
+    rollouts: Whole = Field(default=10, ge=2, le=1000, description="noisy rollouts K per update")
+    steps: Whole = Field(default=300, ge=1, le=100_000, description="samples per rollout")
+    dt: StrictFloat = Field(default=0.01, gt=0, le=1, description="sample time [s]")
+    impact_dt: StrictFloat = Field(default=0.001, gt=0, description="fine step at strikes [s]")
+    test_impact_dt: StrictFloat = Field(default=1e-4, gt=0, description="fine step at strikes in the test walk [s]")
+    rho_init: StrictFloat | None = Field(default=None, gt=0, description="initial noise level; null: the scenario's")
+    rho_final: StrictFloat = Field(default=1e-4, gt=0)
+    decay_updates: Whole = Field(default=1000, ge=0, le=100_000, description="updates over which ρ falls to rho_final")
+    v_des: StrictFloat | None = Field(default=None, gt=0, description="desired speed [m/s]; null: the scenario's")
+    degree: Whole | None = Field(default=None, ge=1, le=20, description="Bezier degree L; null: the scenario's")
+    theta: list[list[StrictFloat]] | None = Field(default=None, description="initial Θ: 4 rows (q1..q4) "
                                             "of L+1 coefficients; null: eq. (A.1)")
-    x0: list[float] | None = Field(default=None, description="initial state (q1..q5, q̇1..q̇5); null: Appendix A's")
-    seed: int = Field(default=0, ge=0, le=2**63 - 1)
-    test_steps: int = Field(default=100, ge=0, le=10_000, description="strikes of the test walk; 0: none")
-    control_cost: float = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
+    x0: list[StrictFloat] | None = Field(default=None, description="initial state (q1..q5, q̇1..q̇5); null: Appendix A's")
+    seed: Whole = Field(default=0, ge=0, le=2**63 - 1)
+    test_steps: Whole = Field(default=100, ge=0, le=10_000, description="strikes of the test walk; 0: none")
+    control_cost: StrictFloat = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
     update_rule: str = Field(default="table1", description="table1: PI²-WG as Table 1; "
                              "simplified: Remark 7.3's PI² (one weight per rollout, no projection)")
     learned_gait: str = Field(default="final", description="final: the last Θ is the gait tested; "

@@ -17,6 +17,11 @@ class SpecError(ValueError):
     """A spec that is well formed but cannot be run; the message is shown to the user."""
 
 
+# what the core's checks raise for a spec they cannot run (OverflowError: a number that
+# only overflows, like a speed of 1e300 squared)
+BAD_SPEC = (ValueError, TypeError, KeyError, OverflowError)
+
+
 AnySpec = DPJobSpec | ExperimentJobSpec | DDPJobSpec | PI2JobSpec
 
 
@@ -72,7 +77,7 @@ def check_ddp(stored: dict) -> None:
 
     try:
         problem_from_spec(stored)
-    except (ValueError, KeyError) as exc:
+    except BAD_SPEC as exc:
         raise SpecError(str(exc)) from None
 
 
@@ -88,9 +93,9 @@ def check_pi2(stored: dict, settings: Settings, session=None) -> None:
         if source is not None and session is not None:
             inputs = pi2_inputs(session, settings, source)
         learning = settings_from_spec(stored, inputs)
-    except (ValueError, TypeError) as exc:
+        need = record_bytes(learning)
+    except BAD_SPEC as exc:
         raise SpecError(str(exc)) from None
-    need = record_bytes(learning)
     if need > settings.max_table_bytes:
         raise SpecError(f"pi2 job too large: needs {size(need)} of rollout and test-walk records "
                         f"(rollouts × steps = {learning.rollouts:,} × {learning.steps:,}); budget "
@@ -140,9 +145,9 @@ def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) 
     try:
         experiment = get_experiment(spec.name)
         params = experiment.validate(dict(spec.params))
-    except (ValueError, TypeError) as exc:
+        need = experiment.memory(params) if experiment.memory else 0
+    except BAD_SPEC as exc:
         raise SpecError(str(exc)) from None
-    need = experiment.memory(params) if experiment.memory else 0
     if need > settings.max_table_bytes:
         raise SpecError(f"experiment too large: needs {size(need)} of tables; budget "
                         f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")

@@ -67,11 +67,29 @@ COST_PARAMS = (
 )
 
 
+# bounds of the counts that size a biped solve's memory and time (far above the defaults)
+MAX_DIVISIONS = 10_000                 # points along one grid axis
+MAX_PHASE_STATES = 10**8               # nodes of one phase's grid: its problem builds arrays
+COUNT_BOUNDS = {"substeps": (1, 1000), "samples": (1, 1000), "max_rounds": (1, 10**6),
+                "evaluation_sweeps": (0, 10_000), "seed": (0, 2**63 - 1)}
+
+
+def require_counts(v: dict, axes, phase_grids) -> None:
+    """Grid divisions and solver counts within their bounds, before anything is built from
+    them; ``phase_grids(v)`` gives the phases' grids (cheap: no axes yet)."""
+    require_integers(v, [f"{a[0]}_divisions" for a in axes], 2, MAX_DIVISIONS)
+    for key, (least, most) in COUNT_BOUNDS.items():
+        if key in v:
+            require_integers(v, (key,), least, most)
+    for g in phase_grids(v):
+        if g.size > MAX_PHASE_STATES:
+            raise ValueError(f"a phase grid of {g.size:,} nodes: at most {MAX_PHASE_STATES:,}; "
+                             "use fewer divisions")
+
+
 def check(v: dict) -> None:
     """Reject bad combinations by building the problem (bounds, triangle inequality, target)."""
-    require_integers(v, [f"{a[0]}_divisions" for a in GRID_AXES], 2)
-    require_integers(v, ("substeps", "samples", "max_rounds"), 1)
-    require_integers(v, ("seed", "evaluation_sweeps"), 0)
+    require_counts(v, GRID_AXES, grids)
     for target in targets_of(v):
         problem(v, target)
 
@@ -191,5 +209,6 @@ def rollout_artifacts(name: str, r) -> dict:
 
 
 __all__ = ["COST_PARAMS", "GRID_PARAMS", "MODEL_PARAMS", "PHASES", "SOLVER_PARAMS", "SOURCE_PARAMS", "alpha_index",
+           "require_counts",
            "check", "grids", "memory", "phase_axes", "problem", "rollout_artifacts", "solve_summary",
            "start_state", "tables", "target", "targets_of"]

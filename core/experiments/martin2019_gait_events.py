@@ -18,7 +18,7 @@ from core.biped.gait_events import POLICY_COLUMNS, GaitEventProblem, solve, tabl
 from core.biped.gait_events.problem import AXES, UNITS
 from core.biped.gait_events.rollout import EventTables, rollout
 from core.experiments import biped_common as bp
-from core.experiments.base import Experiment, ExperimentResult, NoCheckpoints, require_integers
+from core.experiments.base import Experiment, ExperimentResult, NoCheckpoints
 from core.models import smm
 from core.models.base import Param
 from core.models.smm import event_costs
@@ -117,9 +117,7 @@ def start_of(v: dict) -> tuple[int, np.ndarray]:
 
 
 def check(v: dict) -> None:
-    require_integers(v, [f"{a[0]}_divisions" for a in GRID_AXES], 2)
-    require_integers(v, ("samples", "max_rounds"), 1)
-    require_integers(v, ("seed", "evaluation_sweeps"), 0)
+    bp.require_counts(v, GRID_AXES, grids)
     if not v["rollout_duration"] > 0:
         raise ValueError("'rollout_duration' must be positive")
     first = None

@@ -26,6 +26,9 @@ def _names(v: dict) -> list[str]:
     return [f"{g}_value_{p}" for p in PHASE_NAMES] + [f"{g}_stiffness_{p}" for p in PHASE_NAMES[1:]]
 
 
+MAX_TRAJECTORIES = 10**7
+
+
 def inputs(v: dict) -> tuple[str, list[str]]:
     return v["job"], _names(v)
 
@@ -92,8 +95,13 @@ def run(v: dict, progress=None, should_stop=None, inputs=None) -> ExperimentResu
 
 
 def check(v: dict) -> None:
-    require_integers(v, ("apex_z_divisions", "stance_z_divisions", "x_dot_divisions",
-                         "chunk_size"), 1)
+    require_integers(v, ("apex_z_divisions", "stance_z_divisions", "x_dot_divisions"), 1,
+                     bp.MAX_DIVISIONS)
+    require_integers(v, ("chunk_size",), 1, 10**9)
+    count = (v["apex_z_divisions"] + v["stance_z_divisions"]) * v["x_dot_divisions"]
+    if count > MAX_TRAJECTORIES:
+        raise ValueError(f"{int(count):,} trajectories ((apex + stance heights) × speeds): at "
+                         f"most {MAX_TRAJECTORIES:,}")
     for k in ("apex_z", "stance_z", "x_dot"):
         if v[f"{k}_low"] > v[f"{k}_high"]:
             raise ValueError(f"'{k}_low' must not be above '{k}_high'")

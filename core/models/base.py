@@ -65,7 +65,10 @@ def largest_magnitude(value) -> float:
     """The largest |x| in a number or a (nested, possibly ragged) list of numbers."""
     if isinstance(value, (list, tuple)):
         return max((largest_magnitude(v) for v in value), default=0.0)
-    return abs(float(value))
+    try:
+        return abs(float(value))
+    except OverflowError:          # an integer beyond any float
+        return math.inf
 
 
 def _short_text(value) -> bool:
@@ -109,6 +112,9 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
                              f"got {short(value)}")
         try:
             arr = np.asarray(value, dtype=np.float64)
+        except OverflowError:
+            raise ValueError(f"{owner}: parameter '{key}' must be finite (got an integer beyond "
+                             "any float)") from None
         except (TypeError, ValueError):
             raise ValueError(f"{owner}: parameter '{key}' must be a regular (not ragged) list "
                              f"of numbers, got {short(value)}") from None
@@ -127,7 +133,7 @@ def require_integers(values: dict, keys, minimum: int, maximum: int | None = Non
     <= ``maximum``: counts that size a run's memory or time are bounded)."""
     for key in keys:
         v = values[key]
-        whole = is_number(v) and math.isfinite(v) and int(v) == v
+        whole = is_number(v) and (isinstance(v, int) or (math.isfinite(v) and int(v) == v))
         if not whole or v < minimum or (maximum is not None and v > maximum):
             span = f"in [{minimum}, {maximum}]" if maximum is not None else f">= {minimum}"
             raise ValueError(f"'{key}' must be an integer {span} (got {v!r})")

@@ -53,7 +53,11 @@ def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):
              ({"params": {"thigh_mass": "abc"}}, "model parameter 'thigh_mass' must be a number"),
              ({"params": {"thigh_mass": [1, 2]}}, "model parameter 'thigh_mass' must be a number"),
              ({"params": {"wings": 2}}, "has no parameter 'wings'"),
-             ({"params": {"thigh_mass": 1e308}}, "'thigh_mass' must lie within")]
+             ({"params": {"thigh_mass": 1e308}}, "'thigh_mass' must lie within"),
+             # found by probing the API (2026-12-14): a 500, or text and flags read as numbers
+             ({"params": {"thigh_mass": 10**400}}, "'thigh_mass' must lie within"),
+             ({"dt": "0.001"}, "dt"), ({"steps": True}, "steps"), ({"x0": [True, 0, 0, 0]}, "x0"),
+             ({"second_order": "off"}, "second_order"), ({"P": ["1", "1", "1", "1"]}, "P")]
     with sqlite_service.client() as http:
         for change, reason in cases:
             response = http.post("/v1/jobs", json={**SWING, **change})

@@ -82,6 +82,50 @@ RAW_CASES = {
 }
 
 
+DEEP = 1
+for _ in range(300):
+    DEEP = [DEEP]
+# found by probing the API (2026-12-14): each of these was a 500 or a 202 for a run that could
+# not start (the biped grids were allocated by the API process itself)
+RECIPE_CASES = {
+    "an integer beyond any float": ({"kind": "experiment", "name": "stilman2005_pendulum",
+                                     "params": {"alpha": 10**400}}, "beyond any float"),
+    "params nested 300 deep": ({"kind": "experiment", "name": "stilman2005_pendulum",
+                                "params": {"alpha": DEEP}}, "nested more than"),
+    "a model parameter nested 300 deep": (spec_with(model__params={"A": DEEP}), "nested more than"),
+    "a speed that overflows when squared": ({"kind": "experiment", "name": "martin2019_fig3_4",
+                                             "params": {"speed": 1e300}}, "range"),
+    "a biped grid axis of 1e18 points": ({"kind": "experiment", "name": "martin2019_basins",
+                                          "params": {"leg_divisions": 1e18}}, "leg_divisions"),
+    "a biped phase grid of 1e12 nodes": ({"kind": "experiment", "name": "martin2019_biped_policy",
+                                          "params": {"leg_divisions": 10_000, "step_divisions": 10_000}},
+                                         "phase grid"),
+    "gait-event samples of 1e18": ({"kind": "experiment", "name": "martin2019_gait_events",
+                                    "params": {"samples": 1e18}}, "samples"),
+    "a motion library of 1e12 trajectories": ({"kind": "experiment",
+                                                "name": "martin2019_motion_library",
+                                                "params": {"job": "j", "x_dot_divisions": 10_000,
+                                                           "apex_z_divisions": 10_000,
+                                                           "stance_z_divisions": 10_000}},
+                                               "trajectories"),
+    "a pi2 degree below eq. (A.1)'s": ({"kind": "pi2", "degree": 2}, "at least"),
+    "a pi2 count given as a flag": ({"kind": "pi2", "updates": True}, "updates"),
+    "a pi2 count given as text": ({"kind": "pi2", "rollouts": "3"}, "rollouts"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(RECIPE_CASES))
+def test_bad_recipe_and_pi2_specs_are_refused(sqlite_service, case):
+    spec, mentioned = RECIPE_CASES[case]
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", content=json.dumps(spec),
+                             headers={"content-type": "application/json"})
+    assert response.status_code == 422, response.text[:500]
+    assert mentioned.lower() in response.text.lower(), response.text[:500]
+    assert job_count(sqlite_service) == before
+
+
 LONG = "x" * 1_000_000
 # found by probing the API: a 1 MB name came back whole in its 422
 LONG_INPUT_CASES = {
