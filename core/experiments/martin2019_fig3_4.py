@@ -29,6 +29,9 @@ def _check(v: dict) -> None:
     if not 0 < v["angle_low_deg"] < v["angle_high_deg"] < 90:
         raise ValueError("landing angles must satisfy 0 < angle_low_deg < angle_high_deg < 90")
     require_integers(v, ("apex_divisions", "angle_divisions"), 3)
+    require_integers(v, ("max_iterations",), 1, 10**9)
+    if not v["tolerance"] > 0:
+        raise ValueError("'tolerance' must be positive")
     if v["apex_divisions"] * v["angle_divisions"] > 5_000_000:
         raise ValueError("apex_divisions × angle_divisions may be at most 5,000,000 strides")
     if not 0 < v["gamma"] < 1:

@@ -14,7 +14,7 @@ import numpy as np
 
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem
 from core.dp.rollout import rollout
-from core.dp.solver import solve
+from core.dp.solver import MAX_SWEEP_STEPS, solve, steps_between_checks
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.grid import Grid
 from core.models import get_model
@@ -24,9 +24,13 @@ from core.models.pendulum import MODEL as PENDULUM, energy
 _DEFAULT_E_DES = next(p.default for p in PENDULUM.params if p.name == "energy_desired")
 
 
+MAX_TORQUES = 10_000              # candidate torques per state
+MAX_ROLLOUTS_PER_AXIS = 1000
+MAX_ROLLOUT_STEPS = 10**6
+
+
 def _check(v: dict) -> None:
-    require_integers(v, ("theta_divisions", "velocity_divisions", "torque_divisions",
-                         "rollouts_theta", "rollouts_velocity"), 2)
+    require_integers(v, ("theta_divisions", "velocity_divisions"), 2)
     for key in ("velocity_limit", "torque_limit", "dt", "duration_s", "settle_window_s",
                 "energy_tolerance", "tolerance"):
         if v[key] <= 0:
@@ -37,6 +41,14 @@ def _check(v: dict) -> None:
         raise ValueError("'settle_window_s' must be shorter than 'duration_s'")
     if v["theta_divisions"] * v["velocity_divisions"] > 2_000_000:
         raise ValueError("the grid may hold at most 2,000,000 states")
+    require_integers(v, ("torque_divisions",), 2, MAX_TORQUES)
+    require_integers(v, ("rollouts_theta", "rollouts_velocity"), 2, MAX_ROLLOUTS_PER_AXIS)
+    require_integers(v, ("max_iterations",), 1, 10**9)
+    if not v["dt"] <= v["duration_s"] <= MAX_ROLLOUT_STEPS * v["dt"]:
+        raise ValueError(f"'duration_s' must hold from 1 to {MAX_ROLLOUT_STEPS:,} steps of 'dt'")
+    steps = steps_between_checks(_problem(v))     # builds the model: its parameters' checks
+    if steps > MAX_SWEEP_STEPS:
+        raise ValueError(f"{steps:,} model steps per sweep: at most {MAX_SWEEP_STEPS:,}")
 
 
 def _problem(v: dict) -> DPProblem:
