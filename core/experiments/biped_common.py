@@ -70,6 +70,7 @@ COST_PARAMS = (
 # bounds of the counts that size a biped solve's memory and time (far above the defaults)
 MAX_DIVISIONS = 10_000                 # points along one grid axis
 MAX_PHASE_STATES = 10**8               # nodes of one phase's grid: its problem builds arrays
+MAX_ROLLOUT_S = 1000.0                 # a rollout's length (its records grow with it)
 COUNT_BOUNDS = {"substeps": (1, 1000), "samples": (1, 1000), "max_rounds": (1, 10**6),
                 "evaluation_sweeps": (0, 10_000), "seed": (0, 2**63 - 1)}
 
@@ -81,6 +82,10 @@ def require_counts(v: dict, axes, phase_grids) -> None:
     for key, (least, most) in COUNT_BOUNDS.items():
         if key in v:
             require_integers(v, (key,), least, most)
+    if "rollout_duration" in v and not 0 < v["rollout_duration"] <= MAX_ROLLOUT_S:
+        raise ValueError(f"'rollout_duration' must lie in (0, {MAX_ROLLOUT_S:g}] s")
+    if "min_phase_time" in v and not 0 <= v["min_phase_time"] <= MAX_ROLLOUT_S:
+        raise ValueError(f"'min_phase_time' must lie in [0, {MAX_ROLLOUT_S:g}] s")
     for g in phase_grids(v):
         if g.size > MAX_PHASE_STATES:
             raise ValueError(f"a phase grid of {g.size:,} nodes: at most {MAX_PHASE_STATES:,}; "

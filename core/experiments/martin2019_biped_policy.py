@@ -39,8 +39,6 @@ def check(v: dict) -> None:
     bp.check(v)
     if not (0 < v["start_z"] <= v["leg_length"] or v["start_phase"] == "flight"):
         raise ValueError("a single-support start needs 0 < start_z <= leg_length")
-    if not v["rollout_duration"] > 0:
-        raise ValueError("'rollout_duration' must be positive")
     phase, e = bp.start_state(v["start_phase"], v["start_z"], v["start_x_dot"], v["start_z_dot"])
     grid = bp.grids(v)[phase]
     if np.any(e < np.array(grid.lower)) or np.any(e > np.array(grid.upper)):

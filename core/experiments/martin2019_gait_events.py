@@ -118,8 +118,6 @@ def start_of(v: dict) -> tuple[int, np.ndarray]:
 
 def check(v: dict) -> None:
     bp.require_counts(v, GRID_AXES, grids)
-    if not v["rollout_duration"] > 0:
-        raise ValueError("'rollout_duration' must be positive")
     first = None
     for target in targets(v).values():
         first = first or problem(v, target)

@@ -100,6 +100,8 @@ RECIPE_CASES = {
     "a biped phase grid of 1e12 nodes": ({"kind": "experiment", "name": "martin2019_biped_policy",
                                           "params": {"leg_divisions": 10_000, "step_divisions": 10_000}},
                                          "phase grid"),
+    "a negative rollout length": ({"kind": "experiment", "name": "martin2019_basins",
+                                   "params": {"rollout_duration": -1}}, "rollout_duration"),
     "gait-event samples of 1e18": ({"kind": "experiment", "name": "martin2019_gait_events",
                                     "params": {"samples": 1e18}}, "samples"),
     "a motion library of 1e12 trajectories": ({"kind": "experiment",
