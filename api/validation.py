@@ -136,7 +136,8 @@ def budget_message(need: int, divisions: list[int], settings: Settings) -> str:
 def size(n: int) -> str:
     for unit, scale in (("GiB", GIB), ("MiB", 1 << 20), ("KiB", 1 << 10)):
         if n >= scale or unit == "KiB":
-            return f"{n / scale:,.1f} {unit}"
+            value = n / scale
+            return f"{value:,.1f} {unit}" if value < 1e6 else f"{value:.3g} {unit}"
 
 
 def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) -> dict:

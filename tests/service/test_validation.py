@@ -124,6 +124,8 @@ RECIPE_CASES = {
     "a pi2 degree below eq. (A.1)'s": ({"kind": "pi2", "degree": 2}, "at least"),
     "a pi2 count given as a flag": ({"kind": "pi2", "updates": True}, "updates"),
     "a pi2 count given as text": ({"kind": "pi2", "rollouts": "3"}, "rollouts"),
+    "a pi2 walk of 1e300 samples": ({"kind": "pi2", "dt": 1e-297, "impact_dt": 1e-300,
+                                     "test_impact_dt": 1e-300}, "e+"),
 }
 
 
@@ -136,6 +138,7 @@ def test_bad_recipe_and_pi2_specs_are_refused(sqlite_service, case):
                              headers={"content-type": "application/json"})
     assert response.status_code == 422, response.text[:500]
     assert mentioned.lower() in response.text.lower(), response.text[:500]
+    assert len(response.content) < 2000, response.text[:500]
     assert job_count(sqlite_service) == before
 
 
