@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 
 from core.ddp import DDPProblem, solve
-from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
+from core.ddp.spec import MAX_DT, MAX_WEIGHT, MODELS, step_axes, trajectory_artifacts
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
 from core.models import swing_leg as leg
-from core.models.base import Param
+from core.models.base import MAX_MODEL_PARAM, Param
 
 METHODS = ("pd", "ddp", "minimax")
 
@@ -124,16 +124,20 @@ def check(v: dict) -> None:
     require_integers(v, ("max_iterations",), 1, 10_000)
     require_integers(v, ("seed",), 0, 2**63 - 1)
     require_flags(v, ("second_order",))
-    if not (v["dt"] > 0 and v["duration"] >= v["dt"]):
-        raise ValueError("'dt' must be positive and 'duration' at least one step")
+    if not (0 < v["dt"] <= MAX_DT and v["duration"] >= v["dt"]):
+        raise ValueError(f"'dt' must lie in (0, {MAX_DT:g}] s and 'duration' be at least one step")
+    for name in ("start_hip_deg", "start_knee_deg", "goal_hip_deg", "goal_knee_deg"):
+        if not abs(v[name]) <= 360:
+            raise ValueError(f"'{name}' must lie within ±360°")
     if v["duration"] / v["dt"] > 5000:
         raise ValueError("at most 5000 steps (duration / dt)")
     for name in ("P", "R", "G", "P_N_angle", "P_N_rate"):
-        if not v[name] > 0:
-            raise ValueError(f"'{name}' must be positive (the weights must be positive definite)")
+        if not 0 < v[name] <= MAX_WEIGHT:
+            raise ValueError(f"'{name}' must be positive (the weights must be positive definite) "
+                             f"and at most {MAX_WEIGHT:g}")
     for name in ("kp_hip", "kp_knee", "kd_hip", "kd_knee", "friction_max"):
-        if v[name] < 0:
-            raise ValueError(f"'{name}' must be >= 0")
+        if not 0 <= v[name] <= MAX_MODEL_PARAM:
+            raise ValueError(f"'{name}' must lie in [0, {MAX_MODEL_PARAM:g}]")
     if not 0 <= v["mass_error"] < 1:
         raise ValueError("'mass_error' must lie in [0, 1)")
 
