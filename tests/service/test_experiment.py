@@ -122,7 +122,8 @@ def test_biped_basins_run_through_a_worker_and_their_alpha_90_slice_can_be_read(
 def test_bad_biped_specs_get_a_4xx_with_the_reason(sqlite_service):
     cases = [({"step_low": 0.1}, "triangle inequality"), ({"leg_high": 1.05}, "rest length"),
              ({"x_dot_high": 2.5}, "outside the grid"),
-             ({"x_dot_divisions": 2000, "z_dot_divisions": 2000}, "too large")]
+             ({"x_dot_divisions": 700, "z_dot_divisions": 700}, "too large"),
+             ({"x_dot_divisions": 2000, "z_dot_divisions": 2000}, "a phase grid of 220,000,000")]
     with sqlite_service.client() as http:
         for params, reason in cases:
             response = http.post("/v1/jobs", json={"kind": "experiment",
