@@ -214,6 +214,5 @@ def rollout_artifacts(name: str, r) -> dict:
 
 
 __all__ = ["COST_PARAMS", "GRID_PARAMS", "MODEL_PARAMS", "PHASES", "SOLVER_PARAMS", "SOURCE_PARAMS", "alpha_index",
-           "require_counts",
-           "check", "grids", "memory", "phase_axes", "problem", "rollout_artifacts", "solve_summary",
+           "check", "grids", "memory", "phase_axes", "problem", "require_counts", "rollout_artifacts", "solve_summary",
            "start_state", "tables", "target", "targets_of"]

@@ -19,14 +19,12 @@ from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.models.base import Param
 
 PHASE_NAMES = bp.PHASES
+MAX_TRAJECTORIES = 10**7          # start states of one library (each a stored rollout)
 
 
 def _names(v: dict) -> list[str]:
     g = v["gait"]
     return [f"{g}_value_{p}" for p in PHASE_NAMES] + [f"{g}_stiffness_{p}" for p in PHASE_NAMES[1:]]
-
-
-MAX_TRAJECTORIES = 10**7
 
 
 def inputs(v: dict) -> tuple[str, list[str]]:
