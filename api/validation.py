@@ -49,7 +49,7 @@ def check(spec: AnySpec, settings: Settings, session=None) -> dict:
 
 
 def check_dp(stored: dict, settings: Settings) -> None:
-    from core.dp.solver import MAX_SWEEP_STEPS, VALUE_TABLE_BYTES, steps_between_checks
+    from core.dp.solver import VALUE_TABLE_BYTES, require_bounded_sweeps
     from core.dp.spec import problem_from_spec, table_bytes
 
     divisions = stored["grid"]["divisions"]
@@ -63,13 +63,10 @@ def check_dp(stored: dict, settings: Settings) -> None:
     need = table_bytes(problem)
     if need > settings.max_table_bytes:
         raise SpecError(budget_message(need, divisions, settings))
-    steps = steps_between_checks(problem)
-    if steps > MAX_SWEEP_STEPS:
-        raise SpecError(f"{steps:,} model steps would run between two checks for a cancel "
-                        "(an uncached sweep simulates states × candidate actions × substeps, the "
-                        f"caching pass at least one state's candidates × substeps); at most "
-                        f"{MAX_SWEEP_STEPS:,}: use fewer states, actions or substeps, or cached "
-                        "transitions (exhaustive actions)")
+    try:
+        require_bounded_sweeps(problem)
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
 
 
 def check_ddp(stored: dict) -> None:

@@ -55,6 +55,18 @@ def steps_between_checks(problem: DPProblem) -> int:
     return _steps_per_state(problem) * (1 if uses_cache(problem) else problem.grid.size)
 
 
+def require_bounded_sweeps(problem: DPProblem) -> None:
+    """Raise ValueError if more than MAX_SWEEP_STEPS model steps would run between two checks
+    for a cancel (the bound every DP solve a job runs is held to)."""
+    steps = steps_between_checks(problem)
+    if steps > MAX_SWEEP_STEPS:
+        raise ValueError(f"{steps:,} model steps would run between two checks for a cancel "
+                         "(an uncached sweep simulates states × candidate actions × substeps, "
+                         "the caching pass at least one state's candidates × substeps); at most "
+                         f"{MAX_SWEEP_STEPS:,}: use fewer states, actions or substeps, or cached "
+                         "transitions (exhaustive actions)")
+
+
 def _steps_per_state(problem: DPProblem) -> int:
     return problem.actions.candidates_per_state * problem.substeps
 

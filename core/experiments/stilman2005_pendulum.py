@@ -14,7 +14,7 @@ import numpy as np
 
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem
 from core.dp.rollout import rollout
-from core.dp.solver import MAX_SWEEP_STEPS, solve, steps_between_checks
+from core.dp.solver import require_bounded_sweeps, solve
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.grid import Grid
 from core.models import get_model
@@ -46,9 +46,7 @@ def _check(v: dict) -> None:
     require_integers(v, ("max_iterations",), 1, 10**9)
     if not v["dt"] <= v["duration_s"] <= MAX_ROLLOUT_STEPS * v["dt"]:
         raise ValueError(f"'duration_s' must hold from 1 to {MAX_ROLLOUT_STEPS:,} steps of 'dt'")
-    steps = steps_between_checks(_problem(v))     # builds the model: its parameters' checks
-    if steps > MAX_SWEEP_STEPS:
-        raise ValueError(f"{steps:,} model steps per sweep: at most {MAX_SWEEP_STEPS:,}")
+    require_bounded_sweeps(_problem(v))     # builds the model too: its parameters' checks
 
 
 def _problem(v: dict) -> DPProblem:

@@ -81,10 +81,10 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     if inputs:
         values.setdefault("theta", np.asarray(inputs["theta"]))
         values.setdefault("x0", np.asarray(inputs["x0"]))
-    if "theta" not in values and values.get("degree", S.INITIAL_THETA.shape[1] - 1) \
-            < S.INITIAL_THETA.shape[1] - 1:
-        raise ValueError(f"'degree' must be at least eq. (A.1)'s {S.INITIAL_THETA.shape[1] - 1} "
-                         "when the learning starts from it (give 'theta' for a lower degree)")
+    least = S.INITIAL_THETA.shape[1] - 1        # eq. (A.1)'s degree: it can only be raised
+    if "theta" not in values and values.get("degree", least) < least:
+        raise ValueError(f"'degree' must be at least eq. (A.1)'s {least} when the learning "
+                         "starts from it (give 'theta' for a lower degree)")
     if "theta" in values:
         theta = np.asarray(values["theta"], dtype=np.float64)
         lo, hi = LIMITS["degree"]
