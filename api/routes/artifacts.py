@@ -17,7 +17,8 @@ from api.deps import get_session, get_settings
 from api.schemas import ArtifactInfo, SliceOut
 from api.views import job_out
 from storage import artifacts as store
-from storage.models import Artifact, Job
+from storage import jobs
+from storage.models import Artifact
 from storage.settings import Settings
 
 router = APIRouter(prefix="/v1/jobs/{job_id}/artifacts", tags=["artifacts"])
@@ -26,9 +27,10 @@ MAX_JSON_ELEMENTS = 1_000_000
 
 
 def _artifact(session: Session, job_id: str, name: str) -> Artifact:
-    if session.get(Job, job_id) is None:
+    if jobs.get(session, job_id) is None:
         raise HTTPException(404, f"no job '{job_id}'")
-    artifact = session.scalar(select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
+    artifact = None if not jobs.storable(name) else session.scalar(
+        select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
     if artifact is None:
         raise HTTPException(404, f"job '{job_id}' has no artifact '{name}'")
     return artifact
@@ -46,7 +48,7 @@ def _nullable(array: np.ndarray) -> list:
 @router.get("", response_model=list[ArtifactInfo])
 def list_artifacts(job_id: str, session: Session = Depends(get_session)):
     """The arrays a job produced, with shapes and axis metadata (also part of the job)."""
-    job = session.get(Job, job_id)
+    job = jobs.get(session, job_id)
     if job is None:
         raise HTTPException(404, f"no job '{job_id}'")
     return job_out(job).artifacts

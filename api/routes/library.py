@@ -14,7 +14,8 @@ from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings
 from storage import artifacts as store
-from storage.models import Artifact, Job
+from storage import jobs
+from storage.models import Artifact
 from storage.settings import Settings
 
 router = APIRouter(prefix="/v1/jobs/{job_id}/library", tags=["library"])
@@ -23,7 +24,7 @@ PARTS = ("library_starts", "library_offsets", "library_rows")
 
 
 def _paths(session: Session, job_id: str) -> tuple[str, ...]:
-    if session.get(Job, job_id) is None:
+    if jobs.get(session, job_id) is None:
         raise HTTPException(404, f"no job '{job_id}'")
     found = dict(session.execute(select(Artifact.name, Artifact.path)
                                  .where(Artifact.job_id == job_id, Artifact.name.in_(PARTS))).all())

@@ -94,6 +94,8 @@ def run(v: dict, progress=None, should_stop=None, inputs=None) -> ExperimentResu
 def check(v: dict) -> None:
     require_integers(v, ("max_terms", "samples"), 1)
     require_integers(v, ("seed",), 0)
+    if not v["leg_length"] > 0:
+        raise ValueError("'leg_length' must be positive (the leg rest length l0, m)")
     if v["samples"] > MAX_SAMPLES:
         raise ValueError(f"'samples' may be at most {MAX_SAMPLES:,} per phase (Ch. 4)")
     candidates = len(COM_BASIS) + len(LEG_BASIS)

@@ -257,6 +257,8 @@ def check(v: dict) -> None:
     for name in ("P", "R", "S", "P0", "P_N_angle", "G_ankle", "G_joint"):
         if not v[name] > 0:
             raise ValueError(f"'{name}' must be positive (the weights must be definite)")
+    if not v["v_desired"] > 0:
+        raise ValueError("'v_desired' must be positive (the walkers walk forward)")
     for name in ("friction_hip", "friction_knee", "large_factor"):
         if v[name] < 0:
             raise ValueError(f"'{name}' must be >= 0")

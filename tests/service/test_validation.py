@@ -125,6 +125,10 @@ RECIPE_CASES = {
                                     "params": {"goal_hip_deg": 1e300}}, "goal_hip_deg"),
     "a swing-leg friction of 1e300": ({"kind": "experiment", "name": "morimoto2003_swing_leg",
                                        "params": {"friction_max": 1e300}}, "friction_max"),
+    "a backward walking speed": ({"kind": "experiment", "name": "morimoto2003",
+                                  "params": {"v_desired": -0.4}}, "v_desired"),
+    "a leg of no length": ({"kind": "experiment", "name": "martin2019_fit",
+                            "params": {"job": "j", "leg_length": 0}}, "leg_length"),
     "a pi2 degree below eq. (A.1)'s": ({"kind": "pi2", "degree": 2}, "at least"),
     "a pi2 count given as a flag": ({"kind": "pi2", "updates": True}, "updates"),
     "a pi2 count given as text": ({"kind": "pi2", "rollouts": "3"}, "rollouts"),
@@ -144,6 +148,29 @@ def test_bad_recipe_and_pi2_specs_are_refused(sqlite_service, case):
     assert mentioned.lower() in response.text.lower(), response.text[:500]
     assert len(response.content) < 2000, response.text[:500]
     assert job_count(sqlite_service) == before
+
+
+# found by probing the API on Postgres (2026-12-17): its text holds no NUL, and looking one up
+# was a 500 on every job route
+NUL_PATHS = ("/v1/jobs/a%00b", "/v1/jobs/a%00b/events", "/v1/jobs/a%00b/artifacts",
+             "/v1/jobs/a%00b/artifacts/x", "/v1/jobs/a%00b/library/nearest?state=1,1,1")
+NUL_SPECS = ('{"kind": "experiment", "name": "martin2019_fit", "params": {"job": "a\\u0000b"}}',
+             '{"kind": "pi2", "continue_from": "a\\u0000b"}')
+
+
+def test_a_nul_in_an_id_is_not_found(service, failing_job):
+    before = job_count(service)
+    with service.client() as http:
+        for path in NUL_PATHS:
+            assert http.get(path).status_code == 404, path
+        assert http.post("/v1/jobs/a%00b/cancel").status_code == 404
+        assert http.get(f"/v1/jobs/{failing_job}/artifacts/x%00y").status_code == 404
+        for body in NUL_SPECS:
+            response = http.post("/v1/jobs", content=body,
+                                 headers={"content-type": "application/json"})
+            assert response.status_code == 422, response.text[:500]
+            assert "does not exist" in response.text, response.text[:500]
+    assert job_count(service) == before
 
 
 LONG = "x" * 1_000_000
