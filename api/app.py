@@ -20,6 +20,7 @@ from storage.settings import Settings, get_settings
 
 FRONTEND_DIR = Path(__file__).resolve().parent.parent / "frontend"
 log = logging.getLogger(__name__)
+MAX_ERRORS = 20      # a 422 lists at most this many bad fields (a body may hold 10⁵ unknown keys)
 
 
 def _cut(part, limit: int = 100):
@@ -29,8 +30,12 @@ def _cut(part, limit: int = 100):
 async def validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
     """422 listing each bad field. The offending input is left out: it may be NaN or inf,
     which JSON cannot carry back. A key in the path (an unknown field's name) is cut short."""
-    errors = [{"loc": [_cut(part) for part in e.get("loc", ())], "msg": e.get("msg", ""),
-               "type": e.get("type", "")} for e in exc.errors()]
+    found = exc.errors()
+    errors = [{"loc": [_cut(part) for part in e.get("loc", ())], "msg": _cut(e.get("msg", ""), 300),
+               "type": e.get("type", "")} for e in found[:MAX_ERRORS]]
+    if len(found) > MAX_ERRORS:
+        errors.append({"loc": [], "msg": f"and {len(found) - MAX_ERRORS:,} more errors",
+                       "type": "more_errors"})
     return JSONResponse({"detail": errors}, status_code=422)
 
 

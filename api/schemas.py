@@ -225,9 +225,9 @@ class PI2JobSpec(Strict):
     seed: Whole = Field(default=0, ge=0, le=2**63 - 1)
     test_steps: Whole = Field(default=100, ge=0, le=10_000, description="strikes of the test walk; 0: none")
     control_cost: StrictFloat = Field(default=0.0, ge=0, description="λ of the control cost (eq. 5.3)")
-    update_rule: str = Field(default="table1", description="table1: PI²-WG as Table 1; "
+    update_rule: Name = Field(default="table1", description="table1: PI²-WG as Table 1; "
                              "simplified: Remark 7.3's PI² (one weight per rollout, no projection)")
-    learned_gait: str = Field(default="final", description="final: the last Θ is the gait tested; "
+    learned_gait: Name = Field(default="final", description="final: the last Θ is the gait tested; "
                               "best: the Θ of the cheapest noiseless rollout (whose walk gave x0); "
                               "passing: the cheapest Θ whose test walk passes (all test_steps "
                               "strikes, NEC4, NEC5), else the cheapest")

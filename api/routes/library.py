@@ -13,6 +13,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings
+from core.models.base import short
 from storage import artifacts as store
 from storage import jobs
 from storage.models import Artifact
@@ -48,7 +49,8 @@ def _state(text: str) -> np.ndarray:
     try:
         values = np.array([float(t) for t in text.split(",")])
     except ValueError:
-        raise HTTPException(422, f"state: '{text}' is not three numbers z,x_dot,z_dot") from None
+        raise HTTPException(422, f"state: {short(text, 100)} is not three numbers "
+                                 f"z,x_dot,z_dot") from None
     if values.shape != (3,) or not np.all(np.isfinite(values)):
         raise HTTPException(422, "state: give three finite numbers z,x_dot,z_dot")
     return values

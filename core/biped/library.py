@@ -84,6 +84,11 @@ class LibraryIndex:
         if phase not in self.trees:
             raise ValueError(f"the library has no trajectories starting in phase {phase}")
         tree, members = self.trees[phase]
-        distance, k = tree.query(np.asarray(state, dtype=np.float64) / self.scale)
+        with np.errstate(over="ignore"):
+            scaled = np.asarray(state, dtype=np.float64) / self.scale
+        if not np.all(np.isfinite(scaled)):
+            raise ValueError("state: too large to compare with the library's starts (give "
+                             "z, x_dot, z_dot in m and m/s)")
+        distance, k = tree.query(scaled)
         index = int(members[k])
         return NearestTrajectory(index, float(distance), self.starts[index])

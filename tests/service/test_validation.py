@@ -184,6 +184,11 @@ LONG_INPUT_CASES = {
     "recipe's choice": {"kind": "experiment", "name": "martin2019_fit",
                         "params": {"job": "j", "gait": LONG}},
     "pi2 scenario": {"kind": "pi2", "scenario": LONG},
+    # found by probing the API on Postgres (2026-12-17): these three came back whole too
+    "pi2 update rule": {"kind": "pi2", "update_rule": LONG},
+    "pi2 learned gait": {"kind": "pi2", "learned_gait": LONG},
+    "job kind": {"kind": LONG},
+    "100 000 unknown fields": {**LINEAR_MIN_TIME, **{f"field{i}": 1 for i in range(100_000)}},
 }
 
 
