@@ -13,9 +13,10 @@ from fastapi.responses import Response
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from api.deps import get_session, get_settings
+from api.deps import get_session, get_settings, load_job
 from api.schemas import ArtifactInfo, SliceOut
 from api.views import job_out
+from core.models.base import short
 from storage import artifacts as store
 from storage import jobs
 from storage.models import Artifact
@@ -27,12 +28,11 @@ MAX_JSON_ELEMENTS = 1_000_000
 
 
 def _artifact(session: Session, job_id: str, name: str) -> Artifact:
-    if jobs.get(session, job_id) is None:
-        raise HTTPException(404, f"no job '{job_id}'")
+    load_job(session, job_id)
     artifact = None if not jobs.storable(name) else session.scalar(
         select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
     if artifact is None:
-        raise HTTPException(404, f"job '{job_id}' has no artifact '{name}'")
+        raise HTTPException(404, f"job {short(job_id, 100)} has no artifact {short(name, 100)}")
     return artifact
 
 
@@ -48,10 +48,7 @@ def _nullable(array: np.ndarray) -> list:
 @router.get("", response_model=list[ArtifactInfo])
 def list_artifacts(job_id: str, session: Session = Depends(get_session)):
     """The arrays a job produced, with shapes and axis metadata (also part of the job)."""
-    job = jobs.get(session, job_id)
-    if job is None:
-        raise HTTPException(404, f"no job '{job_id}'")
-    return job_out(job).artifacts
+    return job_out(load_job(session, job_id)).artifacts
 
 
 @router.get("/{name}", responses={200: {"content": {"application/octet-stream": {},
@@ -81,7 +78,8 @@ def _axis_index(token: str, axes: list[dict]) -> int:
     try:
         i = int(token)
     except ValueError:
-        raise HTTPException(422, f"axes: '{token}' is neither an axis index nor a name in {names}") from None
+        raise HTTPException(422, f"axes: {short(token, 100)} is neither an axis index nor a name "
+                                 f"in {names}") from None
     if not 0 <= i < len(axes):
         raise HTTPException(422, f"axes: index {i} out of range 0..{len(axes) - 1}")
     return i

@@ -7,13 +7,13 @@ import json
 import logging
 from typing import Annotated
 
-from fastapi import APIRouter, Body, Depends, HTTPException, Query, Request
+from fastapi import APIRouter, Body, Depends, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, StreamingResponse
 from sqlalchemy.orm import Session
 
 from api import validation
-from api.deps import get_session, get_settings
+from api.deps import get_session, get_settings, load_job, no_job
 from api.schemas import Accepted, JobKind, JobList, JobOut, JobSpec, JobStatus
 from api.views import job_out
 from storage import jobs
@@ -56,24 +56,17 @@ def list_jobs(status: JobStatus | None = None, kind: JobKind | None = None,
     return JobList(jobs=[job_out(j) for j in jobs.list_jobs(session, status, kind, limit)])
 
 
-def _load(session: Session, job_id: str):
-    job = jobs.get(session, job_id)
-    if job is None:
-        raise HTTPException(404, f"no job '{job_id}'")
-    return job
-
-
 @router.get("/{job_id}", response_model=JobOut)
 def get_job(job_id: str, session: Session = Depends(get_session)):
-    return job_out(_load(session, job_id))
+    return job_out(load_job(session, job_id))
 
 
 @router.post("/{job_id}/cancel", response_model=JobOut)
 def cancel(job_id: str, session: Session = Depends(get_session)):
-    _load(session, job_id)
+    load_job(session, job_id)
     jobs.request_cancel(session, job_id)
     session.expire_all()
-    return job_out(_load(session, job_id))
+    return job_out(load_job(session, job_id))
 
 
 @router.get("/{job_id}/events", response_class=StreamingResponse,
@@ -88,7 +81,7 @@ async def events(job_id: str, request: Request, settings: Settings = Depends(get
 
     first = await run_in_threadpool(snapshot)
     if first is None:
-        raise HTTPException(404, f"no job '{job_id}'")
+        raise no_job(job_id)
 
     async def stream():
         data, last, idle = first, None, 0.0

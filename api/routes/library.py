@@ -12,10 +12,9 @@ from fastapi import APIRouter, Depends, HTTPException, Query
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from api.deps import get_session, get_settings
+from api.deps import get_session, get_settings, load_job
 from core.models.base import short
 from storage import artifacts as store
-from storage import jobs
 from storage.models import Artifact
 from storage.settings import Settings
 
@@ -25,8 +24,7 @@ PARTS = ("library_starts", "library_offsets", "library_rows")
 
 
 def _paths(session: Session, job_id: str) -> tuple[str, ...]:
-    if jobs.get(session, job_id) is None:
-        raise HTTPException(404, f"no job '{job_id}'")
+    load_job(session, job_id)
     found = dict(session.execute(select(Artifact.name, Artifact.path)
                                  .where(Artifact.job_id == job_id, Artifact.name.in_(PARTS))).all())
     if len(found) != len(PARTS):

@@ -158,11 +158,14 @@ NUL_SPECS = ('{"kind": "experiment", "name": "martin2019_fit", "params": {"job":
              '{"kind": "pi2", "continue_from": "a\\u0000b"}')
 
 
-def test_a_nul_in_an_id_is_not_found(service, failing_job):
+def test_odd_ids_are_not_found_and_not_echoed_whole(service, failing_job):
     before = job_count(service)
     with service.client() as http:
         for path in NUL_PATHS:
             assert http.get(path).status_code == 404, path
+        for path in ("/v1/jobs/" + "x" * 10_000, f"/v1/jobs/{failing_job}/artifacts/" + "x" * 10_000):
+            response = http.get(path)
+            assert response.status_code == 404 and len(response.content) < 500, response.text[:500]
         assert http.post("/v1/jobs/a%00b/cancel").status_code == 404
         assert http.get(f"/v1/jobs/{failing_job}/artifacts/x%00y").status_code == 404
         for body in NUL_SPECS:
