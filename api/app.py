@@ -29,7 +29,8 @@ def _cut(part, limit: int = 100):
 
 async def validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
     """422 listing each bad field. The offending input is left out: it may be NaN or inf,
-    which JSON cannot carry back. A key in the path (an unknown field's name) is cut short."""
+    which JSON cannot carry back. A key in the path (an unknown field's name) and a message
+    quoting the input are cut short, and at most MAX_ERRORS fields are listed."""
     found = exc.errors()
     errors = [{"loc": [_cut(part) for part in e.get("loc", ())], "msg": _cut(e.get("msg", ""), 300),
                "type": e.get("type", "")} for e in found[:MAX_ERRORS]]

@@ -22,14 +22,10 @@ def create(session: Session, kind: str, spec: dict, spec_hash: str) -> Job:
     return job
 
 
-def storable(key: str) -> bool:
-    """Whether SQL can hold ``key`` as text: Postgres text has no NUL character, and looking
-    one up fails instead of finding nothing."""
-    return "\x00" not in key
-
-
 def get(session: Session, job_id: str) -> Job | None:
-    if not storable(job_id):
+    """The job with its artifacts, or None. An id holding NUL names no job: Postgres text has
+    no NUL, and looking one up fails instead of finding nothing."""
+    if "\x00" in job_id:
         return None
     return session.scalar(select(Job).where(Job.id == job_id).options(selectinload(Job.artifacts)))
 

@@ -10,7 +10,6 @@ from typing import Literal
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query
 from fastapi.responses import Response
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
@@ -18,7 +17,6 @@ from api.schemas import ArtifactInfo, SliceOut
 from api.views import job_out
 from core.models.base import short
 from storage import artifacts as store
-from storage import jobs
 from storage.models import Artifact
 from storage.settings import Settings
 
@@ -28,9 +26,7 @@ MAX_JSON_ELEMENTS = 1_000_000
 
 
 def _artifact(session: Session, job_id: str, name: str) -> Artifact:
-    load_job(session, job_id)
-    artifact = None if not jobs.storable(name) else session.scalar(
-        select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
+    artifact = next((a for a in load_job(session, job_id).artifacts if a.name == name), None)
     if artifact is None:
         raise HTTPException(404, f"job {short(job_id, 100)} has no artifact {short(name, 100)}")
     return artifact

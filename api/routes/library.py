@@ -9,13 +9,11 @@ from pathlib import Path
 
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
 from core.models.base import short
 from storage import artifacts as store
-from storage.models import Artifact
 from storage.settings import Settings
 
 router = APIRouter(prefix="/v1/jobs/{job_id}/library", tags=["library"])
@@ -24,9 +22,7 @@ PARTS = ("library_starts", "library_offsets", "library_rows")
 
 
 def _paths(session: Session, job_id: str) -> tuple[str, ...]:
-    load_job(session, job_id)
-    found = dict(session.execute(select(Artifact.name, Artifact.path)
-                                 .where(Artifact.job_id == job_id, Artifact.name.in_(PARTS))).all())
+    found = {a.name: a.path for a in load_job(session, job_id).artifacts if a.name in PARTS}
     if len(found) != len(PARTS):
         raise HTTPException(404, f"job '{job_id}' holds no motion library (run the "
                                  "martin2019_motion_library experiment)")
