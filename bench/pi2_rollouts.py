@@ -24,8 +24,8 @@ from numba import njit
 
 from core.models.rabbit import hzd
 from core.models.rabbit import walk as W
-from core.models.rabbit.dynamics import (DYN_WORK, _accelerations, _contact_force, _point_state,
-                                         com_lever, hip_lever, link_trig)
+from core.models.rabbit.dynamics import (DYN_WORK, T_QDD, _accelerations, _contact_force,
+                                         _point_state, com_lever, hip_lever, link_trig)
 from core.pi2 import numpy_reference as R
 from core.pi2 import scenarios as S
 from core.pi2.learning import (HIP_MIN, Settings, Walks, learn, make_ctrl, make_ctrls,
@@ -59,11 +59,11 @@ def _controller_loop(x, ctrl, n):
 
 @njit
 def _plant_loop(x, p, n):
-    u, qdd, work = np.ones(4), np.empty(5), np.empty(DYN_WORK)
+    u, work = np.ones(4), np.empty(DYN_WORK)
     total = 0.0
     for _ in range(n):
-        _accelerations(x, u, p, qdd, work)
-        total += qdd[0]
+        _accelerations(x, u, p, work, 0)
+        total += work[T_QDD]
     return total
 
 
@@ -74,12 +74,12 @@ def _sample_extras_loop(x, p, n):
     com, lever = np.empty(5), np.empty(5)
     com_lever(p, com)
     hip_lever(p, lever)
-    trig = np.empty((3, 5))
-    link_trig(x[:5], x[5:], trig)
+    trig = np.empty(15)
+    link_trig(x, trig, 0)
     total = 0.0
     for _ in range(n):
-        ft, fn = _contact_force(trig[0], trig[1], trig[2], qdd, com, p)
-        total += ft + _point_state(x, trig[0], trig[1], lever)[0]
+        ft, fn = _contact_force(trig, 0, qdd, com, p)
+        total += ft + _point_state(x, trig, 0, lever)[0]
     return total
 
 

@@ -20,9 +20,10 @@ WORK = np.empty(hzd.WORK)
 
 
 def _basis(L, s):
-    g, dg, ddg = np.empty(L + 1), np.empty(L + 1), np.empty(L + 1)
-    basis(L, s, g, dg, ddg)
-    return g, dg, ddg
+    w = np.full(3 * (L + 1) + 2, np.nan)     # offset 1, with a guard number at each end
+    basis(L, s, w, 1)
+    assert np.isnan(w[0]) and np.isnan(w[-1])
+    return w[1:L + 2], w[L + 2:2 * L + 3], w[2 * L + 3:3 * L + 4]
 
 
 @pytest.mark.parametrize("L", [1, 3, 6])
@@ -47,8 +48,9 @@ def test_degree_elevation_keeps_the_polynomials():
 
 def _outputs(x, ctrl):
     z, zd, s = hzd.phase(x, ctrl)
-    h, h1, h2 = np.empty(4), np.empty(4), np.empty(4)
-    hzd.desired(ctrl, s, h, h1, h2, np.empty(3 * 21))
+    w = np.empty(3 * 4 + 3 * 21)
+    hzd.desired(ctrl, s, w, 0)
+    h, h1 = w[0:4], w[4:8]
     return x[:4] - h, x[5:9] - h1 * zd
 
 

@@ -9,30 +9,33 @@ from numba import njit
 
 
 @njit(cache=True, error_model="numpy")
-def basis(L, s, g, dg, ddg):
-    """g(s), ∂g/∂s and ∂²g/∂s² (each L+1 long), from the degree-L, L−1 and L−2 bases.
+def basis(L, s, w, o):
+    """g(s), ∂g/∂s and ∂²g/∂s² (each L+1 long) into w[o:], w[o + L+1:] and w[o + 2(L+1):],
+    from the degree-L, L−1 and L−2 bases.
 
-    De Casteljau's recursion raises the degree in place in ``g``; on the way, the degree
+    De Casteljau's recursion raises the degree in place in g; on the way, the degree
     L−2 and L−1 bases give ∂²g/∂s² = L(L−1) Δ²b_{L−2} and ∂g/∂s = L Δb_{L−1}.
     """
+    g, dg, ddg = o, o + L + 1, o + 2 * (L + 1)
     for m in range(L + 1):
-        g[m] = dg[m] = ddg[m] = 0.0
-    g[0] = 1.0
+        w[g + m] = w[dg + m] = w[ddg + m] = 0.0
+    w[g] = 1.0
     for k in range(L + 1):
         if k > 0:
             for m in range(k, -1, -1):
-                g[m] = (s * g[m - 1] if m > 0 else 0.0) + ((1.0 - s) * g[m] if m < k else 0.0)
+                w[g + m] = ((s * w[g + m - 1] if m > 0 else 0.0)
+                            + ((1.0 - s) * w[g + m] if m < k else 0.0))
         if k == L - 2:
             for m in range(L + 1):
-                a = g[m - 2] if m >= 2 else 0.0
-                b = g[m - 1] if 1 <= m <= L - 1 else 0.0
-                c = g[m] if m <= L - 2 else 0.0
-                ddg[m] = L * (L - 1) * (a - 2.0 * b + c)
+                a = w[g + m - 2] if m >= 2 else 0.0
+                b = w[g + m - 1] if 1 <= m <= L - 1 else 0.0
+                c = w[g + m] if m <= L - 2 else 0.0
+                w[ddg + m] = L * (L - 1) * (a - 2.0 * b + c)
         elif k == L - 1:
             for m in range(L + 1):
-                hi = g[m - 1] if m > 0 else 0.0
-                lo = g[m] if m < L else 0.0
-                dg[m] = L * (hi - lo)
+                hi = w[g + m - 1] if m > 0 else 0.0
+                lo = w[g + m] if m < L else 0.0
+                w[dg + m] = L * (hi - lo)
 
 
 def elevate(theta: np.ndarray, degree: int) -> np.ndarray:

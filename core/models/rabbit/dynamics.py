@@ -78,16 +78,18 @@ def torso_top_lever(p, lever):
 
 
 @njit(cache=True, error_model="numpy")
-def link_levers(p, A):
-    """A[i, k]: centre of mass of link i (ordered like θ) is Σ_k A[i, k] u(θ_k)."""
+def link_levers(p, w, a):
+    """A[i, k] at w[a + N i + k]: centre of mass of link i (ordered like θ) is
+    Σ_k A[i, k] u(θ_k)."""
     lf, lt = p[LENGTH + FEMUR], p[LENGTH + TIBIA]
     cf, ct = p[COM + FEMUR], p[COM + TIBIA]
-    A[:, :] = 0.0
-    A[0, 0], A[0, 2] = -(lf - cf), -lt                       # stance femur, below the hip
-    A[1, 0], A[1, 1], A[1, 2] = -lf, cf, -lt                 # swing femur
-    A[2, 2] = -(lt - ct)                                     # stance tibia
-    A[3, 0], A[3, 1], A[3, 2], A[3, 3] = -lf, lf, -lt, ct    # swing tibia
-    A[4, 0], A[4, 2], A[4, 4] = -lf, -lt, p[COM + TORSO]     # torso
+    for i in range(N * N):
+        w[a + i] = 0.0
+    w[a], w[a + 2] = -(lf - cf), -lt                                  # stance femur, below the hip
+    w[a + N], w[a + N + 1], w[a + N + 2] = -lf, cf, -lt               # swing femur
+    w[a + 2 * N + 2] = -(lt - ct)                                     # stance tibia
+    w[a + 3 * N], w[a + 3 * N + 1], w[a + 3 * N + 2], w[a + 3 * N + 3] = -lf, lf, -lt, ct  # swing tibia
+    w[a + 4 * N], w[a + 4 * N + 2], w[a + 4 * N + 4] = -lf, -lt, p[COM + TORSO]  # torso
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,150 +99,194 @@ def total_mass(p):
 
 @njit(cache=True, error_model="numpy")
 def com_lever(p, lever):
-    A = np.empty((N, N))
-    link_levers(p, A)
+    A = np.empty(N * N)
+    link_levers(p, A, 0)
     m = total_mass(p)
     for k in range(N):
         s = 0.0
         for i in range(N):
-            s += p[MASS + KIND[i]] * A[i, k]
+            s += p[MASS + KIND[i]] * A[N * i + k]
         lever[k] = s / m
 
 
 @njit(cache=True, error_model="numpy")
-def _coupling(p, A, Cm):
-    """Cm[j, k] = Σ_i m_i A[i, j] A[i, k]: M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j."""
+def _coupling(p, w, a, cm):
+    """Cm[j, k] = Σ_i m_i A[i, j] A[i, k] at w[cm + N j + k], the ``link_levers`` A at w[a:]:
+    M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j."""
     for j in range(N):
         for k in range(N):
             s = 0.0
             for i in range(N):
-                s += p[MASS + KIND[i]] * A[i, j] * A[i, k]
-            Cm[j, k] = s
+                s += p[MASS + KIND[i]] * w[a + N * i + j] * w[a + N * i + k]
+            w[cm + N * j + k] = s
 
 
-# scratch of the hot kernels (a walk allocates it once instead of every call allocating)
-TERMS_WORK = 100                         # terms: A, Cm, trig, M_θ, the torso-top lever
-TRIG = 50                                # where terms leaves ``link_trig``'s (3, N) block
-DYN_WORK = TERMS_WORK + 3 * N * N        # _accelerations: the above, D, H and F, L
+# Scratch of the hot kernels: one flat vector that a walk allocates once, its blocks (matrices
+# row-major) at these offsets from the base a caller gives. Indexing it by hand is the point:
+# a view or a reshape per block cost a reference count or a C call on every call, about 40 %
+# of the plant's time (docs/benchmarks.md).
+T_A, T_CM = 0, 25                  # terms: link levers A and coupling Cm (N×N each)
+T_TRIG = 50                        # sin θ, cos θ, θ̇ of the five angles (N each)
+T_MTH = 65                         # M_θ, with h as a last column (N×(N+1))
+T_LEVER = 95                       # the torso-top lever
+T_D, T_H, T_F = 100, 125, 130      # terms' results: D (N×N), H, F
+TERMS_WORK = 135
+T_L, T_QDD = 135, 160              # _accelerations: D's Cholesky factor and q̈
+DYN_WORK = 165
 
 
 @njit(cache=True, error_model="numpy")
-def link_trig(q, qd, trig):
-    """trig (3, N): sin θ, cos θ and θ̇ of the five absolute angles θ = E q."""
+def link_trig(x, w, t):
+    """sin θ, cos θ and θ̇ of the five absolute angles θ = E q of the state x, at w[t:t + 3N]."""
     for k in range(N):
         th, thd = 0.0, 0.0
         for a in range(N):
-            th += E[k, a] * q[a]
-            thd += E[k, a] * qd[a]
-        trig[0, k], trig[1, k], trig[2, k] = np.sin(th), np.cos(th), thd
+            th += E[k, a] * x[a]
+            thd += E[k, a] * x[N + a]
+        w[t + k], w[t + N + k], w[t + 2 * N + k] = np.sin(th), np.cos(th), thd
 
 
 @njit(cache=True, error_model="numpy")
-def terms(q, qd, p, D, H, F, work):
+def terms(x, p, w, o):
     """D(q), H(q, q̇) = C(q, q̇) q̇ + G(q) and F = −F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext (the
-    generalized forces besides the torques) in one pass; D depends on q1..q4 only.
+    generalized forces besides the torques) of the state x in one pass, into w[o + T_D],
+    w[o + T_H] and w[o + T_F]; D depends on q1..q4 only. w[o:o + TERMS_WORK] is its scratch,
+    and the angles' sines, cosines and rates stay at w[o + T_TRIG].
 
     In absolute angles M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j and
     h_j = Σ_k Cm[j, k] sin(θ_j − θ_k) θ̇_k² − g w_j sin θ_j; then D = Eᵀ M_θ E, H = Eᵀ h.
     The differences' sines and cosines come from the five angles' by the addition formulas.
-    ``work``: TERMS_WORK scratch numbers.
     """
-    A = work[0:25].reshape((N, N))
-    link_levers(p, A)
-    Cm = work[25:50].reshape((N, N))
-    _coupling(p, A, Cm)
-    trig = work[TRIG:TRIG + 3 * N].reshape((3, N))
-    link_trig(q, qd, trig)
-    Mth = work[65:95].reshape((N, N + 1))   # last column: h
+    A, Cm, trig, M = o + T_A, o + T_CM, o + T_TRIG, o + T_MTH
+    D, H, F = o + T_D, o + T_H, o + T_F
+    link_levers(p, w, A)
+    _coupling(p, w, A, Cm)
+    link_trig(x, w, trig)
+    row = N + 1                          # M_θ's row length
     for j in range(N):
-        sj, cj = trig[0, j], trig[1, j]
+        sj, cj = w[trig + j], w[trig + N + j]
         h = 0.0
         weight = 0.0
         for k in range(N):
-            sk, ck = trig[0, k], trig[1, k]
-            Mth[j, k] = Cm[j, k] * (cj * ck + sj * sk)
-            h += Cm[j, k] * (sj * ck - cj * sk) * trig[2, k] * trig[2, k]
-            weight += p[MASS + KIND[k]] * A[k, j]
-        Mth[j, j] += p[INERTIA + KIND[j]]
-        Mth[j, N] = h - p[GRAVITY] * weight * sj
+            sk, ck, thd = w[trig + k], w[trig + N + k], w[trig + 2 * N + k]
+            cm = w[Cm + N * j + k]
+            w[M + row * j + k] = cm * (cj * ck + sj * sk)
+            h += cm * (sj * ck - cj * sk) * thd * thd
+            weight += p[MASS + KIND[k]] * w[A + N * k + j]
+        w[M + row * j + j] += p[INERTIA + KIND[j]]
+        w[M + row * j + N] = h - p[GRAVITY] * weight * sj
     for a in range(N):
         s = 0.0
         for i in range(E_COUNT[a]):
-            s += E_VALUES[a, i] * Mth[E_ROWS[a, i], N]
-        H[a] = s
+            s += E_VALUES[a, i] * w[M + row * E_ROWS[a, i] + N]
+        w[H + a] = s
         for b in range(a, N):
             s = 0.0
             for i in range(E_COUNT[a]):
                 for k in range(E_COUNT[b]):
-                    s += E_VALUES[a, i] * E_VALUES[b, k] * Mth[E_ROWS[a, i], E_ROWS[b, k]]
-            D[a, b] = D[b, a] = s
-    lever = work[95:100]
+                    s += E_VALUES[a, i] * E_VALUES[b, k] * w[M + row * E_ROWS[a, i] + E_ROWS[b, k]]
+            w[D + N * a + b] = w[D + N * b + a] = s
+    lever = w[o + T_LEVER:o + T_LEVER + N]
     torso_top_lever(p, lever)
     fx, fz = p[FORCE], p[FORCE + 1]
     for a in range(N):                   # J_topᵀ F_ext, J_top from −Σ_k lever_k u'(θ_k) E[k, a]
         s = 0.0
         for i in range(E_COUNT[a]):
             k = E_ROWS[a, i]
-            s -= E_VALUES[a, i] * lever[k] * (trig[1, k] * fx + trig[0, k] * fz)
-        F[a] = s
+            s -= E_VALUES[a, i] * lever[k] * (w[trig + N + k] * fx + w[trig + k] * fz)
+        w[F + a] = s
     for j in range(N - 1):
-        v = qd[j]
-        F[j] -= p[VISCOUS + j] * v + p[COULOMB + j] * np.sign(v)
+        v = x[N + j]
+        w[F + j] -= p[VISCOUS + j] * v + p[COULOMB + j] * np.sign(v)
 
 
 @njit(cache=True, error_model="numpy")
 def mass_matrix(q, p, D):
     """The 5×5 inertia matrix D(q) (it depends on q1..q4 only)."""
-    terms(q, np.zeros(N), p, D, np.empty(N), np.empty(N), np.empty(TERMS_WORK))
+    x = np.zeros(2 * N)
+    x[:N] = q
+    w = np.empty(TERMS_WORK)
+    terms(x, p, w, 0)
+    for a in range(N):
+        for b in range(N):
+            D[a, b] = w[T_D + N * a + b]
 
 
 @njit(cache=True, error_model="numpy")
 def bias(q, qd, p, H):
     """H(q, q̇) = C(q, q̇) q̇ + G(q)."""
-    terms(q, qd, p, np.empty((N, N)), H, np.empty(N), np.empty(TERMS_WORK))
+    x = np.empty(2 * N)
+    x[:N], x[N:] = q, qd
+    w = np.empty(TERMS_WORK)
+    terms(x, p, w, 0)
+    for a in range(N):
+        H[a] = w[T_H + a]
+
+
+@njit(cache=True, error_model="numpy")
+def angle_trig(q, qd, trig):
+    """sin θ, cos θ and θ̇ of θ = E q into trig[:3N], the layout of ``link_trig``."""
+    rates = trig[2 * N:]
+    absolute_angles(q, rates)            # θ first, in the rates' place
+    for k in range(N):
+        th = rates[k]
+        trig[k], trig[N + k] = np.sin(th), np.cos(th)
+    absolute_angles(qd, rates)
 
 
 @njit(cache=True, error_model="numpy")
 def point_jacobian(q, lever, J):
     """Position (x, z) of Σ_k lever[k] u(θ_k) from the stance foot, and its 2×5 Jacobian in q."""
-    theta = np.empty(N)
-    absolute_angles(q, theta)
-    return _point_jacobian(np.sin(theta), np.cos(theta), lever, J)
+    trig = np.empty(3 * N)
+    angle_trig(q, q, trig)               # the rates are not used
+    return _point_jacobian(trig, 0, lever, J)
 
 
 @njit(cache=True, error_model="numpy")
-def _point_jacobian(sin, cos, lever, J):
-    """``point_jacobian`` from the angles' sines and cosines."""
+def _point_jacobian(trig, t, lever, J):
+    """``point_jacobian`` from the angles' sines and cosines at trig[t:] (``link_trig``)."""
+    for a in range(N):
+        J[0, a], J[1, a] = _jacobian_column(trig, t, lever, a)
+    return _point_position(trig, t, lever)
+
+
+@njit(cache=True, error_model="numpy")
+def _point_position(trig, t, lever):
     px, pz = 0.0, 0.0
-    J[:, :] = 0.0
     for k in range(N):
-        s, c = sin[k], cos[k]
-        px -= lever[k] * s
-        pz += lever[k] * c
-        for a in range(N):
-            J[0, a] -= lever[k] * c * E[k, a]
-            J[1, a] -= lever[k] * s * E[k, a]
+        px -= lever[k] * trig[t + k]
+        pz += lever[k] * trig[t + N + k]
     return px, pz
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobian_column(trig, t, lever, a):
+    """Column a of the point's Jacobian: −Σ_k lever[k] u'(θ_k) E[k, a]."""
+    jx, jz = 0.0, 0.0
+    for k in range(N):
+        jx -= lever[k] * trig[t + N + k] * E[k, a]
+        jz -= lever[k] * trig[t + k] * E[k, a]
+    return jx, jz
 
 
 @njit(cache=True, error_model="numpy")
 def point_acceleration(x, qdd, lever):
     """(ẍ, z̈) of the point Σ_k lever[k] u(θ_k): Σ_k lever[k] (u'(θ_k) θ̈_k − u(θ_k) θ̇_k²)."""
-    theta, thetad = np.empty(N), np.empty(N)
-    absolute_angles(x[:N], theta)
-    absolute_angles(x[N:], thetad)
-    return _point_acceleration(np.sin(theta), np.cos(theta), thetad, qdd, lever)
+    trig = np.empty(3 * N)
+    angle_trig(x[:N], x[N:], trig)
+    return _point_acceleration(trig, 0, qdd, lever)
 
 
 @njit(cache=True, error_model="numpy")
-def _point_acceleration(sin, cos, thetad, qdd, lever):
-    """``point_acceleration`` from the angles' sines, cosines and rates."""
-    thetadd = np.empty(N)
-    absolute_angles(qdd, thetadd)
+def _point_acceleration(trig, t, qdd, lever):
+    """``point_acceleration`` from the angles' sines, cosines and rates at trig[t:]."""
+    # θ̈ = E q̈, written out (the rows of E)
+    thetadd = (qdd[0] + qdd[4], qdd[1] + qdd[4], qdd[0] - qdd[2] + qdd[4],
+               qdd[1] - qdd[3] + qdd[4], qdd[4])
     ax, az = 0.0, 0.0
     for k in range(N):
-        s, c = sin[k], cos[k]
-        w2 = thetad[k] * thetad[k]
+        s, c = trig[t + k], trig[t + N + k]
+        w2 = trig[t + 2 * N + k] * trig[t + 2 * N + k]
         ax += lever[k] * (-c * thetadd[k] + s * w2)
         az += lever[k] * (-s * thetadd[k] - c * w2)
     return ax, az
@@ -248,20 +294,21 @@ def _point_acceleration(sin, cos, thetad, qdd, lever):
 
 @njit(cache=True, error_model="numpy")
 def point_state(x, lever):
-    theta = np.empty(N)
-    absolute_angles(x[:N], theta)
-    return _point_state(x, np.sin(theta), np.cos(theta), lever)
+    trig = np.empty(3 * N)
+    angle_trig(x[:N], x[N:], trig)
+    return _point_state(x, trig, 0, lever)
 
 
 @njit(cache=True, error_model="numpy")
-def _point_state(x, sin, cos, lever):
-    """Position and velocity of the point Σ_k lever[k] u(θ_k), given θ's sines and cosines."""
-    J = np.empty((2, N))
-    px, pz = _point_jacobian(sin, cos, lever, J)
+def _point_state(x, trig, t, lever):
+    """Position and velocity of the point Σ_k lever[k] u(θ_k), given θ's sines and cosines
+    at trig[t:]."""
     vx, vz = 0.0, 0.0
     for a in range(N):
-        vx += J[0, a] * x[N + a]
-        vz += J[1, a] * x[N + a]
+        jx, jz = _jacobian_column(trig, t, lever, a)
+        vx += jx * x[N + a]
+        vz += jz * x[N + a]
+    px, pz = _point_position(trig, t, lever)
     return px, pz, vx, vz
 
 
@@ -324,22 +371,21 @@ def swing_foot_on_ground(x, p):
 @njit(cache=True, error_model="numpy")
 def accelerations(x, u, p, qdd):
     """q̈ of the stance phase."""
-    _accelerations(x, u, p, qdd, np.empty(DYN_WORK))
+    w = np.empty(DYN_WORK)
+    _accelerations(x, u, p, w, 0)
+    for a in range(N):
+        qdd[a] = w[T_QDD + a]
 
 
 @njit(cache=True, error_model="numpy")
-def _accelerations(x, u, p, qdd, work):
-    """``accelerations`` with DYN_WORK scratch numbers."""
-    o = TERMS_WORK
-    D = work[o:o + N * N].reshape((N, N))
-    H = work[o + N * N:o + N * N + N]
-    Q = work[o + N * N + N:o + N * N + 2 * N]
-    L = work[o + 2 * N * N:o + 3 * N * N].reshape((N, N))
-    terms(x[:N], x[N:], p, D, H, Q, work[:TERMS_WORK])
-    for a in range(N):                   # Q = B u + F − H
-        Q[a] += (u[a] if a < N - 1 else 0.0) - H[a]
-    cholesky(D, L)
-    cholesky_solve(L, Q, qdd)
+def _accelerations(x, u, p, w, o):
+    """``accelerations`` into w[o + T_QDD:], with w[o:o + DYN_WORK] as scratch."""
+    terms(x, p, w, o)
+    D, H, F, L, qdd = o + T_D, o + T_H, o + T_F, o + T_L, o + T_QDD
+    for a in range(N):                   # B u + F − H
+        w[qdd + a] = w[F + a] + ((u[a] if a < N - 1 else 0.0) - w[H + a])
+    cholesky(w, D, L, N)
+    cholesky_solve(w, L, N, w, qdd)
 
 
 @njit(cache=True, error_model="numpy")
@@ -370,17 +416,16 @@ def contact_force(x, qdd, p):
     m (a_com + g ẑ) = F₁ + F_ext, so F₁ = m (a_com + g ẑ) − F_ext. Joint torques and friction
     are internal and do not appear.
     """
-    theta, thetad, lever = np.empty(N), np.empty(N), np.empty(N)
-    absolute_angles(x[:N], theta)
-    absolute_angles(x[N:], thetad)
+    trig, lever = np.empty(3 * N), np.empty(N)
+    angle_trig(x[:N], x[N:], trig)
     com_lever(p, lever)
-    return _contact_force(np.sin(theta), np.cos(theta), thetad, qdd, lever, p)
+    return _contact_force(trig, 0, qdd, lever, p)
 
 
 @njit(cache=True, error_model="numpy")
-def _contact_force(sin, cos, thetad, qdd, com, p):
-    """``contact_force`` from θ's sines, cosines and rates and the ``com_lever``."""
-    ax, az = _point_acceleration(sin, cos, thetad, qdd, com)
+def _contact_force(trig, t, qdd, com, p):
+    """``contact_force`` from θ's sines, cosines and rates at trig[t:] and the ``com_lever``."""
+    ax, az = _point_acceleration(trig, t, qdd, com)
     m = total_mass(p)
     fx = m * ax - p[FORCE]
     fz = m * (az + p[GRAVITY]) - p[FORCE + 1]
@@ -424,8 +469,8 @@ def energy(x, p):
 @njit(cache=True, error_model="numpy")
 def angular_momentum(x, p, ox, oz):
     """Angular momentum (counter-clockwise, like θ) about the point (ox, oz) of the stance frame."""
-    A = np.empty((N, N))
-    link_levers(p, A)
+    A = np.empty(N * N)
+    link_levers(p, A, 0)
     theta, thetad = np.empty(N), np.empty(N)
     absolute_angles(x[:N], theta)
     absolute_angles(x[N:], thetad)
@@ -434,10 +479,10 @@ def angular_momentum(x, p, ox, oz):
         cx, cz, vx, vz = 0.0, 0.0, 0.0, 0.0
         for k in range(N):
             s, c = np.sin(theta[k]), np.cos(theta[k])
-            cx -= A[i, k] * s
-            cz += A[i, k] * c
-            vx -= A[i, k] * c * thetad[k]
-            vz -= A[i, k] * s * thetad[k]
+            cx -= A[N * i + k] * s
+            cz += A[N * i + k] * c
+            vx -= A[N * i + k] * c * thetad[k]
+            vz -= A[N * i + k] * s * thetad[k]
         total += (p[MASS + KIND[i]] * ((cx - ox) * vz - (cz - oz) * vx)
                   + p[INERTIA + KIND[i]] * thetad[i])
     return total

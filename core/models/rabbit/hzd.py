@@ -21,7 +21,8 @@ import numpy as np
 from numba import njit
 
 from core.models.rabbit.bezier import basis
-from core.models.rabbit.dynamics import DYN_WORK, N, TERMS_WORK, TRIG, _accelerations, terms
+from core.models.rabbit.dynamics import (DYN_WORK, N, T_D, T_F, T_H, T_QDD, T_TRIG,
+                                         _accelerations, terms)
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import SIZE as PARAMS
 
@@ -32,15 +33,16 @@ MODEL = 7                                   # the controller's parameter vector 
 THETA = MODEL + PARAMS                      # Θ, row-major (4, L+1)
 SINGULAR = 1e-8                             # scaled |det| below which the decoupling matrix is singular
 MAX_DEGREE = 20
-# scratch of ``control`` and ``evaluate``: D̂, Ĥ_tot, F̂, h_d and derivatives, r, the Bezier
-# basis, a Cholesky factor, u and q̈, then the dynamics' own scratch
-_D, _HTOT, _F, _HD, _R, _BASIS = 0, 25, 30, 35, 47, 52
+# scratch of ``control`` and ``evaluate`` (flat, like the dynamics' own): h_d and its two
+# derivatives, r, the Bezier basis, a Cholesky factor, u and q̈, then the dynamics' scratch,
+# where ``terms`` leaves D̂, Ĥ (Ĥ_tot once ``control`` has taken F̂ off) and F̂
+_HD, _R, _BASIS = 0, 12, 17
 _CHOL = _BASIS + 3 * (MAX_DEGREE + 1)
 _U = _CHOL + 25
 _QDD = _U + NB
 _DYN = _QDD + N
 WORK = _DYN + DYN_WORK
-
+_D, _HTOT, _F = _DYN + T_D, _DYN + T_H, _DYN + T_F
 
 def pack(theta, z_plus, z_minus, model, same_model, kp=500.0, kd=50.0, torque_limit=np.inf):
     """The ``ctrl`` vector: gains, limit, z⁺/z⁻, Bezier degree, the controller's model, Θ."""
@@ -62,58 +64,63 @@ def phase(x, ctrl):
 
 
 @njit(cache=True, error_model="numpy")
-def desired(ctrl, s, h, h1, h2, work):
-    """h_d and its first two derivatives in z at phase s (each 4 long); ``work``: 3(L+1)
-    scratch numbers."""
+def desired(ctrl, s, w, o):
+    """h_d and its first two derivatives in z at phase s into w[o:], w[o + NB:] and
+    w[o + 2 NB:]; w[o + 3 NB:] takes 3(L+1) scratch numbers."""
     L = int(ctrl[DEGREE])
-    g, dg, ddg = work[0:L + 1], work[L + 1:2 * L + 2], work[2 * L + 2:3 * L + 3]
-    basis(L, s, g, dg, ddg)
+    g = o + 3 * NB
+    dg, ddg = g + L + 1, g + 2 * (L + 1)
+    basis(L, s, w, g)
     span = ctrl[ZM] - ctrl[ZP]
     for d in range(NB):
         a, b, c = 0.0, 0.0, 0.0
         for m in range(L + 1):
             th = ctrl[THETA + d * (L + 1) + m]
-            a += g[m] * th
-            b += dg[m] * th
-            c += ddg[m] * th
-        h[d], h1[d], h2[d] = a, b / span, c / (span * span)
+            a += w[g + m] * th
+            b += w[dg + m] * th
+            c += w[ddg + m] * th
+        w[o + d], w[o + NB + d], w[o + 2 * NB + d] = a, b / span, c / (span * span)
 
 
 @njit(cache=True, error_model="numpy")
-def _linearised(x, ctrl, D, htot, h, h1, h2, zd, qdd):
-    """q̈ of [Y; D̂₅] q̈ = [v + h_d'' ż²; −Ĥ_tot,5] with v = −K_P y − K_D ẏ; returns that
-    matrix's |det| over the product of its rows' lengths (Hadamard: at most 1).
+def _linearised(x, ctrl, w, zd, qdd):
+    """q̈ of [Y; D̂₅] q̈ = [v + h_d'' ż²; −Ĥ_tot,5] with v = −K_P y − K_D ẏ (D̂, Ĥ_tot and h_d
+    with its derivatives in ``control``'s scratch w); returns that matrix's |det| over the
+    product of its rows' lengths (Hadamard: at most 1).
 
     Row d < 4 of Y is e_dᵀ − h1_d c, so q̈_d = r_d + h1_d ζ with ζ = c q̈; with the last row
     this leaves two equations in ζ and q̈₅, and det[Y; D̂₅] = α D̂₅₅ + c₅ γ with
     α = 1 − Σ_{d<4} c_d h1_d and γ = Σ_{d<4} D̂₅d h1_d.
     """
-    alpha, beta, gamma, rhs = 1.0, 0.0, 0.0, -htot[NB]
+    last_row = _D + N * NB               # D̂₅
+    alpha, beta, gamma, rhs = 1.0, 0.0, 0.0, -w[_HTOT + NB]
     rows = 1.0
     for d in range(NB):
-        r = (-ctrl[KP] * (x[d] - h[d]) - ctrl[KD] * (x[N + d] - h1[d] * zd) + h2[d] * zd * zd)
+        h, h1, h2 = w[_HD + d], w[_HD + NB + d], w[_HD + 2 * NB + d]
+        r = (-ctrl[KP] * (x[d] - h) - ctrl[KD] * (x[N + d] - h1 * zd) + h2 * zd * zd)
         qdd[d] = r
-        alpha -= C[d] * h1[d]
+        alpha -= C[d] * h1
         beta += C[d] * r
-        gamma += D[NB, d] * h1[d]
-        rhs -= D[NB, d] * r
+        gamma += w[last_row + d] * h1
+        rhs -= w[last_row + d] * r
         norm2 = 0.0
         for a in range(N):
-            e = (1.0 if a == d else 0.0) - h1[d] * C[a]
+            e = (1.0 if a == d else 0.0) - h1 * C[a]
             norm2 += e * e
         rows *= np.sqrt(norm2)
     last = 0.0
     for a in range(N):
-        last += D[NB, a] * D[NB, a]
+        last += w[last_row + a] * w[last_row + a]
     rows *= np.sqrt(last)
-    det = alpha * D[NB, NB] + C[NB] * gamma
+    d55 = w[last_row + NB]
+    det = alpha * d55 + C[NB] * gamma
     if det == 0.0:
         return 0.0
     # α ζ − c₅ q̈₅ = β and γ ζ + D̂₅₅ q̈₅ = rhs
-    zeta = (beta * D[NB, NB] + C[NB] * rhs) / det
+    zeta = (beta * d55 + C[NB] * rhs) / det
     qdd[NB] = (alpha * rhs - gamma * beta) / det
     for d in range(NB):
-        qdd[d] += h1[d] * zeta
+        qdd[d] += w[_HD + NB + d] * zeta
     return abs(det) / rows
 
 
@@ -128,33 +135,27 @@ def control(x, ctrl, u, qdd_model, work):
     Y q̈ = −K_P y − K_D ẏ + h_d'' ż² with the unactuated row D̂₅ q̈ = −Ĥ_tot,5 (``_linearised``);
     then u = (D̂ q̈ + Ĥ_tot)₁..₄. Saturated torques need q̈ = D̂⁻¹(B u − Ĥ_tot) again.
     """
-    p = ctrl[MODEL:MODEL + PARAMS]
-    D = work[_D:_D + 25].reshape((N, N))
-    htot, F = work[_HTOT:_HTOT + N], work[_F:_F + N]
-    terms(x[:N], x[N:], p, D, htot, F, work[_DYN:_DYN + TERMS_WORK])
+    terms(x, ctrl[MODEL:MODEL + PARAMS], work, _DYN)
     for a in range(N):
-        htot[a] -= F[a]                        # friction and J_topᵀF_ext, compensated
+        work[_HTOT + a] -= work[_F + a]        # friction and J_topᵀF_ext, compensated
     z, zd, s = phase(x, ctrl)
-    h, h1, h2 = work[_HD:_HD + NB], work[_HD + NB:_HD + 2 * NB], work[_HD + 2 * NB:_HD + 3 * NB]
-    desired(ctrl, s, h, h1, h2, work[_BASIS:_CHOL])
-    det = _linearised(x, ctrl, D, htot, h, h1, h2, zd, qdd_model)
+    desired(ctrl, s, work, _HD)
+    det = _linearised(x, ctrl, work, zd, qdd_model)
     limit = ctrl[UMAX]
     clipped = False
     for d in range(NB):
-        t = htot[d]
+        t = work[_HTOT + d]
         for a in range(N):
-            t += D[d, a] * qdd_model[a]
+            t += work[_D + N * d + a] * qdd_model[a]
         if t > limit or t < -limit:
             t = limit if t > 0.0 else -limit
             clipped = True
         u[d] = t
     if clipped:
-        L = work[_CHOL:_CHOL + 25].reshape((N, N))
-        cholesky(D, L)
-        r = work[_R:_R + N]
+        cholesky(work, _D, _CHOL, N)
         for a in range(N):
-            r[a] = (u[a] if a < NB else 0.0) - htot[a]
-        cholesky_solve(L, r, qdd_model)
+            qdd_model[a] = (u[a] if a < NB else 0.0) - work[_HTOT + a]
+        cholesky_solve(work, _CHOL, N, qdd_model, 0)
     return det
 
 
@@ -163,15 +164,15 @@ def evaluate(x, ctrl, p, u, qdd, work):
     """u, and the plant's q̈ under it; returns the decoupling |det| like ``control``."""
     det = control(x, ctrl, u, qdd, work)
     if ctrl[SAME_MODEL] == 0.0:
-        _accelerations(x, u, p, qdd, work[_DYN:])
+        _accelerations(x, u, p, work, _DYN)
+        for a in range(N):
+            qdd[a] = work[_DYN + T_QDD + a]
     return det
 
 
-@njit(cache=True, error_model="numpy")
-def last_trig(work):
-    """The (3, N) sin θ, cos θ, θ̇ of the state that ``control`` or ``evaluate`` last saw with
-    this ``work`` (``terms`` leaves them in its scratch; θ does not depend on the model)."""
-    return work[_DYN + TRIG:_DYN + TRIG + 3 * N].reshape((3, N))
+# where sin θ, cos θ, θ̇ of the state that ``control`` or ``evaluate`` last saw lie in their
+# ``work`` (``terms`` leaves them in its scratch; θ does not depend on the model)
+LAST_TRIG = _DYN + T_TRIG
 
 
 @njit(cache=True, error_model="numpy")
@@ -192,16 +193,17 @@ def transition(states, n, ctrl, out):
     after them a copy of the last one computed."""
     L = int(ctrl[DEGREE])
     span = ctrl[ZM] - ctrl[ZP]
-    g, dg, ddg = np.empty(L + 1), np.empty(L + 1), np.empty(L + 1)
+    g = np.empty(3 * (L + 1))           # the basis and its two derivatives
+    dg, ddg = L + 1, 2 * (L + 1)
     for j in range(out.shape[0]):
         if j >= max(n, 1):
             out[j] = out[j - 1]
             continue
         z, zd, s = phase(states[j], ctrl)
-        basis(L, s, g, dg, ddg)
+        basis(L, s, g, 0)
         r = zd / span
         for m in range(L + 1):
-            out[j, m] = ctrl[KP] * g[m] + ctrl[KD] * r * dg[m] + r * r * ddg[m]
+            out[j, m] = ctrl[KP] * g[m] + ctrl[KD] * r * g[dg + m] + r * r * g[ddg + m]
 
 
 @njit(cache=True, error_model="numpy")

@@ -34,22 +34,20 @@ def impact_extended(x, p, sol):
     foot in world axes (2). Impulsive joint torques are not modelled.
     """
     n = N + 2
-    De = np.empty((n, n))
-    extended_mass_matrix(x[:N], p, De)
-    L = np.empty((n, n))
-    cholesky(De, L)
+    w = np.empty(2 * n * n)              # D_e, then its Cholesky factor
+    extended_mass_matrix(x[:N], p, w[:n * n].reshape((n, n)))
+    cholesky(w, 0, n * n, n)
     lever = np.empty(N)
     swing_foot_lever(p, lever)
     Js = np.empty((2, N))
     point_jacobian(x[:N], lever, Js)
     Y = np.empty((2, n))             # rows: D_e⁻¹ E₂ᵀ, one column of it per row
-    col = np.empty(n)
     for c in range(2):
         for a in range(N):
-            col[a] = Js[c, a]
-        col[N], col[N + 1] = 0.0, 0.0
-        col[N + c] = 1.0
-        cholesky_solve(L, col, Y[c])
+            Y[c, a] = Js[c, a]
+        Y[c, N], Y[c, N + 1] = 0.0, 0.0
+        Y[c, N + c] = 1.0
+        cholesky_solve(w, n * n, n, Y[c], 0)
     # S = E₂ D_e⁻¹ E₂ᵀ (2×2) and the pre-impact swing-foot velocity E₂ q̇_e⁻ = J_swing q̇⁻
     S = np.empty((2, 2))
     v = np.zeros(2)

@@ -1,39 +1,42 @@
-"""Cholesky solves for the small symmetric positive definite systems of the model (Numba)."""
+"""Cholesky solves for the small symmetric positive definite systems of the model (Numba).
+
+The matrices live row-major in flat scratch vectors at given offsets, so that the hot kernels
+index one vector instead of making a view per matrix (see ``dynamics``' scratch layout).
+"""
 
 import numpy as np
 from numba import njit
 
 
 @njit(cache=True, error_model="numpy")
-def cholesky(A, L):
-    """Lower-triangular L with L Lᵀ = A (A is read only); a non-positive pivot gives NaNs."""
-    n = A.shape[0]
+def cholesky(w, a, l, n):
+    """Lower-triangular L with L Lᵀ = A: the n×n A at w[a:], L written at w[l:] (A is read
+    only); a non-positive pivot gives NaNs."""
     for j in range(n):
-        s = A[j, j]
+        s = w[a + n * j + j]
         for k in range(j):
-            s -= L[j, k] * L[j, k]
+            s -= w[l + n * j + k] * w[l + n * j + k]
         d = np.sqrt(s) if s > 0.0 else np.nan
-        L[j, j] = d
+        w[l + n * j + j] = d
         for i in range(j + 1, n):
-            t = A[i, j]
+            t = w[a + n * i + j]
             for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
+                t -= w[l + n * i + k] * w[l + n * j + k]
+            w[l + n * i + j] = t / d
         for i in range(j):
-            L[i, j] = 0.0
+            w[l + n * i + j] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def cholesky_solve(L, b, out):
-    """out = (L Lᵀ)⁻¹ b; ``out`` may alias ``b``."""
-    n = b.shape[0]
+def cholesky_solve(w, l, n, v, o):
+    """v[o:o+n] ← (L Lᵀ)⁻¹ v[o:o+n] in place, with the factor L at w[l:]."""
     for i in range(n):
-        s = b[i]
+        s = v[o + i]
         for k in range(i):
-            s -= L[i, k] * out[k]
-        out[i] = s / L[i, i]
+            s -= w[l + n * i + k] * v[o + k]
+        v[o + i] = s / w[l + n * i + i]
     for i in range(n - 1, -1, -1):
-        s = out[i]
+        s = v[o + i]
         for k in range(i + 1, n):
-            s -= L[k, i] * out[k]
-        out[i] = s / L[i, i]
+            s -= w[l + n * k + i] * v[o + k]
+        v[o + i] = s / w[l + n * i + i]

@@ -22,10 +22,10 @@ import numpy as np
 from numba import njit, prange
 
 from core.integration import rk4_from
-from core.models.rabbit.dynamics import (N, _accelerations, _contact_force, _point_state,
-                                         com_lever, hip_lever, swing_foot, swing_foot_on_ground,
-                                         to_ground)
-from core.models.rabbit.hzd import _DYN, C, NB, SINGULAR, WORK, evaluate, last_trig
+from core.models.rabbit.dynamics import (N, T_QDD, _accelerations, _contact_force,
+                                         _point_state, com_lever, hip_lever, swing_foot,
+                                         swing_foot_on_ground, to_ground)
+from core.models.rabbit.hzd import _DYN, C, LAST_TRIG, NB, SINGULAR, WORK, evaluate
 from core.models.rabbit.impact import impact
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
 
@@ -114,8 +114,7 @@ def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
     zdd = 0.0
     for a in range(N):
         zdd += C[a] * qdd[a]
-    trig = last_trig(context[1])
-    hx, hz, hvx, hvz = _point_state(x, trig[0], trig[1], context[2][1])
+    hx, hz, hvx, hvz = _point_state(x, context[1], LAST_TRIG, context[2][1])
     for j in range(NB):
         rec[S_U + j] = u[j]
     rec[S_FT], rec[S_FN], rec[S_ZDD] = ft, fn, zdd
@@ -135,16 +134,17 @@ def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
 def _stance_force(context, qdd, p):
     """The stance foot's contact force at the state ``_control`` last saw, from the sines and
     cosines the controller left in its scratch, under q̈ = ``qdd``."""
-    trig = last_trig(context[1])
-    return _contact_force(trig[0], trig[1], trig[2], qdd, context[2][0], p)
+    return _contact_force(context[1], LAST_TRIG, qdd, context[2][0], p)
 
 
 @njit(cache=True, error_model="numpy")
 def _held(x, context, p, dx):
     """ẋ of the plant with the torques held: ``context`` = (u, WORK scratch numbers, levers)."""
     u, work, _ = context
-    _accelerations(x, u, p, dx[N:], work[_DYN:])
-    dx[:N] = x[N:]
+    _accelerations(x, u, p, work, _DYN)
+    for a in range(N):
+        dx[a] = x[N + a]
+        dx[N + a] = work[_DYN + T_QDD + a]
 
 
 @njit(cache=True, error_model="numpy")

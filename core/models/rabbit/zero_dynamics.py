@@ -15,14 +15,14 @@ CR = V_zero(z⁻) δ²/(1 − δ²) + V_zero^MAX < 0 (NEC4); it is exponentially
 import numpy as np
 from numba import njit
 
-from core.models.rabbit.dynamics import N, TERMS_WORK, mass_matrix, terms
+from core.models.rabbit.dynamics import N, T_D, T_F, T_H, TERMS_WORK, mass_matrix, terms
 from core.models.rabbit.hzd import C, MAX_DEGREE, NB, ZM, ZP, desired
 from core.models.rabbit.impact import impact
 
 TABLE = 49          # nodes of the V_zero table (Simpson on each interval)
 WIDEN = 0.5         # the table spans the design's [z⁺, z⁻] widened by this share each side
 SURFACE_WORK = 3 * NB + 3 * (MAX_DEGREE + 1)
-INTEGRAND_WORK = 3 * N + N * N + 2 * N + TERMS_WORK + SURFACE_WORK
+INTEGRAND_WORK = 3 * N + TERMS_WORK + SURFACE_WORK
 
 
 @njit(cache=True, error_model="numpy")
@@ -35,13 +35,12 @@ def surface(ctrl, z, q, dq):
 def _surface(ctrl, z, q, dq, work):
     """``surface`` with SURFACE_WORK scratch numbers."""
     s = (z - ctrl[ZP]) / (ctrl[ZM] - ctrl[ZP])
-    h, h1, h2 = work[0:NB], work[NB:2 * NB], work[2 * NB:3 * NB]
-    desired(ctrl, s, h, h1, h2, work[3 * NB:])
+    desired(ctrl, s, work, 0)           # h_d at work[0:], h_d' at work[NB:]
     rest, drest = 0.0, 0.0
     for d in range(NB):
-        q[d], dq[d] = h[d], h1[d]
-        rest += C[d] * h[d]
-        drest += C[d] * h1[d]
+        q[d], dq[d] = work[d], work[NB + d]
+        rest += C[d] * work[d]
+        drest += C[d] * work[NB + d]
     q[N - 1] = (z - rest) / C[N - 1]
     dq[N - 1] = (1.0 - drest) / C[N - 1]
 
@@ -55,18 +54,15 @@ def integrand(ctrl, p, z):
 @njit(cache=True, error_model="numpy")
 def _integrand(ctrl, p, z, work):
     """``integrand`` with INTEGRAND_WORK scratch numbers."""
-    q, dq, rest = work[0:N], work[N:2 * N], work[2 * N:3 * N]
-    D = work[3 * N:3 * N + N * N].reshape((N, N))
-    o = 3 * N + N * N
-    G, F = work[o:o + N], work[o + N:o + 2 * N]
-    o += 2 * N
-    _surface(ctrl, z, q, dq, work[o + TERMS_WORK:])
-    rest[:] = 0.0
-    terms(q, rest, p, D, G, F, work[o:o + TERMS_WORK])
+    x, dq = work[0:2 * N], work[2 * N:3 * N]     # x = (q(z), 0): at rest
+    o = 3 * N
+    _surface(ctrl, z, x[:N], dq, work[o + TERMS_WORK:])
+    x[N:] = 0.0
+    terms(x, p, work, o)
     inertia = 0.0
     for a in range(N):
-        inertia += D[N - 1, a] * dq[a]
-    return inertia * (F[N - 1] - G[N - 1])
+        inertia += work[o + T_D + N * (N - 1) + a] * dq[a]
+    return inertia * (work[o + T_F + N - 1] - work[o + T_H + N - 1])
 
 
 @njit(cache=True, error_model="numpy")
