@@ -29,8 +29,9 @@ from numba import njit
 
 from core.integration import rk4
 from core.models.rabbit.linalg import cholesky, cholesky_solve
-from core.models.rabbit.params import (COM, COULOMB, FEMUR, FORCE, GRAVITY, INERTIA, LENGTH,
-                                       MASS, SLOPE, TIBIA, TORSO, VISCOUS)
+from core.models.rabbit.params import (COM, COULOMB, COUPLING, FEMUR, FORCE, GRAVITY, INERTIA,
+                                       LENGTH, LINK_A, MASS, SLOPE, TIBIA, TOP_LEVER, TORSO,
+                                       VISCOUS, WEIGHT)
 
 N = 5
 # absolute angles θ = (femur1, femur2, tibia1, tibia2, torso) = E q
@@ -99,13 +100,11 @@ def total_mass(p):
 
 @njit(cache=True, error_model="numpy")
 def com_lever(p, lever):
-    A = np.empty(N * N)
-    link_levers(p, A, 0)
     m = total_mass(p)
     for k in range(N):
         s = 0.0
         for i in range(N):
-            s += p[MASS + KIND[i]] * A[N * i + k]
+            s += p[MASS + KIND[i]] * p[LINK_A + N * i + k]
         lever[k] = s / m
 
 
@@ -121,18 +120,30 @@ def _coupling(p, w, a, cm):
             w[cm + N * j + k] = s
 
 
+@njit(cache=True, error_model="numpy")
+def derive(p):
+    """Fill p's derived constants (``params``' LINK_A, COUPLING, WEIGHT, TOP_LEVER) from its
+    masses and lengths."""
+    link_levers(p, p, LINK_A)
+    _coupling(p, p, LINK_A, COUPLING)
+    for j in range(N):
+        s = 0.0
+        for k in range(N):
+            s += p[MASS + KIND[k]] * p[LINK_A + N * k + j]
+        p[WEIGHT + j] = s
+    torso_top_lever(p, p[TOP_LEVER:TOP_LEVER + N])
+
+
 # Scratch of the hot kernels: one flat vector that a walk allocates once, its blocks (matrices
 # row-major) at these offsets from the base a caller gives. Indexing it by hand is the point:
 # a view or a reshape per block cost a reference count or a C call on every call, about 40 %
 # of the plant's time (docs/benchmarks.md).
-T_A, T_CM = 0, 25                  # terms: link levers A and coupling Cm (N×N each)
-T_TRIG = 50                        # sin θ, cos θ, θ̇ of the five angles (N each)
-T_MTH = 65                         # M_θ, with h as a last column (N×(N+1))
-T_LEVER = 95                       # the torso-top lever
-T_D, T_H, T_F = 100, 125, 130      # terms' results: D (N×N), H, F
-TERMS_WORK = 135
-T_L, T_QDD = 135, 160              # _accelerations: D's Cholesky factor and q̈
-DYN_WORK = 165
+T_TRIG = 0                         # terms: sin θ, cos θ, θ̇ of the five angles (N each)
+T_MTH = 15                         # M_θ, with h as a last column (N×(N+1))
+T_D, T_H, T_F = 45, 70, 75         # terms' results: D (N×N), H, F
+TERMS_WORK = 80
+T_L, T_QDD = 80, 105               # _accelerations: D's Cholesky factor and q̈
+DYN_WORK = 110
 
 
 @njit(cache=True, error_model="numpy")
@@ -151,30 +162,26 @@ def terms(x, p, w, o):
     """D(q), H(q, q̇) = C(q, q̇) q̇ + G(q) and F = −F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext (the
     generalized forces besides the torques) of the state x in one pass, into w[o + T_D],
     w[o + T_H] and w[o + T_F]; D depends on q1..q4 only. w[o:o + TERMS_WORK] is its scratch,
-    and the angles' sines, cosines and rates stay at w[o + T_TRIG].
+    and the angles' sines, cosines and rates stay at w[o + T_TRIG]. The link constants A, Cm
+    and the weights w_j come with p (``derive``).
 
     In absolute angles M_θ[j, k] = Cm[j, k] cos(θ_j − θ_k) + δ_jk I_j and
     h_j = Σ_k Cm[j, k] sin(θ_j − θ_k) θ̇_k² − g w_j sin θ_j; then D = Eᵀ M_θ E, H = Eᵀ h.
     The differences' sines and cosines come from the five angles' by the addition formulas.
     """
-    A, Cm, trig, M = o + T_A, o + T_CM, o + T_TRIG, o + T_MTH
-    D, H, F = o + T_D, o + T_H, o + T_F
-    link_levers(p, w, A)
-    _coupling(p, w, A, Cm)
+    trig, M, D, H, F = o + T_TRIG, o + T_MTH, o + T_D, o + T_H, o + T_F
     link_trig(x, w, trig)
     row = N + 1                          # M_θ's row length
     for j in range(N):
         sj, cj = w[trig + j], w[trig + N + j]
         h = 0.0
-        weight = 0.0
         for k in range(N):
             sk, ck, thd = w[trig + k], w[trig + N + k], w[trig + 2 * N + k]
-            cm = w[Cm + N * j + k]
+            cm = p[COUPLING + N * j + k]
             w[M + row * j + k] = cm * (cj * ck + sj * sk)
             h += cm * (sj * ck - cj * sk) * thd * thd
-            weight += p[MASS + KIND[k]] * w[A + N * k + j]
         w[M + row * j + j] += p[INERTIA + KIND[j]]
-        w[M + row * j + N] = h - p[GRAVITY] * weight * sj
+        w[M + row * j + N] = h - p[GRAVITY] * p[WEIGHT + j] * sj
     for a in range(N):
         s = 0.0
         for i in range(E_COUNT[a]):
@@ -186,14 +193,12 @@ def terms(x, p, w, o):
                 for k in range(E_COUNT[b]):
                     s += E_VALUES[a, i] * E_VALUES[b, k] * w[M + row * E_ROWS[a, i] + E_ROWS[b, k]]
             w[D + N * a + b] = w[D + N * b + a] = s
-    lever = w[o + T_LEVER:o + T_LEVER + N]
-    torso_top_lever(p, lever)
     fx, fz = p[FORCE], p[FORCE + 1]
     for a in range(N):                   # J_topᵀ F_ext, J_top from −Σ_k lever_k u'(θ_k) E[k, a]
         s = 0.0
         for i in range(E_COUNT[a]):
             k = E_ROWS[a, i]
-            s -= E_VALUES[a, i] * lever[k] * (w[trig + N + k] * fx + w[trig + k] * fz)
+            s -= E_VALUES[a, i] * p[TOP_LEVER + k] * (w[trig + N + k] * fx + w[trig + k] * fz)
         w[F + a] = s
     for j in range(N - 1):
         v = x[N + j]
@@ -469,8 +474,7 @@ def energy(x, p):
 @njit(cache=True, error_model="numpy")
 def angular_momentum(x, p, ox, oz):
     """Angular momentum (counter-clockwise, like θ) about the point (ox, oz) of the stance frame."""
-    A = np.empty(N * N)
-    link_levers(p, A, 0)
+    A = LINK_A
     theta, thetad = np.empty(N), np.empty(N)
     absolute_angles(x[:N], theta)
     absolute_angles(x[N:], thetad)
@@ -479,10 +483,10 @@ def angular_momentum(x, p, ox, oz):
         cx, cz, vx, vz = 0.0, 0.0, 0.0, 0.0
         for k in range(N):
             s, c = np.sin(theta[k]), np.cos(theta[k])
-            cx -= A[N * i + k] * s
-            cz += A[N * i + k] * c
-            vx -= A[N * i + k] * c * thetad[k]
-            vz -= A[N * i + k] * s * thetad[k]
+            cx -= p[A + N * i + k] * s
+            cz += p[A + N * i + k] * c
+            vx -= p[A + N * i + k] * c * thetad[k]
+            vz -= p[A + N * i + k] * s * thetad[k]
         total += (p[MASS + KIND[i]] * ((cx - ox) * vz - (cz - oz) * vx)
                   + p[INERTIA + KIND[i]] * thetad[i])
     return total

@@ -6,7 +6,9 @@ from its upper joint: the hip for torso and femur, the knee for the tibia. The j
 F_fr = F_v q̇ + F_s sgn(q̇) acts on the four actuated joints in the order of q (stance hip, swing
 hip, stance knee, swing knee); the paper's fifth diagonal entry, on the torso angle, is zero.
 ``SLOPE`` is the ground's inclination in radians (positive: uphill in +x, the walking direction)
-and ``FORCE`` the constant external force (F_x, F_z) on the top of the torso.
+and ``FORCE`` the constant external force (F_x, F_z) on the top of the torso. After them come
+constants of the link geometry that the dynamics kernels would otherwise recompute on every
+call (``dynamics.derive``); ``params`` fills them, so build parameter vectors with it.
 
 The paper gives no rotor inertias or gear ratios, so the model has none.
 """
@@ -20,7 +22,12 @@ VISCOUS = 13          # F_v of q1..q4
 COULOMB = 17          # F_s of q1..q4
 SLOPE = 21
 FORCE = 22            # F_x, F_z at the top of the torso
-SIZE = 24
+RAW_SIZE = 24
+LINK_A = 24           # derived: the link levers A (5×5, row-major; ``dynamics.link_levers``)
+COUPLING = 49         # derived: Cm[j, k] = Σ_i m_i A[i, j] A[i, k] (5×5)
+WEIGHT = 74           # derived: Σ_i m_i A[i, k], gravity's lever on θ_k (5)
+TOP_LEVER = 79        # derived: the torso top's lever (5)
+SIZE = 84
 
 DEFAULTS = {
     "masses": (12.0, 6.8, 3.2),           # M_T, M_f, M_t (kg)
@@ -60,6 +67,8 @@ def params(**overrides) -> np.ndarray:
             raise ValueError(f"'{name}' friction must be >= 0")
     if not abs(values["slope"][0]) < np.pi / 2:
         raise ValueError("'slope' must lie strictly between -pi/2 and pi/2 radians")
-    p = np.concatenate([values[name] for name in DEFAULTS])
+    p = np.concatenate([values[name] for name in DEFAULTS] + [np.zeros(SIZE - RAW_SIZE)])
     assert p.shape == (SIZE,)
+    from core.models.rabbit.dynamics import derive   # dynamics imports this module
+    derive(p)
     return p
