@@ -47,11 +47,13 @@ def numba_rollouts_per_s(settings: Settings, thetas: np.ndarray, x0: np.ndarray,
     return len(ctrls) / best, float(w.done[:, 0].mean())
 
 
+# Each loop nudges its input, so that the compiler cannot hoist the call out of the loop.
 @njit
 def _controller_loop(x, ctrl, n):
     u, qdd, work = np.empty(4), np.empty(5), np.empty(hzd.WORK)
     total = 0.0
     for _ in range(n):
+        x[0] += 1e-12
         hzd.control(x, ctrl, u, qdd, work)
         total += qdd[0]
     return total
@@ -62,6 +64,7 @@ def _plant_loop(x, p, n):
     u, work = np.ones(4), np.empty(DYN_WORK)
     total = 0.0
     for _ in range(n):
+        x[0] += 1e-12
         _accelerations(x, u, p, work, 0)
         total += work[T_QDD]
     return total
@@ -78,6 +81,8 @@ def _sample_extras_loop(x, p, n):
     link_trig(x, trig, 0)
     total = 0.0
     for _ in range(n):
+        qdd[0] += 1e-12
+        x[5] += 1e-12
         ft, fn = _contact_force(trig, 0, qdd, com, p)
         total += ft + _point_state(x, trig, 0, lever)[0]
     return total
@@ -90,9 +95,9 @@ def parts_us(settings: Settings, theta: np.ndarray, n: int = 200_000) -> dict:
     p, x = plant_params(settings), S.INITIAL_STATE.copy()
     ctrl = make_ctrl(settings, theta)
     out = {}
-    for name, loop, args in (("controller", _controller_loop, (x, ctrl)),
-                             ("plant", _plant_loop, (x, p)),
-                             ("contact force and hip", _sample_extras_loop, (x, p))):
+    for name, loop, args in (("controller", _controller_loop, (x.copy(), ctrl)),
+                             ("plant", _plant_loop, (x.copy(), p)),
+                             ("contact force and hip", _sample_extras_loop, (x.copy(), p))):
         loop(*args, 10)
         best = np.inf
         for _ in range(3):
