@@ -98,6 +98,8 @@ def test_saturation_and_a_wrong_controller_model():
     hzd.evaluate(x, mismatched, truth, u, qdd, WORK)
     rb.accelerations(x, u, truth, plant)
     np.testing.assert_allclose(qdd, plant, rtol=1e-12)
+    with pytest.raises(ValueError, match="params"):       # a raw vector without its link constants
+        hzd.pack(INITIAL_THETA, Z_PLUS, Z_MINUS, truth[:24], True)
     assert np.abs(predicted - plant).max() > 1e-3      # the wrong model predicts wrongly
 
 

@@ -47,6 +47,9 @@ _D, _HTOT, _F = _DYN + T_D, _DYN + T_H, _DYN + T_F
 def pack(theta, z_plus, z_minus, model, same_model, kp=500.0, kd=50.0, torque_limit=np.inf):
     """The ``ctrl`` vector: gains, limit, z⁺/z⁻, Bezier degree, the controller's model, Θ."""
     theta = np.asarray(theta, dtype=np.float64)
+    if np.shape(model) != (PARAMS,):
+        raise ValueError(f"the controller's model must be a params() vector of {PARAMS} numbers "
+                         f"(got shape {np.shape(model)})")
     if not 1 <= theta.shape[1] - 1 <= MAX_DEGREE:
         raise ValueError(f"the Bezier degree must lie in [1, {MAX_DEGREE}] (got {theta.shape[1] - 1})")
     head = [kp, kd, torque_limit, z_plus, z_minus, theta.shape[1] - 1, 1.0 if same_model else 0.0]
