@@ -229,21 +229,11 @@ def bias(q, qd, p, H):
 
 
 @njit(cache=True, error_model="numpy")
-def angle_trig(q, qd, trig):
-    """sin θ, cos θ and θ̇ of θ = E q into trig[:3N], the layout of ``link_trig``."""
-    rates = trig[2 * N:]
-    absolute_angles(q, rates)            # θ first, in the rates' place
-    for k in range(N):
-        th = rates[k]
-        trig[k], trig[N + k] = np.sin(th), np.cos(th)
-    absolute_angles(qd, rates)
-
-
-@njit(cache=True, error_model="numpy")
 def point_jacobian(q, lever, J):
     """Position (x, z) of Σ_k lever[k] u(θ_k) from the stance foot, and its 2×5 Jacobian in q."""
-    trig = np.empty(3 * N)
-    angle_trig(q, q, trig)               # the rates are not used
+    x, trig = np.zeros(2 * N), np.empty(3 * N)
+    x[:N] = q
+    link_trig(x, trig, 0)
     return _point_jacobian(trig, 0, lever, J)
 
 
@@ -278,29 +268,29 @@ def _jacobian_column(trig, t, lever, a):
 def point_acceleration(x, qdd, lever):
     """(ẍ, z̈) of the point Σ_k lever[k] u(θ_k): Σ_k lever[k] (u'(θ_k) θ̈_k − u(θ_k) θ̇_k²)."""
     trig = np.empty(3 * N)
-    angle_trig(x[:N], x[N:], trig)
+    link_trig(x, trig, 0)
     return _point_acceleration(trig, 0, qdd, lever)
 
 
 @njit(cache=True, error_model="numpy")
 def _point_acceleration(trig, t, qdd, lever):
     """``point_acceleration`` from the angles' sines, cosines and rates at trig[t:]."""
-    # θ̈ = E q̈, written out (the rows of E)
-    thetadd = (qdd[0] + qdd[4], qdd[1] + qdd[4], qdd[0] - qdd[2] + qdd[4],
-               qdd[1] - qdd[3] + qdd[4], qdd[4])
     ax, az = 0.0, 0.0
     for k in range(N):
+        thdd = 0.0                       # θ̈_k = (E q̈)_k
+        for a in range(N):
+            thdd += E[k, a] * qdd[a]
         s, c = trig[t + k], trig[t + N + k]
         w2 = trig[t + 2 * N + k] * trig[t + 2 * N + k]
-        ax += lever[k] * (-c * thetadd[k] + s * w2)
-        az += lever[k] * (-s * thetadd[k] - c * w2)
+        ax += lever[k] * (-c * thdd + s * w2)
+        az += lever[k] * (-s * thdd - c * w2)
     return ax, az
 
 
 @njit(cache=True, error_model="numpy")
 def point_state(x, lever):
     trig = np.empty(3 * N)
-    angle_trig(x[:N], x[N:], trig)
+    link_trig(x, trig, 0)
     return _point_state(x, trig, 0, lever)
 
 
@@ -422,7 +412,7 @@ def contact_force(x, qdd, p):
     are internal and do not appear.
     """
     trig, lever = np.empty(3 * N), np.empty(N)
-    angle_trig(x[:N], x[N:], trig)
+    link_trig(x, trig, 0)
     com_lever(p, lever)
     return _contact_force(trig, 0, qdd, lever, p)
 
