@@ -215,7 +215,10 @@ def test_kernels_match_the_numpy_reference(error, limit):
 
     rng = np.random.default_rng(11)
     plant = rb.params(slope=0.1, external_force=(-30.0, -100.0))
-    model = rb.params(slope=0.1, external_force=(-30.0, -100.0), masses=(16.8, 4.08, 1.92)) if error else plant
+    # the wrong model changes the links' geometry too, so the link constants params() derives
+    # for it are checked against the reference's own
+    model = rb.params(slope=0.1, external_force=(-30.0, -100.0), masses=(16.8, 4.08, 1.92),
+                      lengths=(0.6363, 0.404, 0.404), coms=(0.216, 0.121, 0.216)) if error else plant
     theta = elevate(INITIAL_THETA, 6) + rng.normal(0, 0.02, (4, 7))
     ctrl = hzd.pack(theta, Z_PLUS, Z_MINUS, model, not error, torque_limit=limit)
     for _ in range(4):
