@@ -136,8 +136,8 @@ def derive(p):
 
 # Scratch of the hot kernels: one flat vector that a walk allocates once, its blocks (matrices
 # row-major) at these offsets from the base a caller gives. Indexing it by hand is the point:
-# a view or a reshape per block cost a reference count or a C call on every call, about 40 %
-# of the plant's time (docs/benchmarks.md).
+# a view or a reshape per block cost a reference count or a C call on every call, about 37 %
+# of the plant's time (741 → 467 ns, docs/benchmarks.md).
 T_TRIG = 0                         # terms: sin θ, cos θ, θ̇ of the five angles (N each)
 T_MTH = 15                         # M_θ, with h as a last column (N×(N+1))
 T_D, T_H, T_F = 45, 70, 75         # terms' results: D (N×N), H, F
