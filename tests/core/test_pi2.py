@@ -127,6 +127,25 @@ def test_running_costs_fill_after_a_failure():
     np.testing.assert_allclose(Q[2], 1e3 + 1e3 + 6.0 + 200.0)
 
 
+def test_non_finite_records_cost_the_fill():
+    w = C.CostWeights(v_des=0.8, peak_torque=60.0)
+    steps = 4
+    states = np.zeros((1, steps + 1, 10))
+    samples = np.zeros((1, steps, W.SAMPLE_SIZE))
+    samples[..., W.S_FN] = 100.0
+    samples[0, 1, W.S_FT] = np.nan                  # NaN force: μ is NaN, not the cap
+    samples[0, 2, W.S_U] = np.inf
+    impacts = np.zeros((1, 2, W.IMPACT_SIZE))
+    impacts[0, :, W.I_SAMPLE] = (0, 3)
+    impacts[0, :, W.I_FN] = impacts[0, :, W.I_POST_FN] = 10.0
+    impacts[0, :, W.I_VN] = 0.2
+    impacts[0, 0, W.I_V_MINUS] = np.nan             # the next strike's fixed-point term
+    Q = C.running_costs(states, samples, impacts, [steps], [2], w, steps)[0]
+    np.testing.assert_array_equal(Q, [0.0, C.FILL, C.FILL, C.FILL])
+    np.testing.assert_array_equal(C.impact_terms(impacts, w)[0], [0.0, C.FILL])
+    assert np.isnan(C.friction_ratio(np.array([np.nan]), np.array([1.0]))[0])
+
+
 def test_model_errors_change_only_the_controller():
     s = Settings(scenario="force_-30_-100", model_error="ME2")
     plant, model = plant_params(s), controller_params(s)
