@@ -16,8 +16,24 @@ from numba import njit
 def projected_noise(gt: np.ndarray, eps: np.ndarray) -> np.ndarray:
     """M_{t,k} ε_{d,k}: gt (K, N, L+1), eps (K, 4, L+1) → (K, N, 4, L+1)."""
     norm = np.einsum("knm,knm->kn", gt, gt)
-    along = np.einsum("knm,kdm->knd", gt, eps) / np.where(norm > 0, norm, 1.0)[:, :, None]
-    return along[..., None] * gt[:, :, None, :]
+    along = np.einsum("knm,kdm->knd", gt, eps)
+    out = np.empty(along.shape + gt.shape[-1:])
+    _scaled_outer(along, norm, gt, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _scaled_outer(along, norm, gt, out):
+    """out[k, n, d] = along[k, n, d] / norm[k, n] · gt[k, n] (a zero norm counts as 1). The
+    einsums above stay NumPy's: a loop of ours would sum in another order."""
+    K, N, D = along.shape
+    for k in range(K):
+        for n in range(N):
+            scale = norm[k, n] if norm[k, n] > 0 else 1.0
+            for d in range(D):
+                a = along[k, n, d] / scale
+                for m in range(gt.shape[2]):
+                    out[k, n, d, m] = a * gt[k, n, m]
 
 
 def control_costs(theta, m_eps, sigma2, lam):
