@@ -15,25 +15,74 @@ from numba import njit
 
 def projected_noise(gt: np.ndarray, eps: np.ndarray) -> np.ndarray:
     """M_{t,k} ε_{d,k}: gt (K, N, L+1), eps (K, 4, L+1) → (K, N, 4, L+1)."""
-    norm = np.einsum("knm,knm->kn", gt, gt)
-    along = np.einsum("knm,kdm->knd", gt, eps)
-    out = np.empty(along.shape + gt.shape[-1:])
-    _scaled_outer(along, norm, gt, out)
+    (K, N, M), D = gt.shape, eps.shape[1]
+    if D != 4:
+        raise ValueError(f"the noise needs 4 joints' rows (got {D})")
+    out = np.empty((K, N, D, M))
+    even, odd = einsum_order(M)
+    _projected_noise(np.ascontiguousarray(gt, dtype=np.float64).reshape(K * N, M),
+                     np.ascontiguousarray(eps, dtype=np.float64).reshape(K * D, M), N, even,
+                     odd, out.reshape(K * N, D, M))
     return out
 
 
+def einsum_order(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The order in which NumPy's einsum adds the n products of a sum over a contiguous axis
+    (its SSE2 kernel, this build's baseline): in two lanes, even and odd m, each block of eight
+    from its last pair to its first, then the remaining pairs; an odd n pads the odd lane with a
+    zero (−1 here). The lanes' sum is the result. Summing in this order, the learnings are
+    those of the einsums ``update`` used before, to the bit: a plain loop rounds differently,
+    and PI² turns last bits into other gaits."""
+    even, odd = [], []
+    blocks = n - n % 8
+    for base in range(0, blocks, 8):
+        even += [base + p for p in (6, 4, 2, 0)]
+        odd += [base + p + 1 for p in (6, 4, 2, 0)]
+    for m in range(blocks, n, 2):
+        even.append(m)
+        odd.append(m + 1 if m + 1 < n else -1)
+    return np.array(even, dtype=np.int64), np.array(odd, dtype=np.int64)
+
+
 @njit(cache=True, error_model="numpy")
-def _scaled_outer(along, norm, gt, out):
-    """out[k, n, d] = along[k, n, d] / norm[k, n] · gt[k, n] (a zero norm counts as 1). The
-    einsums above stay NumPy's: a loop of ours would sum in another order."""
-    K, N, D = along.shape
-    for k in range(K):
-        for n in range(N):
-            scale = norm[k, n] if norm[k, n] > 0 else 1.0
-            for d in range(D):
-                a = along[k, n, d] / scale
-                for m in range(gt.shape[2]):
-                    out[k, n, d, m] = a * gt[k, n, m]
+def _projected_noise(gt, eps, N, even, odd, out):
+    """out[r, d] = (g̃ᵀε_d / g̃ᵀg̃) g̃ for every row r = kN + n of gt (g̃ = gt[r]; a zero norm
+    counts as 1), ε_d = eps[4k + d], each dot product summed in ``einsum_order``. A row's five
+    dot products run at once, in scalars: one chain of additions at a time waits on each add."""
+    M = out.shape[2]
+    for r in range(gt.shape[0]):
+        e = 4 * (r // N)                    # ε of row r's rollout
+        n0 = a0 = b0 = c0 = d0 = 0.0        # the even lane: g̃ᵀg̃, then g̃ᵀε_d
+        n1 = a1 = b1 = c1 = d1 = 0.0        # the odd lane
+        for t in range(even.shape[0]):
+            m = even[t]
+            g = gt[r, m]
+            n0 += g * g
+            a0 += g * eps[e, m]
+            b0 += g * eps[e + 1, m]
+            c0 += g * eps[e + 2, m]
+            d0 += g * eps[e + 3, m]
+            m = odd[t]
+            if m < 0:                       # the padding zero
+                n1 += 0.0
+                a1 += 0.0
+                b1 += 0.0
+                c1 += 0.0
+                d1 += 0.0
+                continue
+            g = gt[r, m]
+            n1 += g * g
+            a1 += g * eps[e, m]
+            b1 += g * eps[e + 1, m]
+            c1 += g * eps[e + 2, m]
+            d1 += g * eps[e + 3, m]
+        norm = 0.0 + (n0 + n1)
+        scale = norm if norm > 0 else 1.0
+        along = ((0.0 + (a0 + a1)) / scale, (0.0 + (b0 + b1)) / scale,
+                 (0.0 + (c0 + c1)) / scale, (0.0 + (d0 + d1)) / scale)
+        for d in range(4):
+            for m in range(M):
+                out[r, d, m] = along[d] * gt[r, m]
 
 
 def control_costs(theta, m_eps, sigma2, lam):

@@ -20,11 +20,13 @@ def basis(L, s, w, o):
     for m in range(L + 1):
         w[g + m] = w[dg + m] = w[ddg + m] = 0.0
     w[g] = 1.0
+    t = 1.0 - s
     for k in range(L + 1):
-        if k > 0:
-            for m in range(k, -1, -1):
-                w[g + m] = ((s * w[g + m - 1] if m > 0 else 0.0)
-                            + ((1.0 - s) * w[g + m] if m < k else 0.0))
+        if k > 0:      # one degree up, in place from the top; + 0.0: the missing neighbour
+            w[g + k] = s * w[g + k - 1] + 0.0
+            for m in range(k - 1, 0, -1):
+                w[g + m] = s * w[g + m - 1] + t * w[g + m]
+            w[g] = 0.0 + t * w[g]
         if k == L - 2:
             for m in range(L + 1):
                 a = w[g + m - 2] if m >= 2 else 0.0
