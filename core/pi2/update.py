@@ -44,6 +44,14 @@ def einsum_order(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.array(even, dtype=np.int64), np.array(odd, dtype=np.int64)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _accumulate(lane, g, eps, e, m):
+    """One coefficient's products added to a lane (g̃ᵀg̃, then g̃ᵀε_d for the four joints)."""
+    n, a, b, c, d = lane
+    return (n + g * g, a + g * eps[e, m], b + g * eps[e + 1, m], c + g * eps[e + 2, m],
+            d + g * eps[e + 3, m])
+
+
 @njit(cache=True, error_model="numpy")
 def _projected_noise(gt, eps, N, even, odd, out):
     """out[r, d] = (g̃ᵀε_d / g̃ᵀg̃) g̃ for every row r = kN + n of gt (g̃ = gt[r]; a zero norm
@@ -52,37 +60,18 @@ def _projected_noise(gt, eps, N, even, odd, out):
     M = out.shape[2]
     for r in range(gt.shape[0]):
         e = 4 * (r // N)                    # ε of row r's rollout
-        n0 = a0 = b0 = c0 = d0 = 0.0        # the even lane: g̃ᵀg̃, then g̃ᵀε_d
-        n1 = a1 = b1 = c1 = d1 = 0.0        # the odd lane
+        lane0 = lane1 = (0.0, 0.0, 0.0, 0.0, 0.0)
         for t in range(even.shape[0]):
-            m = even[t]
-            g = gt[r, m]
-            n0 += g * g
-            a0 += g * eps[e, m]
-            b0 += g * eps[e + 1, m]
-            c0 += g * eps[e + 2, m]
-            d0 += g * eps[e + 3, m]
+            lane0 = _accumulate(lane0, gt[r, even[t]], eps, e, even[t])
+            # the padding zero: 0·ε adds a zero (ε is finite), and the lanes' sum is NumPy's
             m = odd[t]
-            if m < 0:                       # the padding zero
-                n1 += 0.0
-                a1 += 0.0
-                b1 += 0.0
-                c1 += 0.0
-                d1 += 0.0
-                continue
-            g = gt[r, m]
-            n1 += g * g
-            a1 += g * eps[e, m]
-            b1 += g * eps[e + 1, m]
-            c1 += g * eps[e + 2, m]
-            d1 += g * eps[e + 3, m]
-        norm = 0.0 + (n0 + n1)
+            lane1 = _accumulate(lane1, gt[r, m] if m >= 0 else 0.0, eps, e, max(m, 0))
+        norm = 0.0 + (lane0[0] + lane1[0])
         scale = norm if norm > 0 else 1.0
-        along = ((0.0 + (a0 + a1)) / scale, (0.0 + (b0 + b1)) / scale,
-                 (0.0 + (c0 + c1)) / scale, (0.0 + (d0 + d1)) / scale)
         for d in range(4):
+            along = (0.0 + (lane0[d + 1] + lane1[d + 1])) / scale
             for m in range(M):
-                out[r, d, m] = along[d] * gt[r, m]
+                out[r, d, m] = along * gt[r, m]
 
 
 def control_costs(theta, m_eps, sigma2, lam):
