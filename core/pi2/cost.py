@@ -6,8 +6,9 @@ just after the strike, which the finer resolution at impact sees and the 0.01 s 
 1.5e6, which also caps every Q_j. The terminal cost is φ = A (speed_lastStep − v_des)².
 
 The per-sample and per-strike terms are Numba kernels: on a learning's (10, 300) arrays NumPy
-spent most of its time between operations (0.88 s of a 15 s learning of 1500 updates). They add the terms in
-the order the NumPy expressions did, so the costs, and the learnings, are the same to the bit.
+spent most of its time between operations (0.88 s of a 15 s learning of 1500 updates). They add
+the terms in the order the NumPy expressions did, so the costs, and the learnings, are the same
+to the bit.
 """
 
 from __future__ import annotations

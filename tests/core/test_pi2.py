@@ -16,7 +16,7 @@ from core.pi2.learning import (Settings, Walks, controller_params, gait_statisti
                                plant_params)
 from core.pi2.spec import (continuation, continuation_names, result_artifacts, settings_from_spec,
                            summary)
-from core.pi2.update import probabilities, simplified_update, update
+from core.pi2.update import probabilities, projected_noise, simplified_update, update
 
 
 def _table1(theta, eps, gt, Q, phi, sigma2, lam):
@@ -60,6 +60,20 @@ def test_update_matches_table1(lam):
     phi = rng.uniform(0, 1e5, K)
     np.testing.assert_allclose(update(theta, eps, gt, Q, phi, sigma2, lam),
                                _table1(theta, eps, gt, Q, phi, sigma2, lam), rtol=1e-10, atol=1e-14)
+
+
+@pytest.mark.parametrize("coefficients", [2, 5, 7, 8, 13, 21])
+def test_projected_noise_sums_like_numpys_einsum(coefficients):
+    """The kernel sums in einsum's order, so the learnings stay those of the einsum expression
+    to the bit (8 and more coefficients take einsum's blocks of eight; odd counts its padding)."""
+    rng = np.random.default_rng(coefficients)
+    gt = rng.standard_normal((3, 50, coefficients)) * np.exp(rng.uniform(-8, 8, (3, 50, 1)))
+    gt[1, 4] = 0.0                                  # a zero g̃: its norm counts as 1
+    eps = rng.standard_normal((3, 4, coefficients)) * 0.05
+    norm = np.einsum("knm,knm->kn", gt, gt)
+    along = np.einsum("knm,kdm->knd", gt, eps) / np.where(norm > 0, norm, 1.0)[:, :, None]
+    expected = along[..., None] * gt[:, :, None, :]
+    np.testing.assert_array_equal(projected_noise(gt, eps), expected)
 
 
 def test_update_follows_the_cheapest_rollout():
