@@ -8,6 +8,7 @@ is the same for every joint. The exploration noise ε_k is constant along a roll
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -26,6 +27,7 @@ def projected_noise(gt: np.ndarray, eps: np.ndarray) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=None)
 def einsum_order(n: int) -> tuple[np.ndarray, np.ndarray]:
     """The order in which NumPy's einsum adds the n products of a sum over a contiguous axis
     (its SSE2 kernel, this build's baseline): in two lanes, even and odd m, each block of eight
@@ -41,7 +43,10 @@ def einsum_order(n: int) -> tuple[np.ndarray, np.ndarray]:
     for m in range(blocks, n, 2):
         even.append(m)
         odd.append(m + 1 if m + 1 < n else -1)
-    return np.array(even, dtype=np.int64), np.array(odd, dtype=np.int64)
+    order = np.array(even, dtype=np.int64), np.array(odd, dtype=np.int64)
+    for a in order:
+        a.flags.writeable = False           # cached: shared by every call
+    return order
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -34,15 +34,18 @@ THETA = MODEL + PARAMS                      # Θ, row-major (4, L+1)
 SINGULAR = 1e-8                             # scaled |det| below which the decoupling matrix is singular
 MAX_DEGREE = 20
 # scratch of ``control`` and ``evaluate`` (flat, like the dynamics' own): h_d and its two
-# derivatives, r, the Bezier basis, a Cholesky factor, u and q̈, then the dynamics' scratch,
-# where ``terms`` leaves D̂, Ĥ (Ĥ_tot once ``control`` has taken F̂ off) and F̂
-_HD, _R, _BASIS = 0, 12, 17
+# derivatives, the Bezier basis ``desired`` computes them from, a Cholesky factor, u and q̈,
+# then the dynamics' scratch, where ``terms`` leaves D̂, Ĥ (Ĥ_tot once ``control`` has taken F̂
+# off) and F̂
+_HD = 0
+_BASIS = _HD + 3 * NB                       # where ``desired`` puts the basis
 _CHOL = _BASIS + 3 * (MAX_DEGREE + 1)
 _U = _CHOL + 25
 _QDD = _U + NB
 _DYN = _QDD + N
 WORK = _DYN + DYN_WORK
 _D, _HTOT, _F = _DYN + T_D, _DYN + T_H, _DYN + T_F
+
 
 def pack(theta, z_plus, z_minus, model, same_model, kp=500.0, kd=50.0, torque_limit=np.inf):
     """The ``ctrl`` vector: gains, limit, z⁺/z⁻, Bezier degree, the controller's model, Θ."""

@@ -45,7 +45,8 @@ _SIZES = {"masses": 3, "inertias": 3, "lengths": 3, "coms": 3, "gravity": 1, "vi
 
 
 def params(**overrides) -> np.ndarray:
-    """The packed parameter vector (24,): Table A.1 with any of ``DEFAULTS`` replaced."""
+    """The packed parameter vector (SIZE,): Table A.1 with any of ``DEFAULTS`` replaced (the
+    first RAW_SIZE numbers), then the derived constants."""
     unknown = sorted(set(overrides) - set(DEFAULTS))
     if unknown:
         raise ValueError(f"unknown RABBIT parameter(s) {unknown}; known: {sorted(DEFAULTS)}")
