@@ -5,10 +5,11 @@ desired angle is g(s)ᵀθ_d. Outside [0, 1] the polynomials extrapolate.
 """
 
 import numpy as np
-from numba import njit
+
+from core.models.rabbit.kernel import no_refcount
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def basis(L, s, w, o):
     """g(s), ∂g/∂s and ∂²g/∂s² (each L+1 long) into w[o:], w[o + L+1:] and w[o + 2(L+1):],
     from the degree-L, L−1 and L−2 bases.

@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from core.integration import rk4
+from core.models.rabbit.kernel import no_refcount
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import (COM, COULOMB, COUPLING, FEMUR, FORCE, GRAVITY, INERTIA,
                                        LENGTH, LINK_A, MASS, SLOPE, TIBIA, TOP_LEVER, TORSO,
@@ -146,7 +147,7 @@ T_L, T_QDD = 80, 105               # _accelerations: D's Cholesky factor and q̈
 DYN_WORK = 110
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def link_trig(x, w, t):
     """sin θ, cos θ and θ̇ of the five absolute angles θ = E q of the state x, at w[t:t + 3N]."""
     for k in range(N):
@@ -157,7 +158,7 @@ def link_trig(x, w, t):
         w[t + k], w[t + N + k], w[t + 2 * N + k] = np.sin(th), np.cos(th), thd
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def terms(x, p, w, o):
     """D(q), H(q, q̇) = C(q, q̇) q̇ + G(q) and F = −F_v q̇ − F_s sgn(q̇) + J_topᵀ F_ext (the
     generalized forces besides the torques) of the state x in one pass, into w[o + T_D],
@@ -237,7 +238,7 @@ def point_jacobian(q, lever, J):
     return _point_jacobian(trig, 0, lever, J)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _point_jacobian(trig, t, lever, J):
     """``point_jacobian`` from the angles' sines and cosines at trig[t:] (``link_trig``)."""
     for a in range(N):
@@ -245,7 +246,7 @@ def _point_jacobian(trig, t, lever, J):
     return _point_position(trig, t, lever)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _point_position(trig, t, lever):
     px, pz = 0.0, 0.0
     for k in range(N):
@@ -254,7 +255,7 @@ def _point_position(trig, t, lever):
     return px, pz
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _jacobian_column(trig, t, lever, a):
     """Column a of the point's Jacobian: −Σ_k lever[k] u'(θ_k) E[k, a]."""
     jx, jz = 0.0, 0.0
@@ -272,7 +273,7 @@ def point_acceleration(x, qdd, lever):
     return _point_acceleration(trig, 0, qdd, lever)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _point_acceleration(trig, t, qdd, lever):
     """``point_acceleration`` from the angles' sines, cosines and rates at trig[t:]."""
     ax, az = 0.0, 0.0
@@ -294,7 +295,7 @@ def point_state(x, lever):
     return _point_state(x, trig, 0, lever)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _point_state(x, trig, t, lever):
     """Position and velocity of the point Σ_k lever[k] u(θ_k), given θ's sines and cosines
     at trig[t:]."""
@@ -338,7 +339,7 @@ def com(x, p):
     return point_state(x, lever)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def to_ground(p, fx, fz):
     """World (x, z) components → (tangential, normal) to the slope; tangential points uphill."""
     s, c = np.sin(p[SLOPE]), np.cos(p[SLOPE])
@@ -372,7 +373,7 @@ def accelerations(x, u, p, qdd):
         qdd[a] = w[T_QDD + a]
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _accelerations(x, u, p, w, o):
     """``accelerations`` into w[o + T_QDD:], with w[o:o + DYN_WORK] as scratch."""
     terms(x, p, w, o)
@@ -417,7 +418,7 @@ def contact_force(x, qdd, p):
     return _contact_force(trig, 0, qdd, lever, p)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _contact_force(trig, t, qdd, com, p):
     """``contact_force`` from θ's sines, cosines and rates at trig[t:] and the ``com_lever``."""
     ax, az = _point_acceleration(trig, t, qdd, com)

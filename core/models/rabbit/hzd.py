@@ -23,6 +23,7 @@ from numba import njit
 from core.models.rabbit.bezier import basis
 from core.models.rabbit.dynamics import (DYN_WORK, N, T_D, T_F, T_H, T_QDD, T_TRIG,
                                          _accelerations, terms)
+from core.models.rabbit.kernel import no_refcount
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import SIZE as PARAMS
 
@@ -59,7 +60,7 @@ def pack(theta, z_plus, z_minus, model, same_model, kp=500.0, kd=50.0, torque_li
     return np.concatenate([np.asarray(head, dtype=np.float64), model, theta.ravel()])
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def phase(x, ctrl):
     """(z, ż, s)."""
     z, zd = 0.0, 0.0
@@ -69,7 +70,7 @@ def phase(x, ctrl):
     return z, zd, (z - ctrl[ZP]) / (ctrl[ZM] - ctrl[ZP])
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def desired(ctrl, s, w, o):
     """h_d and its first two derivatives in z at phase s into w[o:], w[o + NB:] and
     w[o + 2 NB:]; w[o + 3 NB:] takes 3(L+1) scratch numbers."""
@@ -88,7 +89,7 @@ def desired(ctrl, s, w, o):
         w[o + d], w[o + NB + d], w[o + 2 * NB + d] = a, b / span, c / (span * span)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _linearised(x, ctrl, w, zd, qdd):
     """q̈ of [Y; D̂₅] q̈ = [v + h_d'' ż²; −Ĥ_tot,5] with v = −K_P y − K_D ẏ (D̂, Ĥ_tot and h_d
     with its derivatives in ``control``'s scratch w); returns that matrix's |det| over the
@@ -130,7 +131,7 @@ def _linearised(x, ctrl, w, zd, qdd):
     return abs(det) / rows
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def control(x, ctrl, u, qdd_model, work):
     """The torques u (saturated at ``ctrl[UMAX]``) and the q̈ the controller's model predicts
     for them. Returns the scaled |det| of [Y; D̂₅], which vanishes with the decoupling matrix
@@ -165,7 +166,7 @@ def control(x, ctrl, u, qdd_model, work):
     return det
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def evaluate(x, ctrl, p, u, qdd, work):
     """u, and the plant's q̈ under it; returns the decoupling |det| like ``control``."""
     det = control(x, ctrl, u, qdd, work)

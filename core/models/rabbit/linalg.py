@@ -5,10 +5,11 @@ index one vector instead of making a view per matrix (see ``dynamics``' scratch 
 """
 
 import numpy as np
-from numba import njit
+
+from core.models.rabbit.kernel import no_refcount
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def cholesky(w, a, l, n):
     """Lower-triangular L with L Lᵀ = A: the n×n A at w[a:], L written at w[l:] (A is read
     only); a non-positive pivot gives NaNs."""
@@ -27,7 +28,7 @@ def cholesky(w, a, l, n):
             w[l + n * i + j] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def cholesky_solve(w, l, n, v, o):
     """v[o:o+n] ← (L Lᵀ)⁻¹ v[o:o+n] in place, with the factor L at w[l:]."""
     for i in range(n):

@@ -27,6 +27,7 @@ from core.models.rabbit.dynamics import (N, T_QDD, _accelerations, _contact_forc
                                          swing_foot_on_ground, to_ground)
 from core.models.rabbit.hzd import _DYN, C, LAST_TRIG, NB, SINGULAR, WORK, evaluate
 from core.models.rabbit.impact import impact
+from core.models.rabbit.kernel import no_refcount
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
 
 # walk outcomes
@@ -101,7 +102,7 @@ def _record_impact(x, ctrl, p, context, k1, zs, V, t, j, mu, row, post):
     return RAN
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
     """Fresh torques at ``x`` into context[0] and ẋ under them into ``dx``; fill the sample's
     record and return an outcome."""
@@ -130,14 +131,14 @@ def _sample(x, ctrl, p, mu, hip_min, rec, context, dx):
     return RAN
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _stance_force(context, qdd, p):
     """The stance foot's contact force at the state ``_control`` last saw, from the sines and
     cosines the controller left in its scratch, under q̈ = ``qdd``."""
     return _contact_force(context[1], LAST_TRIG, qdd, context[2][0], p)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _held(x, context, p, dx):
     """ẋ of the plant with the torques held: ``context`` = (u, WORK scratch numbers, levers)."""
     u, work, _ = context
@@ -147,12 +148,13 @@ def _held(x, context, p, dx):
         dx[N + a] = work[_DYN + T_QDD + a]
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _control(x, ctrl, p, context, k1):
     """Fresh torques at ``x`` into context[0], and k1 = ẋ under them; returns the decoupling
     matrix's scaled |det|."""
     det = evaluate(x, ctrl, p, context[0], k1[N:], context[1])
-    k1[:N] = x[N:]
+    for a in range(N):
+        k1[a] = x[N + a]
     return det
 
 

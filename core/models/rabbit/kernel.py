@@ -1,0 +1,13 @@
+"""The decorator of RABBIT's per-sample kernels: compiled without Numba's reference counts.
+
+Numba counts a reference for each array argument of every call that LLVM does not inline, an
+atomic increment and decrement apiece: with them, a sample of a walk spent about a fifth of its
+time on these counts. The kernels below read and write arrays their callers own and keep none,
+so they need no counts, and Numba's ``_nrt=False`` (an underscored option of the pinned Numba)
+compiles them without its runtime. Such a kernel cannot allocate: an array made inside one,
+or a slice assignment that might copy, fails to compile with "NRT required but not enabled".
+"""
+
+from numba import njit
+
+no_refcount = njit(cache=True, error_model="numpy", _nrt=False)
