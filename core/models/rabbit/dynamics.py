@@ -352,7 +352,7 @@ def swing_foot_height(x, p):
     return swing_foot_on_ground(x, p)[1]
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def swing_foot_on_ground(x, p):
     """The swing foot's position (along, above) the ground from the stance foot:
     l_f (u(θ_femur2) − u(θ_femur1)) + l_t (u(θ_tibia2) − u(θ_tibia1)) in ground axes."""

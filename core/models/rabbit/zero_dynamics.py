@@ -18,6 +18,7 @@ from numba import njit
 from core.models.rabbit.dynamics import N, T_D, T_F, T_H, TERMS_WORK, mass_matrix, terms
 from core.models.rabbit.hzd import C, MAX_DEGREE, NB, ZM, ZP, desired
 from core.models.rabbit.impact import impact
+from core.models.rabbit.kernel import no_refcount
 
 TABLE = 49          # nodes of the V_zero table (Simpson on each interval)
 WIDEN = 0.5         # the table spans the design's [z⁺, z⁻] widened by this share each side
@@ -31,7 +32,7 @@ def surface(ctrl, z, q, dq):
     _surface(ctrl, z, q, dq, np.empty(SURFACE_WORK))
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _surface(ctrl, z, q, dq, work):
     """``surface`` with SURFACE_WORK scratch numbers."""
     s = (z - ctrl[ZP]) / (ctrl[ZM] - ctrl[ZP])
@@ -51,7 +52,7 @@ def integrand(ctrl, p, z):
     return _integrand(ctrl, p, z, np.empty(INTEGRAND_WORK))
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _integrand(ctrl, p, z, work):
     """``integrand`` with INTEGRAND_WORK scratch numbers."""
     x, dq = work[0:2 * N], work[2 * N:3 * N]     # x = (q(z), 0): at rest
@@ -85,7 +86,7 @@ def table(ctrl, p, zs, V):
         prev = f
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _read(zs, V, z):
     """V at z, linear between nodes (and beyond the ends)."""
     n = zs.shape[0]
