@@ -2,9 +2,11 @@
 
 Numba counts a reference for each array argument of every call that LLVM does not inline, an
 atomic increment and decrement apiece: with them, a sample of a walk spent about a fifth of its
-time on these counts. The kernels below read and write arrays their callers own and keep none,
-so they need no counts, and Numba's ``_nrt=False`` (an underscored option of the pinned Numba)
-compiles them without its runtime. Such a kernel cannot allocate, nor can the kernels it calls
+time on these counts. The kernels ``no_refcount`` decorates (the plant's ``terms`` and
+``_accelerations``, the Cholesky solves, the controller's, the walk's per-sample ones and the
+zero-dynamics integrand) read and write arrays their callers own and keep none, so they need no
+counts, and Numba's ``_nrt=False`` (an underscored option of the pinned Numba) compiles them
+without its runtime. Such a kernel cannot allocate, nor can the kernels it calls
 (Numba compiles them with its flags): an array made inside one, or a slice assignment that
 might copy, fails to compile ("NRT required but not enabled", or "Only accept returning of
 array passed into the function as argument").
