@@ -28,9 +28,17 @@ so the design is the exact minimax solution of the game with those weights.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 
-from core.ddp.derivatives import contracted_hessian, jacobian
+from core.ddp.derivatives import VECTOR, StepType, contracted_hessian, jacobian
+
+# The sweeps take the model's step and feature as first-class functions of fixed signatures,
+# so each compiles once and Numba's disk cache serves every model and process (a dispatcher
+# argument is typed by its object, so it missed the cache in every new process).
+FEATURE_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR)
+FeatureType = types.FunctionType(FEATURE_SIGNATURE)
+_MATRIX = types.float64[:, ::1]
+_STACK = types.float64[:, :, ::1]
 
 
 @njit(cache=True, error_model="numpy")
@@ -60,7 +68,8 @@ def _stack(x, u, w):
     return v
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(types.void(StepType, VECTOR, types.float64, _MATRIX, _MATRIX, _MATRIX, _STACK, _STACK),
+      parallel=True, cache=True, error_model="numpy")
 def linearize(step, p, dt, xs, us, ws, correction, jacs):
     """F_v (n, n + m + k) at every step of the nominal trajectory, in parallel, with the
     affine model correction's A_i, B_i added where there is one."""
@@ -72,7 +81,8 @@ def linearize(step, p, dt, xs, us, ws, correction, jacs):
             jacs[i][:, :n + m] += correction[i][:, :n + m]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(types.void(StepType, _STACK, types.int64, VECTOR, VECTOR, VECTOR, VECTOR, types.float64,
+                 VECTOR), cache=True, error_model="numpy")
 def advance(step, correction, i, x, u, w, p, dt, out):
     """x_{i+1} = F(x_i, u_i, w_i) + ΔF̂_i(x_i, u_i) (eq. 11), ΔF̂_i = C_i (x, u, 1) when the
     problem carries a learned correction C (N, n, n + m + 1), none when C is empty."""
@@ -89,7 +99,7 @@ def advance(step, correction, i, x, u, w, p, dt, out):
             out[r] += total
 
 
-@njit(cache=True, error_model="numpy")
+@njit(FEATURE_SIGNATURE, cache=True, error_model="numpy")
 def no_feature(x, p, out):
     """The feature of problems without one (S is 0×0)."""
 
@@ -143,7 +153,10 @@ def _raise(qww, floor):
     return max(0.0, 0.5 * (np.linalg.eigvalsh(qww)[-1] + floor))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(types.Tuple((types.boolean, types.float64, types.float64))(
+    StepType, FeatureType, VECTOR, types.float64, _MATRIX, _MATRIX, _MATRIX, _STACK, _MATRIX,
+    _MATRIX, _MATRIX, _STACK, _MATRIX, VECTOR, VECTOR, _MATRIX, types.float64, types.boolean,
+    types.float64, _MATRIX, _STACK, _MATRIX, _STACK), cache=True, error_model="numpy")
 def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx_n, vxx_n, mu,
              second_order, raise_floor, k_out, gain_out, vx_out, vxx_out):
     """One backward pass; returns (ok, ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k), the expected change
@@ -197,7 +210,10 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx
     return True, dv1, dv2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(types.float64(StepType, FeatureType, VECTOR, types.float64, _STACK, VECTOR, _MATRIX,
+                    _MATRIX, _MATRIX, _MATRIX, _STACK, types.float64, _MATRIX, _MATRIX, _MATRIX,
+                    _STACK, _MATRIX, VECTOR, _MATRIX, _MATRIX, _MATRIX),
+      cache=True, error_model="numpy")
 def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, xref, P, R, gs,
             S, fref, new_x, new_u, new_w):
     """Roll the model out from ``x0`` under z = z̄ + α k + K (x − x̄); returns the running

@@ -83,6 +83,8 @@ class DDPProblem:
                      "correction"):
             object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name),
                                                                 dtype=np.float64))
+        object.__setattr__(self, "dt", float(self.dt))
+        object.__setattr__(self, "second_order", bool(self.second_order))
         validate(self)
 
     @property
