@@ -21,7 +21,7 @@ with the default gains it walks for dt up to 0.005 s; at 0.01 s the servos are t
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from core.models.five_link.dynamics import (N, absolute_angles, hip, point_jacobian, step,
                                             swing_foot)
@@ -35,6 +35,13 @@ GAIT = np.array([0.2, 0.0, 0.05, 0.25, 0.6, 0.15, 0.7])
 GAINS = np.array([10.0, 10.0, 5.0, 2.0, 0.2, 0.1, 0.3, 0.05])
 MIN_STEP_TIME, MAX_STEP_TIME = 0.1, 1.5
 HIP_MIN, TORSO_MAX = 0.2, 0.8      # a fall: hip below 0.2 m, or the torso tilted 0.8 rad
+
+# The walk takes its controller as a first-class function of this signature, so one compiled
+# walk, cached on disk, serves both controllers in every process.
+_VECTOR, _MATRIX = types.float64[::1], types.float64[:, ::1]
+CONTROLLER_SIGNATURE = types.void(_VECTOR, _VECTOR, types.int64, _VECTOR, _MATRIX, _VECTOR,
+                                  _VECTOR)
+ControllerType = types.FunctionType(CONTROLLER_SIGNATURE)
 
 
 @njit(cache=True, error_model="numpy")
@@ -86,13 +93,13 @@ def control(x, p, gait, gains, start, u):
     u[3] = gains[3] * (sk - x[4]) + gains[7] * (skd - x[N + 4])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(CONTROLLER_SIGNATURE, cache=True, error_model="numpy")
 def pd_controller(x, p, i, start, table, settings, u):
     """The PD servo as a walking controller: ``settings`` = (gait, gains) stacked."""
     control(x, p, settings[:7], settings[7:], start, u)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(CONTROLLER_SIGNATURE, cache=True, error_model="numpy")
 def policy_controller(x, p, i, start, table, settings, u):
     """A time-indexed local policy u = u_i + K_i (x − x_i) (DDP, Morimoto et al. eq. 2):
     ``table`` rows (u_i (4), K_i (4×10) row-major, x_i (10)); past its last row the last
@@ -113,7 +120,9 @@ def _begin(x, p, start):
     start[1], start[2], start[3] = x[1], -phi[3], x[4]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(types.Tuple((types.int64, types.int64, types.boolean))(
+    _VECTOR, _VECTOR, ControllerType, _MATRIX, _VECTOR, types.float64, types.int64, _MATRIX,
+    _MATRIX, _VECTOR, _MATRIX), cache=True, error_model="numpy")
 def _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet, strikes):
     """Simulate up to ``steps`` steps under ``controller(x, p, i, start, table, settings, u)``
     (i the sample index since the last strike); returns (samples, steps walked, fell)."""
@@ -229,7 +238,7 @@ def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None,
     if friction is not None:
         p = p.copy()
         p[FRICTION:FRICTION + 4] = friction
-    x0 = initial_state(p, gait) if x0 is None else np.asarray(x0, dtype=np.float64)
+    x0 = initial_state(p, gait) if x0 is None else np.ascontiguousarray(x0, dtype=np.float64)
     capacity = _capacity(steps, dt)
     states = np.empty((capacity, 2 * N))
     torques = np.empty((capacity, 4))
@@ -238,9 +247,10 @@ def walk(p, steps=100, dt=0.001, gait=None, gains=None, friction=None, x0=None,
     if policy is None:
         controller, table, settings = pd_controller, np.zeros((1, 1)), np.concatenate([gait, gains])
     else:
-        controller, table, settings = policy_controller, np.ascontiguousarray(policy), np.zeros(1)
-    k, walked, fell = _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet,
-                            strikes)
+        table = np.ascontiguousarray(policy, dtype=np.float64)
+        controller, settings = policy_controller, np.zeros(1)
+    k, walked, fell = _walk(x0, np.ascontiguousarray(p, dtype=np.float64), controller, table,
+                            settings, float(dt), int(steps), states, torques, feet, strikes)
     strikes = strikes[:walked]
     bounds = np.concatenate([[0], strikes[:, 2].astype(np.int64)])
     cost = np.array([np.mean(np.sum(torques[a:b] ** 2, axis=1))
