@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from core.integration import rk4
+from core.no_refcount import no_refcount
 
 M1, L1, I1, M2, L2, I2, GRAVITY, MU1, MU2 = range(9)
 N_STATE, N_CONTROL, N_DISTURBANCE = 4, 2, 2
@@ -41,9 +42,9 @@ def params(thigh_mass=0.43, thigh_length=0.2, thigh_inertia=4.29e-4, shank_mass=
                      shank_inertia, gravity, hip_friction, knee_friction], dtype=np.float64)
 
 
-@njit(cache=True, error_model="numpy")
-def accelerations(x, tau, p, qdd):
-    """θ̈ for state ``x`` and total joint torques ``tau`` (2,), friction included."""
+@no_refcount
+def _accelerations(x, tau0, tau1, p):
+    """θ̈ (two floats) for state ``x`` and total joint torques τ, friction included."""
     c1, c2 = 0.5 * p[L1], 0.5 * p[L2]
     cos2, sin2 = np.cos(x[1]), np.sin(x[1])
     m11 = p[I1] + p[I2] + p[M1] * c1 * c1 + p[M2] * (p[L1] ** 2 + c2 * c2 + 2 * p[L1] * c2 * cos2)
@@ -53,30 +54,33 @@ def accelerations(x, tau, p, qdd):
     g1 = (p[M1] * c1 + p[M2] * p[L1]) * p[GRAVITY] * np.sin(x[0]) \
         + p[M2] * c2 * p[GRAVITY] * np.sin(x[0] + x[1])
     g2 = p[M2] * c2 * p[GRAVITY] * np.sin(x[0] + x[1])
-    b1 = tau[0] - p[MU1] * x[2] + h * x[3] * (2 * x[2] + x[3]) - g1
-    b2 = tau[1] - p[MU2] * x[3] - h * x[2] * x[2] - g2
+    b1 = tau0 - p[MU1] * x[2] + h * x[3] * (2 * x[2] + x[3]) - g1
+    b2 = tau1 - p[MU2] * x[3] - h * x[2] * x[2] - g2
     det = m11 * m22 - m12 * m12
-    qdd[0] = (m22 * b1 - m12 * b2) / det
-    qdd[1] = (m11 * b2 - m12 * b1) / det
+    return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
 
 
 @njit(cache=True, error_model="numpy")
+def accelerations(x, tau, p, qdd):
+    """θ̈ for state ``x`` and total joint torques ``tau`` (2,), friction included."""
+    qdd[0], qdd[1] = _accelerations(x, tau[0], tau[1], p)
+
+
+@no_refcount
 def dynamics(x, c, p, dx):
     """dx/dt with ``c`` = (u, w) stacked (4,)."""
-    tau = np.empty(2)
-    tau[0], tau[1] = c[0] + c[2], c[1] + c[3]
-    qdd = np.empty(2)
-    accelerations(x, tau, p, qdd)
-    dx[0], dx[1], dx[2], dx[3] = x[2], x[3], qdd[0], qdd[1]
+    dx[2], dx[3] = _accelerations(x, c[0] + c[2], c[1] + c[3], p)
+    dx[0], dx[1] = x[2], x[3]
 
 
 @njit(cache=True, error_model="numpy")
 def step(x, u, w, p, dt, out):
-    """x_{i+1} = F(x_i, u_i, w_i): one RK4 step of ``dt`` with u and w held."""
-    c = np.empty(4)
+    """x_{i+1} = F(x_i, u_i, w_i): one RK4 step of ``dt`` with u and w held (its scratch, one
+    array, is its only allocation)."""
+    k = np.empty((6, 4))
+    c = k[5]
     c[0], c[1] = u[0], u[1]
     c[2], c[3] = (w[0], w[1]) if w.shape[0] == 2 else (0.0, 0.0)
-    k = np.empty((5, 4))
     rk4(dynamics, x, c, p, dt, 1, k[0], k[1], k[2], k[3], k[4], out)
 
 

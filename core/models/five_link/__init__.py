@@ -7,13 +7,12 @@ hand-tuned PD walking controller that gives the nominal gait (``walker``). Not r
 """
 
 from core.models.five_link.params import params
-from core.models.five_link.dynamics import (accelerations, bias, com, com_velocity,
-                                            continuous, energy, hip, mass_matrix,
-                                            step, swing_foot)
+from core.models.five_link.dynamics import (accelerations, com, com_velocity, energy, hip,
+                                            mass_matrix, step, swing_foot)
 from core.models.five_link.impact import impact, relabel
 from core.models.five_link.mjcf import mjcf
 from core.models.five_link.walker import walk, walk_bytes
 
-__all__ = ["accelerations", "bias", "com", "com_velocity", "continuous", "energy", "hip",
+__all__ = ["accelerations", "com", "com_velocity", "energy", "hip",
            "impact", "mass_matrix", "mjcf", "params", "relabel", "step",
            "swing_foot", "walk", "walk_bytes"]

@@ -24,6 +24,7 @@ State x = (q1..q5, q̇1..q̇5), torques u (4,), disturbances w (5,).
 import numpy as np
 from numba import njit
 
+from core.no_refcount import no_refcount
 from core.models.five_link.params import COM, FRICTION, GRAVITY, INERTIA, LENGTH, MASS
 
 N = 5
@@ -37,7 +38,12 @@ PATH = np.array([[0, 0, 0, 0, 0],
 FOOT_PATH = np.array([1.0, 1.0, 0.0, 1.0, 1.0])
 
 
-@njit(cache=True, error_model="numpy")
+# The dynamics' scratch, rows of N: the levers a, their mass-weighted products C, M_φ and M
+# (N rows each), then gravity's lever, φ, φ̇, h_φ, h and the generalised force
+DYNAMICS_ROWS = 4 * N + 6
+
+
+@no_refcount
 def link_coefficients(p, a):
     """a[i, k]: lever of φ_k on link i's centre of mass: c_i = Σ_k a[i, k] (sin φ_k, cos φ_k)."""
     for i in range(N):
@@ -46,7 +52,7 @@ def link_coefficients(p, a):
         a[i, i] = SIGN[i] * p[COM + i]
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def absolute_angles(q, phi):
     s = 0.0
     for k in range(N):
@@ -54,20 +60,28 @@ def absolute_angles(q, phi):
         phi[k] = s
 
 
-@njit(cache=True, error_model="numpy")
-def mass_matrix(q, p, M):
-    """The 5×5 mass matrix in q: Tᵀ M_φ T with M_φ[j, k] = C_jk cos(φ_j − φ_k) + δ_jk I_j."""
-    a = np.empty((N, N))
+@no_refcount
+def _link_sums(p, a, C, lever):
+    """The levers a, C[j, k] = Σ_i m_i a[i, j] a[i, k] and gravity's lever[j] = Σ_i m_i a[i, j]."""
     link_coefficients(p, a)
-    phi = np.empty(N)
-    absolute_angles(q, phi)
-    mphi = np.empty((N, N))
     for j in range(N):
+        g = 0.0
+        for i in range(N):
+            g += p[MASS + i] * a[i, j]
+        lever[j] = g
         for k in range(N):
             c = 0.0
             for i in range(N):
                 c += p[MASS + i] * a[i, j] * a[i, k]
-            mphi[j, k] = c * np.cos(phi[j] - phi[k])
+            C[j, k] = c
+
+
+@no_refcount
+def _mass_matrix(phi, p, C, mphi, M):
+    """M = Tᵀ M_φ T with M_φ[j, k] = C_jk cos(φ_j − φ_k) + δ_jk I_j."""
+    for j in range(N):
+        for k in range(N):
+            mphi[j, k] = C[j, k] * np.cos(phi[j] - phi[k])
         mphi[j, j] += p[INERTIA + j]
     # q_a turns every φ_j with j >= a, so (Tᵀ M_φ T)[a, b] sums M_φ over j >= a, k >= b
     for r in range(N):
@@ -79,27 +93,14 @@ def mass_matrix(q, p, M):
             M[r, c] = s
 
 
-@njit(cache=True, error_model="numpy")
-def bias(q, qd, p, h):
+@no_refcount
+def _bias(phi, phid, p, C, lever, hphi, h):
     """Coriolis, centrifugal and gravity terms h(q, q̇) of M q̈ + h = Q."""
-    a = np.empty((N, N))
-    link_coefficients(p, a)
-    phi = np.empty(N)
-    absolute_angles(q, phi)
-    phid = np.empty(N)
-    absolute_angles(qd, phid)
-    hphi = np.empty(N)
     for j in range(N):
         s = 0.0
-        lever = 0.0
-        for i in range(N):
-            lever += p[MASS + i] * a[i, j]
         for k in range(N):
-            c = 0.0
-            for i in range(N):
-                c += p[MASS + i] * a[i, j] * a[i, k]
-            s += c * np.sin(phi[j] - phi[k]) * phid[k] * phid[k]
-        hphi[j] = s - p[GRAVITY] * lever * np.sin(phi[j])
+            s += C[j, k] * np.sin(phi[j] - phi[k]) * phid[k] * phid[k]
+        hphi[j] = s - p[GRAVITY] * lever[j] * np.sin(phi[j])
     for r in range(N):
         s = 0.0
         for j in range(r, N):
@@ -108,6 +109,15 @@ def bias(q, qd, p, h):
 
 
 @njit(cache=True, error_model="numpy")
+def mass_matrix(q, p, M):
+    """The 5×5 mass matrix in q."""
+    work = np.empty((DYNAMICS_ROWS, N))
+    _link_sums(p, work[:N], work[N:2 * N], work[4 * N])
+    absolute_angles(q, work[4 * N + 1])
+    _mass_matrix(work[4 * N + 1], p, work[N:2 * N], work[2 * N:3 * N], M)
+
+
+@no_refcount
 def solve(A, b, out):
     """out = A⁻¹ b by Gaussian elimination with partial pivoting (A and b are overwritten)."""
     n = b.shape[0]
@@ -132,50 +142,64 @@ def solve(A, b, out):
         out[r] = s / A[r, r]
 
 
-@njit(cache=True, error_model="numpy")
-def accelerations(x, u, w, p, qdd):
-    """q̈ from M q̈ = B (u + w_1..4) + e_ankle w0 − h − friction; an empty ``w`` is no
-    disturbance (standard DDP passes none)."""
-    q, qd = x[:N], x[N:]
-    M = np.empty((N, N))
-    mass_matrix(q, p, M)
-    h = np.empty(N)
-    bias(q, qd, p, h)
-    f = np.empty(N)
+@no_refcount
+def _accelerations(x, u, w, p, work, qdd):
+    """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
+    a, C, mphi, M = work[:N], work[N:2 * N], work[2 * N:3 * N], work[3 * N:4 * N]
+    lever, phi, phid, hphi, h, f = (work[4 * N], work[4 * N + 1], work[4 * N + 2],
+                                    work[4 * N + 3], work[4 * N + 4], work[4 * N + 5])
+    _link_sums(p, a, C, lever)
+    absolute_angles(x[:N], phi)
+    absolute_angles(x[N:], phid)
+    _mass_matrix(phi, p, C, mphi, M)
+    _bias(phi, phid, p, C, lever, hphi, h)
     disturbed = w.shape[0] == N
     f[0] = (w[0] if disturbed else 0.0) - h[0]
     for j in range(1, N):
-        f[j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * qd[j] - h[j]
+        f[j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * x[N + j] - h[j]
     solve(M, f, qdd)
 
 
 @njit(cache=True, error_model="numpy")
-def continuous(x, u, w, p, dx):
-    qdd = np.empty(N)
-    accelerations(x, u, w, p, qdd)
+def accelerations(x, u, w, p, qdd):
+    """q̈ from M q̈ = B (u + w_1..4) + e_ankle w0 − h − friction; an empty ``w`` is no
+    disturbance (standard DDP passes none)."""
+    _accelerations(x, u, w, p, np.empty((DYNAMICS_ROWS, N)), qdd)
+
+
+@no_refcount
+def _continuous(x, u, w, p, work, dx):
+    _accelerations(x, u, w, p, work, dx[N:])
     for i in range(N):
         dx[i] = x[N + i]
-        dx[N + i] = qdd[i]
+
+
+@no_refcount
+def _rk4(x, u, w, p, dt, stages, work, out):
+    """``step`` in the caller's scratch: ``stages`` (6, 2N), ``work`` (DYNAMICS_ROWS, N)."""
+    d = x.shape[0]
+    x0, k1, k2, k3, k4, tmp = stages[0], stages[1], stages[2], stages[3], stages[4], stages[5]
+    for i in range(d):
+        x0[i] = x[i]
+    _continuous(x0, u, w, p, work, k1)
+    for i in range(d):
+        tmp[i] = x0[i] + 0.5 * dt * k1[i]
+    _continuous(tmp, u, w, p, work, k2)
+    for i in range(d):
+        tmp[i] = x0[i] + 0.5 * dt * k2[i]
+    _continuous(tmp, u, w, p, work, k3)
+    for i in range(d):
+        tmp[i] = x0[i] + dt * k3[i]
+    _continuous(tmp, u, w, p, work, k4)
+    for i in range(d):
+        out[i] = x0[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit(cache=True, error_model="numpy")
 def step(x, u, w, p, dt, out):
-    """One RK4 step of ``dt`` with u and w held; ``out`` may alias ``x``."""
-    d = x.shape[0]
-    x0 = x.copy()
-    k1, k2, k3, k4, tmp = (np.empty(d), np.empty(d), np.empty(d), np.empty(d), np.empty(d))
-    continuous(x0, u, w, p, k1)
-    for i in range(d):
-        tmp[i] = x0[i] + 0.5 * dt * k1[i]
-    continuous(tmp, u, w, p, k2)
-    for i in range(d):
-        tmp[i] = x0[i] + 0.5 * dt * k2[i]
-    continuous(tmp, u, w, p, k3)
-    for i in range(d):
-        tmp[i] = x0[i] + dt * k3[i]
-    continuous(tmp, u, w, p, k4)
-    for i in range(d):
-        out[i] = x0[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    """One RK4 step of ``dt`` with u and w held; ``out`` may alias ``x``. Its two scratch
+    arrays are its only allocations (the kernels below it have none, nor reference counts)."""
+    _rk4(x, u, w, p, dt, np.empty((6, 2 * N)), np.empty((DYNAMICS_ROWS, N)), out)
 
 
 @njit(cache=True, error_model="numpy")

@@ -6,7 +6,7 @@ desired angle is g(s)ᵀθ_d. Outside [0, 1] the polynomials extrapolate.
 
 import numpy as np
 
-from core.models.rabbit.kernel import no_refcount
+from core.no_refcount import no_refcount
 
 
 @no_refcount

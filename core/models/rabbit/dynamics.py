@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from core.integration import rk4
-from core.models.rabbit.kernel import no_refcount
+from core.no_refcount import no_refcount
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import (COM, COULOMB, COUPLING, FEMUR, FORCE, GRAVITY, INERTIA,
                                        LENGTH, LINK_A, MASS, SLOPE, TIBIA, TOP_LEVER, TORSO,

@@ -23,7 +23,7 @@ from numba import njit
 from core.models.rabbit.bezier import basis
 from core.models.rabbit.dynamics import (DYN_WORK, N, T_D, T_F, T_H, T_QDD, T_TRIG,
                                          _accelerations, terms)
-from core.models.rabbit.kernel import no_refcount
+from core.no_refcount import no_refcount
 from core.models.rabbit.linalg import cholesky, cholesky_solve
 from core.models.rabbit.params import SIZE as PARAMS
 

@@ -6,7 +6,7 @@ index one vector instead of making a view per matrix (see ``dynamics``' scratch 
 
 import numpy as np
 
-from core.models.rabbit.kernel import no_refcount
+from core.no_refcount import no_refcount
 
 
 @no_refcount

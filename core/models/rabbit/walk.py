@@ -27,7 +27,7 @@ from core.models.rabbit.dynamics import (N, T_QDD, _accelerations, _contact_forc
                                          swing_foot_on_ground, to_ground)
 from core.models.rabbit.hzd import _DYN, C, LAST_TRIG, NB, SINGULAR, WORK, evaluate
 from core.models.rabbit.impact import impact
-from core.models.rabbit.kernel import no_refcount
+from core.no_refcount import no_refcount
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
 
 # walk outcomes

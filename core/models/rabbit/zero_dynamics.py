@@ -18,7 +18,7 @@ from numba import njit
 from core.models.rabbit.dynamics import N, T_D, T_F, T_H, TERMS_WORK, mass_matrix, terms
 from core.models.rabbit.hzd import C, MAX_DEGREE, NB, ZM, ZP, desired
 from core.models.rabbit.impact import impact
-from core.models.rabbit.kernel import no_refcount
+from core.no_refcount import no_refcount
 
 TABLE = 49          # nodes of the V_zero table (Simpson on each interval)
 WIDEN = 0.5         # the table spans the design's [z⁺, z⁻] widened by this share each side
