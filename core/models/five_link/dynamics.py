@@ -38,9 +38,10 @@ PATH = np.array([[0, 0, 0, 0, 0],
 FOOT_PATH = np.array([1.0, 1.0, 0.0, 1.0, 1.0])
 
 
-# The dynamics' scratch, rows of N: the levers a, their mass-weighted products C, M_φ and M
-# (N rows each), then gravity's lever, φ, φ̇, h_φ, h and the generalised force
-DYNAMICS_ROWS = 4 * N + 6
+# The dynamics' scratch, rows of N: the levers a, their mass-weighted products C, M_φ, M and
+# the cosines and sines of φ_j − φ_k (N rows each), then gravity's lever, φ, φ̇, h_φ, h and the
+# generalised force
+DYNAMICS_ROWS = 6 * N + 6
 
 
 @no_refcount
@@ -77,11 +78,21 @@ def _link_sums(p, a, C, lever):
 
 
 @no_refcount
-def _mass_matrix(phi, p, C, mphi, M):
+def _differences(phi, cosd, sind):
+    """cos(φ_j − φ_k) and sin(φ_j − φ_k), each pair's computed once (cos is even, sin odd)."""
+    for j in range(N):
+        cosd[j, j], sind[j, j] = 1.0, 0.0
+        for k in range(j):
+            c, s = np.cos(phi[j] - phi[k]), np.sin(phi[j] - phi[k])
+            cosd[j, k], cosd[k, j], sind[j, k], sind[k, j] = c, c, s, -s
+
+
+@no_refcount
+def _mass_matrix(cosd, p, C, mphi, M):
     """M = Tᵀ M_φ T with M_φ[j, k] = C_jk cos(φ_j − φ_k) + δ_jk I_j."""
     for j in range(N):
         for k in range(N):
-            mphi[j, k] = C[j, k] * np.cos(phi[j] - phi[k])
+            mphi[j, k] = C[j, k] * cosd[j, k]
         mphi[j, j] += p[INERTIA + j]
     # q_a turns every φ_j with j >= a, so (Tᵀ M_φ T)[a, b] sums M_φ over j >= a, k >= b
     for r in range(N):
@@ -94,12 +105,12 @@ def _mass_matrix(phi, p, C, mphi, M):
 
 
 @no_refcount
-def _bias(phi, phid, p, C, lever, hphi, h):
+def _bias(phi, phid, sind, p, C, lever, hphi, h):
     """Coriolis, centrifugal and gravity terms h(q, q̇) of M q̈ + h = Q."""
     for j in range(N):
         s = 0.0
         for k in range(N):
-            s += C[j, k] * np.sin(phi[j] - phi[k]) * phid[k] * phid[k]
+            s += C[j, k] * sind[j, k] * phid[k] * phid[k]
         hphi[j] = s - p[GRAVITY] * lever[j] * np.sin(phi[j])
     for r in range(N):
         s = 0.0
@@ -111,10 +122,13 @@ def _bias(phi, phid, p, C, lever, hphi, h):
 @njit(cache=True, error_model="numpy")
 def mass_matrix(q, p, M):
     """The 5×5 mass matrix in q."""
-    work = np.empty((DYNAMICS_ROWS, N))
-    _link_sums(p, work[:N], work[N:2 * N], work[4 * N])
-    absolute_angles(q, work[4 * N + 1])
-    _mass_matrix(work[4 * N + 1], p, work[N:2 * N], work[2 * N:3 * N], M)
+    a, C, mphi = np.empty((N, N)), np.empty((N, N)), np.empty((N, N))
+    cosd, sind = np.empty((N, N)), np.empty((N, N))
+    lever, phi = np.empty(N), np.empty(N)
+    _link_sums(p, a, C, lever)
+    absolute_angles(q, phi)
+    _differences(phi, cosd, sind)
+    _mass_matrix(cosd, p, C, mphi, M)
 
 
 @no_refcount
@@ -146,13 +160,15 @@ def solve(A, b, out):
 def _accelerations(x, u, w, p, work, qdd):
     """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
     a, C, mphi, M = work[:N], work[N:2 * N], work[2 * N:3 * N], work[3 * N:4 * N]
-    lever, phi, phid, hphi, h, f = (work[4 * N], work[4 * N + 1], work[4 * N + 2],
-                                    work[4 * N + 3], work[4 * N + 4], work[4 * N + 5])
+    cosd, sind = work[4 * N:5 * N], work[5 * N:6 * N]
+    lever, phi, phid, hphi, h, f = (work[6 * N], work[6 * N + 1], work[6 * N + 2],
+                                    work[6 * N + 3], work[6 * N + 4], work[6 * N + 5])
     _link_sums(p, a, C, lever)
     absolute_angles(x[:N], phi)
     absolute_angles(x[N:], phid)
-    _mass_matrix(phi, p, C, mphi, M)
-    _bias(phi, phid, p, C, lever, hphi, h)
+    _differences(phi, cosd, sind)
+    _mass_matrix(cosd, p, C, mphi, M)
+    _bias(phi, phid, sind, p, C, lever, hphi, h)
     disturbed = w.shape[0] == N
     f[0] = (w[0] if disturbed else 0.0) - h[0]
     for j in range(1, N):
