@@ -8,7 +8,7 @@ rather than the n (n + m + k)² of the full tensor.
 """
 
 import numpy as np
-from numba import njit, types
+from numba import njit, prange, types
 
 VECTOR = types.float64[::1]
 STEP_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64, VECTOR)
@@ -52,27 +52,31 @@ def _contracted(step, probe, n, m, p, dt, lam, out):
     return total
 
 
-@njit(cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, error_model="numpy")
 def contracted_hessian(step, v, n, m, p, dt, lam, hess, out):
-    """∂²(λ·F)/∂v² at v into ``hess`` (len(v), len(v)), symmetric; ``out`` (n,) scratch."""
+    """∂²(λ·F)/∂v² at v into ``hess`` (len(v), len(v)), symmetric; ``out`` (n,) scratch. The
+    d(d + 1)/2 entries of its lower triangle run in parallel, each on its own probe."""
     d = v.shape[0]
-    probe = v.copy()
-    centre = _contracted(step, probe, n, m, p, dt, lam, out)
-    for a in range(d):
+    centre = _contracted(step, v.copy(), n, m, p, dt, lam, out)
+    for entry in prange(d * (d + 1) // 2):
+        a = 0
+        while (a + 1) * (a + 2) // 2 <= entry:
+            a += 1
+        b = entry - a * (a + 1) // 2
+        probe, values = v.copy(), np.empty(n)
         ha = _delta(HESSIAN_STEP, v, a)
-        probe[a] = v[a] + ha
-        up = _contracted(step, probe, n, m, p, dt, lam, out)
-        probe[a] = v[a] - ha
-        down = _contracted(step, probe, n, m, p, dt, lam, out)
-        probe[a] = v[a]
-        hess[a, a] = (up - 2.0 * centre + down) / (ha * ha)
-        for b in range(a):
+        if b == a:
+            probe[a] = v[a] + ha
+            up = _contracted(step, probe, n, m, p, dt, lam, values)
+            probe[a] = v[a] - ha
+            down = _contracted(step, probe, n, m, p, dt, lam, values)
+            hess[a, a] = (up - 2.0 * centre + down) / (ha * ha)
+        else:
             hb = _delta(HESSIAN_STEP, v, b)
             corners = 0.0
             for sa, sb in ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)):
                 probe[a], probe[b] = v[a] + sa * ha, v[b] + sb * hb
-                corners += sa * sb * _contracted(step, probe, n, m, p, dt, lam, out)
-            probe[a], probe[b] = v[a], v[b]
+                corners += sa * sb * _contracted(step, probe, n, m, p, dt, lam, values)
             hess[a, b] = hess[b, a] = corners / (4.0 * ha * hb)
 
 
