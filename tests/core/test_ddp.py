@@ -333,3 +333,39 @@ def test_integer_weights_are_taken_as_floats():
     whole = problem(int)
     assert whole.G.dtype == np.float64 and whole.P.dtype == np.float64
     assert np.array_equal(solve(whole).gains, solve(problem(float)).gains)
+
+
+_CACHE_PROBE = """
+import json
+import numpy as np
+from core.ddp import DDPProblem, kernels, solve
+from core.models import five_link, swing_leg as leg
+from core.models.five_link import walker
+path = np.linspace([0.3, 0.0, 0.0, 0.0], [-0.3, 0.4, 0.0, 0.0], 21)
+solve(DDPProblem(leg.step, leg.params(), 0.001, path[0], 0.05 * np.ones((20, 2)), path,
+                 0.1 * np.eye(4), 10 * np.eye(2), 100 * np.eye(4), 200 * np.eye(2),
+                 max_iterations=2))
+five_link.walk(five_link.params(), steps=2, dt=0.002)
+kernels_used = {"linearize": kernels.linearize, "backward": kernels.backward,
+                "forward": kernels.forward, "swing leg step": leg.step, "walk": walker._walk}
+print(json.dumps({name: [sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values())]
+                  for name, k in kernels_used.items()}))
+"""
+
+
+def test_a_new_process_finds_the_sweeps_and_the_walk_in_the_kernel_cache():
+    """The sweeps take the model's step, and the walk its controller, as typed first-class
+    functions, so Numba's disk cache serves them to every process: the second of two processes
+    compiles none of them again (as plain dispatcher arguments they missed it every time)."""
+    import json
+    import os
+    import subprocess
+    import sys
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env = {**os.environ, "PYTHONPATH": root}
+    for _ in range(2):
+        done = subprocess.run([sys.executable, "-c", _CACHE_PROBE], cwd=root, env=env,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-2000:]
+    counts = json.loads(done.stdout.strip().splitlines()[-1])
+    assert all(hits >= 1 and misses == 0 for hits, misses in counts.values()), counts
