@@ -191,7 +191,7 @@ def _continuous(x, u, w, p, work, dx):
 
 
 @no_refcount
-def _rk4(x, u, w, p, dt, stages, work, out):
+def rk4_step(x, u, w, p, dt, stages, work, out):
     """``step`` in the caller's scratch: ``stages`` (6, 2N), ``work`` (DYNAMICS_ROWS, N)."""
     d = x.shape[0]
     x0, k1, k2, k3, k4, tmp = stages[0], stages[1], stages[2], stages[3], stages[4], stages[5]
@@ -215,22 +215,22 @@ def _rk4(x, u, w, p, dt, stages, work, out):
 def step(x, u, w, p, dt, out):
     """One RK4 step of ``dt`` with u and w held; ``out`` may alias ``x``. Its two scratch
     arrays are its only allocations (the kernels below it have none, nor reference counts)."""
-    _rk4(x, u, w, p, dt, np.empty((6, 2 * N)), np.empty((DYNAMICS_ROWS, N)), out)
+    rk4_step(x, u, w, p, dt, np.empty((6, 2 * N)), np.empty((DYNAMICS_ROWS, N)), out)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def point_jacobian(q, p, lever, J):
     """Position (x, z) of Σ_k lever[k] (sin φ_k, cos φ_k) and its 2×5 Jacobian in q."""
-    phi = np.empty(N)
-    absolute_angles(q, phi)
     px, pz = 0.0, 0.0
     for a in range(N):
         J[0, a] = 0.0
         J[1, a] = 0.0
+    phi = 0.0
     for k in range(N):
-        px += lever[k] * np.sin(phi[k])
-        pz += lever[k] * np.cos(phi[k])
-        dx, dz = lever[k] * np.cos(phi[k]), -lever[k] * np.sin(phi[k])
+        phi += q[k]                  # φ_k, as absolute_angles sums it
+        px += lever[k] * np.sin(phi)
+        pz += lever[k] * np.cos(phi)
+        dx, dz = lever[k] * np.cos(phi), -lever[k] * np.sin(phi)
         for a in range(k + 1):       # φ_k depends on q_a for a <= k
             J[0, a] += dx
             J[1, a] += dz
@@ -260,9 +260,9 @@ def com_lever(p):
     return lever
 
 
-@njit(cache=True, error_model="numpy")
-def _point_state(x, p, lever):
-    J = np.empty((2, N))
+@no_refcount
+def point_state(x, p, lever, J):
+    """Position and velocity (x, z, vx, vz) of the point of ``lever``; ``J`` (2, N) scratch."""
     px, pz = point_jacobian(x[:N], p, lever, J)
     vx, vz = 0.0, 0.0
     for a in range(N):
@@ -274,13 +274,13 @@ def _point_state(x, p, lever):
 @njit(cache=True, error_model="numpy")
 def swing_foot(x, p):
     """Swing-foot position and velocity (x, z, vx, vz) relative to the stance foot."""
-    return _point_state(x, p, foot_lever(p))
+    return point_state(x, p, foot_lever(p), np.empty((2, N)))
 
 
 @njit(cache=True, error_model="numpy")
 def com(x, p):
     """Centre of mass position and velocity (x, z, vx, vz) relative to the stance foot."""
-    return _point_state(x, p, com_lever(p))
+    return point_state(x, p, com_lever(p), np.empty((2, N)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -295,6 +295,12 @@ def hip(x, p):
     """Hip position (x, z) relative to the stance foot."""
     phi = np.empty(N)
     absolute_angles(x[:N], phi)
+    return hip_at(phi, p)
+
+
+@no_refcount
+def hip_at(phi, p):
+    """``hip`` from the links' absolute angles φ."""
     return (p[LENGTH] * np.sin(phi[0]) + p[LENGTH + 1] * np.sin(phi[1]),
             p[LENGTH] * np.cos(phi[0]) + p[LENGTH + 1] * np.cos(phi[1]))
 

@@ -23,7 +23,8 @@ with the default gains it walks for dt up to 0.005 s; at 0.01 s the servos are t
 import numpy as np
 from numba import njit, types
 
-from core.models.five_link.dynamics import (N, absolute_angles, hip, point_jacobian, step,
+from core.models.five_link.dynamics import (DYNAMICS_ROWS, N, absolute_angles, foot_lever,
+                                            hip_at, point_jacobian, point_state, rk4_step,
                                             swing_foot)
 from core.models.five_link.impact import impact
 from core.models.five_link.params import FRICTION, LENGTH
@@ -131,6 +132,10 @@ def _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet, 
     zero_w = np.zeros(N)
     u = np.empty(4)
     start = np.empty(4)
+    # the samples' scratch, made once: the RK4 stages and dynamics, the foot's lever and
+    # Jacobian, the links' absolute angles
+    stages, work = np.empty((6, 2 * N)), np.empty((DYNAMICS_ROWS, N))
+    foot_at, J, phi = foot_lever(p), np.empty((2, N)), np.empty(N)
     _begin(x, p, start)
     foot = 0.0
     t_step = 0.0
@@ -143,19 +148,19 @@ def _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet, 
         torques[k] = u
         feet[k] = foot
         k += 1
-        step(x, u, zero_w, p, dt, nxt)
-        fx, fz, _, _ = swing_foot(nxt, p)
-        if t_step > MIN_STEP_TIME and fz < 0.0 <= swing_foot(x, p)[1] and fx > 0.0:
+        rk4_step(x, u, zero_w, p, dt, stages, work, nxt)
+        fx, fz, _, _ = point_state(nxt, p, foot_at, J)
+        if t_step > MIN_STEP_TIME and fz < 0.0 <= point_state(x, p, foot_at, J)[1] and fx > 0.0:
             lo, hi = 0.0, dt       # bisection on the step length: z(lo) >= 0 > z(hi)
             for _ in range(40):
                 mid = 0.5 * (lo + hi)
-                step(x, u, zero_w, p, mid, trial)
-                if swing_foot(trial, p)[1] >= 0.0:
+                rk4_step(x, u, zero_w, p, mid, stages, work, trial)
+                if point_state(trial, p, foot_at, J)[1] >= 0.0:
                     lo = mid
                 else:
                     hi = mid
-            step(x, u, zero_w, p, hi, trial)
-            fx, fz, _, _ = swing_foot(trial, p)
+            rk4_step(x, u, zero_w, p, hi, stages, work, trial)
+            fx, fz, _, _ = point_state(trial, p, foot_at, J)
             impact(trial, p, x)
             strikes[walked, 0] = t_step + hi
             strikes[walked, 1] = fx
@@ -175,9 +180,8 @@ def _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet, 
             x[:] = nxt
             t_step += dt
             i += 1
-        phi = np.empty(N)
         absolute_angles(x[:N], phi)
-        if hip(x, p)[1] < HIP_MIN or abs(phi[2]) > TORSO_MAX or t_step > MAX_STEP_TIME:
+        if hip_at(phi, p)[1] < HIP_MIN or abs(phi[2]) > TORSO_MAX or t_step > MAX_STEP_TIME:
             return k, walked, True
     return k, walked, True
 
