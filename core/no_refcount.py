@@ -6,7 +6,7 @@ of its time on these counts, and a step of the five-link biped's dynamics, with 
 scratch arrays, made DDP solves take 1.6–1.8 times as long. The kernels ``no_refcount`` decorates (RABBIT's
 ``terms`` and ``_accelerations``, the Cholesky solves, the HZD controller's, the walk's
 per-sample ones and the zero-dynamics integrand; the five-link biped's dynamics below its
-``step``) read and write arrays their callers own and keep none, so they need no counts, and
+``step`` and the kinematics of its walk; the swing leg's dynamics) read and write arrays their callers own and keep none, so they need no counts, and
 Numba's ``_nrt=False`` (an underscored option of the pinned Numba) compiles them without its
 runtime. Such a kernel cannot allocate, nor can the kernels it calls (Numba compiles them with
 its flags): an array made inside one, or a slice assignment that might copy, fails to compile
