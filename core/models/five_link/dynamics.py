@@ -119,16 +119,22 @@ def _bias(phi, phid, sind, p, C, lever, hphi, h):
         h[r] = s
 
 
-@njit(cache=True, error_model="numpy")
-def mass_matrix(q, p, M):
-    """The 5×5 mass matrix in q."""
-    a, C, mphi = np.empty((N, N)), np.empty((N, N)), np.empty((N, N))
-    cosd, sind = np.empty((N, N)), np.empty((N, N))
-    lever, phi = np.empty(N), np.empty(N)
+@no_refcount
+def _mass_terms(q, p, work, M):
+    """M at q, with what the bias terms share (a, C, the cosines and sines, gravity's lever,
+    φ) left in ``work``'s rows (DYNAMICS_ROWS, N)."""
+    a, C, mphi = work[:N], work[N:2 * N], work[2 * N:3 * N]
+    cosd, sind, lever, phi = work[4 * N:5 * N], work[5 * N:6 * N], work[6 * N], work[6 * N + 1]
     _link_sums(p, a, C, lever)
     absolute_angles(q, phi)
     _differences(phi, cosd, sind)
     _mass_matrix(cosd, p, C, mphi, M)
+
+
+@njit(cache=True, error_model="numpy")
+def mass_matrix(q, p, M):
+    """The 5×5 mass matrix in q."""
+    _mass_terms(q, p, np.empty((DYNAMICS_ROWS, N)), M)
 
 
 @no_refcount
@@ -159,15 +165,12 @@ def solve(A, b, out):
 @no_refcount
 def _accelerations(x, u, w, p, work, qdd):
     """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
-    a, C, mphi, M = work[:N], work[N:2 * N], work[2 * N:3 * N], work[3 * N:4 * N]
-    cosd, sind = work[4 * N:5 * N], work[5 * N:6 * N]
+    M = work[3 * N:4 * N]
+    _mass_terms(x[:N], p, work, M)
+    C, sind = work[N:2 * N], work[5 * N:6 * N]
     lever, phi, phid, hphi, h, f = (work[6 * N], work[6 * N + 1], work[6 * N + 2],
                                     work[6 * N + 3], work[6 * N + 4], work[6 * N + 5])
-    _link_sums(p, a, C, lever)
-    absolute_angles(x[:N], phi)
     absolute_angles(x[N:], phid)
-    _differences(phi, cosd, sind)
-    _mass_matrix(cosd, p, C, mphi, M)
     _bias(phi, phid, sind, p, C, lever, hphi, h)
     disturbed = w.shape[0] == N
     f[0] = (w[0] if disturbed else 0.0) - h[0]
