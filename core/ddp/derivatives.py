@@ -10,6 +10,8 @@ rather than the n (n + m + k)² of the full tensor.
 import numpy as np
 from numba import njit, prange, types
 
+from core.no_refcount import no_refcount
+
 VECTOR = types.float64[::1]
 STEP_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64, VECTOR)
 StepType = types.FunctionType(STEP_SIGNATURE)
@@ -18,20 +20,22 @@ JACOBIAN_STEP = 1e-6
 HESSIAN_STEP = 1e-4
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _evaluate(step, v, n, m, p, dt, out):
     step(v[:n], v[n:n + m], v[n + m:], p, dt, out)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _delta(base, v, j):
     return base * max(1.0, abs(v[j]))
 
 
-@njit(cache=True, error_model="numpy")
-def jacobian(step, v, n, m, p, dt, jac, plus, minus):
-    """F_v at v = (x, u, w) into ``jac`` (n, len(v)); ``plus``/``minus`` (n,) scratch."""
-    probe = v.copy()
+@no_refcount
+def jacobian(step, v, n, m, p, dt, jac, probe, plus, minus):
+    """F_v at v = (x, u, w) into ``jac`` (n, len(v)); ``probe`` (len(v),) and ``plus``,
+    ``minus`` (n,) scratch."""
+    for j in range(v.shape[0]):
+        probe[j] = v[j]
     for j in range(v.shape[0]):
         h = _delta(JACOBIAN_STEP, v, j)
         probe[j] = v[j] + h
@@ -43,7 +47,7 @@ def jacobian(step, v, n, m, p, dt, jac, plus, minus):
             jac[i, j] = (plus[i] - minus[i]) / (2.0 * h)
 
 
-@njit(cache=True, error_model="numpy")
+@no_refcount
 def _contracted(step, probe, n, m, p, dt, lam, out):
     _evaluate(step, probe, n, m, p, dt, out)
     total = 0.0

@@ -31,6 +31,9 @@ import numpy as np
 from numba import njit, prange, types
 
 from core.ddp.derivatives import VECTOR, StepType, contracted_hessian, jacobian
+from core.ddp.q_function import (add_terms, feature_terms, gauss_newton_model, is_saddle, policy,
+                                 value_update)
+from core.no_refcount import no_refcount
 
 # The sweeps take the model's step and feature as first-class functions of fixed signatures,
 # so each compiles once and Numba's disk cache serves every model and process (a dispatcher
@@ -39,25 +42,6 @@ FEATURE_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR)
 FeatureType = types.FunctionType(FEATURE_SIGNATURE)
 _MATRIX = types.float64[:, ::1]
 _STACK = types.float64[:, :, ::1]
-
-
-@njit(cache=True, error_model="numpy")
-def positive_definite(a):
-    """Whether the symmetric matrix ``a`` is positive definite (Cholesky without raising)."""
-    d = a.shape[0]
-    low = np.zeros((d, d))
-    for i in range(d):
-        for j in range(i + 1):
-            s = a[i, j]
-            for k in range(j):
-                s -= low[i, k] * low[j, k]
-            if i == j:
-                if not s > 0.0:
-                    return False
-                low[i, i] = np.sqrt(s)
-            else:
-                low[i, j] = s / low[j, j]
-    return True
 
 
 @njit(cache=True, error_model="numpy")
@@ -75,8 +59,9 @@ def linearize(step, p, dt, xs, us, ws, correction, jacs):
     affine model correction's A_i, B_i added where there is one."""
     n, m = xs.shape[1], us.shape[1]
     for i in prange(us.shape[0]):
-        plus, minus = np.empty(n), np.empty(n)
-        jacobian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, jacs[i], plus, minus)
+        v = _stack(xs[i], us[i], ws[i])
+        probe, plus, minus = np.empty(v.shape[0]), np.empty(n), np.empty(n)
+        jacobian(step, v, n, m, p, dt, jacs[i], probe, plus, minus)
         if correction.shape[0]:
             jacs[i][:, :n + m] += correction[i][:, :n + m]
 
@@ -104,47 +89,26 @@ def no_feature(x, p, out):
     """The feature of problems without one (S is 0×0)."""
 
 
+@no_refcount
+def _quadratic(W, y, ref):
+    """(y − ref)ᵀ W (y − ref); an empty ``ref`` is zero."""
+    total = 0.0
+    for a in range(y.shape[0]):
+        row = 0.0
+        for b in range(y.shape[0]):
+            row += W[a, b] * (y[b] - ref[b] if ref.shape[0] else y[b])
+        total += (y[a] - ref[a] if ref.shape[0] else y[a]) * row
+    return total
+
+
 @njit(cache=True, error_model="numpy")
 def running_cost(feature, p, x, u, w, xref, P, R, G, S, fref):
-    e = x - xref
-    cost = e @ P @ e + u @ R @ u - w @ G @ w
+    cost = _quadratic(P, x, xref) + _quadratic(R, u, u[:0]) - _quadratic(G, w, w[:0])
     if S.shape[0]:
         f = np.empty(S.shape[0])
         feature(x, p, f)
-        cost += (f - fref) @ S @ (f - fref)
+        cost += _quadratic(S, f, fref)
     return cost
-
-
-@njit(cache=True, error_model="numpy")
-def _feature_terms(feature, p, x, S, fref, grad, hess):
-    """Adds 2 J_φᵀ S (φ − φ^d) to ``grad`` and 2 J_φᵀ S J_φ to ``hess`` (central differences)."""
-    nf, n = S.shape[0], x.shape[0]
-    if nf == 0:
-        return
-    f, plus, minus = np.empty(nf), np.empty(nf), np.empty(nf)
-    feature(x, p, f)
-    jac = np.empty((nf, n))
-    probe = x.copy()
-    for j in range(n):
-        h = 1e-6 * max(1.0, abs(x[j]))
-        probe[j] = x[j] + h
-        feature(probe, p, plus)
-        probe[j] = x[j] - h
-        feature(probe, p, minus)
-        probe[j] = x[j]
-        jac[:, j] = (plus - minus) / (2.0 * h)
-    grad += 2.0 * jac.T @ (S @ (f - fref))
-    hess += 2.0 * jac.T @ S @ jac
-
-
-@njit(cache=True, error_model="numpy")
-def _saddle(quu, quw, qww):
-    """Whether Q_zz is a saddle: Q_ww < 0 and Q_uu − Q_uw Q_ww⁻¹ Q_wu > 0."""
-    if qww.shape[0] == 0:
-        return positive_definite(quu)
-    if not positive_definite(-qww):
-        return False
-    return positive_definite(quu - quw @ np.linalg.solve(qww, np.ascontiguousarray(quw.T)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -164,50 +128,53 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx
 
     ``gs`` (N, k, k) holds G_i, raised in place where ``raise_floor`` > 0 (see the module's
     doc). Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
-    steps, n, m = us.shape[0], xs.shape[1], us.shape[1]
-    nz = m + ws.shape[1]
+    steps, n, m, kw = us.shape[0], xs.shape[1], us.shape[1], ws.shape[1]
+    nz = m + kw
     vx_out[steps], vxx_out[steps] = vx_n, vxx_n
     hess, out = np.zeros((n + nz, n + nz)), np.empty(n)
-    r_zz = np.zeros((nz, nz))
-    r_zz[:m, :m] = 2.0 * R
+    q, Q, VJ = np.empty(n + nz), np.empty((n + nz, n + nz)), np.empty((n, n + nz))
+    low_w, cross, schur = np.empty((kw, kw)), np.empty((kw, m)), np.empty((m, m))
+    lu, rhs, qk = np.empty((nz, nz)), np.empty((1 + n, nz)), np.empty((nz, 1 + n))
+    nf = S.shape[0]
+    f, plus, minus, jac_f, probe = (np.empty(nf), np.empty(nf), np.empty(nf), np.empty((nf, n)),
+                                    np.empty(n))
     dv1, dv2 = 0.0, 0.0
     for i in range(steps - 1, -1, -1):
-        vx, vxx = vx_out[i + 1], vxx_out[i + 1]
-        fx, fz = np.ascontiguousarray(jacs[i][:, :n]), np.ascontiguousarray(jacs[i][:, n:])
         if second_order:
-            contracted_hessian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, vx, hess, out)
-        qx = 2.0 * P @ (xs[i] - xref[i]) + fx.T @ vx
-        qz = np.empty(nz)
-        r_zz[m:, m:] = -2.0 * gs[i]
-        qz[:m], qz[m:] = 2.0 * R @ us[i], -2.0 * gs[i] @ ws[i]
-        qz += fz.T @ vx
-        qxx = 2.0 * P + fx.T @ vxx @ fx
-        _feature_terms(feature, p, xs[i], S, fref, qx, qxx)
-        qzx = fz.T @ vxx @ fx
-        qzz = r_zz + fz.T @ vxx @ fz
-        if second_order:
-            qxx += hess[:n, :n]
-            qzx += hess[n:, :n]
-            qzz += hess[n:, n:]
-        for j in range(nz):
-            qzz[j, j] += mu if j < m else -mu
-        nu = _raise(qzz[m:, m:].copy(), raise_floor) if raise_floor > 0.0 and nz > m else 0.0
+            contracted_hessian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, vx_out[i + 1],
+                               hess, out)
+        gauss_newton_model(jacs[i], vx_out[i + 1], vxx_out[i + 1], xs[i], xref[i], us[i], ws[i],
+                           P, R, gs[i], VJ, q, Q)
+        if nf:
+            feature_terms(feature, p, xs[i], S, fref, f, plus, minus, jac_f, probe, q, Q)
+        add_terms(Q, hess, second_order, n, m, mu)
+        nu = _raise(Q[n + m:, n + m:].copy(), raise_floor) if raise_floor > 0.0 and kw > 0 else 0.0
         if nu > 0.0:
-            for j in range(m, nz):
-                gs[i][j - m, j - m] += nu
-                qzz[j, j] -= 2.0 * nu
-                qz[j] -= 2.0 * nu * ws[i][j - m]
-        if not _saddle(qzz[:m, :m].copy(), qzz[:m, m:].copy(), qzz[m:, m:].copy()):
+            for j in range(kw):
+                gs[i][j, j] += nu
+                Q[n + m + j, n + m + j] -= 2.0 * nu
+                q[n + m + j] -= 2.0 * nu * ws[i][j]
+        if not is_saddle(Q, n, m, low_w, cross, schur):
             return False, float(i), 0.0
-        k = -np.linalg.solve(qzz, qz)
-        gain = -np.linalg.solve(qzz, qzx)
-        k_out[i], gain_out[i] = k, gain
-        vx_out[i] = qx + gain.T @ (qzz @ k) + gain.T @ qz + qzx.T @ k
-        vxx = qxx + gain.T @ qzz @ gain + gain.T @ qzx + qzx.T @ gain
-        vxx_out[i] = 0.5 * (vxx + vxx.T)
-        dv1 += k @ qz
-        dv2 += 0.5 * k @ qzz @ k
+        policy(Q, q, n, lu, rhs, k_out[i], gain_out[i])
+        d1, d2 = value_update(Q, q, n, k_out[i], gain_out[i], qk, vx_out[i], vxx_out[i])
+        dv1 += d1
+        dv2 += d2
     return True, dv1, dv2
+
+
+@no_refcount
+def _policy_controls(alpha, k, K, x, x_bar, u_bar, w_bar, u, w):
+    """(u, w) = (ū, w̄) + α k + K (x − x̄)."""
+    m = u.shape[0]
+    for a in range(k.shape[0]):
+        dz = alpha * k[a]
+        for c in range(x.shape[0]):
+            dz += K[a, c] * (x[c] - x_bar[c])
+        if a < m:
+            u[a] = u_bar[a] + dz
+        else:
+            w[a - m] = w_bar[a - m] + dz
 
 
 @njit(types.float64(StepType, FeatureType, VECTOR, types.float64, _STACK, VECTOR, _MATRIX,
@@ -218,13 +185,12 @@ def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, x
             S, fref, new_x, new_u, new_w):
     """Roll the model out from ``x0`` under z = z̄ + α k + K (x − x̄); returns the running
     cost (inf if it diverges)."""
-    steps, m = us.shape[0], us.shape[1]
+    steps = us.shape[0]
     new_x[0] = x0
     cost = 0.0
     for i in range(steps):
-        dz = alpha * k[i] + gains[i] @ (new_x[i] - xs[i])
-        new_u[i] = us[i] + dz[:m]
-        new_w[i] = ws[i] + dz[m:]
+        _policy_controls(alpha, k[i], gains[i], new_x[i], xs[i], us[i], ws[i], new_u[i],
+                         new_w[i])
         cost += running_cost(feature, p, new_x[i], new_u[i], new_w[i], xref[i], P, R, gs[i], S, fref)
         advance(step, correction, i, new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
         if not np.all(np.isfinite(new_x[i + 1])):
@@ -232,4 +198,4 @@ def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, x
     return cost
 
 
-__all__ = ["advance", "backward", "forward", "linearize", "no_feature", "positive_definite", "running_cost"]
+__all__ = ["advance", "backward", "forward", "linearize", "no_feature", "running_cost"]

@@ -153,7 +153,7 @@ def test_finite_difference_derivatives_match_the_analytic_ones():
     x, u, w = np.array([0.3, -0.7, 1.1]), np.array([0.4, 0.9]), np.array([-0.6])
     v, dt = np.concatenate([x, u, w]), 0.1
     jac = np.empty((3, 6))
-    jacobian(quadratic_step, v, 3, 2, np.zeros(1), dt, jac, np.empty(3), np.empty(3))
+    jacobian(quadratic_step, v, 3, 2, np.zeros(1), dt, jac, np.empty(6), np.empty(3), np.empty(3))
     exact = np.eye(3, 6)
     exact[0, :4] += dt * np.array([u[0], 2 * x[1], 0, x[0]])
     exact[1, 4] += dt * np.cos(u[1])

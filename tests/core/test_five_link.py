@@ -80,7 +80,8 @@ def test_step_and_jacobians_match_a_complex_step_reference():
         fl.step(x, u, w, p, dt, out)
         np.testing.assert_allclose(out, five_link_step(x, u, w, p, dt), rtol=0, atol=1e-12)
         jac = np.empty((10, 19))
-        jacobian(fl.step, np.concatenate([x, u, w]), 10, 4, p, dt, jac, np.empty(10), np.empty(10))
+        jacobian(fl.step, np.concatenate([x, u, w]), 10, 4, p, dt, jac, np.empty(19), np.empty(10),
+                 np.empty(10))
         a, b, bw = jac[:, :10], jac[:, 10:14], jac[:, 14:]
         h = 1e-30
         for analytic, which, size in ((a, 0, 10), (b, 1, 4), (bw, 2, 5)):
