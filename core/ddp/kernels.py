@@ -18,7 +18,8 @@ from substituting δz back into eq. (3):
 
 which is eq. (5) where Q_uw = 0 and exact otherwise. Regularisation adds μ to the diagonal of
 Q_uu and subtracts it from that of Q_ww; a pass fails (returns False) when Q_ww is not negative
-definite or the Schur complement Q_uu − Q_uw Q_ww⁻¹ Q_wu is not positive definite.
+definite or the Schur complement Q_uu − Q_uw Q_ww⁻¹ Q_wu is not positive definite. The
+per-step work is ``q_function``'s, on scratch made once per pass.
 
 Where a step's game has no saddle because Q_ww is not negative definite, the backward pass can
 instead raise that step's disturbance weight (``raise_floor`` > 0): wherever Q_ww is not at most
@@ -102,16 +103,6 @@ def _quadratic(W, y, ref):
 
 
 @njit(cache=True, error_model="numpy")
-def running_cost(feature, p, x, u, w, xref, P, R, G, S, fref):
-    cost = _quadratic(P, x, xref) + _quadratic(R, u, u[:0]) - _quadratic(G, w, w[:0])
-    if S.shape[0]:
-        f = np.empty(S.shape[0])
-        feature(x, p, f)
-        cost += _quadratic(S, f, fref)
-    return cost
-
-
-@njit(cache=True, error_model="numpy")
 def _raise(qww, floor):
     """The least ν with Q_ww − 2ν I ≤ −floor·I (ν ≥ 0)."""
     return max(0.0, 0.5 * (np.linalg.eigvalsh(qww)[-1] + floor))
@@ -143,38 +134,39 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx
         if second_order:
             contracted_hessian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, vx_out[i + 1],
                                hess, out)
-        gauss_newton_model(jacs[i], vx_out[i + 1], vxx_out[i + 1], xs[i], xref[i], us[i], ws[i],
-                           P, R, gs[i], VJ, q, Q)
+        gauss_newton_model(i, jacs, vx_out, vxx_out, xs, xref, us, ws, P, R, gs, VJ, q, Q)
         if nf:
             feature_terms(feature, p, xs[i], S, fref, f, plus, minus, jac_f, probe, q, Q)
         add_terms(Q, hess, second_order, n, m, mu)
         nu = _raise(Q[n + m:, n + m:].copy(), raise_floor) if raise_floor > 0.0 and kw > 0 else 0.0
         if nu > 0.0:
             for j in range(kw):
-                gs[i][j, j] += nu
+                gs[i, j, j] += nu
                 Q[n + m + j, n + m + j] -= 2.0 * nu
-                q[n + m + j] -= 2.0 * nu * ws[i][j]
+                q[n + m + j] -= 2.0 * nu * ws[i, j]
         if not is_saddle(Q, n, m, low_w, cross, schur):
             return False, float(i), 0.0
-        policy(Q, q, n, lu, rhs, k_out[i], gain_out[i])
-        d1, d2 = value_update(Q, q, n, k_out[i], gain_out[i], qk, vx_out[i], vxx_out[i])
+        policy(i, Q, q, n, lu, rhs, k_out, gain_out)
+        d1, d2 = value_update(i, Q, q, n, k_out, gain_out, qk, vx_out, vxx_out)
         dv1 += d1
         dv2 += d2
     return True, dv1, dv2
 
 
 @no_refcount
-def _policy_controls(alpha, k, K, x, x_bar, u_bar, w_bar, u, w):
-    """(u, w) = (ū, w̄) + α k + K (x − x̄)."""
-    m = u.shape[0]
-    for a in range(k.shape[0]):
-        dz = alpha * k[a]
+def _controls_and_cost(i, alpha, k, gains, xs, us, ws, xref, P, R, gs, new_x, new_u, new_w):
+    """Step i of the forward pass: (u, w) = (ū, w̄) + α k + K (x − x̄) into ``new_u[i]``,
+    ``new_w[i]``, and the running cost without its feature term."""
+    x, u, w, m = new_x[i], new_u[i], new_w[i], us.shape[1]
+    for a in range(k.shape[1]):
+        dz = alpha * k[i, a]
         for c in range(x.shape[0]):
-            dz += K[a, c] * (x[c] - x_bar[c])
+            dz += gains[i, a, c] * (x[c] - xs[i, c])
         if a < m:
-            u[a] = u_bar[a] + dz
+            u[a] = us[i, a] + dz
         else:
-            w[a - m] = w_bar[a - m] + dz
+            w[a - m] = ws[i, a - m] + dz
+    return _quadratic(P, x, xref[i]) + _quadratic(R, u, u[:0]) - _quadratic(gs[i], w, w[:0])
 
 
 @njit(types.float64(StepType, FeatureType, VECTOR, types.float64, _STACK, VECTOR, _MATRIX,
@@ -187,15 +179,17 @@ def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, x
     cost (inf if it diverges)."""
     steps = us.shape[0]
     new_x[0] = x0
-    cost = 0.0
+    cost, f = 0.0, np.empty(S.shape[0])
     for i in range(steps):
-        _policy_controls(alpha, k[i], gains[i], new_x[i], xs[i], us[i], ws[i], new_u[i],
-                         new_w[i])
-        cost += running_cost(feature, p, new_x[i], new_u[i], new_w[i], xref[i], P, R, gs[i], S, fref)
+        cost += _controls_and_cost(i, alpha, k, gains, xs, us, ws, xref, P, R, gs, new_x, new_u,
+                                   new_w)
+        if S.shape[0]:
+            feature(new_x[i], p, f)
+            cost += _quadratic(S, f, fref)
         advance(step, correction, i, new_x[i], new_u[i], new_w[i], p, dt, new_x[i + 1])
         if not np.all(np.isfinite(new_x[i + 1])):
             return np.inf
     return cost
 
 
-__all__ = ["advance", "backward", "forward", "linearize", "no_feature", "running_cost"]
+__all__ = ["advance", "backward", "forward", "linearize", "no_feature"]

@@ -4,8 +4,8 @@ With v = (x, z) and z = (u, w), the Q-function model of Appendix A eq. (15) at s
 gradient q = (Q_x, Q_z) (n + nz) and a Hessian Q = [[Q_xx, Q_xz], [Q_zx, Q_zz]] in one matrix.
 ``kernels.backward`` calls these kernels in turn: the Gauss–Newton model, a feature's terms,
 the second-order and regularisation terms, the saddle test, the policy and the value update.
-Each reads and writes arrays its caller owns (the step's rows of the pass's arrays, or scratch
-made once per pass), so none allocates and none keeps reference counts
+Each reads and writes arrays its caller owns (the pass's arrays, indexed by the step i, or
+scratch made once per pass), so none allocates and none keeps reference counts
 (``core/no_refcount.py``). At the swing leg's size (n = 4, m = 2) the NumPy expressions they
 replace made about thirty small arrays per step, which took most of the pass.
 """
@@ -17,11 +17,12 @@ from core.no_refcount import no_refcount
 
 
 @no_refcount
-def gauss_newton_model(J, vx, vxx, x, xref, u, w, P, R, G, VJ, q, Q):
-    """q and Q without the dynamics' second derivatives, from F_v = ``J`` (n, n + nz) and the
-    next step's V_x, V_xx: q = (2P(x − x^d), 2Ru, −2Gw) + F_vᵀ V_x and
-    Q = blockdiag(2P, 2R, −2G) + F_vᵀ V_xx F_v. ``VJ`` (n, n + nz) is scratch."""
-    n, d, m, k = J.shape[0], J.shape[1], u.shape[0], w.shape[0]
+def gauss_newton_model(i, jacs, vxs, vxxs, xs, xref, us, ws, P, R, gs, VJ, q, Q):
+    """q and Q at step i without the dynamics' second derivatives, from F_v = ``jacs[i]``
+    (n, n + nz) and the next step's V_x, V_xx: q = (2P(x − x^d), 2Ru, −2G_i w) + F_vᵀ V_x and
+    Q = blockdiag(2P, 2R, −2G_i) + F_vᵀ V_xx F_v. ``VJ`` (n, n + nz) is scratch."""
+    J, vx, vxx, x, u, w = jacs[i], vxs[i + 1], vxxs[i + 1], xs[i], us[i], ws[i]
+    n, d, m = J.shape[0], J.shape[1], u.shape[0]
     for r in range(n):
         for c in range(d):
             s = 0.0
@@ -38,9 +39,9 @@ def gauss_newton_model(J, vx, vxx, x, xref, u, w, P, R, G, VJ, q, Q):
             for r in range(n):
                 s += J[r, a] * VJ[r, c]
             Q[a, c] = s
-    _add_weight(P, x, xref, 2.0, 0, q, Q)
+    _add_weight(P, x, xref[i], 2.0, 0, q, Q)
     _add_weight(R, u, u[:0], 2.0, n, q, Q)
-    _add_weight(G, w, w[:0], -2.0, n + m, q, Q)
+    _add_weight(gs[i], w, w[:0], -2.0, n + m, q, Q)
 
 
 @no_refcount
@@ -142,10 +143,10 @@ def is_saddle(Q, n, m, low_w, cross, schur):
 
 
 @no_refcount
-def policy(Q, q, n, lu, rhs, k, K):
-    """k = −Q_zz⁻¹ Q_z and K = −Q_zz⁻¹ Q_zx (eq. 4, δu and δw jointly), one elimination for
-    both. ``lu`` (nz, nz) and ``rhs`` (1 + n, nz) are scratch."""
-    nz = Q.shape[0] - n
+def policy(i, Q, q, n, lu, rhs, ks, Ks):
+    """k_i = −Q_zz⁻¹ Q_z and K_i = −Q_zz⁻¹ Q_zx (eq. 4, δu and δw jointly) into ``ks[i]``,
+    ``Ks[i]``, one elimination for both. ``lu`` (nz, nz) and ``rhs`` (1 + n, nz) are scratch."""
+    nz, k, K = Q.shape[0] - n, ks[i], Ks[i]
     for a in range(nz):
         for b in range(nz):
             lu[a, b] = Q[n + a, n + b]
@@ -160,11 +161,12 @@ def policy(Q, q, n, lu, rhs, k, K):
 
 
 @no_refcount
-def value_update(Q, q, n, k, K, qk, vx, vxx):
+def value_update(i, Q, q, n, ks, Ks, qk, vxs, vxxs):
     """V_x = Q_x + Kᵀ Q_zz k + Kᵀ Q_z + Q_zxᵀ k and V_xx = Q_xx + Kᵀ Q_zz K + Kᵀ Q_zx + Q_zxᵀ K,
-    symmetrised (δz = k + K δx substituted into eq. 3); returns (kᵀ Q_z, ½ kᵀ Q_zz k), the
-    expected change terms. ``qk`` (nz, 1 + n) is scratch for Q_zz [k K]."""
-    nz = Q.shape[0] - n
+    symmetrised (δz = k + K δx substituted into eq. 3), into ``vxs[i]``, ``vxxs[i]``; returns
+    (kᵀ Q_z, ½ kᵀ Q_zz k), the expected change terms. ``qk`` (nz, 1 + n) is scratch for
+    Q_zz [k K]."""
+    nz, k, K, vx, vxx = Q.shape[0] - n, ks[i], Ks[i], vxs[i], vxxs[i]
     for a in range(nz):
         s = 0.0
         for b in range(nz):
