@@ -149,6 +149,28 @@ def test_raising_G_where_there_is_no_saddle_solves_the_raised_game_exactly():
                    base.R, base.P_N, np.zeros((0, 0)), raise_G=True)
 
 
+def test_the_saddle_test_agrees_with_the_eigenvalues():
+    """Q_zz is a saddle when Q_ww < 0 and Q_uu − Q_uw Q_ww⁻¹ Q_wu > 0 (Cholesky factors)."""
+    from core.ddp.q_function import is_saddle
+    rng = np.random.default_rng(5)
+    n, m, k = 3, 2, 2
+    seen = set()
+    for _ in range(400):
+        a = rng.normal(size=(n + m + k, n + m + k))
+        Q = a + a.T + np.diag(np.r_[np.zeros(n), rng.uniform(-2, 4, m), rng.uniform(-4, 2, k)])
+        quu, quw, qww = Q[n:n + m, n:n + m], Q[n:n + m, n + m:], Q[n + m:, n + m:]
+        expected = bool(np.linalg.eigvalsh(qww).max() < 0 and np.linalg.eigvalsh(
+            quu - quw @ np.linalg.solve(qww, quw.T)).min() > 0)
+        got = is_saddle(Q, n, m, np.empty((k, k)), np.empty((k, m)), np.empty((m, m)))
+        assert got == expected
+        seen.add(got)
+    assert seen == {True, False}
+    spd = np.eye(n + m) * 2.0           # standard DDP: no disturbance, Q_uu > 0 decides
+    assert is_saddle(spd, n, m, np.empty((0, 0)), np.empty((0, m)), np.empty((m, m)))
+    spd[n, n] = -1.0
+    assert not is_saddle(spd, n, m, np.empty((0, 0)), np.empty((0, m)), np.empty((m, m)))
+
+
 def test_finite_difference_derivatives_match_the_analytic_ones():
     x, u, w = np.array([0.3, -0.7, 1.1]), np.array([0.4, 0.9]), np.array([-0.6])
     v, dt = np.concatenate([x, u, w]), 0.1
