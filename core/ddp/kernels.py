@@ -125,7 +125,7 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx
     hess, out = np.zeros((n + nz, n + nz)), np.empty(n)
     q, Q, VJ = np.empty(n + nz), np.empty((n + nz, n + nz)), np.empty((n, n + nz))
     low_w, cross, schur = np.empty((kw, kw)), np.empty((kw, m)), np.empty((m, m))
-    lu, rhs, qk = np.empty((nz, nz)), np.empty((1 + n, nz)), np.empty((nz, 1 + n))
+    lu, rhs, sol, qk = np.empty((nz, nz)), np.empty(nz), np.empty(nz), np.empty((nz, 1 + n))
     nf = S.shape[0]
     f, plus, minus, jac_f, probe = (np.empty(nf), np.empty(nf), np.empty(nf), np.empty((nf, n)),
                                     np.empty(n))
@@ -146,7 +146,7 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx
                 q[n + m + j] -= 2.0 * nu * ws[i, j]
         if not is_saddle(Q, n, m, low_w, cross, schur):
             return False, float(i), 0.0
-        policy(i, Q, q, n, lu, rhs, k_out, gain_out)
+        policy(i, Q, q, n, lu, rhs, sol, k_out, gain_out)
         d1, d2 = value_update(i, Q, q, n, k_out, gain_out, qk, vx_out, vxx_out)
         dv1 += d1
         dv2 += d2

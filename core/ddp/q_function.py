@@ -12,7 +12,7 @@ replace made about thirty small arrays per step, which took most of the pass.
 
 import numpy as np
 
-from core.linear_solve import solve_rows
+from core.linear_solve import solve
 from core.no_refcount import no_refcount
 
 
@@ -143,21 +143,22 @@ def is_saddle(Q, n, m, low_w, cross, schur):
 
 
 @no_refcount
-def policy(i, Q, q, n, lu, rhs, ks, Ks):
+def policy(i, Q, q, n, lu, rhs, sol, ks, Ks):
     """k_i = −Q_zz⁻¹ Q_z and K_i = −Q_zz⁻¹ Q_zx (eq. 4, δu and δw jointly) into ``ks[i]``,
-    ``Ks[i]``, one elimination for both. ``lu`` (nz, nz) and ``rhs`` (1 + n, nz) are scratch."""
+    ``Ks[i]``, one right-hand side at a time. ``lu`` (nz, nz), ``rhs`` and ``sol`` (nz,) are
+    scratch: the elimination overwrites both of its inputs."""
     nz, k, K = Q.shape[0] - n, ks[i], Ks[i]
-    for a in range(nz):
-        for b in range(nz):
-            lu[a, b] = Q[n + a, n + b]
-        rhs[0, a] = q[n + a]
-        for c in range(n):
-            rhs[1 + c, a] = Q[n + a, c]
-    solve_rows(lu, rhs)
-    for a in range(nz):
-        k[a] = -rhs[0, a]
-        for c in range(n):
-            K[a, c] = -rhs[1 + c, a]
+    for c in range(-1, n):
+        for a in range(nz):
+            for b in range(nz):
+                lu[a, b] = Q[n + a, n + b]
+            rhs[a] = q[n + a] if c < 0 else Q[n + a, c]
+        solve(lu, rhs, sol)
+        for a in range(nz):
+            if c < 0:
+                k[a] = -sol[a]
+            else:
+                K[a, c] = -sol[a]
 
 
 @no_refcount

@@ -2,15 +2,14 @@
 
 import numpy as np
 
-from core.linear_solve import solve_rows
+from core.linear_solve import solve
 
 
-def test_solve_rows_solves_every_right_hand_side_with_pivoting():
+def test_solve_pivots_where_the_leading_entry_is_zero():
     rng = np.random.default_rng(3)
-    for n, r in ((2, 1), (3, 4), (9, 11)):
+    for n in (2, 5, 9):
         A = rng.normal(size=(n, n))
         A[0, 0] = 0.0                    # no solution without a row exchange
-        B = rng.normal(size=(r, n))
-        got = B.copy()
-        solve_rows(A.copy(), got)
-        assert np.allclose(got, np.linalg.solve(A, B.T).T, rtol=1e-12, atol=1e-12)
+        b, out = rng.normal(size=n), np.empty(n)
+        solve(A.copy(), b.copy(), out)
+        assert np.allclose(out, np.linalg.solve(A, b), rtol=1e-12, atol=1e-12)

@@ -24,7 +24,7 @@ State x = (q1..q5, q̇1..q̇5), torques u (4,), disturbances w (5,).
 import numpy as np
 from numba import njit
 
-from core.linear_solve import solve_rows
+from core.linear_solve import solve
 from core.no_refcount import no_refcount
 from core.models.five_link.params import COM, FRICTION, GRAVITY, INERTIA, LENGTH, MASS
 
@@ -139,23 +139,45 @@ def mass_matrix(q, p, M):
 
 
 @no_refcount
+def solve(A, b, out):
+    """out = A⁻¹ b by Gaussian elimination with partial pivoting (A and b are overwritten)."""
+    n = b.shape[0]
+    for col in range(n):
+        piv = col
+        for r in range(col + 1, n):
+            if abs(A[r, col]) > abs(A[piv, col]):
+                piv = r
+        if piv != col:
+            for c in range(n):
+                A[col, c], A[piv, c] = A[piv, c], A[col, c]
+            b[col], b[piv] = b[piv], b[col]
+        for r in range(col + 1, n):
+            f = A[r, col] / A[col, col]
+            for c in range(col, n):
+                A[r, c] -= f * A[col, c]
+            b[r] -= f * b[col]
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for c in range(r + 1, n):
+            s -= A[r, c] * out[c]
+        out[r] = s / A[r, r]
+
+
+@no_refcount
 def _accelerations(x, u, w, p, work, qdd):
     """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
     M = work[3 * N:4 * N]
     _mass_terms(x[:N], p, work, M)
     C, sind = work[N:2 * N], work[5 * N:6 * N]
-    lever, phi, phid, hphi, h = (work[6 * N], work[6 * N + 1], work[6 * N + 2],
-                                 work[6 * N + 3], work[6 * N + 4])
-    f = work[6 * N + 5:6 * N + 6]     # one row: the right-hand side, then q̈
+    lever, phi, phid, hphi, h, f = (work[6 * N], work[6 * N + 1], work[6 * N + 2],
+                                    work[6 * N + 3], work[6 * N + 4], work[6 * N + 5])
     absolute_angles(x[N:], phid)
     _bias(phi, phid, sind, p, C, lever, hphi, h)
     disturbed = w.shape[0] == N
-    f[0, 0] = (w[0] if disturbed else 0.0) - h[0]
+    f[0] = (w[0] if disturbed else 0.0) - h[0]
     for j in range(1, N):
-        f[0, j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * x[N + j] - h[j]
-    solve_rows(M, f)
-    for j in range(N):
-        qdd[j] = f[0, j]
+        f[j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * x[N + j] - h[j]
+    solve(M, f, qdd)
 
 
 @njit(cache=True, error_model="numpy")

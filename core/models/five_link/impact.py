@@ -3,7 +3,7 @@
 import numpy as np
 from numba import njit
 
-from core.linear_solve import solve_rows
+from core.linear_solve import solve
 from core.models.five_link.dynamics import (N, com_lever, foot_lever, mass_matrix,
                                             point_jacobian)
 from core.models.five_link.params import MASS
@@ -43,7 +43,7 @@ def impact_extended(x, p, sol):
     point_jacobian(q, p, foot_lever(p), Jf)
     n = N + 2 + 2
     K = np.zeros((n, n))
-    rhs = np.zeros((1, n))     # one row: the right-hand side, then the solution
+    rhs = np.zeros(n)
     for r in range(N):
         for c in range(N):
             K[r, c] = M[r, c]
@@ -53,15 +53,14 @@ def impact_extended(x, p, sol):
     K[N, N] = K[N + 1, N + 1] = total
     for r in range(N + 2):
         for c in range(N):
-            rhs[0, r] += K[r, c] * qd[c]
+            rhs[r] += K[r, c] * qd[c]
     for c in range(2):
         for a in range(N):
             K[a, N + 2 + c] = -Jf[c, a]
             K[N + 2 + c, a] = Jf[c, a]
         K[N + c, N + 2 + c] = -1.0
         K[N + 2 + c, N + c] = 1.0
-    solve_rows(K, rhs)
-    sol[:] = rhs[0]
+    solve(K, rhs, sol)
 
 
 @njit(cache=True, error_model="numpy")
