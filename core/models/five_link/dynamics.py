@@ -139,31 +139,6 @@ def mass_matrix(q, p, M):
 
 
 @no_refcount
-def solve(A, b, out):
-    """out = A⁻¹ b by Gaussian elimination with partial pivoting (A and b are overwritten)."""
-    n = b.shape[0]
-    for col in range(n):
-        piv = col
-        for r in range(col + 1, n):
-            if abs(A[r, col]) > abs(A[piv, col]):
-                piv = r
-        if piv != col:
-            for c in range(n):
-                A[col, c], A[piv, c] = A[piv, c], A[col, c]
-            b[col], b[piv] = b[piv], b[col]
-        for r in range(col + 1, n):
-            f = A[r, col] / A[col, col]
-            for c in range(col, n):
-                A[r, c] -= f * A[col, c]
-            b[r] -= f * b[col]
-    for r in range(n - 1, -1, -1):
-        s = b[r]
-        for c in range(r + 1, n):
-            s -= A[r, c] * out[c]
-        out[r] = s / A[r, r]
-
-
-@no_refcount
 def _accelerations(x, u, w, p, work, qdd):
     """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
     M = work[3 * N:4 * N]
