@@ -81,11 +81,11 @@ def feature_terms(feature, p, x, S, fref, f, plus, minus, jac, probe, q, Q):
                 g += jac[r, a] * S[r, t] * (f[t] - fref[t])
         q[a] += 2.0 * g
         for b in range(n):
-            h = 0.0
+            s = 0.0
             for r in range(nf):
                 for t in range(nf):
-                    h += jac[r, a] * S[r, t] * jac[t, b]
-            Q[a, b] += 2.0 * h
+                    s += jac[r, a] * S[r, t] * jac[t, b]
+            Q[a, b] += 2.0 * s
 
 
 @no_refcount
