@@ -9,12 +9,26 @@ rather than the n (n + m + k)² of the full tensor.
 
 import numpy as np
 from numba import njit, prange, types
+from numba.core.dispatcher import Dispatcher
+from numba.core.types import CompileResultWAP
 
 from core.no_refcount import no_refcount
 
 VECTOR = types.float64[::1]
 STEP_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64, VECTOR)
 StepType = types.FunctionType(STEP_SIGNATURE)
+
+
+
+def first_class(kernel, signature):
+    """``kernel`` as the compiled first-class function of ``signature`` that the typed sweeps
+    take. Numba converts a dispatcher passed in their place anew on every call, in Python
+    (about 0.14 ms a call); its compiled entry is looked up once here. Anything else (a
+    ``cfunc``, or an object of Numba's wrapper-address protocol) is passed as it is."""
+    if isinstance(kernel, Dispatcher):
+        return CompileResultWAP(kernel.get_compile_result(signature))
+    return kernel
+
 
 JACOBIAN_STEP = 1e-6
 HESSIAN_STEP = 1e-4
@@ -84,4 +98,4 @@ def contracted_hessian(step, v, n, m, p, dt, lam, hess, out):
             hess[a, b] = hess[b, a] = corners / (4.0 * ha * hb)
 
 
-__all__ = ["STEP_SIGNATURE", "StepType", "contracted_hessian", "jacobian"]
+__all__ = ["STEP_SIGNATURE", "StepType", "contracted_hessian", "first_class", "jacobian"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -100,9 +101,14 @@ class DDPProblem:
     def steps(self) -> int:
         return self.u_init.shape[0]
 
-    def feature_kernel(self):
-        from core.ddp.kernels import no_feature
-        return self.feature if self.feature is not None else no_feature
+    @cached_property
+    def compiled(self):
+        """(step, feature) as the compiled first-class functions the sweeps take (no feature:
+        ``kernels.no_feature``), looked up once per problem (``derivatives.first_class``)."""
+        from core.ddp.derivatives import STEP_SIGNATURE, first_class
+        from core.ddp.kernels import FEATURE_SIGNATURE, no_feature
+        feature = self.feature if self.feature is not None else no_feature
+        return first_class(self.step, STEP_SIGNATURE), first_class(feature, FEATURE_SIGNATURE)
 
     def boundary_terms(self, x0: np.ndarray, xN: np.ndarray):
         """(cost, g_N, H_N, g_0, H_0) of the terminal or periodic penalty."""

@@ -77,7 +77,7 @@ def _weights(pb: DDPProblem) -> np.ndarray:
 def _rollout(pb: DDPProblem, x0, u, w, gs):
     n, steps, nz = pb.x0.shape[0], pb.steps, u.shape[1] + w.shape[1]
     x = np.zeros((steps + 1, n))
-    running = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, pb.correction,
+    running = kernels.forward(*pb.compiled, pb.params, pb.dt, pb.correction,
                               x0, np.zeros((steps + 1, n)), u, w, np.zeros((steps, nz)),
                               np.zeros((steps, nz, n)), 0.0, pb.x_ref, pb.P, pb.R, gs, pb.S,
                               pb.feature_ref, x, np.empty_like(u), np.empty_like(w))
@@ -104,7 +104,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
             from core.dp.problem import SolveCancelled
             raise SolveCancelled(f"cancelled after {iterations} iterations")
         t0 = time.perf_counter()
-        kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
+        kernels.linearize(pb.compiled[0], pb.params, pb.dt, x, u, w, pb.correction, jacs)
         t1 = time.perf_counter()
         timings["derivatives_s"] += t1 - t0
         raised = gs.copy()
@@ -122,7 +122,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         accepted = False
         for alpha in ALPHAS:
             start = x0 + alpha * dx0
-            trial = kernels.forward(pb.step, pb.feature_kernel(), pb.params, pb.dt, pb.correction,
+            trial = kernels.forward(*pb.compiled, pb.params, pb.dt, pb.correction,
                                     start, x, u, w, k, gains, alpha, pb.x_ref, pb.P, pb.R,
                                     gs, pb.S, pb.feature_ref, new_x, new_u, new_w)
             trial += pb.boundary_terms(start, new_x[-1])[0] if np.isfinite(trial) else 0.0
@@ -148,7 +148,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         if progress is not None:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
-    kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
+    kernels.linearize(pb.compiled[0], pb.params, pb.dt, x, u, w, pb.correction, jacs)
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
     m = u.shape[1]
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
@@ -160,7 +160,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
 def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs):
     _, g_n, h_n, _, _ = pb.boundary_terms(x0, x[-1])
     g_n, h_n = (np.ascontiguousarray(a, dtype=np.float64) for a in (g_n, h_n))
-    return kernels.backward(pb.step, pb.feature_kernel(), pb.params, pb.dt, x, u, w, jacs,
+    return kernels.backward(*pb.compiled, pb.params, pb.dt, x, u, w, jacs,
                             pb.x_ref, pb.P, pb.R, gs, pb.S, pb.feature_ref, g_n, h_n, float(mu),
                             pb.second_order, pb.raise_floor, k, gains, vx, vxx)
 

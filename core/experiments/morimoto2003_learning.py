@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.ddp import error_model, kernels
+from core.ddp.derivatives import STEP_SIGNATURE, first_class
 from core.models import five_link
 from core.models.five_link.dynamics import step
 from core.models.five_link.walker import policy_table
@@ -55,10 +56,10 @@ def tracking_controls(result, step_x, step_u, correction, p, dt) -> np.ndarray:
     would drift off the step (the model is unstable), and the design's own u_opt belongs
     to the uncorrected model's shorter step."""
     x, nxt, zero_w = step_x[0].copy(), np.empty(step_x.shape[1]), np.zeros(5)
-    u = np.empty_like(step_u)
+    u, compiled_step = np.empty_like(step_u), first_class(step, STEP_SIGNATURE)
     for i in range(len(u)):
         u[i] = step_u[i] + result.gains[min(i, len(result.gains) - 1)] @ (x - step_x[i])
-        kernels.advance(step, correction, i, x, u[i], zero_w, p, dt, nxt)
+        kernels.advance(compiled_step, correction, i, x, u[i], zero_w, p, dt, nxt)
         x[:] = nxt
     return u
 
