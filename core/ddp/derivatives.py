@@ -19,7 +19,6 @@ STEP_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64, VECTO
 StepType = types.FunctionType(STEP_SIGNATURE)
 
 
-
 def first_class(kernel, signature):
     """``kernel`` as the compiled first-class function of ``signature`` that the typed sweeps
     take. Numba converts a dispatcher passed in their place anew on every call, in Python
