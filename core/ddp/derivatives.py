@@ -3,8 +3,7 @@
 ``step(x, u, w, p, dt, out)`` is the model's transition (``STEP_SIGNATURE``). With
 v = (x, u, w) stacked, ``jacobian`` writes F_v (n, n + m + k) and ``contracted_hessian`` the
 Hessian of the scalar λ·F(v) (n + m + k, n + m + k): the only second-order term the DDP
-backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at 2 (n + m + k)² model steps
-rather than the n (n + m + k)² of the full tensor.
+backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at d² + d + 1 model steps (d = n + m + k).
 """
 
 import numpy as np
@@ -71,30 +70,39 @@ def _contracted(step, probe, n, m, p, dt, lam, out):
 
 @njit(parallel=True, cache=True, error_model="numpy")
 def contracted_hessian(step, v, n, m, p, dt, lam, hess, out):
-    """∂²(λ·F)/∂v² at v into ``hess`` (len(v), len(v)), symmetric; ``out`` (n,) scratch. The
-    d(d + 1)/2 entries of its lower triangle run in parallel, each on its own probe."""
+    """∂²(λ·F)/∂v² at v into ``hess`` (len(v), len(v)), symmetric; ``out`` (n,) scratch.
+
+    With f = λ·F and h_a the step along v_a, the diagonal is (f(+a) − 2f + f(−a)) / h_a². An
+    off-diagonal entry is the mean of the forward and the backward difference,
+    (f(+a+b) − f(+a) − f(+b) + f) / (h_a h_b) and the same with −a, −b: their O(h) errors
+    cancel, leaving O(h²) as the four corners f(±a±b) would, at two model steps per entry
+    instead of four, since the axis values f(±a) are the diagonal's. The 2d axis values run in
+    parallel, then the d(d − 1)/2 pairs, each on its own probe."""
     d = v.shape[0]
     centre = _contracted(step, v.copy(), n, m, p, dt, lam, out)
-    for entry in prange(d * (d + 1) // 2):
-        a = 0
-        while (a + 1) * (a + 2) // 2 <= entry:
-            a += 1
-        b = entry - a * (a + 1) // 2
+    axis = np.empty((d, 2))                 # f(v + h_a e_a), f(v − h_a e_a)
+    for e in prange(2 * d):
+        a, sign = e // 2, 1.0 if e % 2 == 0 else -1.0
         probe, values = v.copy(), np.empty(n)
+        probe[a] = v[a] + sign * _delta(HESSIAN_STEP, v, a)
+        axis[a, e % 2] = _contracted(step, probe, n, m, p, dt, lam, values)
+    for a in range(d):
         ha = _delta(HESSIAN_STEP, v, a)
-        if b == a:
-            probe[a] = v[a] + ha
-            up = _contracted(step, probe, n, m, p, dt, lam, values)
-            probe[a] = v[a] - ha
-            down = _contracted(step, probe, n, m, p, dt, lam, values)
-            hess[a, a] = (up - 2.0 * centre + down) / (ha * ha)
-        else:
-            hb = _delta(HESSIAN_STEP, v, b)
-            corners = 0.0
-            for sa, sb in ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)):
-                probe[a], probe[b] = v[a] + sa * ha, v[b] + sb * hb
-                corners += sa * sb * _contracted(step, probe, n, m, p, dt, lam, values)
-            hess[a, b] = hess[b, a] = corners / (4.0 * ha * hb)
+        hess[a, a] = (axis[a, 0] - 2.0 * centre + axis[a, 1]) / (ha * ha)
+    for entry in prange(d * (d - 1) // 2):
+        a = 1                               # the strict lower triangle, row by row
+        while (a + 1) * a // 2 <= entry:
+            a += 1
+        b = entry - a * (a - 1) // 2
+        probe, values = v.copy(), np.empty(n)
+        ha, hb = _delta(HESSIAN_STEP, v, a), _delta(HESSIAN_STEP, v, b)
+        probe[a], probe[b] = v[a] + ha, v[b] + hb
+        up = _contracted(step, probe, n, m, p, dt, lam, values)
+        probe[a], probe[b] = v[a] - ha, v[b] - hb
+        down = _contracted(step, probe, n, m, p, dt, lam, values)
+        forward = up - axis[a, 0] - axis[b, 0] + centre
+        backward = down - axis[a, 1] - axis[b, 1] + centre
+        hess[a, b] = hess[b, a] = (forward + backward) / (2.0 * ha * hb)
 
 
 __all__ = ["STEP_SIGNATURE", "StepType", "contracted_hessian", "first_class", "jacobian"]

@@ -1,7 +1,7 @@
 """One DDP / minimax-DDP iteration in plain NumPy: the tests' oracle for the Numba kernels and
 the benchmarks' baseline (``bench/ddp_iteration.py``), with the models' steps written out
 again in NumPy. Same maths as ``core.ddp.kernels``: central-difference Jacobians, the
-4-point Hessian of V_x·F, the joint (δu, δw) solve, no feature term."""
+finite-difference Hessian of V_x·F, the joint (δu, δw) solve, no feature term."""
 
 from __future__ import annotations
 
@@ -85,13 +85,16 @@ def contracted_hessian(step, v, n, m, p, dt, lam):
     hs = [HESSIAN_STEP * max(1.0, abs(v[a])) for a in range(d)]
     eye = np.eye(d)
     hess, centre = np.empty((d, d)), g(v)
+    up = [g(v + hs[a] * eye[a]) for a in range(d)]
+    down = [g(v - hs[a] * eye[a]) for a in range(d)]
     for a in range(d):
         ea = hs[a] * eye[a]
-        hess[a, a] = (g(v + ea) - 2 * centre + g(v - ea)) / hs[a] ** 2
+        hess[a, a] = (up[a] - 2 * centre + down[a]) / hs[a] ** 2
         for b in range(a):
             eb = hs[b] * eye[b]
-            corners = g(v + ea + eb) - g(v + ea - eb) - g(v - ea + eb) + g(v - ea - eb)
-            hess[a, b] = hess[b, a] = corners / (4 * hs[a] * hs[b])
+            forward = g(v + ea + eb) - up[a] - up[b] + centre
+            backward = g(v - ea - eb) - down[a] - down[b] + centre
+            hess[a, b] = hess[b, a] = (forward + backward) / (2 * hs[a] * hs[b])
     return hess
 
 
