@@ -1,7 +1,8 @@
 """Derivatives of a discrete model x' = F(x, u, w) by central finite differences (Numba).
 
 ``step(x, u, w, p, dt, out)`` is the model's transition (``STEP_SIGNATURE``). With
-v = (x, u, w) stacked, ``jacobian`` writes F_v (n, n + m + k) and ``contracted_hessian`` the
+v = (x, u, w) stacked, ``jacobian`` writes F_v (n, n + m + k), for models without an analytic
+one (``JACOBIAN_SIGNATURE``), and ``contracted_hessian`` the
 Hessian of the scalar λ·F(v) (n + m + k, n + m + k): the only second-order term the DDP
 backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at d² + d + 1 model steps (d = n + m + k).
 """
@@ -16,6 +17,10 @@ from core.no_refcount import no_refcount
 VECTOR = types.float64[::1]
 STEP_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64, VECTOR)
 StepType = types.FunctionType(STEP_SIGNATURE)
+# a model's analytic F_v: jacobian(x, u, w, p, dt, out (n, n + m + k))
+JACOBIAN_SIGNATURE = types.void(VECTOR, VECTOR, VECTOR, VECTOR, types.float64,
+                                types.float64[:, ::1])
+JacobianType = types.FunctionType(JACOBIAN_SIGNATURE)
 
 
 def first_class(kernel, signature):
@@ -105,4 +110,5 @@ def contracted_hessian(step, v, n, m, p, dt, lam, hess, out):
         hess[a, b] = hess[b, a] = (forward + backward) / (2.0 * ha * hb)
 
 
-__all__ = ["STEP_SIGNATURE", "StepType", "contracted_hessian", "first_class", "jacobian"]
+__all__ = ["JACOBIAN_SIGNATURE", "JacobianType", "STEP_SIGNATURE", "StepType",
+           "contracted_hessian", "first_class", "jacobian"]

@@ -31,7 +31,8 @@ so the design is the exact minimax solution of the game with those weights.
 import numpy as np
 from numba import njit, prange, types
 
-from core.ddp.derivatives import VECTOR, StepType, contracted_hessian, jacobian
+from core.ddp.derivatives import (JACOBIAN_SIGNATURE, VECTOR, JacobianType, StepType,
+                                  contracted_hessian, jacobian)
 from core.ddp.q_function import (add_terms, feature_terms, gauss_newton_model, is_saddle, policy,
                                  value_update)
 from core.no_refcount import no_refcount
@@ -53,16 +54,25 @@ def _stack(x, u, w):
     return v
 
 
-@njit(types.void(StepType, VECTOR, types.float64, _MATRIX, _MATRIX, _MATRIX, _STACK, _STACK),
-      parallel=True, cache=True, error_model="numpy")
-def linearize(step, p, dt, xs, us, ws, correction, jacs):
-    """F_v (n, n + m + k) at every step of the nominal trajectory, in parallel, with the
+@njit(JACOBIAN_SIGNATURE, cache=True, error_model="numpy")
+def no_jacobian(x, u, w, p, dt, out):
+    """The analytic Jacobian of models without one (``linearize`` then differences the step)."""
+
+
+@njit(types.void(StepType, JacobianType, types.boolean, VECTOR, types.float64, _MATRIX, _MATRIX,
+                 _MATRIX, _STACK, _STACK), parallel=True, cache=True, error_model="numpy")
+def linearize(step, analytic_jacobian, analytic, p, dt, xs, us, ws, correction, jacs):
+    """F_v (n, n + m + k) at every step of the nominal trajectory, in parallel: the model's
+    ``analytic_jacobian`` where ``analytic``, else central differences of ``step``; with the
     affine model correction's A_i, B_i added where there is one."""
     n, m = xs.shape[1], us.shape[1]
     for i in prange(us.shape[0]):
-        v = _stack(xs[i], us[i], ws[i])
-        probe, plus, minus = np.empty(v.shape[0]), np.empty(n), np.empty(n)
-        jacobian(step, v, n, m, p, dt, jacs[i], probe, plus, minus)
+        if analytic:
+            analytic_jacobian(xs[i], us[i], ws[i], p, dt, jacs[i])
+        else:
+            v = _stack(xs[i], us[i], ws[i])
+            probe, plus, minus = np.empty(v.shape[0]), np.empty(n), np.empty(n)
+            jacobian(step, v, n, m, p, dt, jacs[i], probe, plus, minus)
         if correction.shape[0]:
             jacs[i][:, :n + m] += correction[i][:, :n + m]
 
@@ -192,4 +202,4 @@ def forward(step, feature, p, dt, correction, x0, xs, us, ws, k, gains, alpha, x
     return cost
 
 
-__all__ = ["advance", "backward", "forward", "linearize", "no_feature"]
+__all__ = ["advance", "backward", "forward", "linearize", "no_feature", "no_jacobian"]

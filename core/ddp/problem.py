@@ -28,6 +28,8 @@ class DDPProblem:
 
     Attributes:
         step: the model's Numba transition ``step(x, u, w, p, dt, out)``.
+        jacobian: optional, the model's analytic F_v, ``jacobian(x, u, w, p, dt, out)`` into
+            (n, n + m + k); without it the linearisation takes central differences of ``step``.
         params: its packed parameters.
         dt: time step (s); the horizon is N = len(u_init) steps.
         x0: (n,) initial state.
@@ -76,6 +78,7 @@ class DDPProblem:
     regularisation: float = 1e-6
     raise_G: bool = False
     correction: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    jacobian: Callable | None = None
 
     def __post_init__(self) -> None:
         # the kernels are compiled for float64 arrays: integer weights (JSON "G": [5, 20])
@@ -109,6 +112,16 @@ class DDPProblem:
         from core.ddp.kernels import FEATURE_SIGNATURE, no_feature
         feature = self.feature if self.feature is not None else no_feature
         return first_class(self.step, STEP_SIGNATURE), first_class(feature, FEATURE_SIGNATURE)
+
+    @cached_property
+    def linearization(self):
+        """(step, analytic Jacobian, whether there is one) as ``kernels.linearize`` takes them
+        (no Jacobian: ``kernels.no_jacobian``)."""
+        from core.ddp.derivatives import JACOBIAN_SIGNATURE, first_class
+        from core.ddp.kernels import no_jacobian
+        analytic = self.jacobian if self.jacobian is not None else no_jacobian
+        return self.compiled[0], first_class(analytic, JACOBIAN_SIGNATURE), \
+            self.jacobian is not None
 
     def boundary_terms(self, x0: np.ndarray, xN: np.ndarray):
         """(cost, g_N, H_N, g_0, H_0) of the terminal or periodic penalty."""

@@ -104,7 +104,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
             from core.dp.problem import SolveCancelled
             raise SolveCancelled(f"cancelled after {iterations} iterations")
         t0 = time.perf_counter()
-        kernels.linearize(pb.compiled[0], pb.params, pb.dt, x, u, w, pb.correction, jacs)
+        kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
         t1 = time.perf_counter()
         timings["derivatives_s"] += t1 - t0
         raised = gs.copy()
@@ -148,7 +148,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         if progress is not None:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
-    kernels.linearize(pb.compiled[0], pb.params, pb.dt, x, u, w, pb.correction, jacs)
+    kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
     m = u.shape[1]
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)

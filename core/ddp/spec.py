@@ -31,12 +31,13 @@ class DDPModel:
     states: tuple[str, ...]
     controls: tuple[str, ...]
     disturbances: tuple[str, ...]
+    jacobian: Callable | None = None      # analytic F_v, where the model has one
 
 
 MODELS = {
     "swing_leg": DDPModel(swing_leg.step, swing_leg.params,
                           ("theta1", "theta2", "theta1_dot", "theta2_dot"), ("hip", "knee"),
-                          ("hip", "knee")),
+                          ("hip", "knee"), swing_leg.jacobian),
     "five_link": DDPModel(five_link.step, five_link.params,
                           tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6)),
                           ("knee_stance", "hip_stance", "hip_swing", "knee_swing"),
@@ -149,7 +150,7 @@ def problem_from_spec(spec: dict) -> DDPProblem:
                       second_order=bool(spec.get("second_order", True)),
                       raise_G=bool(spec.get("raise_G", False)),
                       max_iterations=int(spec.get("max_iterations", 100)),
-                      tolerance=float(spec.get("tolerance", 1e-7)))
+                      tolerance=float(spec.get("tolerance", 1e-7)), jacobian=model.jacobian)
 
 
 def step_axes(rows: int, name: str, labels) -> list[dict]:

@@ -78,7 +78,8 @@ def design(v: dict, nominal_x, nominal_u, minimax: bool, should_stop=None):
     pb = DDPProblem(leg.step, leg.params(), v["dt"], nominal_x[0], nominal_u, nominal_x,
                     v["P"] * np.eye(4), v["R"] * np.eye(2),
                     np.diag([v["P_N_angle"]] * 2 + [v["P_N_rate"]] * 2), G,
-                    second_order=bool(v["second_order"]), max_iterations=int(v["max_iterations"]))
+                    second_order=bool(v["second_order"]), max_iterations=int(v["max_iterations"]),
+                    jacobian=leg.jacobian)
     return solve(pb, should_stop=should_stop)
 
 

@@ -43,8 +43,9 @@ def params(thigh_mass=0.43, thigh_length=0.2, thigh_inertia=4.29e-4, shank_mass=
 
 
 @no_refcount
-def _accelerations(x, tau0, tau1, p):
-    """θ̈ (two floats) for state ``x`` and total joint torques τ, friction included."""
+def _terms(x, p):
+    """M(θ2)'s entries m11, m12, m22, the Coriolis factor h = m2 l1 c2 sin θ2, and gravity's
+    torques g1, g2 (c1, c2 the links' half lengths)."""
     c1, c2 = 0.5 * p[L1], 0.5 * p[L2]
     cos2, sin2 = np.cos(x[1]), np.sin(x[1])
     m11 = p[I1] + p[I2] + p[M1] * c1 * c1 + p[M2] * (p[L1] ** 2 + c2 * c2 + 2 * p[L1] * c2 * cos2)
@@ -54,10 +55,45 @@ def _accelerations(x, tau0, tau1, p):
     g1 = (p[M1] * c1 + p[M2] * p[L1]) * p[GRAVITY] * np.sin(x[0]) \
         + p[M2] * c2 * p[GRAVITY] * np.sin(x[0] + x[1])
     g2 = p[M2] * c2 * p[GRAVITY] * np.sin(x[0] + x[1])
+    return m11, m12, m22, h, g1, g2
+
+
+@no_refcount
+def _accelerations(x, tau0, tau1, p):
+    """θ̈ (two floats) for state ``x`` and total joint torques τ, friction included."""
+    m11, m12, m22, h, g1, g2 = _terms(x, p)
     b1 = tau0 - p[MU1] * x[2] + h * x[3] * (2 * x[2] + x[3]) - g1
     b2 = tau1 - p[MU2] * x[3] - h * x[2] * x[2] - g2
     det = m11 * m22 - m12 * m12
     return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
+
+
+@no_refcount
+def _rates_jacobian(x, tau0, tau1, p, A):
+    """∂θ̈/∂(x, τ) into A (2, 6): θ̈ = M⁻¹ b, so ∂θ̈/∂x_j = M⁻¹ (∂b/∂x_j − ∂M/∂x_j θ̈), where
+    only θ2 moves M, and ∂θ̈/∂τ = M⁻¹."""
+    m11, m12, m22, h, _, _ = _terms(x, p)
+    a0, a1 = _accelerations(x, tau0, tau1, p)
+    c2 = 0.5 * p[L2]
+    dm = p[M2] * p[L1] * c2 * np.sin(x[1])          # −∂m12/∂θ2 = −½ ∂m11/∂θ2
+    dh = p[M2] * p[L1] * c2 * np.cos(x[1])
+    shank = p[M2] * c2 * p[GRAVITY] * np.cos(x[0] + x[1])
+    thigh = (p[M1] * 0.5 * p[L1] + p[M2] * p[L1]) * p[GRAVITY] * np.cos(x[0])
+    det = m11 * m22 - m12 * m12
+    for j in range(6):
+        if j == 0:
+            r1, r2 = -thigh - shank, -shank
+        elif j == 1:
+            r1 = dh * x[3] * (2 * x[2] + x[3]) - shank + 2.0 * dm * a0 + dm * a1
+            r2 = -dh * x[2] * x[2] - shank + dm * a0
+        elif j == 2:
+            r1, r2 = -p[MU1] + 2.0 * h * x[3], -2.0 * h * x[2]
+        elif j == 3:
+            r1, r2 = 2.0 * h * (x[2] + x[3]), -p[MU2]
+        else:
+            r1, r2 = (1.0, 0.0) if j == 4 else (0.0, 1.0)
+        A[0, j] = (m22 * r1 - m12 * r2) / det
+        A[1, j] = (m11 * r2 - m12 * r1) / det
 
 
 @njit(cache=True, error_model="numpy")
@@ -84,6 +120,41 @@ def step(x, u, w, p, dt, out):
     rk4(dynamics, x, c, p, dt, 1, k[0], k[1], k[2], k[3], k[4], out)
 
 
+@njit(cache=True, error_model="numpy")
+def jacobian(x, u, w, p, dt, out):
+    """F_v of ``step`` at v = (x, u, w), analytic, into ``out`` (4, 6 + len(w)): the RK4
+    stages' Jacobians chained, J_s = ∂f/∂x S_s + ∂f/∂v with S_s = ∂(stage state)/∂v. The
+    disturbances add to the torques, so their columns are the torques' again."""
+    d = out.shape[1]
+    tau0 = u[0] + (w[0] if w.shape[0] == 2 else 0.0)
+    tau1 = u[1] + (w[1] if w.shape[0] == 2 else 0.0)
+    stage, rate = x.copy(), np.empty(4)
+    S, J, total, A = np.zeros((4, d)), np.empty((4, d)), np.zeros((4, d)), np.empty((2, 6))
+    for i in range(4):
+        S[i, i] = 1.0
+    for s in range(4):
+        _rates_jacobian(stage, tau0, tau1, p, A)
+        rate[0], rate[1] = stage[2], stage[3]
+        rate[2], rate[3] = _accelerations(stage, tau0, tau1, p)
+        for j in range(d):
+            J[0, j], J[1, j] = S[2, j], S[3, j]
+            for r in range(2):
+                v = A[r, 4 + (j - 4) % 2] if j >= 4 else 0.0
+                for c in range(4):
+                    v += A[r, c] * S[c, j]
+                J[2 + r, j] = v
+        weight = 2.0 if s == 1 or s == 2 else 1.0      # k1 + 2 k2 + 2 k3 + k4
+        ahead = dt if s == 2 else 0.0 if s == 3 else 0.5 * dt   # the next stage's offset
+        for i in range(4):
+            stage[i] = x[i] + ahead * rate[i]
+            for j in range(d):
+                total[i, j] += weight * J[i, j]
+                S[i, j] = (1.0 if i == j else 0.0) + ahead * J[i, j]
+    for i in range(4):
+        for j in range(d):
+            out[i, j] = (1.0 if i == j else 0.0) + dt / 6.0 * total[i, j]
+
+
 def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
     """The leg as an MJCF model: hinges about −y so that positive angles swing forward (+x)."""
     c1, c2 = 0.5 * p[L1], 0.5 * p[L2]
@@ -107,5 +178,5 @@ def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
 """
 
 
-__all__ = ["N_CONTROL", "N_DISTURBANCE", "N_STATE", "accelerations", "dynamics", "mjcf",
-           "params", "step"]
+__all__ = ["N_CONTROL", "N_DISTURBANCE", "N_STATE", "accelerations", "dynamics", "jacobian",
+           "mjcf", "params", "step"]

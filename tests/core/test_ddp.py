@@ -7,7 +7,7 @@ import pytest
 from numba import njit
 
 from core.ddp import DDPProblem, solve
-from core.ddp.derivatives import contracted_hessian, jacobian
+from core.ddp.derivatives import STEP_SIGNATURE, contracted_hessian, first_class, jacobian
 from core.dp.problem import SolveCancelled
 from core.experiments import get_experiment
 from core.models import swing_leg as leg
@@ -192,6 +192,44 @@ def test_finite_difference_derivatives_match_the_analytic_ones():
     assert np.allclose(hess, expected, atol=1e-6)
 
 
+def test_the_swing_legs_analytic_jacobian_matches_finite_differences():
+    """The RK4 step's chained stage Jacobians against central differences of the step, with
+    and without disturbances, friction on; the differences' own error is about 1e-10."""
+    p = leg.params(hip_friction=0.02, knee_friction=0.05)
+    step = first_class(leg.step, STEP_SIGNATURE)
+    rng = np.random.default_rng(4)
+    for k in range(40):
+        x, u = rng.uniform(-2, 2, 4), rng.uniform(-1, 1, 2)
+        w = rng.uniform(-1, 1, 2) if k % 2 else np.zeros(0)
+        v, d = np.concatenate([x, u, w]), 6 + w.shape[0]
+        analytic, differences = np.empty((4, d)), np.empty((4, d))
+        leg.jacobian(x, u, w, p, 0.001, analytic)
+        jacobian(step, v, 4, 2, p, 0.001, differences, np.empty(d), np.empty(4), np.empty(4))
+        assert np.allclose(analytic, differences, rtol=0, atol=1e-8 * np.abs(differences).max())
+
+
+def test_a_solve_with_the_analytic_jacobian_reaches_the_finite_difference_solve():
+    """Both linearisations lead the swing-leg minimax design to the same trajectory and gains,
+    and a ``ddp`` job's swing leg carries the analytic one."""
+    from core.ddp.spec import MODELS
+    assert MODELS["swing_leg"].jacobian is leg.jacobian and MODELS["five_link"].jacobian is None
+    v = get_experiment("morimoto2003_swing_leg").validate({"trials": 1})
+    from core.experiments.morimoto2003_swing_leg import _path, run_pd
+    path = _path(np.radians([15, 0]), np.radians([-20, 20]), 300, 0.001)
+    x, u = run_pd(leg.params(), path, np.array([1.0, 0.5]), np.array([0.05, 0.02]), 0.001)
+    x[-1] = [*np.radians([-20, 20]), 0, 0]
+    results = [solve(DDPProblem(leg.step, leg.params(), 0.001, x[0], u, x, 0.1 * np.eye(4),
+                                10 * np.eye(2), np.diag([5000.0, 5000.0, 10.0, 10.0]),
+                                v["G"] * np.eye(2), max_iterations=v["max_iterations"],
+                                jacobian=analytic))
+               for analytic in (leg.jacobian, None)]
+    ours, differenced = results
+    assert ours.iterations == differenced.iterations and ours.costs[-1] < 0.5 * ours.costs[0]
+    assert np.isclose(ours.costs[-1], differenced.costs[-1], rtol=1e-7)
+    assert np.allclose(ours.gains, differenced.gains, rtol=0, atol=1e-5 * np.abs(ours.gains).max())
+    assert np.allclose(ours.x, differenced.x, atol=1e-7)
+
+
 def test_swing_leg_accelerations_match_mujoco_for_its_mjcf():
     p = leg.params(hip_friction=0.02, knee_friction=0.05)
     model = mujoco.MjModel.from_xml_string(leg.mjcf(p))
@@ -303,7 +341,7 @@ def test_one_numba_iteration_matches_the_numpy_reference():
             gs = solver._weights(pb)
             x, _ = solver._rollout(pb, pb.x0, u, w, gs)
             k, gains, vx, vxx, jacs = solver._arrays(pb)
-            kernels.linearize(pb.step, pb.params, pb.dt, x, u, w, pb.correction, jacs)
+            kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
             ok, dv1, _ = solver._backward(pb, pb.x0, x, u, w, jacs, 0.0, k, gains, vx, vxx, gs)
             ref_k, ref_gains, ref_dv1, _ = numpy_reference.backward(
                 numpy_reference.swing_leg_step, pb, x, u, w)
