@@ -17,6 +17,9 @@ optima differ a little. "euler": a semi-implicit Euler step (Crocoddyl's
 ``IntegratedActionModelEuler``, whose cost is dt · l(x_i, u_i)) written here on
 ``swing_leg.accelerations``; there the two discrete problems are the same.
 
+Ours linearises by central differences of the step, and also by its analytic Jacobian, as
+Crocoddyl does by Pinocchio's: ``swing_leg.jacobian`` on "rk4" (what ``ddp`` jobs use),
+``euler_jacobian`` below on "euler".
 Each solver starts from the PD torques and stops by its own test (ours: relative change of
 the cost below 1e-7; Crocoddyl: Σ‖Q_u‖² below 1e-9). "solve ms" is the whole solve, setup
 included (DDPProblem or solver construction, the initial rollout), median of ``--repeats``
@@ -56,6 +59,18 @@ def euler_step(x, u, w, p, dt, out):
     leg.accelerations(x, u, p, qdd)
     out[2], out[3] = x[2] + dt * qdd[0], x[3] + dt * qdd[1]
     out[0], out[1] = x[0] + dt * out[2], x[1] + dt * out[3]
+
+
+@njit(cache=True, error_model="numpy")
+def euler_jacobian(x, u, w, p, dt, out):
+    """``euler_step``'s F_v (4, 6), analytic: v' = v + dt θ̈(x, u), θ' = θ + dt v'."""
+    A = np.empty((2, 6))
+    leg.rates_jacobian(x, u, p, A)
+    for r in range(2):
+        for j in range(6):
+            rate = (1.0 if j == 2 + r else 0.0) + dt * A[r, j]
+            out[2 + r, j] = rate
+            out[r, j] = (1.0 if j == r else 0.0) + dt * rate
 
 
 def nominal():
@@ -110,9 +125,9 @@ def our_cost(x, u, x_ref):
                  + e[-1] @ P_N @ e[-1])
 
 
-def run_ours(step, x_ref, u0, second_order):
+def run_ours(step, x_ref, u0, second_order, jacobian=None):
     pb = DDPProblem(step, leg.params(), DT, x_ref[0], u0, x_ref, P, R, P_N, np.zeros((0, 0)),
-                    second_order=second_order)
+                    second_order=second_order, jacobian=jacobian)
     r = solve(pb)
     return r.iterations, r.costs[-1], r.x, r.u
 
@@ -153,6 +168,9 @@ def compare(model, p, x_ref, u0, integrator, step, args):
             "ours 2nd order": lambda: run_ours(step, x_ref, u0, True),
             "Crocoddyl DDP": lambda: run_crocoddyl(problem, crocoddyl.SolverDDP, u0),
             "Crocoddyl FDDP": lambda: run_crocoddyl(problem, crocoddyl.SolverFDDP, u0)}
+    analytic = leg.jacobian if integrator == "rk4" else euler_jacobian   # ours above: differences
+    runs["ours GN, analytic"] = lambda: run_ours(step, x_ref, u0, False, analytic)
+    runs["ours 2nd, analytic"] = lambda: run_ours(step, x_ref, u0, True, analytic)
     print(f"{'threads':>7} {'solver':>18} {'iters':>5} {'solve ms (min-max)':>22} "
           f"{'ms/iter':>8} {'final cost':>11}")
     for threads in args.threads:
@@ -164,7 +182,7 @@ def compare(model, p, x_ref, u0, integrator, step, args):
             print(f"{threads:>7} {name:>18} {iters:>5} {med:>9.1f} ({low:.1f}-{high:.1f}) "
                   f"{med / iters:>8.2f} {cost:>11.6f}", flush=True)
     (_, _, xc, uc), (_, _, xo, uo) = out["Crocoddyl DDP"], out["ours Gauss-Newton"]
-    for name in ("ours Gauss-Newton", "ours 2nd order", "Crocoddyl FDDP"):
+    for name in [n for n in runs if n != "Crocoddyl DDP"]:
         print(f"max |u − u_Crocoddyl DDP| of {name}: {np.abs(out[name][3] - uc).max():.2e} "
               f"(max |u| {np.abs(uc).max():.3f} N·m)")
     print(f"each optimum in the other's cost: ours' in Crocoddyl's "

@@ -4,7 +4,8 @@
 v = (x, u, w) stacked, ``jacobian`` writes F_v (n, n + m + k), for models without an analytic
 one (``JACOBIAN_SIGNATURE``), and ``contracted_hessian`` the
 Hessian of the scalar λ·F(v) (n + m + k, n + m + k): the only second-order term the DDP
-backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at d² + d + 1 model steps (d = n + m + k).
+backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at d² + d + 1 model steps
+(d = n + m + k).
 """
 
 import numpy as np

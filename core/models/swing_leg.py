@@ -102,6 +102,12 @@ def accelerations(x, tau, p, qdd):
     qdd[0], qdd[1] = _accelerations(x, tau[0], tau[1], p)
 
 
+@njit(cache=True, error_model="numpy")
+def rates_jacobian(x, tau, p, A):
+    """∂θ̈/∂(θ1, θ2, θ̇1, θ̇2, τ_hip, τ_knee) into ``A`` (2, 6), friction included."""
+    _rates_jacobian(x, tau[0], tau[1], p, A)
+
+
 @no_refcount
 def dynamics(x, c, p, dx):
     """dx/dt with ``c`` = (u, w) stacked (4,)."""
@@ -179,4 +185,4 @@ def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
 
 
 __all__ = ["N_CONTROL", "N_DISTURBANCE", "N_STATE", "accelerations", "dynamics", "jacobian",
-           "mjcf", "params", "step"]
+           "mjcf", "params", "rates_jacobian", "step"]
