@@ -1,11 +1,10 @@
 """Derivatives of a discrete model x' = F(x, u, w) by central finite differences (Numba).
 
 ``step(x, u, w, p, dt, out)`` is the model's transition (``STEP_SIGNATURE``). With
-v = (x, u, w) stacked, ``jacobian`` writes F_v (n, n + m + k), for models without an analytic
-one (``JACOBIAN_SIGNATURE``), and ``contracted_hessian`` the
-Hessian of the scalar λ·F(v) (n + m + k, n + m + k): the only second-order term the DDP
-backward pass needs (V_x(i+1)·F_vv in Appendix A, eq. 15), at d² + d + 1 model steps
-(d = n + m + k).
+v = (x, u, w) stacked and d = n + m + k, ``jacobian`` writes F_v (n, d), for models without an
+analytic one (``JACOBIAN_SIGNATURE``), and ``contracted_hessian`` the Hessian of the scalar
+λ·F(v) (d, d): the only second-order term the DDP backward pass needs (V_x(i+1)·F_vv in
+Appendix A, eq. 15), at d² + d + 1 model steps.
 """
 
 import numpy as np

@@ -10,7 +10,8 @@ and shank of Table I (link 2 and link 1), centres of mass at mid-length.
     M(θ) θ̈ + c(θ, θ̇) + g(θ) = u + w − μ θ̇
 
 ``step`` is one RK4 step of length dt with u and w held: the discrete model x_{i+1} = F(x_i,
-u_i, w_i) the DDP optimises (``core.ddp``).
+u_i, w_i) the DDP optimises (``core.ddp``); ``jacobian`` is its analytic F_v, which the DDP
+linearisation takes instead of differencing the step.
 """
 
 from __future__ import annotations
