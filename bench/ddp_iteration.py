@@ -3,6 +3,8 @@
 
     PYTHONPATH=. .venv/bin/python bench/ddp_iteration.py [--iterations 8]
 
+Both sides linearise by central differences (the swing leg's analytic Jacobian, which ``ddp``
+jobs use, is timed in ``bench/ddp_crocoddyl.py``), so that they run the same iteration.
 Problems: the swing leg of ``morimoto2003_swing_leg`` (N = 300, 1 ms) and the five-link half
 cycle of ``morimoto2003`` (a settled PD step, N = 175 at 2 ms) with a quadratic terminal cost
 on the nominal's end (the NumPy reference has no feature term or periodic penalty). Numba
@@ -34,8 +36,7 @@ def swing_problem(second: int, minimax: bool, iterations: int):
     G = 20 * np.eye(2) if minimax else np.zeros((0, 0))
     return DDPProblem(leg.step, leg.params(), 0.001, x[0], u, x, 0.1 * np.eye(4), 10 * np.eye(2),
                       np.diag([5000.0, 5000.0, 10.0, 10.0]), G, second_order=bool(second),
-                      max_iterations=iterations, jacobian=leg.jacobian), \
-        numpy_reference.swing_leg_step
+                      max_iterations=iterations), numpy_reference.swing_leg_step
 
 
 def walking_problem(second: int, minimax: bool, iterations: int):
