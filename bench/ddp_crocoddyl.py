@@ -64,8 +64,8 @@ def euler_step(x, u, w, p, dt, out):
 @njit(cache=True, error_model="numpy")
 def euler_jacobian(x, u, w, p, dt, out):
     """``euler_step``'s F_v (4, 6), analytic: v' = v + dt θ̈(x, u), θ' = θ + dt v'."""
-    A = np.empty((2, 6))
-    leg.rates_jacobian(x, u, p, A)
+    A, qdd = np.empty((2, 6)), np.empty(2)
+    leg.rates(x, u, w, p, A, qdd)
     for r in range(2):
         for j in range(6):
             rate = (1.0 if j == 2 + r else 0.0) + dt * A[r, j]

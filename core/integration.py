@@ -1,5 +1,7 @@
-"""Classic fourth-order Runge–Kutta with the action held constant (Numba kernel)."""
+"""Classic fourth-order Runge–Kutta with the action held constant (Numba kernels), and the
+Jacobian of one such step."""
 
+import numpy as np
 from numba import njit
 
 
@@ -34,6 +36,43 @@ def rk4_from(dynamics, x, k1, u, p, h, k2, k3, k4, tmp):
     dynamics(tmp, u, p, k4)
     for i in range(d):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def rk4_jacobian(rates, x, u, w, p, dt, out):
+    """∂x'/∂v, v = (x, u, w), of one RK4 step of dt with u and w held, for a second-order
+    system x = (q, q̇), ẋ = (q̇, q̈(x, u, w)), into ``out`` (len(x), len(v)).
+    ``rates(x, u, w, p, A, qdd)`` writes q̈ and A = ∂q̈/∂v (len(q), len(v)) at a state. The
+    four stages' Jacobians are chained: J_s = ∂f/∂x S_s + ∂f/∂(u, w), with S_s = ∂(stage
+    state)/∂v."""
+    n, d = x.shape[0], out.shape[1]
+    half = n // 2
+    stage, rate, qdd = x.copy(), np.empty(n), np.empty(half)
+    S, J, total, A = np.zeros((n, d)), np.empty((n, d)), np.zeros((n, d)), np.empty((half, d))
+    for i in range(n):
+        S[i, i] = 1.0
+    for s in range(4):
+        rates(stage, u, w, p, A, qdd)
+        for j in range(d):
+            for i in range(half):
+                J[i, j] = S[half + i, j]
+            for r in range(half):
+                v = A[r, j] if j >= n else 0.0
+                for c in range(n):
+                    v += A[r, c] * S[c, j]
+                J[half + r, j] = v
+        for i in range(half):
+            rate[i], rate[half + i] = stage[half + i], qdd[i]
+        weight = 2.0 if s == 1 or s == 2 else 1.0          # k1 + 2 k2 + 2 k3 + k4
+        ahead = dt if s == 2 else 0.0 if s == 3 else 0.5 * dt   # the next stage's offset
+        for i in range(n):
+            stage[i] = x[i] + ahead * rate[i]
+            for j in range(d):
+                total[i, j] += weight * J[i, j]
+                S[i, j] = (1.0 if i == j else 0.0) + ahead * J[i, j]
+    for i in range(n):
+        for j in range(d):
+            out[i, j] = (1.0 if i == j else 0.0) + dt / 6.0 * total[i, j]
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -41,7 +41,8 @@ MODELS = {
     "five_link": DDPModel(five_link.step, five_link.params,
                           tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6)),
                           ("knee_stance", "hip_stance", "hip_swing", "knee_swing"),
-                          ("ankle", "knee_stance", "hip_stance", "hip_swing", "knee_swing")),
+                          ("ankle", "knee_stance", "hip_stance", "hip_swing", "knee_swing"),
+                          five_link.jacobian),
 }
 MAX_STEPS = 20_000
 MAX_DT = 1.0           # s

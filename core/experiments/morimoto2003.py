@@ -102,6 +102,7 @@ def design(v: dict, p, x_ref, u_init, minimax: bool, x0=None, correction=None,
                     boundary=periodic_boundary(p, v["P0"], PN), optimise_x0=True,
                     second_order=bool(v["second_order"]),
                     max_iterations=int(v["max_iterations"]), raise_G=minimax and bool(v["raise_G"]),
+                    jacobian=five_link.jacobian,
                     **({} if correction is None else {"correction": correction}))
     return solve(pb, should_stop=should_stop)
 

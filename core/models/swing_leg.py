@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from core.integration import rk4
+from core.integration import rk4, rk4_jacobian
 from core.no_refcount import no_refcount
 
 M1, L1, I1, M2, L2, I2, GRAVITY, MU1, MU2 = range(9)
@@ -70,18 +70,21 @@ def _accelerations(x, tau0, tau1, p):
 
 
 @no_refcount
-def _rates_jacobian(x, tau0, tau1, p, A):
-    """∂θ̈/∂(x, τ) into A (2, 6): θ̈ = M⁻¹ b, so ∂θ̈/∂x_j = M⁻¹ (∂b/∂x_j − ∂M/∂x_j θ̈), where
-    only θ2 moves M, and ∂θ̈/∂τ = M⁻¹."""
+def rates(x, u, w, p, A, qdd):
+    """θ̈ into ``qdd`` and ∂θ̈/∂(x, u, w) into A (2, 6 + len(w)): θ̈ = M⁻¹ b, so ∂θ̈/∂x_j =
+    M⁻¹ (∂b/∂x_j − ∂M/∂x_j θ̈), where only θ2 moves M, and ∂θ̈/∂u = ∂θ̈/∂w = M⁻¹."""
+    disturbed = w.shape[0] == 2
+    tau0, tau1 = u[0] + (w[0] if disturbed else 0.0), u[1] + (w[1] if disturbed else 0.0)
     m11, m12, m22, h, _, _ = _terms(x, p)
     a0, a1 = _accelerations(x, tau0, tau1, p)
+    qdd[0], qdd[1] = a0, a1
     c2 = 0.5 * p[L2]
     dm = p[M2] * p[L1] * c2 * np.sin(x[1])          # −∂m12/∂θ2 = −½ ∂m11/∂θ2
     dh = p[M2] * p[L1] * c2 * np.cos(x[1])
     shank = p[M2] * c2 * p[GRAVITY] * np.cos(x[0] + x[1])
     thigh = (p[M1] * 0.5 * p[L1] + p[M2] * p[L1]) * p[GRAVITY] * np.cos(x[0])
     det = m11 * m22 - m12 * m12
-    for j in range(6):
+    for j in range(A.shape[1]):
         if j == 0:
             r1, r2 = -thigh - shank, -shank
         elif j == 1:
@@ -91,8 +94,8 @@ def _rates_jacobian(x, tau0, tau1, p, A):
             r1, r2 = -p[MU1] + 2.0 * h * x[3], -2.0 * h * x[2]
         elif j == 3:
             r1, r2 = 2.0 * h * (x[2] + x[3]), -p[MU2]
-        else:
-            r1, r2 = (1.0, 0.0) if j == 4 else (0.0, 1.0)
+        else:                                       # u's columns, then w's again
+            r1, r2 = (1.0, 0.0) if j % 2 == 0 else (0.0, 1.0)
         A[0, j] = (m22 * r1 - m12 * r2) / det
         A[1, j] = (m11 * r2 - m12 * r1) / det
 
@@ -101,12 +104,6 @@ def _rates_jacobian(x, tau0, tau1, p, A):
 def accelerations(x, tau, p, qdd):
     """θ̈ for state ``x`` and total joint torques ``tau`` (2,), friction included."""
     qdd[0], qdd[1] = _accelerations(x, tau[0], tau[1], p)
-
-
-@njit(cache=True, error_model="numpy")
-def rates_jacobian(x, tau, p, A):
-    """∂θ̈/∂(θ1, θ2, θ̇1, θ̇2, τ_hip, τ_knee) into ``A`` (2, 6), friction included."""
-    _rates_jacobian(x, tau[0], tau[1], p, A)
 
 
 @no_refcount
@@ -129,37 +126,8 @@ def step(x, u, w, p, dt, out):
 
 @njit(cache=True, error_model="numpy")
 def jacobian(x, u, w, p, dt, out):
-    """F_v of ``step`` at v = (x, u, w), analytic, into ``out`` (4, 6 + len(w)): the RK4
-    stages' Jacobians chained, J_s = ∂f/∂x S_s + ∂f/∂v with S_s = ∂(stage state)/∂v. The
-    disturbances add to the torques, so their columns are the torques' again."""
-    d = out.shape[1]
-    tau0 = u[0] + (w[0] if w.shape[0] == 2 else 0.0)
-    tau1 = u[1] + (w[1] if w.shape[0] == 2 else 0.0)
-    stage, rate = x.copy(), np.empty(4)
-    S, J, total, A = np.zeros((4, d)), np.empty((4, d)), np.zeros((4, d)), np.empty((2, 6))
-    for i in range(4):
-        S[i, i] = 1.0
-    for s in range(4):
-        _rates_jacobian(stage, tau0, tau1, p, A)
-        rate[0], rate[1] = stage[2], stage[3]
-        rate[2], rate[3] = _accelerations(stage, tau0, tau1, p)
-        for j in range(d):
-            J[0, j], J[1, j] = S[2, j], S[3, j]
-            for r in range(2):
-                v = A[r, 4 + (j - 4) % 2] if j >= 4 else 0.0
-                for c in range(4):
-                    v += A[r, c] * S[c, j]
-                J[2 + r, j] = v
-        weight = 2.0 if s == 1 or s == 2 else 1.0      # k1 + 2 k2 + 2 k3 + k4
-        ahead = dt if s == 2 else 0.0 if s == 3 else 0.5 * dt   # the next stage's offset
-        for i in range(4):
-            stage[i] = x[i] + ahead * rate[i]
-            for j in range(d):
-                total[i, j] += weight * J[i, j]
-                S[i, j] = (1.0 if i == j else 0.0) + ahead * J[i, j]
-    for i in range(4):
-        for j in range(d):
-            out[i, j] = (1.0 if i == j else 0.0) + dt / 6.0 * total[i, j]
+    """F_v of ``step`` at v = (x, u, w), analytic, into ``out`` (4, 6 + len(w))."""
+    rk4_jacobian(rates, x, u, w, p, dt, out)
 
 
 def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
@@ -186,4 +154,4 @@ def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
 
 
 __all__ = ["N_CONTROL", "N_DISTURBANCE", "N_STATE", "accelerations", "dynamics", "jacobian",
-           "mjcf", "params", "rates_jacobian", "step"]
+           "mjcf", "params", "rates", "step"]

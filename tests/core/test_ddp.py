@@ -10,6 +10,7 @@ from core.ddp import DDPProblem, solve
 from core.ddp.derivatives import STEP_SIGNATURE, contracted_hessian, first_class, jacobian
 from core.dp.problem import SolveCancelled
 from core.experiments import get_experiment
+from core.models import five_link
 from core.models import swing_leg as leg
 
 N_X, N_U, N_W = 3, 2, 2
@@ -210,9 +211,10 @@ def test_the_swing_legs_analytic_jacobian_matches_finite_differences():
 
 def test_a_solve_with_the_analytic_jacobian_reaches_the_finite_difference_solve():
     """Both linearisations lead the swing-leg minimax design to the same trajectory and gains,
-    and a ``ddp`` job's swing leg carries the analytic one."""
+    and the models of ``ddp`` jobs carry their analytic ones."""
     from core.ddp.spec import MODELS
-    assert MODELS["swing_leg"].jacobian is leg.jacobian and MODELS["five_link"].jacobian is None
+    assert MODELS["swing_leg"].jacobian is leg.jacobian
+    assert MODELS["five_link"].jacobian is five_link.jacobian
     v = get_experiment("morimoto2003_swing_leg").validate({"trials": 1})
     from core.experiments.morimoto2003_swing_leg import _path, run_pd
     path = _path(np.radians([15, 0]), np.radians([-20, 20]), 300, 0.001)

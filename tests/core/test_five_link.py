@@ -82,15 +82,25 @@ def test_step_and_jacobians_match_a_complex_step_reference():
         jac = np.empty((10, 19))
         jacobian(fl.step, np.concatenate([x, u, w]), 10, 4, p, dt, jac, np.empty(19), np.empty(10),
                  np.empty(10))
-        a, b, bw = jac[:, :10], jac[:, 10:14], jac[:, 14:]
+        exact = np.empty((10, 19))
+        fl.jacobian(x, u, w, p, dt, exact)
         h = 1e-30
-        for analytic, which, size in ((a, 0, 10), (b, 1, 4), (bw, 2, 5)):
+        for which, offset, size in ((0, 0, 10), (1, 10, 4), (2, 14, 5)):
             for j in range(size):
                 args = [x.astype(complex), u.astype(complex), w.astype(complex)]
                 args[which][j] += 1j * h
                 column = five_link_step(*args, p, dt).imag / h
-                np.testing.assert_allclose(analytic[:, j], column, rtol=1e-6,
-                                           atol=1e-7 * (1 + np.max(np.abs(column))))
+                scale = 1 + np.max(np.abs(column))
+                # central differences to their own error; the analytic F_v to rounding
+                np.testing.assert_allclose(jac[:, offset + j], column, rtol=1e-6,
+                                           atol=1e-7 * scale)
+                np.testing.assert_allclose(exact[:, offset + j], column, rtol=0,
+                                           atol=1e-11 * scale)
+        without_w = np.empty((10, 14))          # standard DDP: no disturbance columns
+        fl.jacobian(x, u, np.zeros(0), p, dt, without_w)
+        w_free = np.empty((10, 19))
+        fl.jacobian(x, u, np.zeros(5), p, dt, w_free)
+        np.testing.assert_allclose(without_w, w_free[:, :14], rtol=0, atol=1e-13)
 
 
 def _strike_state(rng):
