@@ -3,8 +3,8 @@
 
     PYTHONPATH=. .venv/bin/python bench/ddp_iteration.py [--iterations 8]
 
-Both sides linearise by central differences (the swing leg's analytic Jacobian, which ``ddp``
-jobs use, is timed in ``bench/ddp_crocoddyl.py``), so that they run the same iteration.
+Both sides linearise by central differences, so that they run the same iteration (``ddp``
+jobs use the models' analytic Jacobians; docs/benchmarks.md times those apart).
 Problems: the swing leg of ``morimoto2003_swing_leg`` (N = 300, 1 ms) and the five-link half
 cycle of ``morimoto2003`` (a settled PD step, N = 175 at 2 ms) with a quadratic terminal cost
 on the nominal's end (the NumPy reference has no feature term or periodic penalty). Numba
