@@ -43,6 +43,7 @@ FOOT_PATH = np.array([1.0, 1.0, 0.0, 1.0, 1.0])
 # the cosines and sines of φ_j − φ_k (N rows each), then gravity's lever, φ, φ̇, h_φ, h and the
 # generalised force
 DYNAMICS_ROWS = 6 * N + 6
+FORCE_ROW = 6 * N + 5
 
 
 @no_refcount
@@ -139,20 +140,28 @@ def mass_matrix(q, p, M):
 
 
 @no_refcount
-def _accelerations(x, u, w, p, work, qdd):
-    """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
-    M = work[3 * N:4 * N]
+def equations(x, u, w, p, work, M):
+    """M q̈ = f at (x, u, w): M into ``M`` and f = B (u + w_1..4) + e_ankle w0 − h − friction
+    into work's last row (``FORCE_ROW``), with what the bias terms share (the levers, C, the
+    cosines and sines, gravity's lever, φ, φ̇) left in ``work`` (DYNAMICS_ROWS, N)."""
     _mass_terms(x[:N], p, work, M)
     C, sind = work[N:2 * N], work[5 * N:6 * N]
     lever, phi, phid, hphi, h, f = (work[6 * N], work[6 * N + 1], work[6 * N + 2],
-                                    work[6 * N + 3], work[6 * N + 4], work[6 * N + 5])
+                                    work[6 * N + 3], work[6 * N + 4], work[FORCE_ROW])
     absolute_angles(x[N:], phid)
     _bias(phi, phid, sind, p, C, lever, hphi, h)
     disturbed = w.shape[0] == N
     f[0] = (w[0] if disturbed else 0.0) - h[0]
     for j in range(1, N):
         f[j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * x[N + j] - h[j]
-    solve(M, f, qdd)
+
+
+@no_refcount
+def _accelerations(x, u, w, p, work, qdd):
+    """``accelerations`` in the caller's scratch ``work`` (DYNAMICS_ROWS, N)."""
+    M = work[3 * N:4 * N]
+    equations(x, u, w, p, work, M)
+    solve(M, work[FORCE_ROW], qdd)
 
 
 @njit(cache=True, error_model="numpy")

@@ -17,8 +17,8 @@ from numba import njit
 
 from core.integration import rk4_jacobian
 from core.linear_solve import solve
-from core.models.five_link.dynamics import (DYNAMICS_ROWS, N, _bias, _mass_terms,
-                                            absolute_angles)
+from core.models.five_link.dynamics import (DYNAMICS_ROWS, FORCE_ROW, N, absolute_angles,
+                                            equations)
 from core.models.five_link.params import FRICTION, GRAVITY
 
 
@@ -58,19 +58,11 @@ def _pulled_back(r, a, out):
 @njit(cache=True, error_model="numpy")
 def rates(x, u, w, p, A, qdd):
     """q̈ into ``qdd`` and ∂q̈/∂(x, u, w) into A (5, 14 + len(w))."""
-    work, M = np.empty((DYNAMICS_ROWS, N)), np.empty((N, N))
-    _mass_terms(x[:N], p, work, M)
+    work, M, scratch = np.empty((DYNAMICS_ROWS, N)), np.empty((N, N)), np.empty((N + 1, N))
+    equations(x, u, w, p, work, M)
     C, cosd, sind = work[N:2 * N], work[4 * N:5 * N], work[5 * N:6 * N]
-    lever, phi, phid, hphi, h, f = (work[6 * N], work[6 * N + 1], work[6 * N + 2],
-                                    work[6 * N + 3], work[6 * N + 4], work[6 * N + 5])
-    absolute_angles(x[N:], phid)
-    _bias(phi, phid, sind, p, C, lever, hphi, h)
-    disturbed = w.shape[0] == N
-    f[0] = (w[0] if disturbed else 0.0) - h[0]
-    for j in range(1, N):
-        f[j] = u[j - 1] + (w[j] if disturbed else 0.0) - p[FRICTION + j - 1] * x[N + j] - h[j]
-    scratch = np.empty((N + 1, N))
-    _solve(M, f, qdd, scratch)
+    lever, phi, phid = work[6 * N], work[6 * N + 1], work[6 * N + 2]
+    _solve(M, work[FORCE_ROW], qdd, scratch)
     phidd, rq, rqd = np.empty(N), np.empty((N, N)), np.empty((N, N))
     absolute_angles(qdd, phidd)
     _angle_terms(phi, phid, phidd, p, C, cosd, sind, lever, rq, rqd)
