@@ -110,5 +110,28 @@ def contracted_hessian(step, v, n, m, p, dt, lam, hess, out):
         hess[a, b] = hess[b, a] = (forward + backward) / (2.0 * ha * hb)
 
 
+@njit(parallel=True, cache=True, error_model="numpy")
+def jacobian_hessian(analytic_jacobian, v, n, m, p, dt, lam, hess):
+    """∂²(λ·F)/∂v² at v into ``hess`` (len(v), len(v)) for a model with an analytic F_v:
+    column a is the central difference of the gradient λᵀF_v along v_a, 2 len(v) Jacobians
+    in parallel over a, and the two triangles are then averaged. Its error is the first
+    differences' (O(h²) with rounding ε/h), not the second differences' ε/h²."""
+    d = v.shape[0]
+    for a in prange(d):
+        probe, jac = v.copy(), np.empty((n, d))
+        h = _delta(JACOBIAN_STEP, v, a)
+        for sign in (1.0, -1.0):
+            probe[a] = v[a] + sign * h
+            analytic_jacobian(probe[:n], probe[n:n + m], probe[n + m:], p, dt, jac)
+            for b in range(d):
+                g = 0.0
+                for i in range(n):
+                    g += lam[i] * jac[i, b]
+                hess[b, a] = g if sign > 0 else (hess[b, a] - g) / (2.0 * h)
+    for a in range(d):
+        for b in range(a):
+            hess[a, b] = hess[b, a] = 0.5 * (hess[a, b] + hess[b, a])
+
+
 __all__ = ["JACOBIAN_SIGNATURE", "JacobianType", "STEP_SIGNATURE", "StepType",
-           "contracted_hessian", "first_class", "jacobian"]
+           "contracted_hessian", "first_class", "jacobian", "jacobian_hessian"]

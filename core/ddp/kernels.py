@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit, prange, types
 
 from core.ddp.derivatives import (JACOBIAN_SIGNATURE, VECTOR, JacobianType, StepType,
-                                  contracted_hessian, jacobian)
+                                  contracted_hessian, jacobian, jacobian_hessian)
 from core.ddp.q_function import (add_terms, feature_terms, gauss_newton_model, is_saddle, policy,
                                  value_update)
 from core.no_refcount import no_refcount
@@ -119,13 +119,17 @@ def _raise(qww, floor):
 
 
 @njit(types.Tuple((types.boolean, types.float64, types.float64))(
-    StepType, FeatureType, VECTOR, types.float64, _MATRIX, _MATRIX, _MATRIX, _STACK, _MATRIX,
-    _MATRIX, _MATRIX, _STACK, _MATRIX, VECTOR, VECTOR, _MATRIX, types.float64, types.boolean,
-    types.float64, _MATRIX, _STACK, _MATRIX, _STACK), cache=True, error_model="numpy")
-def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx_n, vxx_n, mu,
-             second_order, raise_floor, k_out, gain_out, vx_out, vxx_out):
+    StepType, FeatureType, JacobianType, types.boolean, VECTOR, types.float64, _MATRIX, _MATRIX,
+    _MATRIX, _STACK, _MATRIX, _MATRIX, _MATRIX, _STACK, _MATRIX, VECTOR, VECTOR, _MATRIX,
+    types.float64, types.boolean, types.float64, _MATRIX, _STACK, _MATRIX, _STACK), cache=True,
+    error_model="numpy")
+def backward(step, feature, analytic_jacobian, analytic, p, dt, xs, us, ws, jacs, xref, P, R, gs,
+             S, fref, vx_n, vxx_n, mu, second_order, raise_floor, k_out, gain_out, vx_out,
+             vxx_out):
     """One backward pass; returns (ok, ΔV1 = Σ kᵀQ_z, ΔV2 = Σ ½kᵀQ_zz k), the expected change
-    terms, or (False, the step where Q_zz is no saddle, 0).
+    terms, or (False, the step where Q_zz is no saddle, 0). The second-order term V_x·F_vv
+    comes from differences of the model's analytic Jacobian where ``analytic``, else from
+    second differences of ``step``.
 
     ``gs`` (N, k, k) holds G_i, raised in place where ``raise_floor`` > 0 (see the module's
     doc). Writes the feedforward k (N, m + k), gains K (N, m + k, n) and V_x, V_xx (N + 1, ...)."""
@@ -141,7 +145,10 @@ def backward(step, feature, p, dt, xs, us, ws, jacs, xref, P, R, gs, S, fref, vx
                                     np.empty(n))
     dv1, dv2 = 0.0, 0.0
     for i in range(steps - 1, -1, -1):
-        if second_order:
+        if second_order and analytic:
+            jacobian_hessian(analytic_jacobian, _stack(xs[i], us[i], ws[i]), n, m, p, dt,
+                             vx_out[i + 1], hess)
+        elif second_order:
             contracted_hessian(step, _stack(xs[i], us[i], ws[i]), n, m, p, dt, vx_out[i + 1],
                                hess, out)
         gauss_newton_model(i, jacs, vx_out, vxx_out, xs, xref, us, ws, P, R, gs, VJ, q, Q)

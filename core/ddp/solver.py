@@ -160,9 +160,10 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
 def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs):
     _, g_n, h_n, _, _ = pb.boundary_terms(x0, x[-1])
     g_n, h_n = (np.ascontiguousarray(a, dtype=np.float64) for a in (g_n, h_n))
-    return kernels.backward(*pb.compiled, pb.params, pb.dt, x, u, w, jacs,
-                            pb.x_ref, pb.P, pb.R, gs, pb.S, pb.feature_ref, g_n, h_n, float(mu),
-                            pb.second_order, pb.raise_floor, k, gains, vx, vxx)
+    _, analytic_jacobian, analytic = pb.linearization
+    return kernels.backward(*pb.compiled, analytic_jacobian, analytic, pb.params, pb.dt, x, u, w,
+                            jacs, pb.x_ref, pb.P, pb.R, gs, pb.S, pb.feature_ref, g_n, h_n,
+                            float(mu), pb.second_order, pb.raise_floor, k, gains, vx, vxx)
 
 
 def _initial_step(pb, x0, x, vx0, vxx0, mu, dv1, dv2):

@@ -23,13 +23,27 @@ from core.models.five_link.params import FRICTION, GRAVITY
 
 
 @njit(cache=True, error_model="numpy")
-def _solve(M, b, out, scratch):
-    """out = M⁻¹ b, M and b kept: ``solve`` runs on copies in ``scratch`` (N + 1, N)."""
+def _inverse(M, out, scratch):
+    """out = M⁻¹, column by column (``solve`` on copies in ``scratch`` (N + 1, N))."""
+    column = np.empty(N)
+    for c in range(N):
+        for r in range(N):
+            for k in range(N):
+                scratch[r, k] = M[r, k]
+            scratch[N, r] = 1.0 if r == c else 0.0
+        solve(scratch[:N], scratch[N], column)
+        for r in range(N):
+            out[r, c] = column[r]
+
+
+@njit(cache=True, error_model="numpy")
+def _times(inverse, b, sign, out):
+    """out = sign · M⁻¹ b."""
     for r in range(N):
+        total = 0.0
         for c in range(N):
-            scratch[r, c] = M[r, c]
-        scratch[N, r] = b[r]
-    solve(scratch[:N], scratch[N], out)
+            total += inverse[r, c] * b[c]
+        out[r] = sign * total
 
 
 @njit(cache=True, error_model="numpy")
@@ -61,25 +75,23 @@ def rates(x, u, w, p, A, qdd):
     work, M, scratch = np.empty((DYNAMICS_ROWS, N)), np.empty((N, N)), np.empty((N + 1, N))
     equations(x, u, w, p, work, M)
     C, cosd, sind = work[N:2 * N], work[4 * N:5 * N], work[5 * N:6 * N]
-    lever, phi, phid = work[6 * N], work[6 * N + 1], work[6 * N + 2]
-    _solve(M, work[FORCE_ROW], qdd, scratch)
+    lever, phi, phid, f = work[6 * N], work[6 * N + 1], work[6 * N + 2], work[FORCE_ROW]
+    inverse, b = np.empty((N, N)), np.empty(N)
+    _inverse(M, inverse, scratch)
+    _times(inverse, f, 1.0, qdd)
     phidd, rq, rqd = np.empty(N), np.empty((N, N)), np.empty((N, N))
     absolute_angles(qdd, phidd)
     _angle_terms(phi, phid, phidd, p, C, cosd, sind, lever, rq, rqd)
-    b, column = np.empty(N), np.empty(N)
     for j in range(A.shape[1]):
         if j < 2 * N:
             _pulled_back(rq if j < N else rqd, j % N, b)
-            for r in range(N):
-                b[r] = -b[r]
             if j > N:
-                b[j - N] -= p[FRICTION + j - N - 1]
+                b[j - N] += p[FRICTION + j - N - 1]
+            _times(inverse, b, -1.0, A[:, j])
         else:                   # u_1..u_4 on joints 1..4, then w_0..w_4 on joints 0..4
-            b[:] = 0.0
-            b[j - 2 * N + 1 if j < 2 * N + 4 else j - 2 * N - 4] = 1.0
-        _solve(M, b, column, scratch)
-        for r in range(N):
-            A[r, j] = column[r]
+            joint = j - 2 * N + 1 if j < 2 * N + 4 else j - 2 * N - 4
+            for r in range(N):
+                A[r, j] = inverse[r, joint]
 
 
 @njit(cache=True, error_model="numpy")
