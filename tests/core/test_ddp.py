@@ -7,7 +7,8 @@ import pytest
 from numba import njit
 
 from core.ddp import DDPProblem, solve
-from core.ddp.derivatives import STEP_SIGNATURE, contracted_hessian, first_class, jacobian
+from core.ddp.derivatives import (JACOBIAN_SIGNATURE, STEP_SIGNATURE, contracted_hessian,
+                                  first_class, jacobian, jacobian_hessian)
 from core.dp.problem import SolveCancelled
 from core.experiments import get_experiment
 from core.models import five_link
@@ -31,6 +32,19 @@ def quadratic_step(x, u, w, p, dt, out):
     out[0] = x[0] + dt * (x[0] * u[0] + x[1] * x[1])
     out[1] = x[1] + dt * np.sin(u[1])
     out[2] = x[2] + dt * w[0] * x[2]
+
+
+@njit(cache=True)
+def quadratic_jacobian(x, u, w, p, dt, out):
+    """``quadratic_step``'s F_v (3, 6), by hand."""
+    out[:] = 0.0
+    for i in range(3):
+        out[i, i] = 1.0
+    out[0, 0] += dt * u[0]
+    out[0, 1], out[0, 3] = 2 * dt * x[1], dt * x[0]
+    out[1, 4] = dt * np.cos(u[1])
+    out[2, 2] += dt * w[0]
+    out[2, 5] = dt * x[2]
 
 
 def _system(seed=0):
@@ -191,6 +205,10 @@ def test_finite_difference_derivatives_match_the_analytic_ones():
     expected[4, 4] = -lam[1] * dt * np.sin(u[1])      # ∂²/∂u1²
     expected[2, 5] = expected[5, 2] = lam[2] * dt     # ∂²/∂x2∂w0
     assert np.allclose(hess, expected, atol=1e-6)
+    # from the analytic Jacobian: first differences of an exact gradient, far closer
+    analytic = first_class(quadratic_jacobian, JACOBIAN_SIGNATURE)
+    jacobian_hessian(analytic, v, 3, 2, np.zeros(1), dt, lam, hess)
+    assert np.allclose(hess, expected, rtol=0, atol=1e-9)
 
 
 def test_the_swing_legs_analytic_jacobian_matches_finite_differences():
