@@ -17,9 +17,9 @@ optima differ a little. "euler": a semi-implicit Euler step (Crocoddyl's
 ``IntegratedActionModelEuler``, whose cost is dt · l(x_i, u_i)) written here on
 ``swing_leg.accelerations``; there the two discrete problems are the same.
 
-Ours linearises by central differences of the step, and also by its analytic Jacobian, as
-Crocoddyl does by Pinocchio's: ``swing_leg.jacobian`` on "rk4" (what ``ddp`` jobs use),
-``euler_jacobian`` below on "euler".
+Ours runs twice: with central differences of the step, and with its analytic Jacobian (whose
+differences then give the second-order mode's Hessian too), as Crocoddyl uses Pinocchio's:
+``swing_leg.jacobian`` on "rk4" (what ``ddp`` jobs use), ``euler_jacobian`` below on "euler".
 Each solver starts from the PD torques and stops by its own test (ours: relative change of
 the cost below 1e-7; Crocoddyl: Σ‖Q_u‖² below 1e-9). "solve ms" is the whole solve, setup
 included (DDPProblem or solver construction, the initial rollout), median of ``--repeats``

@@ -5,7 +5,7 @@ v = (x, u, w) stacked and d = n + m + k, ``jacobian`` writes F_v (n, d), for mod
 analytic one (``JACOBIAN_SIGNATURE``), and ``contracted_hessian`` the Hessian of the scalar
 λ·F(v) (d, d): the only second-order term the DDP backward pass needs (V_x(i+1)·F_vv in
 Appendix A, eq. 15), at d² + d + 1 model steps; for a model with an analytic Jacobian,
-``jacobian_hessian`` takes it from 2d of those instead.
+``jacobian_hessian`` takes it from 2d evaluations of that Jacobian instead.
 """
 
 import numpy as np

@@ -29,7 +29,8 @@ class DDPProblem:
     Attributes:
         step: the model's Numba transition ``step(x, u, w, p, dt, out)``.
         jacobian: optional, the model's analytic F_v, ``jacobian(x, u, w, p, dt, out)`` into
-            (n, n + m + k); without it the linearisation takes central differences of ``step``.
+            (n, n + m + k), from which the linearisation and, in second order, the Hessian of
+            V_x·F (its central differences) are taken; without it both difference ``step``.
         params: its packed parameters.
         dt: time step (s); the horizon is N = len(u_init) steps.
         x0: (n,) initial state.
@@ -115,8 +116,8 @@ class DDPProblem:
 
     @cached_property
     def linearization(self):
-        """(step, analytic Jacobian, whether there is one) as ``kernels.linearize`` takes them
-        (no Jacobian: ``kernels.no_jacobian``)."""
+        """(step, analytic Jacobian, whether there is one) as ``kernels.linearize`` takes them,
+        and ``kernels.backward`` the last two (no Jacobian: ``kernels.no_jacobian``)."""
         from core.ddp.derivatives import JACOBIAN_SIGNATURE, first_class
         from core.ddp.kernels import no_jacobian
         analytic = self.jacobian if self.jacobian is not None else no_jacobian

@@ -63,6 +63,12 @@ def _terms(x, p):
 def _accelerations(x, tau0, tau1, p):
     """θ̈ (two floats) for state ``x`` and total joint torques τ, friction included."""
     m11, m12, m22, h, g1, g2 = _terms(x, p)
+    return _solved(x, tau0, tau1, p, m11, m12, m22, h, g1, g2)
+
+
+@no_refcount
+def _solved(x, tau0, tau1, p, m11, m12, m22, h, g1, g2):
+    """θ̈ = M⁻¹ b from ``_terms``' values."""
     b1 = tau0 - p[MU1] * x[2] + h * x[3] * (2 * x[2] + x[3]) - g1
     b2 = tau1 - p[MU2] * x[3] - h * x[2] * x[2] - g2
     det = m11 * m22 - m12 * m12
@@ -75,8 +81,8 @@ def rates(x, u, w, p, A, qdd):
     M⁻¹ (∂b/∂x_j − ∂M/∂x_j θ̈), where only θ2 moves M, and ∂θ̈/∂u = ∂θ̈/∂w = M⁻¹."""
     disturbed = w.shape[0] == 2
     tau0, tau1 = u[0] + (w[0] if disturbed else 0.0), u[1] + (w[1] if disturbed else 0.0)
-    m11, m12, m22, h, _, _ = _terms(x, p)
-    a0, a1 = _accelerations(x, tau0, tau1, p)
+    m11, m12, m22, h, g1, g2 = _terms(x, p)
+    a0, a1 = _solved(x, tau0, tau1, p, m11, m12, m22, h, g1, g2)
     qdd[0], qdd[1] = a0, a1
     c2 = 0.5 * p[L2]
     dm = p[M2] * p[L1] * c2 * np.sin(x[1])          # −∂m12/∂θ2 = −½ ∂m11/∂θ2

@@ -228,8 +228,9 @@ def test_the_swing_legs_analytic_jacobian_matches_finite_differences():
 
 
 def test_a_solve_with_the_analytic_jacobian_reaches_the_finite_difference_solve():
-    """Both linearisations lead the swing-leg minimax design to the same trajectory and gains,
-    and the models of ``ddp`` jobs carry their analytic ones."""
+    """Both ways to the derivatives (the analytic Jacobian and its differences for the Hessian;
+    differences of the step for both) lead the swing-leg minimax design, second order, to the
+    same trajectory and gains, and the models of ``ddp`` jobs carry their analytic Jacobians."""
     from core.ddp.spec import MODELS
     assert MODELS["swing_leg"].jacobian is leg.jacobian
     assert MODELS["five_link"].jacobian is five_link.jacobian
