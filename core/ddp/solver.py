@@ -84,6 +84,16 @@ def _rollout(pb: DDPProblem, x0, u, w, gs):
     return x, running + pb.boundary_terms(x0, x[-1])[0]
 
 
+def _divergence(x: np.ndarray, dt: float) -> str:
+    """Why the initial rollout's cost is not finite, for the user."""
+    bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
+    if bad.size:
+        return (f"the initial controls make the model diverge: its state is not finite from "
+                f"step {bad[0]} (t = {bad[0] * dt:g} s); a smaller dt or smaller initial "
+                f"controls may keep it finite")
+    return "the initial controls make the model diverge: the initial trajectory's cost overflows"
+
+
 def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     """Iterate until the relative change of the cost is below ``pb.tolerance``."""
     started = time.perf_counter()
@@ -93,7 +103,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     gs = _weights(pb)
     x, cost = _rollout(pb, x0, u, w, gs)
     if not np.isfinite(cost):
-        raise ValueError("the initial controls make the model diverge")
+        raise ValueError(_divergence(x, pb.dt))
     k, gains, vx, vxx, jacs = _arrays(pb)
     costs, mu, converged = [cost], pb.regularisation, False
     timings = {"derivatives_s": 0.0, "backward_s": 0.0, "forward_s": 0.0}

@@ -21,7 +21,7 @@ from core.models.base import Param
 from core.pi2 import scenarios as S
 from core.pi2.learning import (LEARNED_GAITS, UPDATE_RULES, Settings, learn, learning_walk,
                                test_learned)
-from core.pi2.spec import LIMITS, passing_summary, record_bytes, result_artifacts
+from core.pi2.spec import LIMITS, passing_summary, record_bytes, result_artifacts, result_bytes
 
 MAX_SEEDS = 100      # restarts per gait, and seeds of the mean learning curve
 STATISTICS = ("speed_error", "delta_zero_sq", "cr", "v_zero_minus", "v_zero_max", "peak_torque",
@@ -38,9 +38,15 @@ def _settings(values: dict, gait: str, seed: int, start: dict) -> Settings:
 
 def memory(values: dict) -> int:
     """The records of one update's walks and of a test walk, for the gait with the most
-    Bezier coefficients (the learnings run one at a time)."""
+    Bezier coefficients (the learnings run one at a time), and what every learning keeps
+    (each restart's, and those of the mean learning curve's seeds)."""
     gaits = list(values["scenarios"]) + [g for g in (values["average_gait"],) if g != "none"]
-    return max(record_bytes(_settings(values, g, 0, {})) for g in gaits)
+    averaged = int(values["average_seeds"]) if values["average_gait"] != "none" else 0
+    kept = {g: int(values["restarts"]) if g in values["scenarios"] else 0 for g in gaits}
+    if averaged:
+        kept[values["average_gait"]] = max(kept[values["average_gait"]], averaged)
+    return (max(record_bytes(_settings(values, g, 0, {})) for g in gaits)
+            + sum(n * result_bytes(_settings(values, g, 0, {})) for g, n in kept.items()))
 
 
 def _rank(result) -> tuple:

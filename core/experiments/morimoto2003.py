@@ -33,12 +33,12 @@ import numpy as np
 from numba import njit
 
 from core.ddp import DDPProblem, solve
-from core.ddp.spec import MODELS, step_axes, trajectory_artifacts
+from core.ddp.spec import MAX_WEIGHT, MODELS, step_axes, trajectory_artifacts
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
 from core.models import five_link
-from core.models.base import Param
+from core.models.base import MAX_MODEL_PARAM, Param
 from core.models.five_link.dynamics import com_velocity, step, swing_foot
 from core.models.five_link.impact import impact
 from core.models.five_link.walker import policy_table
@@ -167,18 +167,22 @@ def _walk_tables(v, p, designs, x_ref, base, large, stages, summary) -> dict:
         walks = _walks(v, p, designs, friction, steps, x_ref)
         summary[key] = {m: _cost(w, steps) for m, w in walks.items()}
         summary[f"{key}_speed"] = {m: float(w["speed"]) for m, w in walks.items()}
-        summary[f"{key}_steps"] = {m: int(w["steps"]) for m, w in walks.items()}
+        summary[f"{key}_steps"] = _steps(walks)
         stored = walks if key == "table4" else stored
     stages.begin("the walks of table5")
-    falls = _walks(v, p, designs, large, int(v["max_steps"]), x_ref)
-    summary["table5"] = {m: int(w["steps"]) for m, w in falls.items()}
+    summary["table5"] = _steps(_walks(v, p, designs, large, int(v["max_steps"]), x_ref))
     if v["friction_sweep"]:
         summary["table5_by_factor"] = {}
         for f in SWEEP_FACTORS:
             stages.begin(f"the walks at {f} times the base friction")
-            walks = _walks(v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref)
-            summary["table5_by_factor"][str(f)] = {m: int(w["steps"]) for m, w in walks.items()}
+            summary["table5_by_factor"][str(f)] = _steps(
+                _walks(v, p, designs, tuple(f * b for b in base), int(v["max_steps"]), x_ref))
     return stored
+
+
+def _steps(walks: dict) -> dict:
+    """Steps walked before a fall, per controller."""
+    return {m: int(w["steps"]) for m, w in walks.items()}
 
 
 def _table6(v, p, without, friction, summary, should_stop=None):
@@ -237,13 +241,21 @@ def _artifacts(x_ref, u_init, designs, dt) -> dict:
 
 MAX_WALK_STEPS = 100_000     # steps of one walk (Table V's trials: 1000)
 MAX_COUNT = 1000             # iterations, receptive fields, steps per learning round
+MAX_SPEED = 10.0             # m/s, v_desired: the 0.4 m robot walks at 0.3-0.4 m/s
 MIN_DT = 1e-4                # s
 
 
 def memory(v: dict) -> int:
-    """The records of the three controllers' longest walks, held together for a table."""
-    steps = max(int(v["steps"]), int(v["max_steps"]), int(v["settle_steps"]) + 1)
-    return 3 * five_link.walk_bytes(steps, v["dt"])
+    """The walks' records held at once: the PD servo's settling walk and Table IV's three
+    walks (kept for the artifacts) throughout, and either the three walks of a Table V trial
+    or Table VI's learning walks (all of them kept) and its two walks."""
+    def walks(count, steps):
+        return count * five_link.walk_bytes(int(steps), v["dt"])
+
+    kept = walks(1, v["settle_steps"] + 1) + walks(3, v["steps"])
+    trials = walks(3, max(v["steps"], v["max_steps"]))
+    learning = walks(v["learning_rounds"] + 1, v["learning_steps"]) + walks(2, v["steps"])
+    return kept + max(trials, learning)
 
 
 def check(v: dict) -> None:
@@ -256,13 +268,15 @@ def check(v: dict) -> None:
         raise ValueError(f"'dt' must lie in [{MIN_DT:g}, 0.005] s (the PD walker falls at "
                          f"coarser steps)")
     for name in ("P", "R", "S", "P0", "P_N_angle", "G_ankle", "G_joint"):
-        if not v[name] > 0:
-            raise ValueError(f"'{name}' must be positive (the weights must be definite)")
-    if not v["v_desired"] > 0:
-        raise ValueError("'v_desired' must be positive (the walkers walk forward)")
+        if not 0 < v[name] <= MAX_WEIGHT:
+            raise ValueError(f"'{name}' must be positive (the weights must be definite) and at "
+                             f"most {MAX_WEIGHT:g}")
+    if not 0 < v["v_desired"] <= MAX_SPEED:
+        raise ValueError(f"'v_desired' must lie in (0, {MAX_SPEED:g}] m/s (the walkers walk "
+                         f"forward, at 0.3-0.4 m/s)")
     for name in ("friction_hip", "friction_knee", "large_factor"):
-        if v[name] < 0:
-            raise ValueError(f"'{name}' must be >= 0")
+        if not 0 <= v[name] <= MAX_MODEL_PARAM:
+            raise ValueError(f"'{name}' must lie in [0, {MAX_MODEL_PARAM:g}]")
 
 
 EXPERIMENT = Experiment(

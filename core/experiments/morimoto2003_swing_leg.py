@@ -49,6 +49,13 @@ def run_pd(p, path, kp, kd, dt):
     return x, u
 
 
+def _require_finite(x, what: str, dt: float) -> None:
+    bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
+    if bad.size:
+        raise ValueError(f"{what} diverges (not finite from step {bad[0]}, t = "
+                         f"{bad[0] * dt:g} s): the PD gains are too stiff for dt = {dt:g} s")
+
+
 def run_policy(p, result, dt):
     """The DDP local policy u = u_opt + K (x − x_opt) on leg ``p``."""
     steps = len(result.u)
@@ -90,6 +97,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     path = _path(start, goal, steps, dt)
     kp, kd = np.array([v["kp_hip"], v["kp_knee"]]), np.array([v["kd_hip"], v["kd_knee"]])
     nominal_x, nominal_u = run_pd(leg.params(), path, kp, kd, dt)
+    _require_finite(nominal_x, "the PD servo's nominal trajectory", dt)
     nominal_x[-1] = [*goal, 0.0, 0.0]  # the terminal target of eq. (14)
     stages, designs = Stages(len(METHODS[1:]) + 1, progress, should_stop), {}   # designs, trials
     for m in METHODS[1:]:
@@ -97,16 +105,20 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
         designs[m] = design(v, nominal_x, nominal_u, m == "minimax", should_stop)
     stages.begin("the trials")
     deviation, cost = {m: [] for m in METHODS}, {m: [] for m in METHODS}
+    diverged = {m: 0 for m in METHODS}
     for n, p in enumerate(trial_legs(v)):
         stages.check(f"{n} trials run")
         for m in METHODS:
             x, u = run_pd(p, path, kp, kd, dt) if m == "pd" else run_policy(p, designs[m], dt)
+            diverged[m] += not np.all(np.isfinite(x))
             deviation[m].append(float(np.degrees(np.abs(x[-1, :2] - goal).sum())))
             cost[m].append(float(np.mean(np.sum(u * u, axis=1))))
+    # a trial that diverged makes its controller's means NaN (null in the summary): "diverged"
+    # says how many did
     summary = {"table7": {m: float(np.mean(deviation[m])) for m in METHODS},
                "table8": {m: float(np.mean(cost[m])) for m in METHODS},
                "table7_sd": {m: float(np.std(deviation[m])) for m in METHODS},
-               "steps": steps,
+               "diverged": diverged, "steps": steps,
                "designs": {m: {"iterations": r.iterations, "converged": r.converged,
                                "cost_initial": r.costs[0], "cost_final": r.costs[-1],
                                "wall_s": round(r.wall_s, 3),

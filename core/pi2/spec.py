@@ -118,7 +118,15 @@ def record_bytes(learning: Settings) -> int:
     learn = learning.rollouts * (learning.steps + 1) * per_sample * 8
     test_samples = math.ceil(max(1, learning.test_steps) * TEST_SECONDS_PER_STEP / learning.dt)
     test = (test_samples + 1) * (10 + 8) * 8 if learning.test_steps > 0 else 0
-    return learn + test
+    return learn + test + result_bytes(learning)
+
+
+def result_bytes(learning: Settings) -> int:
+    """Bytes of what a learning keeps: Θ and the noiseless cost after every update, and each
+    update's rollout costs and ρ."""
+    coefficients = learning.initial_theta().shape[1]
+    return ((learning.updates + 1) * (4 * coefficients + 1)
+            + learning.updates * (learning.rollouts + 1)) * 8
 
 def continuation_names(stored) -> list[str]:
     """The artifacts of an earlier job a continuation reads, given the names ``stored``:
@@ -129,7 +137,14 @@ def continuation_names(stored) -> list[str]:
 def continuation(arrays: dict) -> dict:
     """The ``inputs`` of ``settings_from_spec`` from an earlier job's artifacts: its ``gait``
     (jobs stored before there was one: the last row of ``theta``) and its ``x0``."""
-    theta = arrays["gait"] if "gait" in arrays else np.asarray(arrays["theta"])[-1]
+    if "gait" in arrays:
+        theta = arrays["gait"]
+    else:
+        rows = np.asarray(arrays["theta"])
+        if rows.ndim != 3 or len(rows) == 0:
+            raise ValueError(f"the earlier job's 'theta' artifact has shape {rows.shape}, not "
+                             f"(updates + 1, 4, L + 1)")
+        theta = rows[-1]
     return {"theta": np.asarray(theta), "x0": np.asarray(arrays["x0"])}
 
 
@@ -216,4 +231,4 @@ def warm_up() -> None:
     run({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
 
 
-__all__ = ["check_start", "continuation", "continuation_names", "passing_summary", "record_bytes", "result_artifacts", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]
+__all__ = ["check_start", "continuation", "continuation_names", "passing_summary", "record_bytes", "result_artifacts", "result_bytes", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]

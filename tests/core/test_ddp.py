@@ -284,11 +284,36 @@ def test_bad_ddp_problems_are_refused_with_the_reason():
     cases = [({"R": -np.eye(2)}, "positive definite"), ({"x_ref": np.zeros((5, 3))}, "x_ref"),
              ({"P": np.ones((2, 2))}, "3×3"), ({"G": np.diag([1.0, -1.0])}, "positive definite"),
              ({"x0": np.array([np.nan, 0, 0])}, "finite")]
-    fields = {f: getattr(base, f) for f in ("step", "params", "dt", "x0", "u_init", "x_ref", "P",
-                                            "R", "P_N", "G")}
     for change, reason in cases:
         with pytest.raises(ValueError, match=reason):
-            DDPProblem(**{**fields, **change})
+            DDPProblem(**{**_fields(base), **change})
+
+
+def _fields(pb: DDPProblem) -> dict:
+    return {f: getattr(pb, f) for f in ("step", "params", "dt", "x0", "u_init", "x_ref", "P", "R",
+                                        "P_N", "G")}
+
+
+def test_a_diverging_initial_rollout_names_the_step_where_it_left_the_finite_numbers():
+    # the swing leg at dt = 1 s: found by probing the ddp kind, whose message blamed the controls
+    coarse = DDPProblem(leg.step, leg.params(), 1.0, np.array([0.26, 0.0, 0.0, 0.0]),
+                        np.zeros((60, 2)), np.zeros((61, 4)), 0.1 * np.eye(4), 10 * np.eye(2),
+                        np.diag([5000.0, 5000.0, 10.0, 10.0]), np.zeros((0, 0)))
+    with pytest.raises(ValueError, match=r"not finite from step \d+ \(t = \d+ s\); a smaller dt"):
+        solve(coarse)
+    pb = _problem(np.zeros((0, 0)))
+    with pytest.raises(ValueError, match="the initial trajectory's cost overflows"):
+        solve(DDPProblem(**{**_fields(pb), "u_init": np.full_like(pb.u_init, 1e300)}))
+
+
+def test_the_swing_leg_recipe_says_when_its_pd_servo_or_its_trials_diverge():
+    recipe = get_experiment("morimoto2003_swing_leg")
+    with pytest.raises(ValueError, match=r"PD servo's nominal trajectory diverges .* too stiff "
+                                         r"for dt = 0.001 s"):
+        recipe.run(recipe.validate({"kd_knee": 1.5}))
+    stiff = recipe.run(recipe.validate({"trials": 2, "friction_max": 1e9, "max_iterations": 2}))
+    assert stiff.summary["diverged"] == {"pd": 2, "ddp": 2, "minimax": 2}
+    assert all(np.isnan(v) for v in stiff.summary["table7"].values())
 
 
 def test_the_swing_leg_recipe_keeps_the_papers_ordering():

@@ -181,3 +181,11 @@ def test_pd_walker_copes_with_the_base_joint_friction():
 def test_pd_walker_reports_a_fall():
     result = walker.walk(P, steps=20, x0=walker.initial_state(P, speed=0.5))
     assert result["fell"] and result["steps"] < 20
+
+
+def test_a_friction_too_stiff_for_the_step_is_a_fall_not_a_walk_of_nan_states():
+    # the RK4 step leaves the finite numbers at once; before, the walk went on for
+    # MAX_STEP_TIME (750 samples) of NaN states, since NaN < HIP_MIN is false
+    result = walker.walk(P, steps=10, dt=0.002, friction=(1e9,) * 4)
+    assert result["fell"] and result["steps"] == 0
+    assert len(result["states"]) == 1 and np.all(np.isfinite(result["states"]))

@@ -284,6 +284,8 @@ def test_a_continuation_starts_from_the_gait_or_from_an_older_jobs_last_theta():
     assert continuation_names({"theta", "x0"}) == ["theta", "x0"]
     np.testing.assert_array_equal(continuation({"gait": gait, "theta": thetas, "x0": x0})["theta"], gait)
     np.testing.assert_array_equal(continuation({"theta": thetas, "x0": x0})["theta"], thetas[-1])
+    with pytest.raises(ValueError, match=r"'theta' artifact has shape \(0, 2, 4\)"):
+        continuation({"theta": thetas[:0], "x0": x0})
 
 
 def test_spec_checks_name_the_field():

@@ -127,6 +127,17 @@ RECIPE_CASES = {
                                        "params": {"friction_max": 1e300}}, "friction_max"),
     "a backward walking speed": ({"kind": "experiment", "name": "morimoto2003",
                                   "params": {"v_desired": -0.4}}, "v_desired"),
+    # found by probing the recipes (2026-12-19): these were accepted, and the designs or the
+    # walks then overflowed or ran on NaN states
+    "a walking control weight of 1e308": ({"kind": "experiment", "name": "morimoto2003",
+                                           "params": {"R": 1e308}}, "'R'"),
+    "a walking speed of 1e10 m/s": ({"kind": "experiment", "name": "morimoto2003",
+                                     "params": {"v_desired": 1e10}}, "v_desired"),
+    "a walking friction of 1e300": ({"kind": "experiment", "name": "morimoto2003",
+                                     "params": {"friction_hip": 1e300}}, "friction_hip"),
+    "learnings that keep more than the budget": ({"kind": "experiment", "name": "anjidani2017",
+                                                  "params": {"updates": 100_000, "rollouts": 1000,
+                                                             "restarts": 100}}, "GiB"),
     "a leg of no length": ({"kind": "experiment", "name": "martin2019_fit",
                             "params": {"job": "j", "leg_length": 0}}, "leg_length"),
     "a pi2 degree below eq. (A.1)'s": ({"kind": "pi2", "degree": 2}, "at least"),

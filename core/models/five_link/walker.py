@@ -181,7 +181,9 @@ def _walk(x0, p, controller, table, settings, dt, steps, states, torques, feet, 
             t_step += dt
             i += 1
         absolute_angles(x[:N], phi)
-        if hip_at(phi, p)[1] < HIP_MIN or abs(phi[2]) > TORSO_MAX or t_step > MAX_STEP_TIME:
+        # written so that a state gone non-finite (a friction too stiff for the step) falls
+        if not (hip_at(phi, p)[1] >= HIP_MIN and abs(phi[2]) <= TORSO_MAX) \
+                or t_step > MAX_STEP_TIME:
             return k, walked, True
     return k, walked, True
 
