@@ -94,8 +94,10 @@ def check_pi2(stored: dict, settings: Settings, session=None) -> None:
     except BAD_SPEC as exc:
         raise SpecError(str(exc)) from None
     if need > settings.max_table_bytes:
-        raise SpecError(f"pi2 job too large: needs {size(need)} of rollout and test-walk records "
-                        f"(rollouts × steps = {learning.rollouts:,} × {learning.steps:,}); budget "
+        raise SpecError(f"pi2 job too large: needs {size(need)} for one update's rollout records "
+                        f"(rollouts × steps = {learning.rollouts:,} × {learning.steps:,}), the "
+                        f"test walk's ({learning.test_steps:,} strikes at dt = {learning.dt:g} s) "
+                        f"and {learning.updates:,} updates' Θ and costs; budget "
                         f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
 
 

@@ -14,8 +14,8 @@ from core.pi2 import learning
 from core.pi2 import scenarios as S
 from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
                                plant_params)
-from core.pi2.spec import (continuation, continuation_names, result_artifacts, settings_from_spec,
-                           summary)
+from core.pi2.spec import (continuation, continuation_names, record_bytes, result_artifacts,
+                           result_bytes, settings_from_spec, summary)
 from core.pi2.update import probabilities, projected_noise, simplified_update, update
 
 
@@ -286,6 +286,23 @@ def test_a_continuation_starts_from_the_gait_or_from_an_older_jobs_last_theta():
     np.testing.assert_array_equal(continuation({"theta": thetas, "x0": x0})["theta"], thetas[-1])
     with pytest.raises(ValueError, match=r"'theta' artifact has shape \(0, 2, 4\)"):
         continuation({"theta": thetas[:0], "x0": x0})
+
+
+def test_the_memory_checks_count_what_the_learnings_keep():
+    # found by probing (2026-12-19): the checks counted one update's walks, while a learning
+    # keeps Θ and the costs of every update, and the recipe keeps every restart's learning
+    from core.experiments import anjidani2017
+
+    one, many = (settings_from_spec({"updates": u, "rollouts": 1000}) for u in (1, 100_000))
+    kept = result_bytes(many) - result_bytes(one)
+    assert kept == 99_999 * (4 * 7 + 1 + 1001) * 8      # Θ (4 × 7), curve; costs, ρ
+    assert record_bytes(many) - record_bytes(one) == kept
+    recipe = {"scenarios": ["G1", "G3"], "average_gait": "none", "updates": 100_000}
+    by_restarts = [anjidani2017.memory(anjidani2017.EXPERIMENT.validate({**recipe, "restarts": r}))
+                   for r in (1, 2)]
+    flat, force = (result_bytes(settings_from_spec({"scenario": s, "updates": 100_000}))
+                   for s in ("flat", "force_-30_-100"))
+    assert by_restarts[1] - by_restarts[0] == flat + force
 
 
 def test_spec_checks_name_the_field():
