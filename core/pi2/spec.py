@@ -111,8 +111,9 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
 
 def record_bytes(learning: Settings) -> int:
     """Bytes of the largest arrays of a learning: one update's K walks (states, samples, g̃,
-    costs and the projected noise M ε of (K, N, 4, L+1), twice for its temporaries) and the
-    test walk's records (3 s of samples per strike)."""
+    costs and the projected noise M ε of (K, N, 4, L+1), twice for its temporaries), the
+    test walk's records (3 s of samples per strike) and what the learning keeps
+    (``result_bytes``)."""
     coefficients = learning.initial_theta().shape[1]
     per_sample = 10 + 8 + coefficients + 2 + 2 * 4 * coefficients
     learn = learning.rollouts * (learning.steps + 1) * per_sample * 8
@@ -127,6 +128,7 @@ def result_bytes(learning: Settings) -> int:
     coefficients = learning.initial_theta().shape[1]
     return ((learning.updates + 1) * (4 * coefficients + 1)
             + learning.updates * (learning.rollouts + 1)) * 8
+
 
 def continuation_names(stored) -> list[str]:
     """The artifacts of an earlier job a continuation reads, given the names ``stored``:
