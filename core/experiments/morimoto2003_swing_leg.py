@@ -144,6 +144,10 @@ def check(v: dict) -> None:
             raise ValueError(f"'{name}' must lie within ±360°")
     if v["duration"] / v["dt"] > 5000:
         raise ValueError("at most 5000 steps (duration / dt)")
+    steps = v["duration"] / v["dt"]
+    if abs(steps - round(steps)) > 1e-6 * steps:
+        raise ValueError(f"'duration' must be a whole number of steps of 'dt' (got "
+                         f"{steps:.4g} steps)")
     for name in ("P", "R", "G", "P_N_angle", "P_N_rate"):
         if not 0 < v[name] <= MAX_WEIGHT:
             raise ValueError(f"'{name}' must be positive (the weights must be positive definite) "

@@ -325,6 +325,8 @@ def test_the_swing_leg_recipe_keeps_the_papers_ordering():
     assert {"ddp_gains", "minimax_w", "minimax_costs", "nominal_x"} <= set(result.artifacts)
     with pytest.raises(ValueError, match="positive"):
         recipe.validate({"R": 0.0})
+    with pytest.raises(ValueError, match=r"whole number of steps of 'dt' \(got 428.6 steps\)"):
+        recipe.validate({"dt": 0.0007})          # 0.3 s would have run as 0.3003 s
     reported = []
     stopped = r"cancelled in stage 3 of 3 \(the trials\), 0 trials run"
     with pytest.raises(SolveCancelled, match=stopped):
