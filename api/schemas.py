@@ -271,7 +271,7 @@ class ArtifactInfo(BaseModel):
     axes: list[dict[str, Any]]
     attrs: dict[str, Any]
     url: str
-    slice_url: str
+    slice_url: str | None = None       # arrays with two or more grid axes only
 
 
 class JobOut(BaseModel):

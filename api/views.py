@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from api.schemas import ArtifactInfo, JobOut
+from storage.artifacts import grid_axes
 from storage.jobs import as_utc
 from storage.models import Job
 
@@ -18,5 +19,6 @@ def job_out(job: Job) -> JobOut:
         attempts=job.attempts or 0,
         artifacts=[ArtifactInfo(name=a.name, shape=a.shape, dtype=a.dtype, nbytes=a.nbytes,
                                 axes=a.axes, attrs=a.attrs or {}, url=f"{base}/{a.name}?format=npy",
-                                slice_url=f"{base}/{a.name}/slice")
+                                slice_url=(f"{base}/{a.name}/slice"
+                                           if len(grid_axes(a.axes)) >= 2 else None))
                    for a in job.artifacts])

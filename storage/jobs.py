@@ -92,8 +92,11 @@ def heartbeat(session: Session, job_id: str, worker: str, progress: dict | None)
 
 
 def finish(session: Session, job_id: str, worker: str, status: str, *, result: dict | None = None,
-           error: str | None = None, progress: dict | None = None) -> bool:
-    """Move a running job owned by ``worker`` to a terminal status."""
+           error: str | None = None, progress: dict | None = None,
+           artifacts: dict[str, dict] | None = None) -> bool:
+    """Move a running job owned by ``worker`` to a terminal status, registering its
+    ``artifacts`` (name → entry) in the same transaction: a job that is not finished lists
+    none, and a finished one all of them."""
     assert status in TERMINAL_STATUSES
     values: dict[str, Any] = {"status": status, "finished_at": utcnow(), "heartbeat_at": utcnow(),
                               "result": result, "error": error}
@@ -101,8 +104,13 @@ def finish(session: Session, job_id: str, worker: str, status: str, *, result: d
         values["progress"] = progress
     res = session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
                                             Job.status == "running").values(**values))
+    if res.rowcount != 1:
+        session.rollback()
+        return False
+    for name, entry in (artifacts or {}).items():
+        _put_artifact(session, job_id, name, entry)
     session.commit()
-    return res.rowcount == 1
+    return True
 
 
 def release(session: Session, job_id: str, worker: str) -> bool:
@@ -114,14 +122,13 @@ def release(session: Session, job_id: str, worker: str) -> bool:
     return res.rowcount == 1
 
 
-def add_artifact(session: Session, job_id: str, name: str, entry: dict) -> None:
+def _put_artifact(session: Session, job_id: str, name: str, entry: dict) -> None:
     """Register (or, for a job run again after its worker died, replace) an artifact."""
     old = session.scalar(select(Artifact).where(Artifact.job_id == job_id, Artifact.name == name))
     if old is not None:
         session.delete(old)
         session.flush()
     session.add(Artifact(job_id=job_id, name=name, created_at=utcnow(), **entry))
-    session.commit()
 
 
 def request_cancel(session: Session, job_id: str) -> str | None:

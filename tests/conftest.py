@@ -51,12 +51,33 @@ def failing_job(service) -> str:
     return response.json()["id"]
 
 
+_COMPILED = []
+
+
+def compile_kernels() -> None:
+    """Compile every solver kernel into Numba's on-disk cache here, once, before the first
+    service starts. On a fresh checkout the launcher's own warm-up compiles them before the
+    service answers, and on a slow machine that takes longer than a service's start-up wait
+    (about 4 minutes on a 2.0 GHz Xeon VM against LocalService's 120 s); from the cache every
+    later launcher and worker loads them in seconds."""
+    if not _COMPILED:
+        from core.ddp.spec import warm_up as warm_up_ddp
+        from core.dp.solver import warm_up
+        from core.pi2.spec import warm_up as warm_up_pi2
+
+        warm_up()
+        warm_up_ddp()
+        warm_up_pi2()
+        _COMPILED.append(True)
+
+
 @pytest.fixture(scope="session")
 def local_service():
     """The embedded service as a user starts it (``strider.local.LocalService``), shared by the
     SDK and browser suites."""
     from strider.local import LocalService
 
+    compile_kernels()
     with LocalService(cwd=ROOT) as svc:
         yield svc
 
@@ -66,6 +87,7 @@ def token_service():
     """Another embedded service, with STRIDER_API_TOKEN set."""
     from strider.local import LocalService
 
+    compile_kernels()
     with LocalService(cwd=ROOT, token="test-token") as svc:
         yield svc
 
@@ -160,6 +182,7 @@ class Service:
 def start_service(data_dir: Path, env: dict | None = None, workers: int = 1,
                   healthy: bool = True) -> Service:
     """Start ``python -m api.serve``; wait until health answers (200, or anything if not ``healthy``)."""
+    compile_kernels()
     data_dir.mkdir(parents=True, exist_ok=True)
     port = free_port()
     inherited = {k: v for k, v in os.environ.items() if not k.startswith("STRIDER_")}

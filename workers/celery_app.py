@@ -36,10 +36,12 @@ app = make_app()
 @worker_init.connect
 def _warm_up(**_kwargs) -> None:
     # Compile (or load from Numba's cache) every kernel before the first job arrives.
+    from core.ddp.spec import warm_up as warm_up_ddp
     from core.dp.solver import warm_up
     from core.pi2.spec import warm_up as warm_up_pi2
     log.info("warming up the solver kernels")
     warm_up()
+    warm_up_ddp()  # the DDP passes with both models' steps and Jacobians
     warm_up_pi2()  # RABBIT's walk and the PI² update
 
 

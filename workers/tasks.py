@@ -44,13 +44,13 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
         kind, spec, spec_hash = job.kind, job.spec, job.spec_hash
 
     with JobMonitor(settings.database_url, job_id, worker, max_run_s=settings.max_run_s) as monitor:
-        status, result, error = "failed", None, None
+        status, result, error, entries = "failed", None, None, {}
         try:
             run = {"dp": run_dp, "ddp": run_ddp, "pi2": run_pi2}.get(kind, run_experiment)
             summary, arrays = run(settings, job_id, spec, monitor)
             provenance = {"job_id": job_id, "spec_hash": spec_hash, "code_version": code_version(),
                           "seed": seed_of(spec)}
-            write_artifacts(settings, job_id, arrays, provenance)
+            entries = write_artifacts(settings, job_id, arrays, provenance)
             result, status = {**summary, **provenance}, "succeeded"
         except Exception as exc:  # noqa: BLE001 — every failure is recorded, the worker stays up
             from core.dp.problem import SolveCancelled
@@ -71,7 +71,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             return status
         try:
             owned = jobs.finish(session, job_id, worker, status, result=jsonable(result),
-                                error=error, progress=monitor.latest)
+                                error=error, progress=monitor.latest, artifacts=entries)
         except Exception as exc:  # noqa: BLE001 — e.g. a summary the database cannot store
             session.rollback()
             log.exception("recording the outcome of job %s failed", job_id)
@@ -241,13 +241,11 @@ def _saving_on_shutdown(ckpts: checkpoint.Checkpoints, monitor: JobMonitor):
         raise
 
 
-def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: dict) -> None:
-    entries = {name: artifacts.write_array(settings.artifact_dir, f"{job_id}/{name}.zarr",
-                                           np.asarray(array), axes, {**(extra or {}), **provenance})
-               for name, (array, axes, extra) in arrays.items()}
-    with session_for(settings.database_url) as session:
-        for name, entry in entries.items():
-            jobs.add_artifact(session, job_id, name, entry)
+def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: dict) -> dict:
+    """Write the arrays; their entries are registered when the job finishes."""
+    return {name: artifacts.write_array(settings.artifact_dir, f"{job_id}/{name}.zarr",
+                                        np.asarray(array), axes, {**(extra or {}), **provenance})
+            for name, (array, axes, extra) in arrays.items()}
 
 
 def jsonable(value):

@@ -26,9 +26,13 @@ MAX_JSON_ELEMENTS = 1_000_000
 
 
 def _artifact(session: Session, job_id: str, name: str) -> Artifact:
-    artifact = next((a for a in load_job(session, job_id).artifacts if a.name == name), None)
+    job = load_job(session, job_id)
+    artifact = next((a for a in job.artifacts if a.name == name), None)
     if artifact is None:
-        raise HTTPException(404, f"job {short(job_id, 100)} has no artifact {short(name, 100)}")
+        pending = (f" (it is {job.status}: a job's artifacts appear when it succeeds)"
+                   if job.status in ("queued", "running") else "")
+        raise HTTPException(404, f"job {short(job_id, 100)} has no artifact {short(name, 100)}"
+                                 f"{pending}")
     return artifact
 
 
@@ -125,6 +129,10 @@ def slice_2d(job_id: str, name: str,
              settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     artifact = _artifact(session, job_id, name)
     grid_axes = store.grid_axes(artifact.axes)
+    if len(grid_axes) < 2:
+        raise HTTPException(422, f"'{short(name, 100)}' has no two grid axes to slice (its axes: "
+                                 f"{[a['name'] for a in artifact.axes]}); download it whole with "
+                                 f"format=npy or format=json")
     tokens = axes.split(",")
     if len(tokens) != 2:
         raise HTTPException(422, "axes: give exactly two axes, e.g. axes=0,1")

@@ -154,6 +154,23 @@ def problem_from_spec(spec: dict) -> DDPProblem:
                       tolerance=float(spec.get("tolerance", 1e-7)), jacobian=model.jacobian)
 
 
+def warm_up() -> None:
+    """Compile (or load from Numba's cache) the DDP kernels with each model's step and
+    Jacobian: a two-step design per model, method and order, so that a worker's first ddp
+    job does not pay for it (and report it in its timings)."""
+    from core.ddp.solver import solve
+
+    for name, model in MODELS.items():
+        n, m, k = len(model.states), len(model.controls), len(model.disturbances)
+        for method in ("ddp", "minimax"):
+            for second_order in (True, False):
+                spec = {"model": name, "method": method, "second_order": second_order,
+                        "steps": 2, "dt": 0.001, "x0": [0.0] * n, "P": [1.0] * n,
+                        "R": [1.0] * m, "P_N": [1.0] * n, "max_iterations": 1,
+                        **({"G": [100.0] * k, "raise_G": True} if method == "minimax" else {})}
+                solve(problem_from_spec(spec))
+
+
 def step_axes(rows: int, name: str, labels) -> list[dict]:
     """Axes of a (rows, len(labels)) array along a trajectory."""
     return [{"name": "step", "unit": "", "divisions": rows},

@@ -43,9 +43,16 @@ class Artifact:
         return [a for a in self.axes if "lower" in a and "upper" in a]
 
     def coords(self, i: int) -> np.ndarray:
-        """Coordinates of the points on axis ``i`` (periodic axes exclude ``upper``)."""
+        """Coordinates of the points on axis ``i``: a grid axis's (periodic axes exclude
+        ``upper``), or the times of a trajectory's step axis (``attrs["dt"]`` apart)."""
         ax = self.axes[i]
         n = ax["divisions"]
+        if "lower" not in ax or "upper" not in ax:
+            dt = (self.meta.get("attrs") or {}).get("dt")
+            if ax.get("name") == "step" and dt is not None:
+                return dt * np.arange(n)
+            raise StriderError(f"axis {i} ('{ax.get('name')}') of '{self.name}' is not a grid "
+                               f"axis: it has no coordinates, only {n} entries")
         if ax.get("periodic"):
             return ax["lower"] + (ax["upper"] - ax["lower"]) * np.arange(n) / n
         return np.linspace(ax["lower"], ax["upper"], n)
@@ -142,7 +149,8 @@ class Job:
         if status == "failed":
             raise JobFailed(self, f"job {self.id} failed: {self.data.get('error') or 'no error text'}")
         if status == "cancelled":
-            raise JobFailed(self, f"job {self.id} was cancelled")
+            why = self.data.get("error")
+            raise JobFailed(self, f"job {self.id} was cancelled" + (f": {why}" if why else ""))
         return self
 
     def events(self) -> Iterator[dict]:
@@ -167,7 +175,10 @@ class Job:
             if meta.get("name") == name:
                 return meta
         known = [m.get("name") for m in metas]
-        raise StriderError(f"job {self.id} has no artifact '{name}'; it has {known}", 404)
+        status = self.data.get("status")
+        pending = (f" (it is {status}: a job's artifacts appear when it succeeds)"
+                   if status in ("queued", "running") else "")
+        raise StriderError(f"job {self.id} has no artifact '{name}'; it has {known}{pending}", 404)
 
     def artifact(self, name: str) -> Artifact:
         """Download a whole artifact as a numpy array, with its axis metadata."""

@@ -41,6 +41,9 @@ def test_wait_counts_the_stages_of_a_staged_recipe(client, capsys):
     err = capsys.readouterr().err
     assert job.progress["stage"] == "the trials" and job.progress["stages"] == 3
     assert "3/3" in err and "stage=the trials" in err
+    # a trajectory's step axis has the sample times as coordinates (the probe of 2026-12-19
+    # found a KeyError here)
+    np.testing.assert_allclose(job.artifact("nominal_x").coords(0)[:3], [0.0, 0.001, 0.002])
 
 
 def test_artifact_is_the_value_table_with_its_axes(client, finished_job):
@@ -57,6 +60,8 @@ def test_artifact_is_the_value_table_with_its_axes(client, finished_job):
     assert basin[20, 20] and not basin.all()
     policy = job.artifact("policy")
     assert policy.array.shape == (41, 41, 1) and len(policy.grid_axes) == 2
+    with pytest.raises(StriderError, match="axis 2 .* is not a grid axis"):
+        policy.coords(2)
     assert set(np.unique(policy.array)) <= {-1.0, 0.0, 1.0}
 
 
@@ -133,7 +138,8 @@ def test_cancel_stops_a_running_job(client, slow_spec):
     with pytest.raises(WaitTimeout):
         job.wait(progress=False, timeout=1.5, poll=0.2)
     job.cancel()
-    with pytest.raises(JobFailed, match="cancelled") as err:
+    # with the server's reason
+    with pytest.raises(JobFailed, match=r"was cancelled: cancelled (after \d+ sweeps|while)") as err:
         job.wait(progress=False, timeout=30, poll=0.2)
     assert err.value.job.data["status"] == "cancelled"
     assert job.data["progress"].get("iteration", 0) < slow_spec["max_iterations"]

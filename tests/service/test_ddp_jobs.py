@@ -36,6 +36,10 @@ def test_a_minimax_ddp_job_reaches_the_goal_posture(sqlite_service):
         assert np.degrees(np.abs(x[-1, :2] - np.array(SWING["x_goal"][:2]))).sum() < 5.0
         costs = _array(http, job, "costs")
         assert len(costs) == summary["iterations"] + 1
+        # a trajectory has no grid axes: no slice_url, and asking for a slice says why
+        assert all(a["slice_url"] is None for a in job["artifacts"])
+        cut = http.get(f"/v1/jobs/{job['id']}/artifacts/x/slice")
+        assert cut.status_code == 422 and "no two grid axes" in cut.text and "format=npy" in cut.text
 
 
 def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):

@@ -2,10 +2,11 @@
 
 from datetime import timedelta
 
+import numpy as np
 import pytest
 from sqlalchemy import update
 
-from storage import jobs
+from storage import artifacts, jobs
 from storage.db import session_for
 from storage.migrate import upgrade
 from storage.models import Job, utcnow
@@ -44,6 +45,22 @@ def test_one_claim_wins_and_a_stale_job_can_be_taken_over(session):
     session.refresh(job)
     assert (job.status, job.worker, job.attempts, job.result) == ("succeeded", "b", 2, {"x": 1})
     assert not jobs.claim(session, job_id, "c", "v1", stale_s=0)  # terminal stays terminal
+
+
+def test_artifacts_are_registered_with_the_terminal_status_and_only_by_the_owner(session, tmp_path):
+    # found by probing the service (2026-12-19): a running job listed and served the artifacts
+    # it had registered so far, one commit each, before its status was final
+    entry = artifacts.write_array(tmp_path, "j/x.zarr", np.arange(6.0).reshape(2, 3), [], {})
+    job_id = jobs.create(session, "ddp", {}, "h").id
+    assert jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    age_heartbeat(session, job_id, 120)
+    assert jobs.claim(session, job_id, "b", "v1", stale_s=60)
+    assert not jobs.finish(session, job_id, "a", "succeeded", artifacts={"x": entry})
+    assert jobs.get(session, job_id).artifacts == []    # the worker that lost the job adds none
+    assert jobs.finish(session, job_id, "b", "succeeded", artifacts={"x": entry, "y": entry})
+    job = jobs.get(session, job_id)
+    session.refresh(job)
+    assert job.status == "succeeded" and sorted(a.name for a in job.artifacts) == ["x", "y"]
 
 
 def test_cancel_queued_is_final_and_running_is_flagged(session):
