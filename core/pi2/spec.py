@@ -90,10 +90,12 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
         lo, hi = LIMITS["degree"]
         if theta.ndim != 2 or theta.shape[0] != 4 or not lo + 1 <= theta.shape[1] <= hi + 1:
             raise ValueError(f"'theta' must be 4 rows (q1..q4) of L+1 Bezier coefficients, "
-                             f"L in [{lo}, {hi}] (got shape {theta.shape})")
+                             f"L in [{lo}, {hi}] (got shape {theta.shape})"
+                             f"{_source(inputs, spec, 'theta')}")
         if "degree" in values and values["degree"] != theta.shape[1] - 1:
             raise ValueError(f"'degree' {values['degree']} does not match 'theta' "
-                             f"({theta.shape[1]} coefficients per joint)")
+                             f"({theta.shape[1]} coefficients per joint)"
+                             f"{_source(inputs, spec, 'theta')}")
         if not np.all(np.abs(theta) <= MAX_ANGLE):
             raise ValueError(f"'theta' must be finite angles within ±{MAX_ANGLE:g} rad"
                              f"{_source(inputs, spec, 'theta')}")
@@ -101,7 +103,8 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     if "x0" in values:
         x0 = np.asarray(values["x0"], dtype=np.float64)
         if x0.shape != (10,):
-            raise ValueError(f"'x0' must be 10 numbers (q1..q5, q̇1..q̇5), got shape {x0.shape}")
+            raise ValueError(f"'x0' must be 10 numbers (q1..q5, q̇1..q̇5), got shape {x0.shape}"
+                             f"{_source(inputs, spec, 'x0')}")
         if not np.all(np.abs(x0) <= MAX_ANGLE):
             raise ValueError(f"'x0' must be finite, within ±{MAX_ANGLE:g} (rad, rad/s)"
                              f"{_source(inputs, spec, 'x0')}")

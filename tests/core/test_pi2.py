@@ -314,6 +314,11 @@ def test_spec_checks_name_the_field():
                         ({"updates": float("nan")}, "updates")):
         with pytest.raises(ValueError, match=field):
             settings_from_spec(spec)
+    # a continuation's Θ is the earlier job's: the message says so (the user gave no 'theta')
+    with pytest.raises(ValueError, match=r"'degree' 8 does not match 'theta' \(5 coefficients "
+                                         r"per joint\) \(it is job j's"):
+        settings_from_spec({"degree": 8, "continue_from": "j"},
+                           inputs={"theta": np.ones((4, 5)), "x0": np.arange(10.0)})
     s = settings_from_spec({}, inputs={"theta": np.ones((4, 5)), "x0": np.arange(10.0)})
     np.testing.assert_array_equal(s.initial_theta(), np.ones((4, 5)))
     np.testing.assert_array_equal(s.initial_state(), np.arange(10.0))
