@@ -84,13 +84,19 @@ def _rollout(pb: DDPProblem, x0, u, w, gs):
     return x, running + pb.boundary_terms(x0, x[-1])[0]
 
 
+def first_non_finite(x: np.ndarray) -> int | None:
+    """The first row (step) of a trajectory with a non-finite entry, or None."""
+    bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
+    return int(bad[0]) if bad.size else None
+
+
 def _divergence(x: np.ndarray, dt: float) -> str:
     """Why the initial rollout's cost is not finite, for the user."""
-    bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
-    if bad.size:
+    i = first_non_finite(x)
+    if i is not None:
         return (f"the initial controls make the model diverge: its state is not finite from "
-                f"step {bad[0]} (t = {bad[0] * dt:g} s); a smaller dt or smaller initial "
-                f"controls may keep it finite")
+                f"step {i} (t = {i * dt:g} s); a smaller dt or smaller initial controls may "
+                f"keep it finite")
     return "the initial controls make the model diverge: the initial trajectory's cost overflows"
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.ddp import DDPProblem, solve
+from core.ddp.solver import first_non_finite
 from core.ddp.spec import MAX_DT, MAX_WEIGHT, MODELS, step_axes, trajectory_artifacts
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
@@ -50,10 +51,10 @@ def run_pd(p, path, kp, kd, dt):
 
 
 def _require_finite(x, what: str, dt: float) -> None:
-    bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
-    if bad.size:
-        raise ValueError(f"{what} diverges (not finite from step {bad[0]}, t = "
-                         f"{bad[0] * dt:g} s): the PD gains are too stiff for dt = {dt:g} s")
+    i = first_non_finite(x)
+    if i is not None:
+        raise ValueError(f"{what} diverges (not finite from step {i}, t = {i * dt:g} s): the "
+                         f"PD gains are too stiff for dt = {dt:g} s")
 
 
 def run_policy(p, result, dt):
@@ -110,7 +111,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
         stages.check(f"{n} trials run")
         for m in METHODS:
             x, u = run_pd(p, path, kp, kd, dt) if m == "pd" else run_policy(p, designs[m], dt)
-            diverged[m] += not np.all(np.isfinite(x))
+            diverged[m] += first_non_finite(x) is not None
             deviation[m].append(float(np.degrees(np.abs(x[-1, :2] - goal).sum())))
             cost[m].append(float(np.mean(np.sum(u * u, axis=1))))
     # a trial that diverged makes its controller's means NaN (null in the summary): "diverged"
