@@ -14,6 +14,8 @@ also be learned from several seeds, whose noiseless learning curves are averaged
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from core.experiments.base import Experiment, ExperimentResult, require_integers
@@ -40,12 +42,9 @@ def memory(values: dict) -> int:
     """The records of one update's walks and of a test walk, for the gait with the most
     Bezier coefficients (the learnings run one at a time), and what every learning keeps
     (each restart's, and those of the mean learning curve's seeds)."""
-    gaits = list(values["scenarios"]) + [g for g in (values["average_gait"],) if g != "none"]
-    averaged = int(values["average_seeds"]) if values["average_gait"] != "none" else 0
-    kept = {g: int(values["restarts"]) if g in values["scenarios"] else 0 for g in gaits}
-    if averaged:
-        kept[values["average_gait"]] = max(kept[values["average_gait"]], averaged)
-    return (max(record_bytes(_settings(values, g, 0, {})) for g in gaits)
+    runs, _ = _learnings(values)
+    kept = Counter(gait for gait, _, _ in runs)
+    return (max(record_bytes(_settings(values, g, 0, {})) for g in kept)
             + sum(n * result_bytes(_settings(values, g, 0, {})) for g, n in kept.items()))
 
 
@@ -72,17 +71,27 @@ def _order(values: dict) -> list[str]:
     return sorted(values["scenarios"], key=lambda g: _twin(values, g) is not None)
 
 
+def _seeds(values: dict) -> range:
+    """The seeds each listed gait is learned from."""
+    seed = int(values["seed"])
+    return range(seed, seed + int(values["restarts"]))
+
+
+def _learnings(values: dict) -> tuple[list, list]:
+    """Every learning the recipe runs, in order, and those of the mean learning curve. A
+    learning is (gait, seed, the gait whose chosen learning it starts from, or None); a
+    curve's seed that a listed gait's restart already learned is learned once."""
+    runs = [(g, s, _twin(values, g)) for g in _order(values) for s in _seeds(values)]
+    n_seeds = int(values["average_seeds"]) if values["average_gait"] != "none" else 0
+    averaged = [(values["average_gait"], int(values["seed"]) + i, None) for i in range(n_seeds)]
+    return runs + [r for r in averaged if r not in runs], averaged
+
+
 def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
-    gaits, seed = list(values["scenarios"]), int(values["seed"])
-    restarts = int(values["restarts"])
-    seeds = range(seed, seed + restarts)
-    averaged, n_seeds = values["average_gait"], int(values["average_seeds"])
-    if averaged == "none":
-        n_seeds = 0
-    # a learning is (gait, seed, the gait whose chosen learning it starts from or None)
-    runs = [(g, s, _twin(values, g)) for g in _order(values) for s in seeds]
-    averaged_runs = [(averaged, seed + i, None) for i in range(n_seeds)]
-    runs += [r for r in averaged_runs if r not in runs]
+    gaits, seeds = list(values["scenarios"]), _seeds(values)
+    restarts, averaged = len(seeds), values["average_gait"]
+    runs, averaged_runs = _learnings(values)
+    n_seeds = len(averaged_runs)
     learned = {}
 
     def chosen(gait):

@@ -303,6 +303,15 @@ def test_the_memory_checks_count_what_the_learnings_keep():
     flat, force = (result_bytes(settings_from_spec({"scenario": s, "updates": 100_000}))
                    for s in ("flat", "force_-30_-100"))
     assert by_restarts[1] - by_restarts[0] == flat + force
+    # the mean curve's seeds are learned apart from restarts that start from another gait
+    # (G4 twin: from G3's gait), and alongside restarts from eq. (A.1) only where they differ
+    curve = {"scenarios": ["G3", "G4"], "updates": 100_000, "restarts": 2, "average_gait": "G4",
+             "average_seeds": 3}
+    twin, from_a1 = (anjidani2017.memory(anjidani2017.EXPERIMENT.validate(
+        {**curve, "error_gaits_from": source})) for source in ("twin", "eq_A1"))
+    g4 = result_bytes(settings_from_spec({"scenario": "force_-30_-100", "model_error": "ME2",
+                                          "updates": 100_000}))
+    assert twin - from_a1 == 2 * g4        # 2 + 3 of G4's learnings kept against max(2, 3)
 
 
 def test_spec_checks_name_the_field():
