@@ -231,7 +231,7 @@ class PI2JobSpec(Strict):
                               "best: the Θ of the cheapest noiseless rollout (whose walk gave x0); "
                               "passing: the cheapest Θ whose test walk passes (all test_steps "
                               "strikes, NEC4, NEC5), else the cheapest")
-    continue_from: str | None = Field(default=None, max_length=64,
+    continue_from: str | None = Field(default=None, min_length=1, max_length=64,
                                       description="a succeeded pi2 job whose gait (the Θ it "
                                       "tested) and final x0 this job starts from")
 

@@ -110,7 +110,11 @@ def pi2_inputs(session, settings: Settings, source: str) -> dict:
     if job is None:
         raise SpecError(f"continue_from: job {source} does not exist")
     if job.kind != "pi2":
-        raise SpecError(f"continue_from: job {source} is a {job.kind} job, not a pi2 job")
+        article = "an" if job.kind[0] in "aeiou" else "a"
+        hint = ("; to go on from one of its gaits, give that gait's Θ and x0 artifacts (e.g. "
+                "G1_gait, G1_x0) as 'theta' and 'x0'") if job.kind == "experiment" else ""
+        raise SpecError(f"continue_from: job {source} is {article} {job.kind} job, not a pi2 "
+                        f"job{hint}")
     if job.status != "succeeded":
         raise SpecError(f"continue_from: job {source} is {job.status}; it must have succeeded")
     found = {a.name: a.path for a in job.artifacts}

@@ -130,7 +130,7 @@ def slice_2d(job_id: str, name: str,
     artifact = _artifact(session, job_id, name)
     grid_axes = store.grid_axes(artifact.axes)
     if len(grid_axes) < 2:
-        raise HTTPException(422, f"'{short(name, 100)}' has no two grid axes to slice (its axes: "
+        raise HTTPException(422, f"{short(name, 100)} has no two grid axes to slice (its axes: "
                                  f"{[a['name'] for a in artifact.axes]}); download it whole with "
                                  f"format=npy or format=json")
     tokens = axes.split(",")

@@ -70,7 +70,7 @@ def _numbers(spec: dict, key: str, bound: float) -> np.ndarray:
     return value
 
 
-def _model_params(model: DDPModel, spec: dict) -> np.ndarray:
+def model_params(model: DDPModel, spec: dict) -> np.ndarray:
     """The model's packed parameters from spec["params"], each checked to be a number (or a
     list of numbers where the model's default is a list) before the model's own checks."""
     given = spec.get("params") or {}
@@ -122,7 +122,7 @@ def _array(spec: dict, key: str, shape: tuple[int, int], bound: float) -> np.nda
 def problem_from_spec(spec: dict) -> DDPProblem:
     """Build the problem; ValueError with the field's name for anything that does not fit."""
     model = _model(spec)
-    params = _model_params(model, spec)
+    params = model_params(model, spec)
     n, m, k = len(model.states), len(model.controls), len(model.disturbances)
     steps = int(spec["steps"])
     if not 1 <= steps <= MAX_STEPS:
@@ -171,10 +171,38 @@ def warm_up() -> None:
                 solve(problem_from_spec(spec))
 
 
-def step_axes(rows: int, name: str, labels) -> list[dict]:
-    """Axes of a (rows, len(labels)) array along a trajectory."""
+def step_axes(rows: int, name: str, labels, units=None) -> list[dict]:
+    """Axes of a (rows, len(labels)) array along a trajectory; ``units``, one per label, are
+    those of each column's values (as a policy's action axis gives them)."""
+    column = {"name": name, "unit": "", "divisions": len(labels), "labels": list(labels)}
     return [{"name": "step", "unit": "", "divisions": rows},
-            {"name": name, "unit": "", "divisions": len(labels), "labels": list(labels)}]
+            {**column, **({"units": list(units)} if units is not None else {})}]
+
+
+def state_units(names) -> list[str]:
+    """Joint angles and their rates: the states of the DDP and RABBIT models."""
+    return ["rad/s" if n.endswith("_dot") else "rad" for n in names]
+
+
+TORQUE = "N*m"
+
+
+def describe_models() -> list[dict]:
+    """The ``ddp`` job's models: states (with units), controls, disturbances, parameters."""
+    return [{"name": name, "states": list(m.states), "state_units": state_units(m.states),
+             "controls": list(m.controls), "disturbances": list(m.disturbances),
+             "params": {k: v.default for k, v in inspect.signature(m.params).parameters.items()},
+             "analytic_jacobian": m.jacobian is not None} for name, m in MODELS.items()]
+
+
+def state_axes(model: DDPModel, rows: int) -> list[dict]:
+    """Axes of a model's states along a trajectory."""
+    return step_axes(rows, "state", model.states, state_units(model.states))
+
+
+def control_axes(model: DDPModel, rows: int) -> list[dict]:
+    """Axes of a model's joint torques along a trajectory."""
+    return step_axes(rows, "control", model.controls, [TORQUE] * len(model.controls))
 
 
 def trajectory_artifacts(model_name: str, result: DDPResult, dt: float, prefix: str = "") -> dict:
@@ -185,8 +213,8 @@ def trajectory_artifacts(model_name: str, result: DDPResult, dt: float, prefix: 
     timed = {"dt": float(dt)}
     state = {"name": "state", "unit": "", "divisions": len(model.states),
              "labels": list(model.states)}
-    out = {"x": (result.x, step_axes(steps + 1, "state", model.states), timed),
-           "u": (result.u, step_axes(steps, "control", model.controls), timed),
+    out = {"x": (result.x, state_axes(model, steps + 1), timed),
+           "u": (result.u, control_axes(model, steps), timed),
            "gains": (result.gains, step_axes(steps, "control", model.controls) + [state], timed),
            "value_x": (result.value_x, step_axes(steps + 1, "state", model.states), timed),
            "value_xx": (result.value_xx, step_axes(steps + 1, "state", model.states) + [state],
@@ -194,7 +222,8 @@ def trajectory_artifacts(model_name: str, result: DDPResult, dt: float, prefix: 
            "costs": (np.asarray(result.costs), [{"name": "iteration", "unit": "",
                                                  "divisions": len(result.costs)}], {})}
     if result.w.size:
-        out["w"] = (result.w, step_axes(steps, "disturbance", model.disturbances), timed)
+        out["w"] = (result.w, step_axes(steps, "disturbance", model.disturbances,
+                                        [TORQUE] * len(model.disturbances)), timed)
         out["disturbance_gains"] = (result.disturbance_gains,
                                     step_axes(steps, "disturbance", model.disturbances) + [state],
                                     timed)
@@ -218,5 +247,5 @@ def summary(result: DDPResult) -> dict:
             **{k: round(v, 4) for k, v in result.timings.items()}}
 
 
-__all__ = ["MODELS", "problem_from_spec", "result_artifacts", "step_axes", "summary",
+__all__ = ["MODELS", "TORQUE", "control_axes", "describe_models", "model_params", "problem_from_spec", "result_artifacts", "state_axes", "state_units", "step_axes", "summary",
            "trajectory_artifacts"]

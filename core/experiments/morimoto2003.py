@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from core.ddp import DDPProblem, solve
-from core.ddp.spec import MAX_WEIGHT, MODELS, step_axes, trajectory_artifacts
+from core.ddp.spec import MAX_WEIGHT, MODELS, control_axes, state_axes, trajectory_artifacts
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
@@ -219,10 +219,10 @@ def _walk_artifacts(walks: dict, steps: int, dt: float) -> dict:
         end = int(w["strike_samples"][shown - 1]) + 1 if shown else len(w["states"])
         events = np.column_stack([w["strike_samples"], w["step_durations"], w["step_lengths"],
                                   w["step_costs"]])[:shown]
-        out[f"walk_{m}_states"] = (w["states"][:end], step_axes(end, "state", model.states),
+        out[f"walk_{m}_states"] = (w["states"][:end], state_axes(model, end),
                                    {"dt": dt})
         out[f"walk_{m}_torques"] = (w["torques"][:end],
-                                    step_axes(end, "control", model.controls), {"dt": dt})
+                                    control_axes(model, end), {"dt": dt})
         out[f"walk_{m}_strikes"] = (events, [{"name": "strike", "unit": "", "divisions": shown},
                                              {"name": "event", "unit": "", "divisions": 4,
                                               "labels": ["sample", "duration_s", "length_m",
@@ -232,8 +232,8 @@ def _walk_artifacts(walks: dict, steps: int, dt: float) -> dict:
 
 def _artifacts(x_ref, u_init, designs, dt) -> dict:
     model, timed = MODELS["five_link"], {"dt": dt}
-    out = {"nominal_x": (x_ref, step_axes(len(x_ref), "state", model.states), timed),
-           "nominal_u": (u_init, step_axes(len(u_init), "control", model.controls), timed)}
+    out = {"nominal_x": (x_ref, state_axes(model, len(x_ref)), timed),
+           "nominal_u": (u_init, control_axes(model, len(u_init)), timed)}
     for m, r in designs.items():
         out.update(trajectory_artifacts("five_link", r, dt, f"{m}_"))
     return out

@@ -18,7 +18,8 @@ import numpy as np
 
 from core.ddp import DDPProblem, solve
 from core.ddp.solver import first_non_finite
-from core.ddp.spec import MAX_DT, MAX_WEIGHT, MODELS, step_axes, trajectory_artifacts
+from core.ddp.spec import (MAX_DT, MAX_WEIGHT, MODELS, control_axes, state_axes,
+                           trajectory_artifacts)
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
 from core.models import swing_leg as leg
@@ -126,8 +127,8 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                                "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
                            for m, r in designs.items()}}
     model, timed = MODELS["swing_leg"], {"dt": dt}
-    artifacts = {"nominal_x": (nominal_x, step_axes(steps + 1, "state", model.states), timed),
-                 "nominal_u": (nominal_u, step_axes(steps, "control", model.controls), timed)}
+    artifacts = {"nominal_x": (nominal_x, state_axes(model, steps + 1), timed),
+                 "nominal_u": (nominal_u, control_axes(model, steps), timed)}
     for m, r in designs.items():
         artifacts.update(trajectory_artifacts("swing_leg", r, dt, f"{m}_"))
     return ExperimentResult(summary, artifacts)

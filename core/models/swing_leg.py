@@ -137,7 +137,8 @@ def jacobian(x, u, w, p, dt, out):
 
 
 def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
-    """The leg as an MJCF model: hinges about −y so that positive angles swing forward (+x)."""
+    """The leg as an MJCF model: hinges about −y so that positive angles swing forward (+x).
+    The capsules are for looking at only (no mass, no contacts)."""
     c1, c2 = 0.5 * p[L1], 0.5 * p[L2]
     return f"""<mujoco model="swing_leg">
   <option timestep="{timestep}" gravity="0 0 {-p[GRAVITY]}" integrator="RK4"/>
@@ -145,9 +146,11 @@ def mjcf(p: np.ndarray, timestep: float = 0.001) -> str:
     <body name="thigh" pos="0 0 0">
       <joint name="hip" type="hinge" axis="0 -1 0" damping="{p[MU1]}"/>
       <inertial pos="0 0 {-c1}" mass="{p[M1]}" diaginertia="{p[I1]} {p[I1]} {p[I1]}"/>
+      <geom type="capsule" fromto="0 0 0 0 0 {-p[L1]}" size="0.01" contype="0" conaffinity="0" mass="0"/>
       <body name="shank" pos="0 0 {-p[L1]}">
         <joint name="knee" type="hinge" axis="0 -1 0" damping="{p[MU2]}"/>
         <inertial pos="0 0 {-c2}" mass="{p[M2]}" diaginertia="{p[I2]} {p[I2]} {p[I2]}"/>
+        <geom type="capsule" fromto="0 0 0 0 0 {-p[L2]}" size="0.01" contype="0" conaffinity="0" mass="0"/>
       </body>
     </body>
   </worldbody>

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from core.ddp.spec import step_axes
+from core.ddp.spec import TORQUE, state_units, step_axes
 from core.models.base import require_integers
 from core.models.rabbit import walk as W
 from core.pi2 import scenarios as S
@@ -173,7 +173,7 @@ def summary(result: LearningResult) -> dict:
             "updates_per_s": s.updates / result.wall_s if result.wall_s > 0 else None,
             "rollouts_per_s": rollouts / result.wall_s if result.wall_s > 0 else None,
             "cost_initial": float(result.curve[0]), "cost_final": float(result.curve[-1]),
-            "cost_best": float(result.curve.min()), "best_update": result.best_update,
+            "cost_best": result.best_cost, "best_update": result.best_update,
             "test": result.test}
 
 
@@ -184,10 +184,14 @@ def walk_artifacts(walks: Walks, dt: float, prefix: str) -> dict:
     rows = W.recorded(done, outcome)
     smp = walks.samples[0, :rows]
     return {
-        f"{prefix}states": (walks.states[0, :done + 1], step_axes(done + 1, "state", STATE_LABELS), timed),
-        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4], step_axes(rows, "joint", JOINTS), timed),
+        f"{prefix}states": (walks.states[0, :done + 1],
+                            step_axes(done + 1, "state", STATE_LABELS, state_units(STATE_LABELS)),
+                            timed),
+        f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4],
+                             step_axes(rows, "joint", JOINTS, [TORQUE] * 4), timed),
         f"{prefix}contact_forces": (smp[:, [W.S_FT, W.S_FN]],
-                                    step_axes(rows, "force", ("tangential", "normal")), timed),
+                                    step_axes(rows, "force", ("tangential", "normal"), ["N", "N"]),
+                                    timed),
         f"{prefix}impacts": (walks.impacts[0, :n_imp],
                              [{"name": "impact", "unit": "", "divisions": n_imp},
                               {"name": "field", "unit": "", "divisions": W.IMPACT_SIZE,
@@ -199,9 +203,10 @@ def result_artifacts(result: LearningResult, test_walk: Walks | None = None, pre
     s = result.settings
     updates = {"name": "update", "unit": "", "divisions": len(result.curve)}
     L1 = result.thetas.shape[2]
+    joints = {"name": "joint", "unit": "", "divisions": 4, "labels": list(JOINTS),
+              "units": ["rad"] * 4}                 # Bezier coefficients are joint angles
     out = {
-        "theta": (result.thetas, [updates, {"name": "joint", "unit": "", "divisions": 4,
-                                            "labels": list(JOINTS)},
+        "theta": (result.thetas, [updates, joints,
                                   {"name": "coefficient", "unit": "", "divisions": L1}], {}),
         "learning_curve": (result.curve, [updates], {}),
         "rollout_costs": (result.rollout_costs,
@@ -209,9 +214,8 @@ def result_artifacts(result: LearningResult, test_walk: Walks | None = None, pre
                            {"name": "rollout", "unit": "", "divisions": s.rollouts}], {}),
         "rho": (result.rho, [{"name": "update", "unit": "", "divisions": s.updates}], {}),
         "x0": (result.x0, [{"name": "state", "unit": "", "divisions": 10,
-                            "labels": list(STATE_LABELS)}], {}),
-        "gait": (result.gait, [{"name": "joint", "unit": "", "divisions": 4, "labels": list(JOINTS)},
-                               {"name": "coefficient", "unit": "", "divisions": L1}],
+                            "labels": list(STATE_LABELS), "units": state_units(STATE_LABELS)}], {}),
+        "gait": (result.gait, [joints, {"name": "coefficient", "unit": "", "divisions": L1}],
                  {"update": result.gait_update}),
     }
     if test_walk is not None:

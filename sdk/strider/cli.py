@@ -85,7 +85,11 @@ def cmd_show(client: Client, args) -> int:
 
 def cmd_cancel(client: Client, args) -> int:
     job = client.job(args.id).cancel()
-    print(f"{job.id} {job.data.get('status', 'cancel requested')}")
+    status = job.data.get("status")
+    if status in ("succeeded", "failed"):
+        print(f"{job.id}: {status} already, nothing to cancel")
+    else:               # a queued job is cancelled at once, a running one at its next check
+        print(f"{job.id}: {'cancel requested (running)' if status == 'running' else status}")
     return 0
 
 
@@ -93,9 +97,16 @@ def cmd_download(client: Client, args) -> int:
     import numpy as np
 
     artifact = client.job(args.id).artifact(args.name)
-    out = args.output or f"{args.id}-{args.name}.npy"
-    np.save(out, artifact.array)
-    print(f"{out}: {artifact.array.dtype} {list(artifact.array.shape)}")
+    fmt = args.format or ("json" if (args.output or "").endswith(".json") else "npy")
+    out = args.output or f"{args.id}-{args.name}.{fmt}"
+    with open(out, "wb") as f:              # the name as given: np.save would append .npy
+        if fmt == "npy":
+            np.save(f, artifact.array)
+        else:
+            meta = {k: artifact.meta.get(k) for k in ("name", "dtype", "shape", "attrs")}
+            f.write(json.dumps({**meta, "axes": artifact.axes,
+                                "data": artifact.array.tolist()}).encode())
+    print(f"{out}: {artifact.array.dtype} {list(artifact.array.shape)} ({fmt})")
     return 0
 
 
@@ -105,6 +116,26 @@ def cmd_models(client: Client, args) -> int:
                            for p in model.get("params", []))
         print(f"{model['name']}: state {model.get('state_dim')}, "
               f"action {model.get('action_dim')}  [{params}]")
+    for model in client.ddp_models():
+        params = ", ".join(f"{k}={json.dumps(v)}" for k, v in model["params"].items())
+        print(f"{model['name']} (ddp): state {len(model['states'])}, control "
+              f"{len(model['controls'])}, disturbance {len(model['disturbances'])}  [{params}]")
+    return 0
+
+
+def cmd_mjcf(client: Client, args) -> int:
+    options = {k: v for k, v in (("floating", args.floating), ("damping", args.damping))
+               if v is not None}
+    try:
+        params = json.loads(args.params) if args.params else None
+    except json.JSONDecodeError as exc:
+        raise StriderError(f"--params: not JSON ({exc})") from None
+    text = client.mjcf(args.name, params, **options)
+    if args.output:
+        Path(args.output).write_text(text)
+        print(f"{args.output}: MJCF of {args.name}")
+    else:
+        sys.stdout.write(text)
     return 0
 
 
@@ -159,14 +190,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("id")
     p.set_defaults(func=cmd_cancel)
 
-    p = sub.add_parser("download", help="save an artifact as .npy")
+    p = sub.add_parser("download", help="save an artifact as .npy or .json")
     p.add_argument("id")
     p.add_argument("name")
-    p.add_argument("-o", "--output", help="file to write (default ID-NAME.npy)")
+    p.add_argument("-o", "--output", help="file to write, as named (default ID-NAME.FORMAT)")
+    p.add_argument("--format", choices=("npy", "json"),
+                   help="npy (the default), or json: data, shape, dtype, axes and attrs "
+                        "(the default for an output named *.json)")
     p.set_defaults(func=cmd_download)
 
     p = sub.add_parser("models", help="list the models and their parameters")
     p.set_defaults(func=cmd_models)
+
+    p = sub.add_parser("mjcf", help="write a model (five_link, swing_leg, rabbit) as MJCF")
+    p.add_argument("name")
+    p.add_argument("-o", "--output", help="file to write (default: standard output)")
+    p.add_argument("--params", help='JSON object of parameters, e.g. \'{"thigh_mass": 0.5}\'')
+    p.add_argument("--floating", action=argparse.BooleanOptionalAction, default=None,
+                   help="rabbit: slide joints x, z before the foot (the 7-DOF model)")
+    p.add_argument("--damping", action=argparse.BooleanOptionalAction, default=None,
+                   help="rabbit: viscous friction as joint damping (default on)")
+    p.set_defaults(func=cmd_mjcf)
 
     for cmd in ("serve", "worker"):
         p = sub.add_parser(cmd, add_help=False, help=f"run the service's {cmd} "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from contextlib import contextmanager
 from typing import Iterator
@@ -71,6 +72,18 @@ class Client:
         """The models the service can solve, with dimensions, parameters and defaults."""
         body = self.get_json("/v1/models")
         return body["models"] if isinstance(body, dict) and "models" in body else body
+
+    def ddp_models(self) -> list[dict]:
+        """The ``ddp`` job's models: states (with units), controls, disturbances, parameters."""
+        return self.get_json("/v1/models").get("ddp_models", [])   # none before they were listed
+
+    def mjcf(self, name: str, params: dict | None = None, **options) -> str:
+        """Model ``name`` (``five_link``, ``swing_leg``, ``rabbit``) as MJCF text, with
+        ``params`` over its defaults; RABBIT takes ``floating`` and ``damping``."""
+        query = {k: str(v).lower() for k, v in options.items()}
+        if params is not None:
+            query["params"] = json.dumps(params)
+        return self.request("GET", f"/v1/models/{name}/mjcf", params=query).text
 
     def experiments(self) -> list[dict]:
         """The named recipes (``GET /v1/experiments``) with their parameters and defaults."""

@@ -215,6 +215,9 @@ def test_the_learned_gait_is_the_last_or_the_cheapest_theta():
     out = summary(best)
     assert (out["learned_gait"], out["gait_update"]) == ("best", best.best_update)
     assert out["cost_gait"] == best.best_cost <= best.curve[best.best_update] < best.curve[-1]
+    # found by probing (2026-12-19): cost_best was the curve's minimum, another update's cost
+    # from another x0 than the best Θ's
+    assert summary(final)["cost_best"] == out["cost_best"] == best.best_cost
     assert summary(final)["cost_gait"] == final.curve[-1]
     with pytest.raises(ValueError, match="'learned_gait' must be one of"):
         settings_from_spec({"learned_gait": "median"})
@@ -352,6 +355,8 @@ def test_a_short_learning_run_is_reproducible():
     assert out["gait"] == "G1" and out["updates"] == 4
     arrays = result_artifacts(a)
     assert arrays["theta"][0].shape == (5, 4, 7) and arrays["learning_curve"][0].shape == (5,)
+    assert arrays["gait"][1][0]["units"] == ["rad"] * 4
+    assert arrays["x0"][1][0]["units"] == ["rad"] * 5 + ["rad/s"] * 5
 
 
 def test_gait_statistics_count_the_instant_after_each_strike():

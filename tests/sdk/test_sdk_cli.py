@@ -67,19 +67,38 @@ def test_download_writes_the_npy(service, finished_job, tmp_path):
     assert "float32 [41, 41]" in out
     array = np.load(target)
     assert array.shape == (41, 41) and array[20, 20] == 0
+    # found by probing (2026-12-19): np.save appended .npy to a name without it
+    bare, as_json = tmp_path / "value", tmp_path / "value.json"
+    for target in (bare, as_json):
+        run("download", finished_job["id"], "value", "-o", str(target), url=service.url)
+    np.testing.assert_array_equal(np.load(bare), array)
+    assert not (tmp_path / "value.npy.npy").exists() and not (tmp_path / "value.json.npy").exists()
+    data = json.loads(as_json.read_text())
+    assert data["shape"] == [41, 41] and data["axes"][0]["divisions"] == 41
+    np.testing.assert_array_equal(np.asarray(data["data"], dtype=np.float32), array)
 
 
 def test_models_lists_both(service):
     out = run("models", url=service.url).stdout
     assert out.startswith("pendulum:") or "\npendulum:" in out
     assert "linear: state 2, action 1" in out
+    assert "five_link (ddp): state 10, control 4, disturbance 5" in out
+
+
+def test_mjcf_writes_the_model_file(service, tmp_path):
+    target = tmp_path / "leg.xml"
+    run("mjcf", "swing_leg", "--params", '{"shank_mass": 0.1}', "-o", str(target), url=service.url)
+    assert '<mujoco model="swing_leg">' in target.read_text() and 'mass="0.1"' in target.read_text()
+    proc = run("mjcf", "hexapod", url=service.url, check=False)
+    assert proc.returncode == 1 and "no MJCF for model 'hexapod'" in proc.stderr
 
 
 def test_cancel_a_running_job(service, tmp_path, slow_spec):
     path = tmp_path / "slow.json"
     path.write_text(json.dumps(slow_spec))
     job_id = run("submit", str(path), url=service.url).stdout.strip()
-    run("cancel", job_id, url=service.url)
+    said = run("cancel", job_id, url=service.url).stdout
+    assert said.startswith(job_id) and ("cancel requested (running)" in said or "cancelled" in said)
     proc = run("submit", str(path), "--wait", "--timeout", "0.5", "--quiet", url=service.url, check=False)
     assert proc.returncode == 1 and "after 0.5 s" in proc.stderr
     run("cancel", proc.stdout.strip(), url=service.url)

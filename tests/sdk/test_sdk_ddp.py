@@ -26,3 +26,12 @@ def test_ddp_job_lowers_its_cost_and_returns_the_controls(client):
     # standard DDP has no disturbance player
     assert {"x", "u", "gains", "costs"} <= {a["name"] for a in job.artifacts}
     assert "w" not in {a["name"] for a in job.artifacts}
+
+
+def test_the_ddp_models_and_their_mjcf_through_the_client(client):
+    import mujoco
+
+    assert {m["name"] for m in client.ddp_models()} == {"five_link", "swing_leg"}
+    text = client.mjcf("five_link", {"friction": [0.1, 0.2, 0.3, 0.4]})
+    assert list(mujoco.MjModel.from_xml_string(text).dof_damping) == [0.0, 0.1, 0.2, 0.3, 0.4]
+    assert mujoco.MjModel.from_xml_string(client.mjcf("rabbit", floating=True)).nq == 7

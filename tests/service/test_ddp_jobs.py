@@ -40,6 +40,11 @@ def test_a_minimax_ddp_job_reaches_the_goal_posture(sqlite_service):
         assert all(a["slice_url"] is None for a in job["artifacts"])
         cut = http.get(f"/v1/jobs/{job['id']}/artifacts/x/slice")
         assert cut.status_code == 422 and "no two grid axes" in cut.text and "format=npy" in cut.text
+        assert cut.json()["detail"].startswith("'x' has")
+        # the columns' units: angles, rates and torques
+        axes = {a["name"]: a["axes"] for a in job["artifacts"]}
+        assert axes["x"][1]["units"] == ["rad", "rad", "rad/s", "rad/s"]
+        assert axes["u"][1]["units"] == axes["w"][1]["units"] == ["N*m", "N*m"]
 
 
 def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):

@@ -34,6 +34,7 @@ def test_bad_pi2_specs_are_refused_with_the_field(sqlite_service):
              ({"rollouts": 1000, "steps": 100_000}, "pi2 job too large"),
              ({"continue_from": "no-such-job"}, "continue_from: job no-such-job does not exist"),
              ({"continue_from": "x" * 100}, "continue_from"),
+             ({"continue_from": ""}, "at least 1 character"),
              ({"learning_rate": 1.0}, "learning_rate")]
     with sqlite_service.client() as http:
         before = len(http.get("/v1/jobs").json()["jobs"])
