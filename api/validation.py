@@ -81,7 +81,8 @@ def check_ddp(stored: dict) -> None:
 def check_pi2(stored: dict, settings: Settings, session=None) -> None:
     """The core's checks of the fields (with ``continue_from``'s gait and x0, which must come
     from a succeeded pi2 job), and the memory of one update's rollout records."""
-    from core.pi2.spec import check_start, record_bytes, settings_from_spec
+    from core.pi2.learning import TEST_SECONDS_PER_STEP
+    from core.pi2.spec import check_start, record_parts, settings_from_spec
 
     try:
         check_start(stored)            # before reading the job continue_from names
@@ -90,15 +91,17 @@ def check_pi2(stored: dict, settings: Settings, session=None) -> None:
         if source is not None and session is not None:
             inputs = pi2_inputs(session, settings, source)
         learning = settings_from_spec(stored, inputs)
-        need = record_bytes(learning)
+        parts = record_parts(learning)
     except BAD_SPEC as exc:
         raise SpecError(str(exc)) from None
-    if need > settings.max_table_bytes:
-        raise SpecError(f"pi2 job too large: needs {size(need)} for one update's rollout records "
-                        f"(rollouts × steps = {learning.rollouts:,} × {learning.steps:,}), the "
-                        f"test walk's ({learning.test_steps:,} strikes at dt = {learning.dt:g} s) "
-                        f"and {learning.updates:,} updates' Θ and costs; budget "
-                        f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
+    if sum(parts.values()) > settings.max_table_bytes:
+        raise SpecError(f"pi2 job too large: needs {size(sum(parts.values()))}: "
+                        f"{size(parts['rollouts'])} for one update's rollout records (rollouts × "
+                        f"steps = {learning.rollouts:,} × {learning.steps:,}), "
+                        f"{size(parts['test'])} for the test walk's ({learning.test_steps:,} "
+                        f"strikes of up to {TEST_SECONDS_PER_STEP:g} s at dt = {learning.dt:g} s) "
+                        f"and {size(parts['kept'])} for {learning.updates:,} updates' Θ and "
+                        f"costs; budget {size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
 
 
 def pi2_inputs(session, settings: Settings, source: str) -> dict:

@@ -167,7 +167,8 @@ def short(value, limit: int = 60) -> str:
 def describe_params(params: tuple[Param, ...]) -> list[dict]:
     return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit,
              **({"choices": list(p.choices)} if p.choices else {}),
-             **({"many": True} if p.many else {})} for p in params]
+             **({"many": True} if p.many else {}), **({"text": True} if p.text else {})}
+            for p in params]
 
 
 @dataclass(frozen=True)

@@ -112,17 +112,22 @@ def settings_from_spec(spec: dict, inputs: dict | None = None) -> Settings:
     return Settings(**values)
 
 
-def record_bytes(learning: Settings) -> int:
+def record_parts(learning: Settings) -> dict[str, int]:
     """Bytes of the largest arrays of a learning: one update's K walks (states, samples, g̃,
     costs and the projected noise M ε of (K, N, 4, L+1), twice for its temporaries), the
     test walk's records (3 s of samples per strike) and what the learning keeps
     (``result_bytes``)."""
     coefficients = learning.initial_theta().shape[1]
     per_sample = 10 + 8 + coefficients + 2 + 2 * 4 * coefficients
-    learn = learning.rollouts * (learning.steps + 1) * per_sample * 8
     test_samples = math.ceil(max(1, learning.test_steps) * TEST_SECONDS_PER_STEP / learning.dt)
-    test = (test_samples + 1) * (10 + 8) * 8 if learning.test_steps > 0 else 0
-    return learn + test + result_bytes(learning)
+    return {"rollouts": learning.rollouts * (learning.steps + 1) * per_sample * 8,
+            "test": (test_samples + 1) * (10 + 8) * 8 if learning.test_steps > 0 else 0,
+            "kept": result_bytes(learning)}
+
+
+def record_bytes(learning: Settings) -> int:
+    """The sum of ``record_parts``."""
+    return sum(record_parts(learning).values())
 
 
 def result_bytes(learning: Settings) -> int:
@@ -240,4 +245,4 @@ def warm_up() -> None:
     run({"kind": "pi2", "updates": 1, "rollouts": 2, "steps": 5, "test_steps": 1})
 
 
-__all__ = ["check_start", "continuation", "continuation_names", "passing_summary", "record_bytes", "result_artifacts", "result_bytes", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]
+__all__ = ["check_start", "continuation", "continuation_names", "passing_summary", "record_bytes", "record_parts", "result_artifacts", "result_bytes", "run", "settings_from_spec", "summary", "walk_artifacts", "warm_up"]

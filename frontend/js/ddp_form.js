@@ -40,6 +40,9 @@ function input(name, kind, value) {
   return el("input", { ...attrs, class: "json", value: JSON.stringify(value) });
 }
 
+const nonFinite = (v) => (Array.isArray(v) ? v.some(nonFinite)
+  : typeof v === "number" && !Number.isFinite(v));
+
 export class DDPForm extends SpecForm {
   constructor(form, onSubmitted) {
     super(form, "ddp", onSubmitted);
@@ -74,6 +77,8 @@ export class DDPForm extends SpecForm {
       else {
         try { out[name] = JSON.parse(field.value); } catch { throw new Error(`${name}: not valid JSON (${field.value})`); }
       }
+      // JSON.stringify would send Infinity (1e999) as null, and the server name a type error
+      if (nonFinite(out[name])) throw new Error(`${name}: must hold finite numbers (${field.value} overflows)`);
     }
     return out;
   }

@@ -8,8 +8,8 @@ import { el } from "./dom.js";
 const $ = (sel, root = document) => root.querySelector(sel);
 const PREFIX = "exp-";
 
-// Numbers get a number input, choices a select (a multiple one for a list of choices),
-// anything else (lists, booleans) JSON text.
+// Numbers get a number input, choices a select (a multiple one for a list of choices), text
+// parameters (job ids) plain text, anything else (lists, booleans) JSON text.
 function paramInput(p) {
   const attrs = { name: PREFIX + p.name, title: p.description || "" };
   if (p.choices && p.many) {
@@ -25,6 +25,7 @@ function paramInput(p) {
   if (typeof p.default === "number") {
     return el("input", { ...attrs, type: "number", step: "any", required: "", value: String(p.default) });
   }
+  if (p.text) return el("input", { ...attrs, value: p.default });   // an id: plain text
   return el("input", { ...attrs, value: JSON.stringify(p.default) });
 }
 
@@ -37,6 +38,7 @@ function parse(p, input) {
     if (text === "" || !Number.isFinite(value)) throw new Error(`parameter ${p.name}: not a number (${input.value})`);
     return value;
   }
+  if (p.text) return input.value.trim();
   try { return JSON.parse(input.value); } catch { throw new Error(`parameter ${p.name}: not valid JSON (${input.value})`); }
 }
 

@@ -27,10 +27,20 @@ export function ticks(lo, hi, count = 5) {
   return out;
 }
 
-export function formatTick(v) {
+export function formatTick(v, digits = 1) {
   if (v === 0) return "0";
   const a = Math.abs(v);
-  return a >= 1e4 || a < 1e-2 ? v.toExponential(1) : String(Number(v.toPrecision(4)));
+  return a >= 1e4 || a < 1e-2 ? v.toExponential(digits) : String(Number(v.toPrecision(digits + 3)));
+}
+
+// Labels for a set of ticks with as few digits as keep them apart (0.00498, 0.00499, 0.005
+// would all read 5.0e-3 with one).
+export function formatTicks(values) {
+  for (let digits = 1; digits <= 8; digits++) {
+    const labels = values.map((v) => formatTick(v, digits));
+    if (new Set(labels).size === labels.length) return labels;
+  }
+  return values.map(String);
 }
 
 export function axisTitle(axis) {

@@ -165,14 +165,18 @@ export class JobDetail {
   }
 }
 
-// Scalars of the result, with one nested level (an experiment's `summary`) as "summary.key".
-function flatten(result) {
-  return Object.entries(result).flatMap(([k, v]) => (v && typeof v === "object" && !Array.isArray(v)
-    ? Object.entries(v).map(([k2, v2]) => [`${k}.${k2}`, v2])
-    : [[k, v]])).filter(([, v]) => typeof v !== "object" || v === null);
+// Scalars of the result at any depth (a recipe's gaits.G1.steps_walked), keys joined by dots;
+// lists are left out (they are artifacts' business).
+export function flatten(result, prefix = "") {
+  return Object.entries(result).flatMap(([k, v]) => {
+    const key = prefix ? `${prefix}.${k}` : k;
+    if (v && typeof v === "object") return Array.isArray(v) ? [] : flatten(v, key);
+    return [[key, v]];
+  });
 }
 
 function detailProgress(job) {
+  if (job.status === "succeeded") return job.status;  // its last progress report is stale
   const p = job.progress || {};
   const parts = [];
   if (p.stage) parts.push(stageText(p));
@@ -184,6 +188,7 @@ function detailProgress(job) {
   if (p.residual !== undefined && p.residual !== null) parts.push(`residual ${Number(p.residual).toExponential(2)}`);
   if (p.elapsed_s !== undefined && p.elapsed_s !== null) parts.push(`elapsed ${Number(p.elapsed_s).toFixed(1)} s`);
   if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) parts.push(`ETA ${Number(p.eta_s).toFixed(1)} s`);
+  if (TERMINAL.has(job.status)) return parts.length ? `${job.status} · last progress: ${parts.join(" · ")}` : job.status;
   return parts.join(" · ") || job.status;
 }
 

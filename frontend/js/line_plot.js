@@ -2,7 +2,7 @@
 // optional shaded x-bands (a rollout's contact phases) and an optional log-scaled y axis.
 // The drawn ranges and series go into the canvas's data-* attributes for the browser tests.
 
-import { formatTick, ticks } from "./heatmap.js";
+import { formatTicks, ticks } from "./heatmap.js";
 
 export const MARGIN = { left: 64, right: 150, top: 26, bottom: 44 };
 export const COLOURS = ["#2e6bd8", "#d8572e", "#1a8a4a", "#8a3fc4", "#c49a00", "#0f9aa8", "#c43f7a", "#5c6370"];
@@ -19,35 +19,47 @@ function range(series, value) {
   return [lo - pad, hi + pad];
 }
 
-// Tick positions in plotted units (log10 of the value when logY) and their labels.
-function yTicks(y0, y1, logY) {
-  if (!logY) return ticks(y0, y1, 6).map((v) => [v, formatTick(v)]);
-  const decades = Math.floor(y1) - Math.ceil(y0);
-  if (decades < 1) { // less than a decade shown: round values, placed logarithmically
-    return ticks(10 ** y0, 10 ** y1, 5).filter((v) => v > 0).map((v) => [Math.log10(v), formatTick(v)]);
+const labelled = (vs) => { const labels = formatTicks(vs); return vs.map((v, i) => [v, labels[i]]); };
+
+// Tick positions in plotted units (log10 of the value when logY) and their labels. On a log
+// axis: 1, 2 and 5 in each decade when it spans up to about two and a half decades, powers of
+// ten (every few) beyond, and round values placed logarithmically within half a decade.
+export function yTicks(y0, y1, logY) {
+  if (!logY) return labelled(ticks(y0, y1, 6));
+  const span = y1 - y0;
+  const round = () => {
+    const vs = ticks(10 ** y0, 10 ** y1, 5).filter((v) => v > 0);
+    return labelled(vs).map(([v, text]) => [Math.log10(v), text]);
+  };
+  if (span < 0.5) return round();
+  const mantissas = span <= 2.5 ? [1, 2, 5] : [1];
+  const every = mantissas.length > 1 ? 1 : Math.ceil(span / 7);
+  const vs = [];
+  for (let k = Math.floor(y0); k <= Math.ceil(y1); k += every) {
+    for (const m of mantissas) if (Math.log10(m) + k >= y0 && Math.log10(m) + k <= y1) vs.push(m * 10 ** k);
   }
-  const out = [];
-  const mantissas = decades <= 2 ? [1, 2, 5] : [1]; // few decades: 1-2-5 ticks inside each
-  const every = Math.ceil((decades + 1) / 7);
-  for (let k = Math.floor(y0); k <= y1; k += every) {
-    for (const m of mantissas) {
-      const v = Math.log10(m) + k;
-      if (v >= y0 && v <= y1) out.push([v, formatTick(m * 10 ** k)]);
-    }
-  }
-  return out;
+  return vs.length >= 2 ? labelled(vs).map(([v, text]) => [Math.log10(v), text]) : round();
 }
 
 // Whether a log y axis fits: some finite values, none of them zero or negative.
 export const allPositive = (values) => values.some(Number.isFinite)
   && values.every((v) => !Number.isFinite(v) || v > 0);
 
+// text cut with an ellipsis to fit ``room`` pixels in the context's font
+function fitted(ctx, text, room) {
+  if (ctx.measureText(text).width <= room) return text;
+  let n = text.length;
+  while (n > 1 && ctx.measureText(`${text.slice(0, n)}…`).width > room) n--;
+  return `${text.slice(0, n)}…`;
+}
+
 // xs: (n,) shared abscissa; series: [{name, label?, values, colour, xs?}], where a series' own
 // xs (a phase portrait: q̇ against q) replaces the shared one and the x range spans them all;
-// bands: [{from, to, fill, name}] shaded behind the lines (legend entries once per name);
-// markers: a dot per sample.
+// a series' dash ([on, off] pixels) draws it dashed; bands: [{from, to, fill, name}] shaded
+// behind the lines (legend entries once per name); markers: a dot per sample; minSpan: the x
+// range drawn for a single sample.
 export function drawLines(canvas, xs, series, {
-  title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false,
+  title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false, minSpan = 1,
 } = {}) {
   const ctx = canvas.getContext("2d");
   const { width, height } = canvas;
@@ -64,7 +76,7 @@ export function drawLines(canvas, xs, series, {
   } else {
     const finiteXs = xs.filter(Number.isFinite);
     x0 = finiteXs.length ? finiteXs[0] : 0;
-    x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + 1;
+    x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + minSpan;
   }
   const [y0, y1] = range(series, value);
   const px = (x) => MARGIN.left + ((x - x0) / (x1 - x0)) * pw;
@@ -82,19 +94,22 @@ export function drawLines(canvas, xs, series, {
   ctx.lineWidth = 1;
   ctx.textAlign = "center";
   ctx.textBaseline = "top";
-  for (const t of ticks(x0, x1, 7)) {
+  for (const [t, text] of labelled(ticks(x0, x1, 7))) {
     const x = Math.round(px(t)) + 0.5;
     ctx.beginPath(); ctx.moveTo(x, MARGIN.top); ctx.lineTo(x, MARGIN.top + ph); ctx.stroke();
     ctx.fillRect(x - 0.5, MARGIN.top + ph, 1, 5);
-    ctx.fillText(formatTick(t), x, MARGIN.top + ph + 7);
+    ctx.fillText(text, x, MARGIN.top + ph + 7);
   }
   ctx.textAlign = "right";
   ctx.textBaseline = "middle";
-  for (const [v, text] of yTicks(y0, y1, logY)) {
+  let widest = 0;
+  const yLabels = yTicks(y0, y1, logY);
+  for (const [v, text] of yLabels) {
     const y = Math.round(py(v)) + 0.5;
     ctx.beginPath(); ctx.moveTo(MARGIN.left, y); ctx.lineTo(MARGIN.left + pw, y); ctx.stroke();
     ctx.fillRect(MARGIN.left - 5, y - 0.5, 5, 1);
     ctx.fillText(text, MARGIN.left - 8, y);
+    widest = Math.max(widest, ctx.measureText(text).width);
   }
 
   // the lines, broken where a value is missing (null: not finite)
@@ -108,6 +123,7 @@ export function drawLines(canvas, xs, series, {
     const sx = xsOf(s);
     ctx.strokeStyle = s.colour;
     ctx.fillStyle = s.colour;
+    ctx.setLineDash(s.dash || []);
     ctx.beginPath();
     let pen = false;
     for (let i = 0; i < sx.length; i++) {
@@ -126,6 +142,7 @@ export function drawLines(canvas, xs, series, {
     }
   }
   ctx.restore();
+  ctx.setLineDash([]);
   ctx.strokeStyle = "#333";
   ctx.lineWidth = 1;
   ctx.strokeRect(MARGIN.left + 0.5, MARGIN.top + 0.5, pw, ph);
@@ -139,8 +156,8 @@ export function drawLines(canvas, xs, series, {
     ctx.textBaseline = "top";
     ctx.fillText(title, MARGIN.left + pw / 2, 5);
   }
-  ctx.save();
-  ctx.translate(14, MARGIN.top + ph / 2);
+  ctx.save();            // the y title left of the widest tick label, as far as the edge allows
+  ctx.translate(Math.max(8, Math.min(14, MARGIN.left - 8 - widest - 10)), MARGIN.top + ph / 2);
   ctx.rotate(-Math.PI / 2);
   ctx.textBaseline = "middle";
   ctx.fillText(logY ? `${yTitle} (log)` : yTitle, 0, 0);
@@ -152,11 +169,16 @@ export function drawLines(canvas, xs, series, {
   ctx.textBaseline = "middle";
   const lx = MARGIN.left + pw + 14;
   let ly = MARGIN.top + 8;
+  const room = width - lx - 28 - 4;
   for (const s of series) {
-    ctx.fillStyle = s.colour;
-    ctx.fillRect(lx, ly - 1, 22, 3);
+    ctx.strokeStyle = s.colour;
+    ctx.lineWidth = 3;
+    ctx.setLineDash(s.dash || []);
+    ctx.beginPath(); ctx.moveTo(lx, ly); ctx.lineTo(lx + 22, ly); ctx.stroke();
+    ctx.setLineDash([]);
+    ctx.lineWidth = 1;
     ctx.fillStyle = "#222";
-    ctx.fillText(s.label || s.name, lx + 28, ly);
+    ctx.fillText(fitted(ctx, s.label || s.name, room), lx + 28, ly);
     ly += 18;
   }
   ly += 6;
@@ -169,7 +191,7 @@ export function drawLines(canvas, xs, series, {
     ctx.strokeStyle = "#bbb";
     ctx.strokeRect(lx + 0.5, ly - 5.5, 21, 11);
     ctx.fillStyle = "#222";
-    ctx.fillText(b.name, lx + 28, ly);
+    ctx.fillText(fitted(ctx, b.name, room), lx + 28, ly);
     ly += 18;
   }
 

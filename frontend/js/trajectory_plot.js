@@ -62,20 +62,48 @@ function timeStep(job, table) {
   return candidates.find((dt) => Number.isFinite(dt) && dt > 0) || null;
 }
 
+// A column's colour and dash: a rate (q1_dot) takes its angle's colour, dashed, so ten
+// states need five colours; other columns take the palette in turn, dashed past its end.
+export function columnStyles(labels) {
+  const base = labels.map((label) => (label.endsWith("_dot") ? labels.indexOf(label.slice(0, -4)) : -1));
+  const own = [];
+  labels.forEach((_, k) => { if (base[k] < 0) own.push(k); });
+  const colourOf = (k) => COLOURS[own.indexOf(k) % COLOURS.length];
+  return labels.map((_, k) => {
+    if (base[k] >= 0) return { colour: colourOf(base[k]), dash: [6, 4] };
+    return { colour: colourOf(k), dash: own.indexOf(k) >= COLOURS.length ? [2, 3] : [] };
+  });
+}
+
+// How the walk a table belongs to ended, from the job's summary: a pi2 job's test walk
+// (test_*) or a recipe's gait's (G1_test_*).
+function walkEnd(job, table) {
+  const match = /^(?:(G\d+)_)?test_/.exec(table.name);
+  const result = job.result || {};
+  const walk = !match ? null : match[1] ? (result.gaits || {})[match[1]] : result.test;
+  if (!walk || !walk.outcome) return "";
+  const strikes = `${walk.steps_walked} strike${walk.steps_walked === 1 ? "" : "s"}`;
+  return walk.outcome === "ran" ? ` · test walk: ${strikes}`
+    : ` · test walk ended after ${strikes}: ${walk.outcome}`;
+}
+
 function drawTrajectory(job, canvas, table) {
   const [, columns] = table.axes;
   const dt = timeStep(job, table);
   const xs = table.data.map((_, i) => (dt ? i * dt : i));
+  const styles = columnStyles(columns.labels);
   const series = columns.labels.map((label, k) => ({
     name: label,
     label: withUnit(label, columns.units && columns.units[k]),
     values: table.data.map((row) => nullToNaN(row[k])),
-    colour: COLOURS[k % COLOURS.length],
+    ...styles[k],
   }));
   drawLines(canvas, xs, series, {
     title: table.name, xTitle: dt ? "time [s]" : "step", yTitle: withUnit(columns.name, columns.unit),
+    markers: table.data.length <= 60, minSpan: dt || 1,
   });
-  return dt ? `${table.data.length} steps of ${dt} s` : `${table.data.length} steps (no dt known)`;
+  const rows = table.data.length;
+  return (dt ? `${rows} steps of ${dt} s` : `${rows} steps (no dt known)`) + walkEnd(job, table);
 }
 
 function drawProfile(job, canvas, table) {
@@ -156,7 +184,8 @@ export class TrajectoryView {
     }
     const costs = artifacts.filter(isCostCurve).sort((a, b) => curveRank(a) - curveRank(b));
     if (costs.length) {
-      const chart = new ArtifactChart("cost", `cost per ${axes(costs[0])[0].name}`, {
+      const names = costs.map((a) => (curveRank(a) === 0 ? "cost" : a.name));
+      const chart = new ArtifactChart("cost", `${[...new Set(names)].join(" and ")} per ${axes(costs[0])[0].name}`, {
         height: 240, describe: (a) => `${a.name} (${a.shape[0]} values)`, draw: drawCosts,
       });
       this.charts.push(chart);

@@ -148,6 +148,20 @@ def test_bad_experiment_param_shows_the_server_error(page, service, client):
     expect(error).to_be_hidden()
 
 
+def test_a_job_id_parameter_is_plain_text(page, service, client):
+    """Found by probing (2026-12-19): martin2019_fit's ``job`` took JSON, so a typed id was
+    "not valid JSON" unless quoted."""
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=experiment-select]", "martin2019_fit")
+    expect(param(page, "job")).to_have_value("")
+    param(page, "job").fill(" no-such-job ")
+    before = len(client.jobs())
+    page.click("[data-testid=experiment-submit]")
+    error = page.get_by_test_id("experiment-error")
+    expect(error).to_contain_text("no-such-job does not exist")
+    assert len(client.jobs()) == before
+
+
 def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     """anjidani2017's ``scenarios``: every gait selected by default, the user's subset sent."""
     open_dashboard(page, service.url)
@@ -169,6 +183,12 @@ def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     assert new[0].data["spec"]["params"]["scenarios"] == ["G9"]
     job = new[0].wait(progress=False, timeout=240)
     assert list(job.result["gaits"]) == ["G9"]
+    # the summary shows the gaits' figures, two levels down (found by probing, 2026-12-19)
+    page.locator(f"[data-testid=job-row][data-job-id='{job.id}']").click()
+    summary = page.get_by_test_id("result-summary")
+    for key in ("gaits.G9.steps_walked", "gaits.G9.delta_zero_sq", "gaits.G9.outcome"):
+        expect(summary).to_contain_text(key)
+    expect(page.get_by_test_id("detail-progress")).to_have_text("succeeded")
 
 
 def test_a_staged_recipe_shows_its_stage_and_the_cancel_button_stops_it(page, service, client):

@@ -95,7 +95,8 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
         canvas = chart(page, f"phase-{joint}").get_by_test_id("chart-canvas")
         expect(canvas).to_have_attribute("data-artifact", "test_states")
         assert canvas.get_attribute("data-series") == joint
-        assert (canvas.get_attribute("data-x-label"), canvas.get_attribute("data-y-label")) == (joint, f"{joint}_dot")
+        assert (canvas.get_attribute("data-x-label"), canvas.get_attribute("data-y-label")) \
+            == (f"{joint} [rad]", f"{joint}_dot [rad/s]")
         assert canvas.get_attribute("data-points") == str(len(states))
         x0, x1 = map(float, canvas.get_attribute("data-x-range").split(","))
         y0, y1 = map(float, canvas.get_attribute("data-y-range").split(","))
@@ -109,7 +110,38 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
     assert torques.get_attribute("data-series") == "q1,q2,q3,q4"
     assert torques.get_attribute("data-x-label") == "time [s]"
     assert torques.get_attribute("data-points") == str(job.artifact("test_torques").array.shape[0])
+    # the chart's note says how the test walk ended (found by probing, 2026-12-19)
+    walked = job.result["test"]["steps_walked"]
+    strikes = f"{walked} strike{'' if walked == 1 else 's'}"
+    note = f"test walk: {strikes}" if job.result["test"]["outcome"] == "ran" else \
+        f"test walk ended after {strikes}: {job.result['test']['outcome']}"
+    expect(chart(page, "state")).to_contain_text(note)
+    expect(chart(page, "cost").locator("strong")).to_have_text("cost and rho per update")
     page.get_by_test_id("trajectory").screenshot(path=SCREENSHOT)
+
+
+def test_log_ticks_label_every_decade_shown_and_close_values_apart(page, service):
+    """Found by probing (2026-12-19): a learning curve from 2.5e6 to 5.3e7 had ticks at 2e7 and
+    4e7 only, and ρ's ticks 0.00498, 0.00499, 0.005 all read 5.0e-3."""
+    open_dashboard(page, service.url)
+    labels = page.evaluate("""async () => {
+        const { yTicks } = await import("/js/line_plot.js");
+        const { formatTicks } = await import("/js/heatmap.js");
+        return { log: yTicks(Math.log10(2.49e6), Math.log10(5.3e7), true).map(t => t[1]),
+                 wide: yTicks(2, 9, true).map(t => t[1]),
+                 close: formatTicks([0.00498, 0.00499, 0.005]),
+                 styles: (await import("/js/trajectory_plot.js")).columnStyles(
+                   ["q1", "q2", "q1_dot", "q2_dot", "a", "b", "c", "d", "e", "f", "g"]) };
+    }""")
+    # a rate takes its angle's colour, dashed; past the palette's eight, dotted
+    colours = [s["colour"] for s in labels["styles"]]
+    assert colours[2] == colours[0] != colours[1] == colours[3]
+    assert len(set(colours[:2] + colours[4:10])) == 8 and colours[10] == colours[0]
+    assert [s["dash"] for s in labels["styles"]][:4] == [[], [], [6, 4], [6, 4]]
+    assert labels["styles"][10]["dash"] == [2, 3]
+    assert labels["log"] == ["5.0e+6", "1.0e+7", "2.0e+7", "5.0e+7"]
+    assert labels["wide"] == ["100", "1000"] + [f"1.0e+{k}" for k in range(4, 10)]
+    assert len(set(labels["close"])) == 3, labels
 
 
 @pytest.mark.parametrize("name, value, message", [

@@ -45,6 +45,23 @@ def test_bad_pi2_specs_are_refused_with_the_field(sqlite_service):
         assert len(http.get("/v1/jobs").json()["jobs"]) == before
 
 
+def test_the_memory_refusal_names_the_part_that_needs_it(sqlite_service):
+    # found by probing (2026-12-19): a test walk at dt 1e-9 needs 402 GiB, and the message
+    # named only the 2 × 5 rollouts
+    from api.validation import size
+    from core.pi2.spec import record_parts, settings_from_spec
+
+    fine = {**TINY, "dt": 1e-6, "impact_dt": 1e-6, "test_impact_dt": 1e-6, "steps": 5,
+            "test_steps": 100, "rollouts": 2}
+    parts = record_parts(settings_from_spec(fine))
+    assert parts["test"] > 1000 * (parts["rollouts"] + parts["kept"])
+    with sqlite_service.client() as http:
+        response = http.post("/v1/jobs", json=fine)
+    assert response.status_code == 422
+    assert f"{size(parts['test'])} for the test walk's" in response.text, response.text
+    assert f"{size(parts['rollouts'])} for one update's rollout records" in response.text
+
+
 def test_continue_from_must_be_a_succeeded_pi2_job(sqlite_service):
     with sqlite_service.client() as http:
         dp = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
