@@ -34,6 +34,7 @@ from numba import njit
 
 from core.ddp import DDPProblem, solve
 from core.ddp.spec import MAX_WEIGHT, MODELS, control_axes, state_axes, trajectory_artifacts
+from core.ddp.spec import summary as design_summary
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
@@ -118,12 +119,6 @@ def _walks(v, p, designs, friction, steps, x_ref):
                      designs[m].x[0] if m in designs else x_ref[0]) for m in METHODS}
 
 
-def _design_summary(r) -> dict:
-    return {"iterations": r.iterations, "converged": r.converged, "cost_initial": r.costs[0],
-            "cost_final": r.costs[-1], "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1),
-            **r.raise_summary()}
-
-
 def _stage_count(v: dict) -> int:
     """nominal, two designs, Tables II, IV, V, the friction sweep, Table VI, the swing leg."""
     return 7 + (len(SWEEP_FACTORS) if v["friction_sweep"] else 0) + (1 if v["swing_leg"] else 0)
@@ -146,8 +141,8 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     stages.begin("table6: learning the error model")
     learned, history = _table6(v, p, designs["minimax"], large, summary, should_stop)
     summary["table6_rounds"] = history
-    summary["designs"] = {m: _design_summary(r) for m, r in designs.items()}
-    summary["designs"]["minimax_learned"] = _design_summary(learned)
+    summary["designs"] = {m: design_summary(r) for m, r in {**designs,
+                                                             "minimax_learned": learned}.items()}
     artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned}, v["dt"])
     artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
     if v["swing_leg"]:
@@ -155,6 +150,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
         swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None),
                                            should_stop=should_stop)
         summary.update({k: swing.summary[k] for k in ("table7", "table8", "table7_sd")})
+        summary["swing_leg"] = {k: swing.summary[k] for k in ("diverged", "steps", "designs")}
         artifacts.update({f"swing_{k}": a for k, a in swing.artifacts.items()})
     return ExperimentResult(summary, artifacts)
 

@@ -20,6 +20,7 @@ from core.ddp import DDPProblem, solve
 from core.ddp.solver import first_non_finite
 from core.ddp.spec import (MAX_DT, MAX_WEIGHT, MODELS, control_axes, state_axes,
                            trajectory_artifacts)
+from core.ddp.spec import summary as design_summary
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
                                    require_integers)
 from core.models import swing_leg as leg
@@ -121,11 +122,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                "table8": {m: float(np.mean(cost[m])) for m in METHODS},
                "table7_sd": {m: float(np.std(deviation[m])) for m in METHODS},
                "diverged": diverged, "steps": steps,
-               "designs": {m: {"iterations": r.iterations, "converged": r.converged,
-                               "cost_initial": r.costs[0], "cost_final": r.costs[-1],
-                               "wall_s": round(r.wall_s, 3),
-                               "ms_per_iteration": 1e3 * r.wall_s / max(r.iterations, 1)}
-                           for m, r in designs.items()}}
+               "designs": {m: design_summary(r) for m, r in designs.items()}}
     model, timed = MODELS["swing_leg"], {"dt": dt}
     artifacts = {"nominal_x": (nominal_x, state_axes(model, steps + 1), timed),
                  "nominal_u": (nominal_u, control_axes(model, steps), timed)}

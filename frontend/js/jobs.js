@@ -117,13 +117,15 @@ export class JobList {
 }
 
 export class JobDetail {
-  constructor(root) {
+  // onContinue(job): a succeeded pi2 job's "continue learning" button was pressed
+  constructor(root, onContinue = () => {}) {
     this.root = root;
     this.job = null;
     this.slice = new SliceView(root.querySelector("[data-testid=heatmap]"));
     this.rollout = new RolloutView(root.querySelector("[data-testid=rollout]"));
     this.trajectory = new TrajectoryView(root.querySelector("[data-testid=trajectory]"));
     root.querySelector("[data-testid=cancel-button]").addEventListener("click", () => this.cancel());
+    root.querySelector("[data-testid=continue-button]").addEventListener("click", () => onContinue(this.job));
   }
 
   async show(id) {
@@ -145,6 +147,7 @@ export class JobDetail {
     this.root.hidden = false;
     q("detail-title").textContent = `Job ${job.id} · ${job.kind} · ${job.status}`;
     q("cancel-button").hidden = TERMINAL.has(job.status);
+    q("continue-button").hidden = !(job.kind === "pi2" && job.status === "succeeded");
     q("detail-progress-bar").value = fraction(job);
     q("detail-progress").textContent = detailProgress(job);
     q("job-error").textContent = job.error || "";

@@ -42,13 +42,18 @@ async function start() {
   renderTokenState();
   $("[data-testid=token-clear]").addEventListener("click", () => { setToken(""); renderTokenState(); });
 
-  const detail = new JobDetail($("[data-testid=job-detail]"));
+  const kind = $("[data-testid=job-kind]");
+  let pi2 = null;
+  const detail = new JobDetail($("[data-testid=job-detail]"), (job) => {
+    kind.value = "pi2";
+    kind.dispatchEvent(new Event("change"));
+    pi2.continueFrom(job);
+  });
   const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
   new DDPForm($("[data-testid=ddp-form]"), (job) => list.select(job.id));
-  new PI2Form($("[data-testid=pi2-form]"), (job) => list.select(job.id));
-  const kind = $("[data-testid=job-kind]");
+  pi2 = new PI2Form($("[data-testid=pi2-form]"), (job) => list.select(job.id));
   kind.addEventListener("change", () => {
     $("[data-testid=submit-form]").hidden = kind.value !== "dp";
     $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";

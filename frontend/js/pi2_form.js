@@ -62,6 +62,16 @@ export class PI2Form extends SpecForm {
     this.render();
   }
 
+  // Prefill a continuation of a succeeded pi2 job: its full id (the list shows 8 characters),
+  // its scenario and model error, which the user may change (a changed robot, Remark 7.4).
+  continueFrom(job) {
+    this.q("pi2-continue_from").value = job.id;
+    this.q("pi2-scenario").value = job.spec.scenario || "flat";
+    this.q("pi2-model_error").value = job.spec.model_error || "";
+    this.render();
+    this.q("pi2-continue_from").focus();
+  }
+
   render() {
     const scenario = this.q("pi2-scenario").value;
     const error = this.q("pi2-model_error").value;

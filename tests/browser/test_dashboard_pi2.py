@@ -119,6 +119,20 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
     expect(chart(page, "cost").locator("strong")).to_have_text("cost and rho per update")
     page.get_by_test_id("trajectory").screenshot(path=SCREENSHOT)
 
+    # "continue learning" fills the form with the job's full id (the list shows 8 characters)
+    page.select_option("[data-testid=job-kind]", "dp")
+    page.get_by_test_id("continue-button").click()
+    expect(page.get_by_test_id("pi2-form")).to_be_visible()
+    expect(field(page, "continue_from")).to_have_value(job.id)
+    expect(field(page, "scenario")).to_have_value("slope_18")
+    with page.expect_request(lambda r: r.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=pi2-submit]")
+    assert posted.value.post_data_json["continue_from"] == job.id
+    expect(title).not_to_contain_text(job.id, timeout=30_000)
+    expect(title).to_have_text(re.compile(r"Job \S+ · pi2 · succeeded$"), timeout=240_000)
+    follow = client.job(title.text_content().split()[1])
+    assert follow.result["continued_from"] == job.id
+
 
 def test_log_ticks_label_every_decade_shown_and_close_values_apart(page, service):
     """Found by probing (2026-12-19): a learning curve from 2.5e6 to 5.3e7 had ticks at 2e7 and

@@ -345,6 +345,9 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     s = result.summary
     for m in ("ddp", "minimax"):
         assert s["designs"][m]["cost_final"] < 0.6 * s["designs"][m]["cost_initial"]
+    # each design's summary is a ddp job's, with its time per part
+    assert set(s["designs"]) == {"ddp", "minimax", "minimax_learned"}
+    assert all(d["wall_s"] >= d["forward_s"] > 0 for d in s["designs"].values())
     assert set(s["table2"]) == set(s["table5"]) == {"pd", "ddp", "minimax"}
     assert s["table2"]["pd"] is not None and 0.3 < s["table2_speed"]["pd"] < 0.5
     assert {"ddp_gains", "minimax_w", "nominal_x", "ddp_value_x", "minimax_learned_u",
