@@ -247,5 +247,6 @@ def summary(result: DDPResult) -> dict:
             **{k: round(v, 4) for k, v in result.timings.items()}}
 
 
-__all__ = ["MODELS", "TORQUE", "control_axes", "describe_models", "model_params", "problem_from_spec", "result_artifacts", "state_axes", "state_units", "step_axes", "summary",
-           "trajectory_artifacts"]
+__all__ = ["MODELS", "TORQUE", "control_axes", "describe_models", "model_params",
+           "problem_from_spec", "result_artifacts", "state_axes", "state_units", "step_axes",
+           "summary", "trajectory_artifacts"]
