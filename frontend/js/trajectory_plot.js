@@ -6,7 +6,7 @@
 // a 1-D artifact along an "iteration" axis (a pi2 job's learning curve and ρ: "update"), drawn
 // on a log scale when it stays positive. A profile is a 1-D artifact along "step" (a minimax
 // design's weight_raise, the ν_i of G_i = G + ν_i I), drawn against time like a trajectory's
-// lines. A walking job's (pi2) state tables are also drawn as
+// lines. A RABBIT walking job's (pi2, anjidani2017) state tables are also drawn as
 // phase portraits, q̇ against q, one chart per joint whose labels pair up as q and q_dot
 // (Anjidani et al. 2017, Fig. 8).
 
@@ -17,7 +17,9 @@ const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart or
 const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances",
   joint: "joint torques", force: "contact forces" };
 const CURVE_AXES = ["iteration", "update"];
-const PHASE_PORTRAITS = new Set(["pi2"]); // job kinds whose state tables are walks
+// jobs whose state tables are RABBIT walks: pi2 jobs and the recipe that runs them
+const walksRabbit = (job) => job.kind === "pi2"
+  || (job.kind === "experiment" && (job.spec || {}).name === "anjidani2017");
 
 const axes = (artifact) => artifact.axes || [];
 
@@ -172,7 +174,7 @@ export class TrajectoryView {
       this.charts.push(chart);
       chart.load(job.id, tables);
     }
-    if (PHASE_PORTRAITS.has(job.kind)) this.loadPhasePortraits(job, groups.get("state") || []);
+    if (walksRabbit(job)) this.loadPhasePortraits(job, groups.get("state") || []);
     const profiles = artifacts.filter(isProfile);
     if (profiles.length) {
       const chart = new ArtifactChart("profile", "per-step profiles", {

@@ -189,6 +189,9 @@ def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     for key in ("gaits.G9.steps_walked", "gaits.G9.delta_zero_sq", "gaits.G9.outcome"):
         expect(summary).to_contain_text(key)
     expect(page.get_by_test_id("detail-progress")).to_have_text("succeeded")
+    # its test walk's phase portraits, as a pi2 job's
+    phase = page.locator("[data-testid=artifact-chart][data-group=phase-q1] [data-testid=chart-canvas]")
+    expect(phase).to_have_attribute("data-artifact", "G9_test_states")
 
 
 def test_a_staged_recipe_shows_its_stage_and_the_cancel_button_stops_it(page, service, client):
