@@ -12,7 +12,7 @@ import logging
 
 from fastapi.concurrency import run_in_threadpool
 
-from storage import jobs
+from storage import artifacts, jobs
 from storage.db import session_for
 from storage.queue import enqueue
 from storage.settings import Settings
@@ -41,7 +41,8 @@ def resend_all_queued(settings: Settings) -> int:
 
 def resend_due(settings: Settings) -> int:
     with session_for(settings.database_url) as session:
-        jobs.cancel_abandoned(session, settings.heartbeat_stale_s)
+        for job_id in jobs.cancel_abandoned(session, settings.heartbeat_stale_s):
+            artifacts.remove_tree(settings.artifact_dir, job_id)   # a dead worker's partial files
         due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
     return resend(settings, due)
 

@@ -8,6 +8,7 @@ has one per action component); those are not described in ``axes``.
 from __future__ import annotations
 
 import math
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,11 @@ def chunk_shape(shape: tuple[int, ...], itemsize: int, grid_ndim: int | None = N
 def grid_axes(axes: list[dict]) -> list[dict]:
     """The axes that lie on the state grid (a policy's trailing action axis has no bounds)."""
     return [a for a in axes if "lower" in a and "upper" in a]
+
+
+def remove_tree(root: Path, relpath: str) -> None:
+    """Delete ``root/relpath`` and everything under it, if it is there."""
+    shutil.rmtree(root / relpath, ignore_errors=True)
 
 
 def write_array(root: Path, relpath: str, array: np.ndarray, axes: list[dict],

@@ -80,15 +80,19 @@ def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s
     return result.rowcount == 1
 
 
-def heartbeat(session: Session, job_id: str, worker: str, progress: dict | None) -> bool:
-    """Record progress and liveness; return whether a cancel was requested."""
+def heartbeat(session: Session, job_id: str, worker: str,
+              progress: dict | None) -> tuple[bool, bool]:
+    """Record progress and liveness while ``worker`` owns the running job; return (whether a
+    cancel was requested, whether it still owns the job: a worker that was paused past the
+    stale limit finds another one running it, or the job finished)."""
     values: dict[str, Any] = {"heartbeat_at": utcnow()}
     if progress is not None:
         values["progress"] = progress
-    session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
-                                      Job.status == "running").values(**values))
+    res = session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
+                                            Job.status == "running").values(**values))
     session.commit()
-    return bool(session.scalar(select(Job.cancel_requested).where(Job.id == job_id)))
+    cancel = bool(session.scalar(select(Job.cancel_requested).where(Job.id == job_id)))
+    return cancel, res.rowcount == 1
 
 
 def finish(session: Session, job_id: str, worker: str, status: str, *, result: dict | None = None,
@@ -114,12 +118,18 @@ def finish(session: Session, job_id: str, worker: str, status: str, *, result: d
 
 
 def release(session: Session, job_id: str, worker: str) -> bool:
-    """Hand a running job back to the queue (its worker is shutting down); its checkpoint stays."""
+    """Hand a running job back to the queue (its worker is shutting down); its checkpoint stays.
+    A job whose cancel was requested meanwhile is cancelled instead: no claim would take it."""
+    now = utcnow()
+    cancelled = session.execute(
+        update(Job).where(Job.id == job_id, Job.worker == worker, Job.status == "running",
+                          Job.cancel_requested.is_(True))
+        .values(status="cancelled", finished_at=now, error="cancelled (worker shut down)"))
     res = session.execute(update(Job).where(Job.id == job_id, Job.worker == worker,
                                             Job.status == "running")
                           .values(status="queued", worker=None, enqueued_at=None))
     session.commit()
-    return res.rowcount == 1
+    return cancelled.rowcount + res.rowcount == 1
 
 
 def _put_artifact(session: Session, job_id: str, name: str, entry: dict) -> None:
@@ -149,11 +159,18 @@ def as_utc(moment: datetime | None) -> datetime | None:
     return moment.replace(tzinfo=timezone.utc)
 
 
-def cancel_abandoned(session: Session, stale_s: float) -> None:
+def cancel_abandoned(session: Session, stale_s: float) -> list[str]:
     """A running job whose worker died after a cancel request will never be claimed again
-    (claims skip cancelled jobs); close it here."""
+    (claims skip cancelled jobs), nor a queued one flagged for cancelling (a job handed back
+    as the cancel arrived, stored before ``release`` cancelled such jobs); close them here.
+    Returns their ids."""
     now = utcnow()
-    session.execute(update(Job).where(Job.status == "running", Job.cancel_requested.is_(True),
-                                      Job.heartbeat_at < now - timedelta(seconds=stale_s))
-                    .values(status="cancelled", finished_at=now, error="cancelled (worker gone)"))
+    abandoned = ((Job.status == "running") & Job.cancel_requested.is_(True)
+                 & (Job.heartbeat_at < now - timedelta(seconds=stale_s))) \
+        | ((Job.status == "queued") & Job.cancel_requested.is_(True))
+    ids = list(session.scalars(select(Job.id).where(abandoned)))
+    if ids:
+        session.execute(update(Job).where(Job.id.in_(ids), abandoned)
+                        .values(status="cancelled", finished_at=now, error="cancelled (worker gone)"))
     session.commit()
+    return ids

@@ -1,4 +1,5 @@
-"""A running job's link to its SQL record: progress, heartbeat and the cancel flag.
+"""A running job's link to its SQL record: progress, heartbeat, the cancel flag and whether
+the worker still owns the job.
 
 A background thread writes the newest progress and a heartbeat every ``interval`` seconds
 and reads ``cancel_requested``, so the solve loop itself never waits on the database and
@@ -42,6 +43,7 @@ class JobMonitor:
         self._latest: dict | None = None
         self._written: dict | None = None
         self._cancel = threading.Event()
+        self._lost = threading.Event()
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._run, name=f"monitor-{job_id}", daemon=True)
@@ -66,7 +68,7 @@ class JobMonitor:
     def should_stop(self) -> bool:
         """A cancel or a shutdown stops the job; so does running past ``max_run_s``, which
         then sets ``timed_out`` (the reason is fixed when the stop is asked for)."""
-        if self._cancel.is_set() or SHUTTING_DOWN.is_set():
+        if self._cancel.is_set() or self._lost.is_set() or SHUTTING_DOWN.is_set():
             return True
         if self.max_run_s is not None and time.monotonic() - self._started > self.max_run_s:
             self.timed_out = True
@@ -75,6 +77,12 @@ class JobMonitor:
     @property
     def cancelled(self) -> bool:
         return self._cancel.is_set()
+
+    @property
+    def lost(self) -> bool:
+        """Another worker took the job over (this one was paused past the stale limit), or it
+        is no longer running: this worker must write nothing more for it."""
+        return self._lost.is_set()
 
     def _run(self) -> None:
         while not self._stop.wait(self.interval):
@@ -85,8 +93,11 @@ class JobMonitor:
         changed = latest if latest != self._written else None
         try:
             with session_for(self.database_url) as session:
-                if jobs.heartbeat(session, self.job_id, self.worker, changed):
-                    self._cancel.set()
+                cancel, owned = jobs.heartbeat(session, self.job_id, self.worker, changed)
+            if cancel:
+                self._cancel.set()
+            if not owned:
+                self._lost.set()
             self._written = latest
         except Exception:  # the database may blip; the next beat retries
             log.exception("heartbeat of job %s failed", self.job_id)

@@ -13,6 +13,7 @@ import numpy as np
 from storage import artifacts, jobs
 from storage.db import session_for
 from storage.queue import RUN_CHUNK, RUN_JOB
+from storage.models import TERMINAL_STATUSES
 from storage.settings import Settings, get_settings
 from workers import checkpoint, chunks
 from workers.celery_app import app
@@ -41,7 +42,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             log.info("job %s not claimable (done, cancelled, unknown or owned); skipping", job_id)
             return "skipped"
         job = jobs.get(session, job_id)
-        kind, spec, spec_hash = job.kind, job.spec, job.spec_hash
+        kind, spec, spec_hash, attempt = job.kind, job.spec, job.spec_hash, job.attempts
 
     with JobMonitor(settings.database_url, job_id, worker, max_run_s=settings.max_run_s) as monitor:
         status, result, error, entries = "failed", None, None, {}
@@ -50,11 +51,16 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             summary, arrays = run(settings, job_id, spec, monitor)
             provenance = {"job_id": job_id, "spec_hash": spec_hash, "code_version": code_version(),
                           "seed": seed_of(spec)}
-            entries = write_artifacts(settings, job_id, arrays, provenance)
+            monitor.flush()                 # do not write for a job another worker now owns
+            if monitor.lost:
+                raise JobLost()
+            entries = write_artifacts(settings, job_id, attempt, arrays, provenance)
             result, status = {**summary, **provenance}, "succeeded"
         except Exception as exc:  # noqa: BLE001 — every failure is recorded, the worker stays up
             from core.dp.problem import SolveCancelled
-            if isinstance(exc, SolveCancelled) and monitor.cancelled:
+            if isinstance(exc, JobLost) or (isinstance(exc, SolveCancelled) and monitor.lost):
+                status = "lost"
+            elif isinstance(exc, SolveCancelled) and monitor.cancelled:
                 status, error = "cancelled", str(exc) or "cancelled"
             elif isinstance(exc, SolveCancelled) and monitor.timed_out:
                 error = (f"stopped at the run-time limit of {settings.max_run_s:g} s "
@@ -64,6 +70,14 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             else:
                 log.error("job %s failed:\n%s", job_id, traceback.format_exc())
                 error = f"{type(exc).__name__}: {exc}"
+    if status == "lost":
+        log.warning("job %s was taken over by another worker; this attempt stopped", job_id)
+        artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
+        with session_for(settings.database_url) as session:
+            job = jobs.get(session, job_id)
+            if job is None or job.status in TERMINAL_STATUSES:   # a checkpoint written since
+                checkpoint.remove_all(settings.artifact_dir, job_id)
+        return status
     with session_for(settings.database_url) as session:
         if status == "interrupted":
             jobs.release(session, job_id, worker)
@@ -80,9 +94,29 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
                                 error=f"recording the result failed: {type(exc).__name__}: {exc}")
         if not owned:  # the checkpoint now belongs to the worker that took the job over
             log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
+            artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
             return status
     checkpoint.remove_all(settings.artifact_dir, job_id)
+    remove_other_attempts(settings, job_id, attempt)
     return status
+
+
+class JobLost(Exception):
+    """The worker no longer owns its job (it was paused past the stale limit and another
+    worker took the job over, or the job ended): it writes nothing more."""
+
+
+def attempt_folder(job_id: str, attempt: int) -> str:
+    """Where an attempt writes its artifacts: its own folder, so that a worker that lost the
+    job (paused, then resumed) never overwrites the files of the attempt that finished it."""
+    return f"{job_id}/attempt-{attempt}"
+
+
+def remove_other_attempts(settings: Settings, job_id: str, attempt: int) -> None:
+    """The partial files of earlier attempts (their workers died) once this one finished."""
+    for folder in (settings.artifact_dir / job_id).glob("attempt-*"):
+        if folder.name != f"attempt-{attempt}":
+            artifacts.remove_tree(settings.artifact_dir, f"{job_id}/{folder.name}")
 
 
 @app.task(name=RUN_CHUNK, ignore_result=True)
@@ -236,14 +270,17 @@ def _saving_on_shutdown(ckpts: checkpoint.Checkpoints, monitor: JobMonitor):
     try:
         yield
     except SolveCancelled:
-        if not (monitor.cancelled or monitor.timed_out):
+        if not (monitor.cancelled or monitor.timed_out or monitor.lost):
             ckpts.save_latest()
         raise
 
 
-def write_artifacts(settings: Settings, job_id: str, arrays: dict, provenance: dict) -> dict:
-    """Write the arrays; their entries are registered when the job finishes."""
-    return {name: artifacts.write_array(settings.artifact_dir, f"{job_id}/{name}.zarr",
+def write_artifacts(settings: Settings, job_id: str, attempt: int, arrays: dict,
+                    provenance: dict) -> dict:
+    """Write the arrays into the attempt's folder; their entries are registered when the job
+    finishes."""
+    folder = attempt_folder(job_id, attempt)
+    return {name: artifacts.write_array(settings.artifact_dir, f"{folder}/{name}.zarr",
                                         np.asarray(array), axes, {**(extra or {}), **provenance})
             for name, (array, axes, extra) in arrays.items()}
 

@@ -81,7 +81,7 @@ def test_slice_of_policy_by_axis_names(sqlite_service):
 
         # Files deleted behind the catalogue's back: a clear 410, not a server error.
         import shutil
-        shutil.rmtree(sqlite_service.data_dir / "artifacts" / job_id / "basin.zarr")
+        shutil.rmtree(next((sqlite_service.data_dir / "artifacts" / job_id).rglob("basin.zarr")))
         gone = http.get(f"/v1/jobs/{job_id}/artifacts/basin/slice")
         assert gone.status_code == 410 and "missing" in gone.json()["detail"]
         assert http.get(f"/v1/jobs/{job_id}/artifacts/basin").status_code == 410

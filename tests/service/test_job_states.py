@@ -71,7 +71,21 @@ def test_cancel_queued_is_final_and_running_is_flagged(session):
     running = jobs.create(session, "dp", {}, "h").id
     assert jobs.claim(session, running, "a", "v1", stale_s=60)
     assert jobs.request_cancel(session, running) == "running"
-    assert jobs.heartbeat(session, running, "a", {"iteration": 3}) is True
+    assert jobs.heartbeat(session, running, "a", {"iteration": 3}) == (True, True)
+
+
+def test_a_heartbeat_tells_a_worker_that_lost_its_job(session):
+    # found by probing (2026-12-19): a worker paused past the stale limit ran on and rewrote
+    # the files of the job another worker had finished meanwhile
+    job_id = jobs.create(session, "pi2", {}, "h").id
+    assert jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    assert jobs.heartbeat(session, job_id, "a", None) == (False, True)
+    age_heartbeat(session, job_id, 120)
+    assert jobs.claim(session, job_id, "b", "v1", stale_s=60)
+    assert jobs.heartbeat(session, job_id, "a", {"update": 9}) == (False, False)
+    assert jobs.get(session, job_id).progress != {"update": 9}     # a's beat changed nothing
+    assert jobs.finish(session, job_id, "b", "succeeded")
+    assert jobs.heartbeat(session, job_id, "b", None) == (False, False)
 
 
 def test_due_for_enqueue_finds_what_the_broker_may_have_lost(session):
@@ -96,7 +110,25 @@ def test_release_puts_a_job_back_and_cancel_abandoned_closes_it(session):
     jobs.claim(session, job_id, "a", "v1", stale_s=60)
     jobs.request_cancel(session, job_id)
     age_heartbeat(session, job_id, 120)
-    jobs.cancel_abandoned(session, stale_s=60)
+    assert jobs.cancel_abandoned(session, stale_s=60) == [job_id]
     job = jobs.get(session, job_id)
     session.refresh(job)
     assert job.status == "cancelled"
+
+
+def test_a_job_handed_back_after_a_cancel_request_is_cancelled(session):
+    # found by probing (2026-12-19): cancel, then the worker's SIGTERM within its 0.5 s beat,
+    # left the job queued with cancel_requested, which no claim takes: queued for ever
+    job_id = jobs.create(session, "pi2", {}, "h").id
+    jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    assert jobs.request_cancel(session, job_id) == "running"
+    assert jobs.release(session, job_id, "a")
+    job = jobs.get(session, job_id)
+    session.refresh(job)
+    assert (job.status, job.error) == ("cancelled", "cancelled (worker shut down)")
+    # one stored in that state before the fix is closed by the requeue loop's sweep
+    stuck = jobs.create(session, "pi2", {}, "h").id
+    session.execute(update(Job).where(Job.id == stuck).values(cancel_requested=True))
+    session.commit()
+    assert jobs.cancel_abandoned(session, stale_s=60) == [stuck]
+    assert jobs.get(session, stuck).status == "cancelled"

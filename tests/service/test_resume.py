@@ -102,3 +102,37 @@ def test_killed_worker_biped_experiment_resumes_its_solve(recovery):
         assert job["worker"] != first and job["attempts"] == 2
         assert 0 < job["result"]["resumed_from"] < 60 and job["result"]["rounds"] == 60
         assert not checkpoint.exists()
+
+
+TAKEN_OVER = "was taken over by another worker"
+
+
+def test_a_paused_worker_that_lost_its_job_writes_nothing(recovery):
+    """Found by probing (2026-12-19): a worker paused past the stale limit (SIGSTOP: a VM
+    pause, a long database outage) ran on after another worker had finished its job, rewrote
+    that job's artifacts in place, and a reader got 410s; killed mid-rewrite, it left a
+    succeeded job without an array. Each attempt now writes into its own folder, and a worker
+    whose heartbeat finds the job taken over stops and writes nothing."""
+    with recovery.client() as http:
+        paused, job_id = run_until_checkpointed(recovery, http)
+        first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
+        log = recovery.data_dir / "worker-0.log"              # the paused one's (appended to)
+        said = log.read_text().count(TAKEN_OVER)
+        os.kill(paused.pid, signal.SIGSTOP)
+        try:
+            time.sleep(3.5)                               # past STRIDER_HEARTBEAT_STALE_S
+            finish_on_a_new_worker(recovery, http, job_id, first)
+            value = http.get(f"/v1/jobs/{job_id}/artifacts/value").content
+            folder = recovery.data_dir / "artifacts" / job_id
+            assert sorted(p.name for p in folder.iterdir()) == ["attempt-2"]
+        finally:
+            os.kill(paused.pid, signal.SIGCONT)
+        deadline = time.monotonic() + 30
+        while log.read_text().count(TAKEN_OVER) == said:
+            assert time.monotonic() < deadline, log.read_text()[-2000:]
+            time.sleep(0.2)
+        job = http.get(f"/v1/jobs/{job_id}").json()
+        assert (job["status"], job["attempts"]) == ("succeeded", 2)
+        assert http.get(f"/v1/jobs/{job_id}/artifacts/value").content == value
+        assert sorted(p.name for p in folder.iterdir()) == ["attempt-2"]
+        assert paused.poll() is None                      # the worker itself lives on
