@@ -98,6 +98,8 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             return status
     checkpoint.remove_all(settings.artifact_dir, job_id)
     remove_other_attempts(settings, job_id, attempt)
+    if status != "succeeded":       # arrays written before a failure are registered nowhere
+        artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
     return status
 
 
