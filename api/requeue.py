@@ -14,7 +14,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from storage import artifacts, jobs
 from storage.db import session_for
-from storage.queue import enqueue
+from storage.queue import enqueue, prune_delivered
 from storage.settings import Settings
 
 log = logging.getLogger(__name__)
@@ -44,7 +44,12 @@ def resend_due(settings: Settings) -> int:
         for job_id in jobs.cancel_abandoned(session, settings.heartbeat_stale_s):
             artifacts.remove_tree(settings.artifact_dir, job_id)   # a dead worker's partial files
         due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
-    return resend(settings, due)
+    sent = resend(settings, due)
+    try:
+        prune_delivered(settings.broker_url)
+    except Exception as exc:  # noqa: BLE001 — the broker's file is busy; the next round prunes
+        log.warning("pruning delivered broker messages failed: %s", exc)
+    return sent
 
 
 async def loop(settings: Settings) -> None:

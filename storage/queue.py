@@ -19,6 +19,27 @@ def broker_transport_options(broker_url: str) -> dict:
 
 
 @lru_cache
+def _broker_engine(broker_url: str):
+    from sqlalchemy import create_engine
+    return create_engine(broker_url.removeprefix("sqla+"),
+                         **broker_transport_options(broker_url))
+
+
+def prune_delivered(broker_url: str) -> int:
+    """Delete the messages kombu's SQLAlchemy transport has delivered: it keeps each one
+    (visible false) for ever, so the embedded broker's table grew with every job and resend.
+    Other brokers drop what they deliver. Returns how many went."""
+    if not broker_url.startswith("sqla+"):
+        return 0
+    from sqlalchemy import inspect, text
+    with _broker_engine(broker_url).begin() as conn:
+        if not inspect(conn).has_table("kombu_message"):
+            return 0
+        return conn.execute(text("DELETE FROM kombu_message WHERE visible = :no"),
+                            {"no": False}).rowcount
+
+
+@lru_cache
 def producer(broker_url: str, queue: str) -> Celery:
     app = Celery("strider-api", broker=broker_url, set_as_current=False)
     app.conf.update(

@@ -76,3 +76,24 @@ def test_duplicate_deliveries_run_a_job_once(tmp_path):
         assert service.log_path.read_text().count("not claimable") == 3
     finally:
         service.stop()
+
+
+def test_the_embedded_broker_drops_what_it_delivered(tmp_path):
+    # found by probing (2026-12-19): kombu's SQLAlchemy transport keeps every delivered
+    # message, so broker.sqlite grew with every job and every resend
+    import sqlite3
+
+    service = start_service(tmp_path / "pruned", env={"STRIDER_REENQUEUE_AFTER_S": "2"})
+    try:
+        with service.client() as http:
+            for _ in range(3):
+                job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+                assert wait_status(http, job_id, {"succeeded", "failed"})["status"] == "succeeded"
+        broker = sqlite3.connect(service.data_dir / "broker.sqlite", timeout=30)
+        deadline = time.monotonic() + 30
+        while broker.execute("SELECT count(*) FROM kombu_message").fetchone()[0] > 0:
+            assert time.monotonic() < deadline, "delivered messages are still kept"
+            time.sleep(0.5)
+        broker.close()
+    finally:
+        service.stop()
