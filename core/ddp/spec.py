@@ -20,8 +20,7 @@ import numpy as np
 from core.ddp.problem import DDPProblem
 from core.ddp.solver import DDPResult
 from core.models import five_link, swing_leg
-from core.models.base import (MAX_MODEL_PARAM, largest_magnitude, numeric_form, numeric_like,
-                              short)
+from core.models.base import check_params, short
 
 
 @dataclass(frozen=True)
@@ -70,22 +69,16 @@ def _numbers(spec: dict, key: str, bound: float) -> np.ndarray:
     return value
 
 
+def param_defaults(model: DDPModel) -> dict:
+    """The model's parameter names and defaults (its ``params`` function's signature)."""
+    return {k: v.default for k, v in inspect.signature(model.params).parameters.items()}
+
+
 def model_params(model: DDPModel, spec: dict) -> np.ndarray:
     """The model's packed parameters from spec["params"], each checked to be a number (or a
     list of numbers where the model's default is a list) before the model's own checks."""
     given = spec.get("params") or {}
-    defaults = inspect.signature(model.params).parameters
-    for key, value in given.items():
-        if key not in defaults:
-            raise ValueError(f"model {spec['model']} has no parameter {key!r}; known: "
-                             f"{sorted(defaults)}")
-        default = defaults[key].default
-        form = [0.0] if default is None else default
-        if not numeric_like(value, form):
-            raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
-                             f"{short(value)}")
-        if largest_magnitude(value) > MAX_MODEL_PARAM:
-            raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g}")
+    check_params(spec["model"], given, param_defaults(model))
     try:
         return model.params(**given)
     except (TypeError, ValueError) as exc:
@@ -191,7 +184,7 @@ def describe_models() -> list[dict]:
     """The ``ddp`` job's models: states (with units), controls, disturbances, parameters."""
     return [{"name": name, "states": list(m.states), "state_units": state_units(m.states),
              "controls": list(m.controls), "disturbances": list(m.disturbances),
-             "params": {k: v.default for k, v in inspect.signature(m.params).parameters.items()},
+             "params": param_defaults(m),
              "analytic_jacobian": m.jacobian is not None} for name, m in MODELS.items()]
 
 
@@ -248,5 +241,5 @@ def summary(result: DDPResult) -> dict:
 
 
 __all__ = ["MODELS", "TORQUE", "control_axes", "describe_models", "model_params",
-           "problem_from_spec", "result_artifacts", "state_axes", "state_units", "step_axes",
+           "param_defaults", "problem_from_spec", "result_artifacts", "state_axes", "state_units", "step_axes",
            "summary", "trajectory_artifacts"]

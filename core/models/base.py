@@ -158,6 +158,21 @@ def numeric_form(default) -> str:
     return "a list of numbers" if isinstance(default, (list, tuple, np.ndarray)) else "a number"
 
 
+def check_params(model: str, given: dict, defaults: dict) -> None:
+    """ValueError naming the first of ``given`` that ``defaults`` (name → default) does not
+    know, that is not a number (or a list of numbers where the default is a list or None), or
+    that lies beyond ±MAX_MODEL_PARAM; run before the model's own checks."""
+    for key, value in given.items():
+        if key not in defaults:
+            raise ValueError(f"model {model} has no parameter {key!r}; known: {sorted(defaults)}")
+        form = [0.0] if defaults[key] is None else defaults[key]
+        if not numeric_like(value, form):
+            raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
+                             f"{short(value)}")
+        if largest_magnitude(value) > MAX_MODEL_PARAM:
+            raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g}")
+
+
 def short(value, limit: int = 60) -> str:
     """repr(value), cut to ``limit`` characters for an error message."""
     text = repr(value)

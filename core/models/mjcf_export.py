@@ -4,24 +4,17 @@ one the tests check against MuJoCo's dynamics."""
 
 from __future__ import annotations
 
-import inspect
+from core.ddp.spec import MODELS, model_params, param_defaults
+from core.models import five_link, rabbit, swing_leg
+from core.models.base import check_params, short
+from core.models.rabbit.params import DEFAULTS as RABBIT_DEFAULTS
 
-from core.models.base import MAX_MODEL_PARAM, largest_magnitude, short
-
+DDP_WRITERS = {"five_link": five_link.mjcf, "swing_leg": swing_leg.mjcf}
 RABBIT_OPTIONS = {"floating": False, "damping": True}
 
 
 def _rabbit(params: dict, floating: bool = False, damping: bool = True) -> str:
-    from core.models import rabbit
-
-    for key, value in params.items():
-        try:
-            too_large = largest_magnitude(value) > MAX_MODEL_PARAM
-        except (TypeError, ValueError):
-            raise ValueError(f"model parameter '{key}' must be a number or a list of numbers, "
-                             f"got {short(value)}") from None
-        if too_large:
-            raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g}")
+    check_params("rabbit", params, RABBIT_DEFAULTS)
     try:
         p = rabbit.params(**params)
     except (TypeError, ValueError) as exc:
@@ -29,16 +22,8 @@ def _rabbit(params: dict, floating: bool = False, damping: bool = True) -> str:
     return rabbit.mjcf(p, floating=floating, damping=damping)
 
 
-def _ddp(name: str, params: dict) -> str:
-    from core.ddp.spec import MODELS, model_params
-    from core.models import five_link, swing_leg
-
-    writer = {"swing_leg": swing_leg.mjcf, "five_link": five_link.mjcf}[name]
-    return writer(model_params(MODELS[name], {"model": name, "params": params}))
-
-
 def names() -> list[str]:
-    return ["five_link", "rabbit", "swing_leg"]
+    return sorted([*DDP_WRITERS, "rabbit"])
 
 
 def mjcf_text(name: str, params: dict | None = None, **options) -> str:
@@ -53,23 +38,20 @@ def mjcf_text(name: str, params: dict | None = None, **options) -> str:
     unknown = sorted(set(options) - (set(RABBIT_OPTIONS) if name == "rabbit" else set()))
     if unknown:
         raise ValueError(f"model {name} takes no option(s) {unknown}")
-    return _rabbit(params or {}, **options) if name == "rabbit" else _ddp(name, params or {})
+    if name == "rabbit":
+        return _rabbit(params or {}, **options)
+    return DDP_WRITERS[name](model_params(MODELS[name], {"model": name, "params": params or {}}))
 
 
 def describe() -> list[dict]:
     """Each exportable model with its parameters' defaults (and RABBIT's options)."""
-    from core.ddp.spec import MODELS
-    from core.models.rabbit.params import DEFAULTS
-
     out = []
     for name in names():
-        if name == "rabbit":
-            defaults, extra = dict(DEFAULTS), {"options": dict(RABBIT_OPTIONS)}
-        else:
-            signature = inspect.signature(MODELS[name].params).parameters
-            defaults, extra = {k: v.default for k, v in signature.items()}, {}
+        rabbit_model = name == "rabbit"
+        defaults = dict(RABBIT_DEFAULTS) if rabbit_model else param_defaults(MODELS[name])
         out.append({"name": name, "params": {k: list(v) if isinstance(v, tuple) else v
-                                             for k, v in defaults.items()}, **extra})
+                                             for k, v in defaults.items()},
+                    **({"options": dict(RABBIT_OPTIONS)} if rabbit_model else {})})
     return out
 
 
