@@ -103,11 +103,20 @@ def cmd_download(client: Client, args) -> int:
         if fmt == "npy":
             np.save(f, artifact.array)
         else:
-            meta = {k: artifact.meta.get(k) for k in ("name", "dtype", "shape", "attrs")}
-            f.write(json.dumps({**meta, "axes": artifact.axes,
-                                "data": artifact.array.tolist()}).encode())
+            f.write(artifact_json(artifact).encode())
     print(f"{out}: {artifact.array.dtype} {list(artifact.array.shape)} ({fmt})")
     return 0
+
+
+def artifact_json(artifact) -> str:
+    """The artifact as the service's format=json gives it: non-finite values as null (plain
+    json.dumps would write NaN, which is not JSON)."""
+    import numpy as np
+
+    a = artifact.array
+    data = np.where(np.isfinite(a), a, None).tolist() if a.dtype.kind == "f" else a.tolist()
+    meta = {k: artifact.meta.get(k) for k in ("name", "dtype", "shape", "attrs")}
+    return json.dumps({**meta, "axes": artifact.axes, "data": data}, allow_nan=False)
 
 
 def cmd_models(client: Client, args) -> int:

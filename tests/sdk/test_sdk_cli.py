@@ -78,6 +78,13 @@ def test_download_writes_the_npy(service, finished_job, tmp_path):
     np.testing.assert_array_equal(np.asarray(data["data"], dtype=np.float32), array)
 
 
+def test_json_downloads_write_non_finite_values_as_null():
+    from strider.job import Artifact
+
+    artifact = Artifact("x", np.array([[1.5, np.nan], [np.inf, -2.0]]), [], {"shape": [2, 2]})
+    assert json.loads(cli.artifact_json(artifact))["data"] == [[1.5, None], [None, -2.0]]
+
+
 def test_models_lists_both(service):
     out = run("models", url=service.url).stdout
     assert out.startswith("pendulum:") or "\npendulum:" in out
