@@ -1,7 +1,8 @@
 """A job is never lost: the API re-sends job ids the broker may have dropped.
 
 At startup every queued job is sent again; then, every few seconds, queued jobs not sent
-for ``reenqueue_after_s`` and running jobs whose worker stopped beating are sent again.
+for ``reenqueue_after_s`` and running jobs whose worker stopped beating are sent again, up
+to ``max_retries`` times a job; a job whose worker is lost once more fails.
 Duplicates are harmless: a worker claims a job in SQL before it runs it.
 """
 
@@ -41,8 +42,10 @@ def resend_all_queued(settings: Settings) -> int:
 
 def resend_due(settings: Settings) -> int:
     with session_for(settings.database_url) as session:
-        for job_id in jobs.cancel_abandoned(session, settings.heartbeat_stale_s):
-            artifacts.remove_tree(settings.artifact_dir, job_id)   # a dead worker's partial files
+        closed = jobs.cancel_abandoned(session, settings.heartbeat_stale_s) + jobs.fail_exhausted(
+            session, settings.heartbeat_stale_s, settings.max_retries)
+        for job_id in closed:
+            artifacts.remove_tree(settings.artifact_dir, job_id)   # dead workers' partial files
         due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
     sent = resend(settings, due)
     try:

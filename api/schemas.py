@@ -291,6 +291,7 @@ class JobOut(BaseModel):
     worker: str | None
     code_version: str | None
     attempts: int
+    retries: int
     artifacts: list[ArtifactInfo]
 
 

@@ -16,7 +16,7 @@ def job_out(job: Job) -> JobOut:
         cancel_requested=bool(job.cancel_requested), created_at=as_utc(job.created_at),
         started_at=as_utc(job.started_at), finished_at=as_utc(job.finished_at),
         heartbeat_at=as_utc(job.heartbeat_at), worker=job.worker, code_version=job.code_version,
-        attempts=job.attempts or 0,
+        attempts=job.attempts or 0, retries=job.retries or 0,
         artifacts=[ArtifactInfo(name=a.name, shape=a.shape, dtype=a.dtype, nbytes=a.nbytes,
                                 axes=a.axes, attrs=a.attrs or {}, url=f"{base}/{a.name}?format=npy",
                                 slice_url=(f"{base}/{a.name}/slice"

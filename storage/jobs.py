@@ -9,7 +9,7 @@ from __future__ import annotations
 from datetime import datetime, timedelta, timezone
 from typing import Any
 
-from sqlalchemy import func, or_, select, update
+from sqlalchemy import case, func, or_, select, update
 from sqlalchemy.orm import Session, selectinload
 
 from storage.models import TERMINAL_STATUSES, Artifact, Job, utcnow
@@ -66,16 +66,21 @@ def queued_ids(session: Session) -> list[str]:
     return list(session.scalars(select(Job.id).where(Job.status == "queued")))
 
 
-def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s: float) -> bool:
-    """Atomically take a job: queued, or running with a heartbeat older than ``stale_s``."""
+def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s: float,
+          max_retries: int | None = None) -> bool:
+    """Atomically take a job: queued, or running with a heartbeat older than ``stale_s``
+    (a retry; at most ``max_retries`` of them, None: no limit)."""
     now = utcnow()
+    abandoned = (Job.status == "running") & (Job.heartbeat_at < now - timedelta(seconds=stale_s))
+    if max_retries is not None:
+        abandoned = abandoned & (Job.retries < max_retries)
     result = session.execute(
         update(Job)
         .where(Job.id == job_id, Job.cancel_requested.is_(False),
-               or_(Job.status == "queued",
-                   (Job.status == "running") & (Job.heartbeat_at < now - timedelta(seconds=stale_s))))
+               or_(Job.status == "queued", abandoned))
         .values(status="running", worker=worker, code_version=code_version, heartbeat_at=now,
-                started_at=func.coalesce(Job.started_at, now), attempts=Job.attempts + 1))
+                started_at=func.coalesce(Job.started_at, now), attempts=Job.attempts + 1,
+                retries=Job.retries + case((Job.status == "running", 1), else_=0)))
     session.commit()
     return result.rowcount == 1
 
@@ -174,3 +179,22 @@ def cancel_abandoned(session: Session, stale_s: float) -> list[str]:
                         .values(status="cancelled", finished_at=now, error="cancelled (worker gone)"))
     session.commit()
     return ids
+
+
+def fail_exhausted(session: Session, stale_s: float, max_retries: int) -> list[str]:
+    """Fail the running jobs whose worker stopped beating after ``max_retries`` retries:
+    no claim takes them again (a job that kills every worker it runs on would take the
+    workers down one after another). Returns their ids."""
+    now = utcnow()
+    exhausted = ((Job.status == "running") & Job.cancel_requested.is_(False)
+                 & (Job.heartbeat_at < now - timedelta(seconds=stale_s))
+                 & (Job.retries >= max_retries))
+    found = list(session.execute(select(Job.id, Job.retries).where(exhausted)))
+    for job_id, retries in found:
+        session.execute(update(Job).where(Job.id == job_id, exhausted).values(
+            status="failed", finished_at=now,
+            error=(f"its worker was lost {retries + 1} time(s) (killed, out of memory, or cut "
+                   f"off from the database); after {retries} retries it is not run again "
+                   f"(STRIDER_MAX_RETRIES={max_retries})")))
+    session.commit()
+    return [job_id for job_id, _ in found]

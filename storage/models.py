@@ -44,6 +44,9 @@ class Job(Base):
     finished_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), default=None)
     heartbeat_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), default=None)
     attempts: Mapped[int] = mapped_column(Integer, default=0)
+    # claims that took the job over from a worker that stopped beating (killed, paused, cut
+    # off); a handed-back job (graceful shutdown) is claimed from the queue and adds none
+    retries: Mapped[int] = mapped_column(Integer, default=0)
     worker: Mapped[str | None] = mapped_column(String(255), default=None)
     code_version: Mapped[str | None] = mapped_column(String(64), default=None)
 

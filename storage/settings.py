@@ -30,6 +30,9 @@ class Settings(BaseSettings):
         checkpoint_every_s: how often a worker saves value/policy of a long solve.
         max_run_s: a job still running after this many seconds (per attempt) is stopped at
             its next check, like a cancel, and marked failed; unset: no limit.
+        max_retries: how often a job is taken over from a worker that stopped beating; when
+            its worker is lost once more the job fails, so a job that kills every worker
+            it runs on (out of memory) does not take them down one after another.
     """
 
     model_config = SettingsConfigDict(env_prefix="STRIDER_", extra="ignore")
@@ -47,6 +50,7 @@ class Settings(BaseSettings):
     reenqueue_after_s: float = 30.0
     checkpoint_every_s: float = 30.0
     max_run_s: float | None = Field(default=None, gt=0)
+    max_retries: int = Field(default=3, ge=0)
 
     @model_validator(mode="after")
     def _derive_defaults(self) -> "Settings":

@@ -38,7 +38,8 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
         log.info("shutting down; leaving job %s for another worker", job_id)
         return "skipped"
     with session_for(settings.database_url) as session:
-        if not jobs.claim(session, job_id, worker, code_version(), settings.heartbeat_stale_s):
+        if not jobs.claim(session, job_id, worker, code_version(), settings.heartbeat_stale_s,
+                          settings.max_retries):
             log.info("job %s not claimable (done, cancelled, unknown or owned); skipping", job_id)
             return "skipped"
         job = jobs.get(session, job_id)

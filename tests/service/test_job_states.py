@@ -132,3 +132,22 @@ def test_a_job_handed_back_after_a_cancel_request_is_cancelled(session):
     session.commit()
     assert jobs.cancel_abandoned(session, stale_s=60) == [stuck]
     assert jobs.get(session, stuck).status == "cancelled"
+
+
+def test_a_job_is_retried_after_lost_workers_up_to_the_limit_then_failed(session):
+    job_id = jobs.create(session, "pi2", {}, "h").id
+    assert jobs.claim(session, job_id, "a", "v1", stale_s=60, max_retries=1)
+    assert jobs.release(session, job_id, "a")              # a graceful hand-back is no retry
+    assert jobs.claim(session, job_id, "a", "v1", stale_s=60, max_retries=1)
+    age_heartbeat(session, job_id, 120)                    # a is lost
+    assert jobs.fail_exhausted(session, stale_s=60, max_retries=1) == []
+    assert jobs.claim(session, job_id, "b", "v1", stale_s=60, max_retries=1)
+    job = jobs.get(session, job_id)
+    session.refresh(job)
+    assert (job.attempts, job.retries) == (3, 1)
+    age_heartbeat(session, job_id, 120)                    # b is lost too
+    assert not jobs.claim(session, job_id, "c", "v1", stale_s=60, max_retries=1)
+    assert jobs.fail_exhausted(session, stale_s=60, max_retries=1) == [job_id]
+    session.refresh(job)
+    assert job.status == "failed" and "STRIDER_MAX_RETRIES=1" in job.error, job.error
+    assert not jobs.claim(session, job_id, "d", "v1", stale_s=0)

@@ -53,3 +53,23 @@ def test_orm_and_migration_agree(tmp_path):
     url = f"sqlite:///{tmp_path / 'check.sqlite'}"
     upgrade(url)
     command.check(alembic_config(url))  # raises when autogenerate would emit operations
+
+
+def test_an_existing_database_keeps_its_jobs_through_the_upgrade(tmp_path):
+    from alembic import command
+    from sqlalchemy import text
+
+    from storage.migrate import alembic_config
+
+    url = f"sqlite:///{tmp_path / 'old.sqlite'}"
+    command.upgrade(alembic_config(url), "0001")
+    engine = create_engine(url)
+    with engine.begin() as conn:
+        conn.execute(text("INSERT INTO jobs (id, kind, spec, spec_hash, status, created_at, "
+                          "attempts) VALUES ('j1', 'dp', '{}', 'h', 'succeeded', "
+                          "'2026-12-12 00:00:00', 2)"))
+    upgrade(url)
+    with engine.connect() as conn:
+        row = conn.execute(text("SELECT status, attempts, retries FROM jobs")).one()
+    assert tuple(row) == ("succeeded", 2, 0)
+    engine.dispose()

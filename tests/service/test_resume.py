@@ -19,7 +19,7 @@ MEDIUM_SOLVE = {**LINEAR_MIN_TIME,
 def fast_recovery(tmp_path_factory):
     service = start_service(tmp_path_factory.mktemp("strider-resume"), workers=0, env={
         "STRIDER_HEARTBEAT_STALE_S": "3", "STRIDER_CHECKPOINT_EVERY_S": "0.5",
-        "STRIDER_REENQUEUE_AFTER_S": "2"})
+        "STRIDER_REENQUEUE_AFTER_S": "2", "STRIDER_MAX_RETRIES": "1"})
     yield service
     service.stop()
 
@@ -136,3 +136,24 @@ def test_a_paused_worker_that_lost_its_job_writes_nothing(recovery):
         assert http.get(f"/v1/jobs/{job_id}/artifacts/value").content == value
         assert sorted(p.name for p in folder.iterdir()) == ["attempt-2"]
         assert paused.poll() is None                      # the worker itself lives on
+
+
+def test_a_job_whose_workers_keep_dying_fails_after_its_retries(recovery):
+    """A job that kills every worker it runs on (out of memory) would take them down one
+    after another; after STRIDER_MAX_RETRIES (1 here) takeovers it fails instead."""
+    with recovery.client() as http:
+        first, job_id = run_until_checkpointed(recovery, http)
+        os.kill(first.pid, signal.SIGKILL)
+        first.wait()
+        second = recovery.start_worker()
+        deadline = time.monotonic() + 60
+        while http.get(f"/v1/jobs/{job_id}").json()["retries"] < 1:
+            assert time.monotonic() < deadline, "the job was not taken over"
+            time.sleep(0.2)
+        os.kill(second.pid, signal.SIGKILL)
+        second.wait()
+        recovery.start_worker()                 # a live worker does not take it a third time
+        job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"})
+        assert (job["status"], job["attempts"], job["retries"]) == ("failed", 2, 1), job
+        assert "lost 2 time(s)" in job["error"] and "STRIDER_MAX_RETRIES=1" in job["error"]
+        assert not (recovery.data_dir / "artifacts" / job_id).exists()   # no partial files
