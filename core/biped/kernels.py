@@ -111,9 +111,10 @@ def _start(q, s0, feet, u, cur, c):
 @njit(parallel=True, cache=True, error_model="numpy")
 def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p, w, lowers,
             spacings, ns, strides, offsets, target, k_lo, k_hi, k_scale, samples, seed,
-            iteration, incumbent, threshold, chunks, dt, substeps):
-    """One improvement sweep; returns (max, sum) of the absolute value changes."""
-    size = value.shape[0]
+            iteration, incumbent, threshold, chunks, node_lo, node_hi, dt, substeps):
+    """One improvement sweep over nodes ``node_lo`` to ``node_hi`` - 1; returns (max, sum)
+    of the absolute value changes."""
+    size = node_hi - node_lo
     decay_dt = np.exp(-w[costs.MU_T] * dt)
     worst = np.zeros(chunks)
     total = np.zeros(chunks)
@@ -122,7 +123,7 @@ def improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay, p
         offs = np.empty(5, dtype=np.int64)
         s0, cur, feet, u = np.empty(4), np.empty(4), np.empty(2), np.empty(4)
         c, work, log = np.empty(5), np.empty((7, 4)), np.empty((MAX_EVENTS, 2))
-        for g in range(ch * size // chunks, (ch + 1) * size // chunks):
+        for g in range(node_lo + ch * size // chunks, node_lo + (ch + 1) * size // chunks):
             if target[g]:
                 value_new[g] = 0.0
                 continue

@@ -17,6 +17,9 @@ from core.biped.problem import PHASES, BipedProblem
 from core.dp.problem import SolveCancelled, SolveDiverged, SweepProgress
 
 CHUNKS_PER_THREAD = 64
+# An improvement sweep runs in blocks of nodes with a stop check between them: a round of
+# Table 3.1's grids takes 20-40 s on two cores, too long for a cancel to wait.
+BLOCKS_PER_ROUND = 16
 
 
 @dataclass
@@ -52,6 +55,12 @@ class BipedResult:
 
 def chunk_count(size: int) -> int:
     return max(1, min(size, numba.get_num_threads() * CHUNKS_PER_THREAD))
+
+
+def blocks(size: int) -> list[tuple[int, int]]:
+    """The node ranges of one improvement sweep, run one after another."""
+    count = max(1, min(size, BLOCKS_PER_ROUND))
+    return [(b * size // count, (b + 1) * size // count) for b in range(count)]
 
 
 def samples_per_round(problem: BipedProblem) -> int:
@@ -92,11 +101,16 @@ def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | Non
     k_lo, k_hi = problem.stiffness
 
     def improve(value, value_new, rounds):
-        kernels.improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay,
-                        problem.params, problem.cost, lowers, spacings, ns, strides, offsets,
-                        target, k_lo, k_hi, problem.stiffness_scale(), problem.samples,
-                        problem.seed, rounds, rounds == start_round and initial is not None,
-                        problem.switch_threshold, chunks, problem.dt, problem.substeps)
+        for block, (first, last) in enumerate(blocks(problem.size)):
+            if block and should_stop is not None and should_stop():
+                raise SolveCancelled(f"cancelled in round {rounds + 1}, after {rounds} rounds")
+            kernels.improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay,
+                            problem.params, problem.cost, lowers, spacings, ns, strides,
+                            offsets, target, k_lo, k_hi, problem.stiffness_scale(),
+                            problem.samples, problem.seed, rounds,
+                            rounds == start_round and initial is not None,
+                            problem.switch_threshold, chunk_count(last - first), first, last,
+                            problem.dt, problem.substeps)
 
     def evaluate(value, value_new):
         kernels.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns,
@@ -127,6 +141,8 @@ def iterate(problem, value, policy, improve, evaluate, per_round, start_round, p
         improve(value, value_new, rounds)
         value, value_new = value_new, value
         for _ in range(problem.evaluation_sweeps):
+            if should_stop is not None and should_stop():
+                raise SolveCancelled(f"cancelled in round {rounds + 1}, after {rounds} rounds")
             evaluate(value, value_new)
             value, value_new = value_new, value
         rounds += 1

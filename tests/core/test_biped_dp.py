@@ -63,7 +63,7 @@ def test_the_improvement_sweep_matches_the_numpy_reference_on_random_nodes():
     lowers, spacings, ns, strides = problem.kernel_arrays()
     kernels.improve(value, new, policy, *arrivals, P, problem.cost, lowers, spacings, ns,
                     strides, problem.offsets, target, 10.0, 90.0, problem.stiffness_scale(), 2,
-                    0, 7, False, 0.0, 4, problem.dt, problem.substeps)
+                    0, 7, False, 0.0, 4, 0, problem.size, problem.dt, problem.substeps)
     nodes = rng.choice(problem.size, 150, replace=False)
     expected = np.array([ref.improve(int(g), 7) for g in nodes])
     assert np.abs(new[nodes] - expected).max() < 2e-5
@@ -119,6 +119,32 @@ def test_resuming_from_a_checkpoint_continues_the_same_solve():
         assert abs(resumed.basin_sizes()[phase] - n) <= 0.02 * n + 5
     restarted = solve(small_problem(RUNNING, max_rounds=6, tolerance=1e-9))
     assert sum(resumed.basin_sizes().values()) > sum(restarted.basin_sizes().values())
+
+
+def test_a_stop_request_ends_a_round_between_two_blocks_of_nodes():
+    # a round of Table 3.1's grids takes 20-40 s on two cores; a cancel waited for it to end
+    from core.biped.solver import BLOCKS_PER_ROUND
+    from core.dp.problem import SolveCancelled
+
+    asked = []
+
+    def should_stop():
+        asked.append(1)
+        return len(asked) > 3        # the round's check, then two block boundaries
+
+    with pytest.raises(SolveCancelled, match="in round 1"):
+        solve(small_problem(RUNNING, max_rounds=5), should_stop=should_stop)
+    assert len(asked) == 4 < BLOCKS_PER_ROUND
+
+
+def test_the_blocks_of_a_round_give_the_solve_of_one_sweep(monkeypatch):
+    import core.biped.solver as biped_solver
+
+    blocked = solve(small_problem(RUNNING, max_rounds=6, tolerance=1e-9))
+    monkeypatch.setattr(biped_solver, "BLOCKS_PER_ROUND", 1)
+    whole = solve(small_problem(RUNNING, max_rounds=6, tolerance=1e-9))
+    for a, b, pa, pb in zip(blocked.value, whole.value, blocked.policy, whole.policy):
+        assert np.array_equal(a, b) and np.array_equal(pa, pb)
 
 
 def test_a_rollout_from_the_walking_target_reaches_the_running_target(running_solution):
