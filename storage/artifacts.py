@@ -7,6 +7,7 @@ has one per action component); those are not described in ``axes``.
 
 from __future__ import annotations
 
+import itertools
 import math
 import shutil
 from dataclasses import dataclass
@@ -20,6 +21,9 @@ from zarr.codecs import BloscCodec, BloscShuffle
 from core.grid import Grid
 
 CHUNK_BYTES = 1 << 20
+# Every chunk is written, even one of fill values (zarr skips those by default), so a missing
+# chunk file is damage, not zeros. The attribute marks arrays written so.
+ALL_CHUNKS = "all_chunks_written"
 COMPRESSOR = BloscCodec(cname="zstd", clevel=3, shuffle=BloscShuffle.shuffle)
 
 
@@ -67,9 +71,10 @@ def write_array(root: Path, relpath: str, array: np.ndarray, axes: list[dict],
     z = zarr.create_array(store=str(store_path), shape=array.shape, dtype=array.dtype,
                           chunks=chunk_shape(array.shape, array.dtype.itemsize,
                                              len(grid_axes(axes)), chunk_bytes),
-                          compressors=[COMPRESSOR], overwrite=True)
+                          compressors=[COMPRESSOR], overwrite=True,
+                          config={"write_empty_chunks": True})
     z[...] = array
-    z.attrs.update({"axes": axes, **(attrs or {})})
+    z.attrs.update({"axes": axes, **(attrs or {}), ALL_CHUNKS: True})
     return {"path": relpath, "shape": list(array.shape), "dtype": str(array.dtype),
             "axes": axes, "nbytes": int(array.nbytes), "attrs": attrs or {}}
 
@@ -85,8 +90,27 @@ def open_array(root: Path, relpath: str) -> zarr.Array:
         raise ArtifactMissing(f"the data of {relpath} is missing from the artifact folder") from None
 
 
+def require_chunks(z: zarr.Array, root: Path, relpath: str,
+                   index: tuple[int | slice, ...] | None = None) -> None:
+    """Raise ArtifactMissing when a chunk file that a read of ``index`` (None: the whole
+    array; ints and full slices) needs is gone, instead of reading it as fill values."""
+    if not z.attrs.get(ALL_CHUNKS):
+        return                        # written before every chunk was kept: cannot tell
+    per_axis = [range(-(-n // c)) if index is None or isinstance(index[k], slice)
+                else [index[k] // c] for k, (n, c) in enumerate(zip(z.shape, z.chunks))]
+    folder = root / relpath / "c"
+    missing = [key for key in itertools.product(*per_axis)
+               if not folder.joinpath(*map(str, key)).is_file()]
+    if missing:
+        total = int(np.prod([len(r) for r in per_axis]))
+        raise ArtifactMissing(f"{len(missing)} of the {total} chunk files of {relpath} this "
+                              "read needs are missing from the artifact folder")
+
+
 def read_array(root: Path, relpath: str) -> np.ndarray:
-    return open_array(root, relpath)[...]
+    z = open_array(root, relpath)
+    require_chunks(z, root, relpath)
+    return z[...]
 
 
 @dataclass
@@ -140,6 +164,7 @@ def read_slice(root: Path, relpath: str, axes: list[dict], i: int, j: int,
         if not 0 <= component < extra:
             raise ValueError(f"component must be in 0..{extra - 1}")
         index.append(component)
+    require_chunks(z, root, relpath, tuple(index))
     plane = np.asarray(z[tuple(index)])
     if i > j:
         plane = plane.T

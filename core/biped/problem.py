@@ -206,12 +206,16 @@ def _check_triangle(double: Grid) -> None:
                          f"({lead_lo + trail_lo:.4g} m)")
 
 
+MAX_DT = 1.0     # s: a control horizon beyond it is no control at all
+
+
 def _check_settings(problem: BipedProblem) -> None:
     k_lo, k_hi = problem.stiffness
     if not 0 < k_lo <= k_hi or not np.isfinite(k_hi):
         raise ValueError("stiffness bounds must satisfy 0 < lower <= upper (units of m g / l0)")
-    if not (problem.dt > 0 and problem.substeps >= 1):
-        raise ValueError("dt must be positive and substeps >= 1")
+    if not (0 < problem.dt <= MAX_DT and problem.substeps >= 1):
+        raise ValueError(f"dt must lie in (0, {MAX_DT:g}] s (the thesis: 0.01 s) and "
+                         "substeps be >= 1")
     if problem.samples < 1 or problem.evaluation_sweeps < 0 or problem.max_rounds < 1:
         raise ValueError("samples and max_rounds must be >= 1, evaluation_sweeps >= 0")
     if problem.switch_threshold < 0 or not problem.fail_value > 0 or not problem.tolerance > 0:

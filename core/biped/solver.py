@@ -15,10 +15,12 @@ import numpy as np
 from core.biped import kernels
 from core.biped.problem import PHASES, BipedProblem
 from core.dp.problem import SolveCancelled, SolveDiverged, SweepProgress
+from core.dp.solver import MAX_SWEEP_STEPS
 
 CHUNKS_PER_THREAD = 64
 # An improvement sweep runs in blocks of nodes with a stop check between them: a round of
-# Table 3.1's grids takes 20-40 s on two cores, too long for a cancel to wait.
+# Table 3.1's grids takes 20-40 s on two cores, too long for a cancel to wait. Larger
+# rounds get more blocks, so no block runs more than the DP solver's MAX_SWEEP_STEPS.
 BLOCKS_PER_ROUND = 16
 
 
@@ -57,9 +59,10 @@ def chunk_count(size: int) -> int:
     return max(1, min(size, numba.get_num_threads() * CHUNKS_PER_THREAD))
 
 
-def blocks(size: int) -> list[tuple[int, int]]:
-    """The node ranges of one improvement sweep, run one after another."""
-    count = max(1, min(size, BLOCKS_PER_ROUND))
+def blocks(size: int, steps: int = 0) -> list[tuple[int, int]]:
+    """The node ranges of one improvement sweep of ``steps`` RK4 steps, run one after
+    another."""
+    count = max(1, min(size, max(BLOCKS_PER_ROUND, -(-steps // MAX_SWEEP_STEPS))))
     return [(b * size // count, (b + 1) * size // count) for b in range(count)]
 
 
@@ -98,10 +101,11 @@ def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | Non
     offsets = problem.offsets
     chunks = chunk_count(problem.size)
     per_round = samples_per_round(problem)
+    steps_per_round = per_round * problem.substeps
     k_lo, k_hi = problem.stiffness
 
     def improve(value, value_new, rounds):
-        for block, (first, last) in enumerate(blocks(problem.size)):
+        for block, (first, last) in enumerate(blocks(problem.size, steps_per_round)):
             if block and should_stop is not None and should_stop():
                 raise SolveCancelled(f"cancelled in round {rounds + 1}, after {rounds} rounds")
             kernels.improve(value, value_new, policy, arr_phase, arr_pos, arr_cost, arr_decay,

@@ -8,7 +8,8 @@ from typing import Callable
 import numpy as np
 
 # require_integers lives with the parameter checks; the recipes import it from here
-from core.models.base import Param, describe_params, fill_params, require_integers  # noqa: F401
+from core.models.base import (MAX_MODEL_PARAM, Param, describe_params, fill_params,  # noqa: F401
+                              is_number, require_integers, short)
 
 
 def require_flags(values: dict, keys) -> None:
@@ -17,6 +18,22 @@ def require_flags(values: dict, keys) -> None:
         v = values[key]
         if isinstance(v, (bool, np.bool_)) or v not in (0, 1):
             raise ValueError(f"'{key}' must be 0 or 1 (got {v!r})")
+
+
+def _bounded(owner: str, param: Param, value):
+    """A float parameter within ±MAX_MODEL_PARAM (a physical constant, weight or time step:
+    beyond it the recipes' models only overflow), made a float so an integer as large as
+    10**30 cannot reach NumPy or Numba as an object; an integer one within 64 bits."""
+    if isinstance(param.default, float):
+        if not abs(value) <= MAX_MODEL_PARAM:
+            raise ValueError(f"{owner}: parameter '{param.name}' must lie within "
+                             f"±{MAX_MODEL_PARAM:g} "
+                             f"(got {short(value)})")
+        return float(value)
+    if not abs(value) <= 2**63 - 1:
+        raise ValueError(f"{owner}: parameter '{param.name}' must lie within ±(2**63 - 1) "
+                         f"(got {short(value)})")
+    return value
 
 
 @dataclass
@@ -118,8 +135,13 @@ class Experiment:
     merge: Callable[[dict, list[dict]], "ExperimentResult"] | None = None
 
     def validate(self, values: dict | None) -> dict:
-        """Defaults filled in; unknown, non-numeric or non-finite values rejected."""
+        """Defaults filled in; unknown, non-numeric, non-finite or far too large values
+        rejected; a number whose default is a float made a float."""
         full = fill_params(f"experiment '{self.name}'", self.params, values)
+        for p in self.params:
+            if p.text or p.choices is not None or not is_number(p.default):
+                continue
+            full[p.name] = _bounded(f"experiment '{self.name}'", p, full[p.name])
         if self.check is not None:
             self.check(full)
         return full

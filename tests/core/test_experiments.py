@@ -29,4 +29,15 @@ def test_experiment_params_are_validated():
         exp.validate({"theta_divisions": 10.5})
     with pytest.raises(ValueError, match="unknown experiment"):
         get_experiment("nope")
+    # found by probing (2026-12-20): 1e308 "succeeded" as a time step, and 10**30 reached
+    # NumPy as an object ("ufunc 'isfinite' not supported")
+    with pytest.raises(ValueError, match=r"'torque_limit' must lie within ±1e\+09"):
+        exp.validate({"torque_limit": 1e308})
+    biped = get_experiment("martin2019_biped_policy")
+    for dt in (10**30, 5.0):
+        with pytest.raises(ValueError, match="dt"):
+            biped.validate({"dt": dt})
+    with pytest.raises(ValueError, match=r"'seed' must lie within"):
+        get_experiment("martin2019_fit").validate({"job": "x", "seed": 10**30})
+    assert isinstance(exp.validate({"torque_limit": 2})["torque_limit"], float)
     assert all(e.describe()["params"] for e in EXPERIMENTS.values())

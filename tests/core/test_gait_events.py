@@ -247,7 +247,10 @@ def test_bad_gait_event_problems_are_refused_with_the_reason():
              (dict(target=Target(1.3, 3.0, -1.0)), "no node"),
              (dict(stiffness=(0.0, 60.0)), "positive"),
              (dict(damping=(5.0, -5.0)), "lower <= upper"),
-             (dict(landing_angle=(0.5, 3.5)), "landing angles")]
+             (dict(landing_angle=(0.5, 3.5)), "landing angles"),
+             # found by probing (2026-12-20): a round of 2e9 steps a draw never saw a cancel
+             (dict(step=1e-9), "between two checks for a cancel"),
+             (dict(max_interval=1e308), "between two checks for a cancel")]
     for kw, reason in cases:
         with pytest.raises(ValueError, match=reason):
             make(**kw)

@@ -79,3 +79,18 @@ def test_a_slice_far_out_on_a_periodic_axis_wraps_and_on_a_bounded_axis_clamps(t
         np.testing.assert_array_equal(cut.values, array[:, :, n])
     assert artifacts.read_slice(tmp_path, "c.zarr", axes, 0, 2, {1: 1e308}).at[1][0] == 4
     assert artifacts.read_slice(tmp_path, "c.zarr", axes, 0, 2, {1: -1e308}).at[1][0] == 0
+
+
+def test_a_missing_chunk_file_is_reported_not_read_as_zeros(tmp_path):
+    # zarr leaves a chunk of fill values unwritten, so a lost chunk file used to read as zeros
+    array = np.zeros((40, 40), np.float32)
+    array[:20] = 1.0
+    axes = axes_for(array.shape)
+    artifacts.write_array(tmp_path, "v.zarr", array, axes, chunk_bytes=1600)   # 20 × 20 chunks
+    files = chunk_files(tmp_path / "v.zarr")
+    assert len(files) == 4                                  # the all-zero chunks are written too
+    (tmp_path / "v.zarr" / "c" / "1" / "1").unlink()        # a chunk of zeros
+    with pytest.raises(artifacts.ArtifactMissing, match="1 of the 4 chunk files"):
+        artifacts.read_array(tmp_path, "v.zarr")
+    with pytest.raises(artifacts.ArtifactMissing, match="1 of the 4 chunk files"):
+        artifacts.read_slice(tmp_path, "v.zarr", axes, 0, 1, {})

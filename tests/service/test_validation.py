@@ -94,7 +94,7 @@ RECIPE_CASES = {
                                 "params": {"alpha": DEEP}}, "nested more than"),
     "a model parameter nested 300 deep": (spec_with(model__params={"A": DEEP}), "nested more than"),
     "a speed that overflows when squared": ({"kind": "experiment", "name": "martin2019_fig3_4",
-                                             "params": {"speed": 1e300}}, "range"),
+                                             "params": {"speed": 1e300}}, "'speed' must lie within"),
     "a biped grid axis of 1e18 points": ({"kind": "experiment", "name": "martin2019_basins",
                                           "params": {"leg_divisions": 1e18}}, "leg_divisions"),
     "a biped phase grid of 1e12 nodes": ({"kind": "experiment", "name": "martin2019_biped_policy",

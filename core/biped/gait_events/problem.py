@@ -154,11 +154,26 @@ def validate(problem: GaitEventProblem) -> None:
         raise ValueError("stiffness bounds must be positive (units of m g / l0)")
     if not (problem.step > 0 and problem.max_interval > problem.step):
         raise ValueError("step must be positive and max_interval longer than one step")
+    _check_round_length(problem)
     if problem.samples < 1 or problem.evaluation_sweeps < 0 or problem.max_rounds < 1:
         raise ValueError("samples and max_rounds must be >= 1, evaluation_sweeps >= 0")
     if not problem.fail_value > 0 or not problem.tolerance > 0:
         raise ValueError("fail_value and tolerance must be positive")
     _check_target(problem)
+
+
+def _check_round_length(problem: GaitEventProblem) -> None:
+    """An improvement sweep runs as one kernel call, with no look at a cancel inside it: hold
+    it to the DP solver's bound on model steps between two checks."""
+    from core.dp.solver import MAX_SWEEP_STEPS
+
+    per_draw = problem.max_interval / problem.step       # may overflow to inf
+    steps = problem.size * problem.samples * per_draw
+    if not steps <= MAX_SWEEP_STEPS:
+        raise ValueError(f"up to {steps:.3g} RK4 steps would run between two checks for a "
+                         f"cancel (nodes {problem.size:,} × samples {problem.samples} × "
+                         f"max_interval / step {per_draw:.3g}); at most {MAX_SWEEP_STEPS:,}: use "
+                         "a longer step, a shorter max_interval, fewer samples or fewer nodes")
 
 
 def _check_target(problem: GaitEventProblem) -> None:
