@@ -19,6 +19,7 @@ import zarr
 from zarr.codecs import BloscCodec, BloscShuffle
 
 from core.grid import Grid
+from core.models.base import short
 
 CHUNK_BYTES = 1 << 20
 # Every chunk is written, even one of fill values (zarr skips those by default), so a missing
@@ -88,6 +89,21 @@ def open_array(root: Path, relpath: str) -> zarr.Array:
         return zarr.open_array(store=str(root / relpath), mode="r")
     except FileNotFoundError:
         raise ArtifactMissing(f"the data of {relpath} is missing from the artifact folder") from None
+    except Exception as exc:  # noqa: BLE001 — unreadable metadata: a client's error it is not
+        raise damaged(relpath, exc) from None
+
+
+def damaged(relpath: str, exc: Exception) -> ArtifactMissing:
+    return ArtifactMissing(f"the data of {relpath} in the artifact folder is damaged "
+                           f"({type(exc).__name__}: {short(str(exc), 120)})")
+
+
+def read_chunks(z: zarr.Array, relpath: str, index) -> np.ndarray:
+    """``z[index]``, with a chunk that cannot be decoded reported as damage."""
+    try:
+        return np.asarray(z[index])
+    except Exception as exc:  # noqa: BLE001 — zarr and Blosc raise RuntimeError, ValueError…
+        raise damaged(relpath, exc) from None
 
 
 def require_chunks(z: zarr.Array, root: Path, relpath: str,
@@ -110,7 +126,7 @@ def require_chunks(z: zarr.Array, root: Path, relpath: str,
 def read_array(root: Path, relpath: str) -> np.ndarray:
     z = open_array(root, relpath)
     require_chunks(z, root, relpath)
-    return z[...]
+    return read_chunks(z, relpath, ...)
 
 
 @dataclass
@@ -165,7 +181,7 @@ def read_slice(root: Path, relpath: str, axes: list[dict], i: int, j: int,
             raise ValueError(f"component must be in 0..{extra - 1}")
         index.append(component)
     require_chunks(z, root, relpath, tuple(index))
-    plane = np.asarray(z[tuple(index)])
+    plane = read_chunks(z, relpath, tuple(index))
     if i > j:
         plane = plane.T
     return Slice2D((i, j), (grid.axis(i), grid.axis(j)), used, plane)

@@ -94,3 +94,18 @@ def test_a_missing_chunk_file_is_reported_not_read_as_zeros(tmp_path):
         artifacts.read_array(tmp_path, "v.zarr")
     with pytest.raises(artifacts.ArtifactMissing, match="1 of the 4 chunk files"):
         artifacts.read_slice(tmp_path, "v.zarr", axes, 0, 1, {})
+
+
+def test_a_damaged_chunk_or_metadata_file_is_reported_as_damage(tmp_path):
+    # found by probing (2026-12-20): garbage in a chunk gave a 500, in zarr.json a 422
+    axes = axes_for((40, 40))
+    for name in ("chunk.zarr", "meta.zarr"):
+        artifacts.write_array(tmp_path, name, np.ones((40, 40), np.float32), axes,
+                              chunk_bytes=1600)
+    (tmp_path / "chunk.zarr" / "c" / "0" / "0").write_bytes(b"not a blosc frame")
+    (tmp_path / "meta.zarr" / "zarr.json").write_text("{not json")
+    for name in ("chunk.zarr", "meta.zarr"):
+        with pytest.raises(artifacts.ArtifactMissing, match="is damaged"):
+            artifacts.read_array(tmp_path, name)
+        with pytest.raises(artifacts.ArtifactMissing, match="is damaged"):
+            artifacts.read_slice(tmp_path, name, axes, 0, 1, {})
