@@ -23,6 +23,13 @@ from core.ddp.problem import DDPProblem
 ALPHAS = tuple(0.5 ** k for k in range(10))
 ACCEPT = 0.1
 MU_MIN, MU_MAX, MU_FACTOR = 1e-8, 1e10, 10.0
+STOP_CONVERGED = "converged"
+STOP_ITERATIONS = "max_iterations"
+STOP_BACKWARD = (f"the backward pass failed at the largest regularisation (mu = {MU_MAX:g}): "
+                 "Q_uu is not positive definite, or for minimax no saddle (Q_ww not negative "
+                 "definite); the trajectory is the last accepted one")
+STOP_LINE_SEARCH = (f"no line-search step improved the cost at the largest regularisation "
+                    f"(mu = {MU_MAX:g}); the trajectory is the last accepted one")
 
 
 @dataclass
@@ -50,6 +57,7 @@ class DDPResult:
     disturbance_weights: np.ndarray
     weight_raise: np.ndarray
     timings: dict = field(default_factory=dict)
+    stop: str = ""          # why the iterations ended: STOP_* below
 
     def policy(self, i: int, x: np.ndarray) -> np.ndarray:
         return self.u[i] + self.gains[i] @ (np.asarray(x) - self.x[i])
@@ -114,7 +122,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     costs, mu, converged = [cost], pb.regularisation, False
     timings = {"derivatives_s": 0.0, "backward_s": 0.0, "forward_s": 0.0}
     new_x, new_u, new_w = np.empty_like(x), np.empty_like(u), np.empty_like(w)
-    iterations = 0
+    iterations, stop = 0, STOP_ITERATIONS
     while iterations < pb.max_iterations and not converged:
         if should_stop is not None and should_stop():
             from core.dp.problem import SolveCancelled
@@ -131,6 +139,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         t2 = time.perf_counter()
         timings["backward_s"] += t2 - t1
         if not ok:
+            stop = STOP_BACKWARD
             break
         if not np.array_equal(raised, gs):     # the objective changed with the weights
             cost = _rollout(pb, x0, u, w, gs)[1]
@@ -152,6 +161,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         if not accepted:
             mu = min(max(mu * MU_FACTOR, MU_MIN), MU_MAX)
             if mu >= MU_MAX:
+                stop = STOP_LINE_SEARCH
                 break
             continue
         change = abs(trial - cost) / max(1.0, abs(cost))
@@ -161,6 +171,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         costs.append(cost)
         mu = max(mu / MU_FACTOR, MU_MIN) if mu > MU_MIN else 0.0
         converged = change < pb.tolerance
+        stop = STOP_CONVERGED if converged else stop
         if progress is not None:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
@@ -170,7 +181,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
                      vxx.copy(), costs, converged, iterations, time.perf_counter() - started,
-                     gs, raise_, timings)
+                     gs, raise_, timings, stop)
 
 
 def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs):

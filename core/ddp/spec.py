@@ -234,6 +234,7 @@ def result_artifacts(spec: dict, result: DDPResult) -> dict:
 
 def summary(result: DDPResult) -> dict:
     return {"iterations": result.iterations, "converged": bool(result.converged),
+            "accepted_iterations": len(result.costs) - 1, "stop": result.stop,
             "cost_initial": result.costs[0], "cost_final": result.costs[-1],
             "wall_s": result.wall_s, "ms_per_iteration": 1e3 * result.wall_s / max(result.iterations, 1),
             **(result.raise_summary() if result.w.size else {}),

@@ -80,7 +80,21 @@ def test_ddp_of_a_linear_quadratic_problem_is_the_riccati_solution():
     gains, s0 = _riccati(a, b, pb.P, pb.R, pb.P_N, pb.steps)
     assert np.allclose(r.gains, np.array(gains), atol=1e-6)
     assert np.isclose(r.costs[-1], pb.x0 @ s0 @ pb.x0, rtol=1e-7)
-    assert r.iterations <= 3 and r.converged
+    assert r.iterations <= 3 and r.converged and r.stop == "converged"
+
+
+def test_a_design_that_cannot_take_a_step_says_why():
+    # found by probing (2026-12-20): a job "succeeded" with 0 iterations and no reason
+    from core.ddp.solver import STOP_BACKWARD
+    from core.ddp.spec import problem_from_spec, summary
+
+    spec = {"kind": "ddp", "model": "swing_leg", "method": "minimax", "dt": 0.01, "steps": 30,
+            "x0": [0.26, 0, 0, 0], "x_goal": [-0.35, 0.35, 0, 0], "P": [1e12] * 4,
+            "R": [1e-300] * 2, "P_N": [5000, 5000, 10, 10], "G": [20, 20], "max_iterations": 5}
+    s = summary(solve(problem_from_spec(spec)))
+    assert (s["accepted_iterations"], s["stop"], s["converged"]) == (0, STOP_BACKWARD, False)
+    assert s["cost_final"] == s["cost_initial"]
+    assert summary(solve(_problem(1e-4 * np.eye(2))))["stop"] == "max_iterations"
 
 
 def test_minimax_ddp_of_a_linear_quadratic_game_is_its_saddle_point():
