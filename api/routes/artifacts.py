@@ -70,7 +70,9 @@ def download(job_id: str, name: str, format: Literal["npy", "json"] = "npy",
                     headers={"Content-Disposition": f'attachment; filename="{job_id}-{name}.npy"'})
 
 
-def _axis_index(token: str, axes: list[dict]) -> int:
+def _axis_index(token: str, axes: list[dict], param: str = "axes") -> int:
+    """The grid axis ``token`` names (an index or a name); ``param`` is the query parameter
+    it came from, named in the error."""
     token = token.strip()
     names = [a["name"] for a in axes]
     if token in names:
@@ -78,10 +80,10 @@ def _axis_index(token: str, axes: list[dict]) -> int:
     try:
         i = int(token)
     except ValueError:
-        raise HTTPException(422, f"axes: {short(token, 100)} is neither an axis index nor a name "
-                                 f"in {names}") from None
+        raise HTTPException(422, f"{param}: {short(token, 100)} is neither an axis index nor a "
+                                 f"name in {names}") from None
     if not 0 <= i < len(axes):
-        raise HTTPException(422, f"axes: index {i} out of range 0..{len(axes) - 1}")
+        raise HTTPException(422, f"{param}: index {i} out of range 0..{len(axes) - 1}")
     return i
 
 
@@ -108,7 +110,7 @@ def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dic
             raise HTTPException(422, f"at: give {len(others)} coordinate(s), for axes "
                                      f"{[grid_axes[k]['name'] for k in others]}")
         return dict(zip(others, values))
-    indices = [_axis_index(key, grid_axes) for key in named]
+    indices = [_axis_index(key, grid_axes, "at") for key in named]
     if len(set(indices)) < len(indices):
         raise HTTPException(422, "at: each axis may be fixed once")
     fixed = dict(zip(indices, values))

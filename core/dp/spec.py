@@ -77,6 +77,9 @@ def _cost(spec: dict, grid: Grid):
         lo = _floats("cost.target.lower", target.get("lower"), grid.ndim)
         hi = _floats("cost.target.upper", target.get("upper"), grid.ndim)
         for i in range(grid.ndim):
+            if not lo[i] <= hi[i]:
+                raise ValueError(f"cost.target: lower {lo[i]:g} is above upper {hi[i]:g} on "
+                                 f"axis {i}")
             if not grid.has_point_in(i, lo[i], hi[i]):
                 raise ValueError(f"the target box holds no grid point on axis {i}: "
                                  "enlarge it or refine the grid")

@@ -4,6 +4,7 @@ on both backends: embedded (SQLite + SQL broker) and Postgres + Redis."""
 import io
 
 import numpy as np
+import pytest
 
 from tests.conftest import LINEAR_MIN_TIME, wait_status
 
@@ -86,3 +87,17 @@ def test_slice_of_policy_by_axis_names(sqlite_service):
         assert gone.status_code == 410 and "missing" in gone.json()["detail"]
         assert http.get(f"/v1/jobs/{job_id}/artifacts/basin").status_code == 410
 
+
+
+def test_a_bad_axis_name_in_at_is_blamed_on_at():
+    # found by probing (2026-12-20): at=zz:0.5 answered "axes: 'zz' is neither …"
+    from fastapi import HTTPException
+
+    from api.routes.artifacts import _fixed_coordinates
+
+    axes = [{"name": n, "lower": 0.0, "upper": 1.0, "divisions": 3} for n in ("x", "y", "z")]
+    assert _fixed_coordinates("z:0.5", axes, [2]) == {2: 0.5}
+    for at in ("zz:0.5", "2::0.5"):
+        with pytest.raises(HTTPException) as refused:
+            _fixed_coordinates(at, axes, [2])
+        assert refused.value.detail.startswith("at: ")

@@ -33,6 +33,8 @@ CASES = {
     "unknown experiment": ({"kind": "experiment", "name": "no_such_recipe"}, "no_such_recipe"),
     "bad gamma": (spec_with(cost={"type": "discounted", "gamma": 1.5}), "gamma"),
     "target outside grid": (spec_with(cost__target={"lower": [10, 10], "upper": [11, 11]}), "target"),
+    "target lower above upper": (spec_with(cost__target={"lower": [0.5, 0.5],
+                                                         "upper": [-0.5, -0.5]}), "is above upper"),
     "unknown field": ({**LINEAR_MIN_TIME, "tolerence": 1e-3}, "tolerence"),
     "negative dt": (spec_with(dt=-0.1), "dt"),
     # found by probing the API (2026-12-14): each was a 500, a worker failure or a hang
