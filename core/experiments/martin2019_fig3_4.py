@@ -24,6 +24,8 @@ SCAN_DEG = 0.25  # bracket search step of the root finder
 
 
 def _check(v: dict) -> None:
+    if not v["apex_low"] > 0:
+        raise ValueError("'apex_low' must be above the ground (> 0 m)")
     if not v["apex_low"] < v["apex_height"] < v["apex_high"]:
         raise ValueError("'apex_height' must lie between 'apex_low' and 'apex_high'")
     if not 0 < v["angle_low_deg"] < v["angle_high_deg"] < 90:

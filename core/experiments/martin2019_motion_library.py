@@ -103,6 +103,11 @@ def check(v: dict) -> None:
     for k in ("apex_z", "stance_z", "x_dot"):
         if v[f"{k}_low"] > v[f"{k}_high"]:
             raise ValueError(f"'{k}_low' must not be above '{k}_high'")
+        if v[f"{k}_low"] == v[f"{k}_high"] and v[f"{k}_divisions"] > 1:
+            raise ValueError(f"'{k}_low' equals '{k}_high': give {k}_divisions 1, or a range "
+                             "(the starts would repeat)")
+    if not 0 <= v["min_phase_time"] <= v["duration"]:
+        raise ValueError("'min_phase_time' must lie in [0, duration]")
     if not v["stance_z_low"] > 0 or not v["apex_z_low"] > 0:
         raise ValueError("apex heights must be above the ground")
     if not 0 < v["duration"] <= 10:
