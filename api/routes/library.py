@@ -12,6 +12,7 @@ from fastapi import APIRouter, Depends, HTTPException, Query
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
+from api.routes.artifacts import NUMBER
 from core.models.base import short
 from storage import artifacts as store
 from storage.settings import Settings
@@ -40,11 +41,11 @@ def _library(root: Path, starts: str, offsets: str, rows: str):
 
 
 def _state(text: str) -> np.ndarray:
-    try:
-        values = np.array([float(t) for t in text.split(",")])
-    except ValueError:
+    tokens = [t.strip() for t in text.split(",")]
+    if not all(NUMBER.fullmatch(t) for t in tokens):   # float() also takes 1_0 and ١
         raise HTTPException(422, f"state: {short(text, 100)} is not three numbers "
-                                 f"z,x_dot,z_dot") from None
+                                 f"z,x_dot,z_dot")
+    values = np.array([float(t) for t in tokens])
     if values.shape != (3,) or not np.all(np.isfinite(values)):
         raise HTTPException(422, "state: give three finite numbers z,x_dot,z_dot")
     return values

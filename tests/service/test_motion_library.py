@@ -61,6 +61,7 @@ def test_library_chunks_run_on_both_workers_and_the_nearest_trajectory_is_return
         assert again["index"] == k and "rows" not in again
 
         for query, status in (({"state": "1,2"}, 422), ({"state": "1,2,x"}, 422),
+                              ({"state": "1_0,1,0"}, 422), ({"state": "\u0661,1,0"}, 422),
                               ({"state": "1,2,3", "phase": "double"}, 422)):
             assert http.get(f"/v1/jobs/{job['id']}/library/nearest", params=query).status_code == status
         huge = http.get(f"/v1/jobs/{job['id']}/library/nearest", params={"state": "1e308,1,1"})
