@@ -159,13 +159,14 @@ def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) 
         raise SpecError(f"experiment too large: needs {size(need)} of tables; budget "
                         f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
     if experiment.inputs is not None and session is not None:
-        check_inputs(session, *experiment.inputs(params))
+        check_inputs(session, settings, *experiment.inputs(params))
     return params
 
 
-def check_inputs(session, source: str, names: list[str]) -> None:
-    """The job a recipe reads must exist, have succeeded and hold the arrays it needs."""
-    from storage import jobs
+def check_inputs(session, settings: Settings, source: str, names: list[str]) -> None:
+    """The job a recipe reads must exist, have succeeded and hold the arrays it needs, with
+    their files (their chunks are listed, not read)."""
+    from storage import artifacts, jobs
 
     job = jobs.get(session, source)
     if job is None:
@@ -176,3 +177,10 @@ def check_inputs(session, source: str, names: list[str]) -> None:
     if missing:
         raise SpecError(f"job {source} has no artifact(s) {missing} (is it a biped DP job "
                         f"with that gait?)")
+    paths = {a.name: a.path for a in job.artifacts}
+    try:
+        for name in names:
+            z = artifacts.open_array(settings.artifact_dir, paths[name])
+            artifacts.require_chunks(z, settings.artifact_dir, paths[name])
+    except artifacts.ArtifactMissing as exc:
+        raise SpecError(f"job {source} cannot be read: {exc}") from None

@@ -117,6 +117,14 @@ def test_biped_basins_run_through_a_worker_and_their_alpha_90_slice_can_be_read(
             bad = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fit",
                                               "params": params})
             assert bad.status_code == 422 and reason in bad.text, bad.text
+        # found by probing (2026-12-20): a fit of a job whose files were gone was queued and
+        # failed in the worker; it is refused at submit now
+        import shutil
+        shutil.rmtree(next((sqlite_service.data_dir / "artifacts" / job["id"])
+                           .rglob("walking_value_double.zarr")))
+        bad = http.post("/v1/jobs", json={"kind": "experiment", "name": "martin2019_fit",
+                                          "params": {"job": job["id"], "gait": "walking"}})
+        assert bad.status_code == 422 and "cannot be read" in bad.text, bad.text
 
 
 def test_bad_biped_specs_get_a_4xx_with_the_reason(sqlite_service):
