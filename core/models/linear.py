@@ -68,8 +68,9 @@ def _build(v: dict) -> ModelInstance:
                          f"got {a.shape[0]}x{a.shape[1]}")
     b = _matrix("B", v["B"])
     if b.shape[0] != n or b.shape[1] < 1:
-        raise ValueError(f"linear parameter 'B' must have {n} rows (one per state) and at least "
-                         f"one column, got {b.shape[0]}x{b.shape[1]}")
+        raise ValueError(f"linear parameters 'A' ({n}x{n}) and 'B' ({b.shape[0]}x{b.shape[1]}) "
+                         f"do not match: B needs one row per state of A ({n}) and at least "
+                         "one column")
     m = b.shape[1]
     q = np.eye(n) if np.size(v["Q"]) == 0 else _matrix("Q", v["Q"], (n, n))
     r = np.eye(m) if np.size(v["R"]) == 0 else _matrix("R", v["R"], (m, m))
