@@ -27,10 +27,16 @@ def _cut(part, limit: int = 100):
     return part[:limit] + "…" if isinstance(part, str) and len(part) > limit else part
 
 
-async def validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
+async def validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
     """422 listing each bad field. The offending input is left out: it may be NaN or inf,
     which JSON cannot carry back. A key in the path (an unknown field's name) and a message
-    quoting the input are cut short, and at most MAX_ERRORS fields are listed."""
+    quoting the input are cut short, and at most MAX_ERRORS fields are listed. A body sent
+    as something other than JSON gets a 415 that says so (FastAPI reads it as no object)."""
+    kind = request.headers.get("content-type", "")
+    if request.method == "POST" and "json" not in kind.lower():
+        return JSONResponse({"detail": f"the body must be JSON, sent with Content-Type: "
+                                       f"application/json (got {_cut(kind or 'none', 60)!r})"},
+                            status_code=415)
     found = exc.errors()
     errors = [{"loc": [_cut(part) for part in e.get("loc", ())], "msg": _cut(e.get("msg", ""), 300),
                "type": e.get("type", "")} for e in found[:MAX_ERRORS]]

@@ -305,3 +305,15 @@ def test_job_list_refuses_an_unknown_kind(sqlite_service):
         response = http.get("/v1/jobs", params={"kind": "bogus"})
         assert response.status_code == 422 and "kind" in response.text
         assert http.get("/v1/jobs", params={"kind": "dp"}).status_code == 200
+
+
+def test_a_body_not_sent_as_json_is_told_to_say_so(sqlite_service):
+    # found by probing (2026-12-20): text/plain got "Input should be a valid dictionary"
+    before = job_count(sqlite_service)
+    with sqlite_service.client() as http:
+        for kind in ("text/plain", "application/x-www-form-urlencoded"):   # curl -d's default
+            response = http.post("/v1/jobs", content=json.dumps(LINEAR_MIN_TIME),
+                                 headers={"content-type": kind})
+            assert response.status_code == 415, response.text
+            assert "application/json" in response.json()["detail"] and kind in response.text
+    assert job_count(sqlite_service) == before
