@@ -27,8 +27,7 @@ def _bounded(owner: str, param: Param, value):
     if isinstance(param.default, float):
         if not abs(value) <= MAX_MODEL_PARAM:
             raise ValueError(f"{owner}: parameter '{param.name}' must lie within "
-                             f"±{MAX_MODEL_PARAM:g} "
-                             f"(got {short(value)})")
+                             f"±{MAX_MODEL_PARAM:g} (got {short(value)})")
         return float(value)
     if not abs(value) <= 2**63 - 1:
         raise ValueError(f"{owner}: parameter '{param.name}' must lie within ±(2**63 - 1) "

@@ -80,7 +80,7 @@ def test_pendulum_energy_is_conserved_without_torque_or_damping():
     ("pendulum", {"mass": float("inf")}, "finite"),
     ("linear", {"A": [[0, 1]]}, "square"),
     ("linear", {"A": [[0] * 7] * 7, "B": [[1]] * 7}, "1 to 6"),
-    ("linear", {"B": [[1], [0], [0]]}, "2 rows"),
+    ("linear", {"B": [[1], [0], [0]]}, r"A. \(2x2\) and .B. \(3x1\) do not match"),
     ("linear", {"Q": [[1, 0, 0]]}, "2x2"),
     ("linear", {"A": "eye"}, "list of numbers"),
 ])
