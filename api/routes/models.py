@@ -35,11 +35,14 @@ def model_mjcf(name: str,
     options = {k: v for k, v in (("floating", floating), ("damping", damping)) if v is not None}
     try:
         given = json.loads(params) if params is not None else None
+    except json.JSONDecodeError as exc:
+        raise HTTPException(422, f"params: not JSON ({exc})") from None
+    except ValueError:                 # an integer of more digits than Python converts
+        raise HTTPException(422, "params: a number too long to read") from None
+    try:
         text = mjcf_export.mjcf_text(name, given, **options)
     except KeyError as exc:
         raise HTTPException(404, exc.args[0]) from None
-    except json.JSONDecodeError as exc:
-        raise HTTPException(422, f"params: not JSON ({exc})") from None
     except ValueError as exc:
         raise HTTPException(422, str(exc)) from None
     return Response(text, media_type="application/xml",

@@ -41,7 +41,9 @@ def test_the_ddp_models_and_their_mjcf_are_listed_and_served(sqlite_service):
                 ("swing_leg", {"params": '{"wings": 2}'}, 422, "no parameter 'wings'"),
                 ("swing_leg", {"floating": "true"}, 422, "takes no option(s) ['floating']"),
                 ("rabbit", {"params": '{"masses": [1, 2]}'}, 422, "'masses' needs 3"),
-                ("rabbit", {"params": "[1]"}, 422, "must be an object")):
+                ("rabbit", {"params": "[1]"}, 422, "must be an object"),
+                # found by probing (2026-12-20): the 422 quoted sys.set_int_max_str_digits
+                ("rabbit", {"params": '{"a": 1' + "0" * 5000 + "}"}, 422, "too long to read")):
             response = http.get(f"/v1/models/{path}/mjcf", params=params)
             assert response.status_code == status and reason in response.text, response.text
 
