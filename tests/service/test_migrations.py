@@ -56,12 +56,17 @@ def test_orm_and_migration_agree(tmp_path):
 
 
 def test_an_existing_database_keeps_its_jobs_through_the_upgrade(tmp_path):
+    keeps_its_jobs(f"sqlite:///{tmp_path / 'old.sqlite'}")
+    with fresh_pg_schema() as url:
+        keeps_its_jobs(url)
+
+
+def keeps_its_jobs(url: str) -> None:
     from alembic import command
     from sqlalchemy import text
 
     from storage.migrate import alembic_config
 
-    url = f"sqlite:///{tmp_path / 'old.sqlite'}"
     command.upgrade(alembic_config(url), "0001")
     engine = create_engine(url)
     with engine.begin() as conn:
