@@ -75,7 +75,12 @@ export class JobForm {
       el("small", {}, p.description || "")));
     const box = $("[data-testid=model-params]", this.form);
     box.replaceChildren(...rows);
-    box.querySelectorAll("input").forEach((i) => i.addEventListener("change", () => this.renderAxes()));
+    // the tables are rebuilt only when a linear model's A or B changes their sizes: a rebuild
+    // would throw away every bound the user typed
+    box.querySelectorAll("input").forEach((i) => i.addEventListener("change", () => {
+      const [n, m] = dimensions(this.model, this.paramText());
+      if (n !== this.stateDim || m !== this.actionDim) this.renderAxes();
+    }));
     this.renderAxes();
   }
 

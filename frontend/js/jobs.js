@@ -6,6 +6,8 @@ import { SliceView } from "./slice.js";
 import { TrajectoryView } from "./trajectory_plot.js";
 
 const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
+const LIST_LIMIT = 100;     // GET /v1/jobs's default limit
+const shownFraction = new Map();   // job id → the bar's value, which never moves back
 
 function cell(text, testid) {
   const td = document.createElement("td");
@@ -15,8 +17,16 @@ function cell(text, testid) {
 }
 
 // Solves usually converge long before max_iterations, so the worker's ETA is the better guide.
+// While a job runs its bar only moves forward: the ETA comes and goes, and a recipe's second
+// solve starts its iterations again.
 function fraction(job) {
-  if (job.status === "succeeded") return 1;
+  if (TERMINAL.has(job.status)) return job.status === "succeeded" ? 1 : estimate(job);
+  const value = Math.max(shownFraction.get(job.id) || 0, estimate(job));
+  shownFraction.set(job.id, value);
+  return value;
+}
+
+function estimate(job) {
   const p = job.progress || {};
   if (p.elapsed_s > 0 && p.eta_s !== null && p.eta_s !== undefined) return p.elapsed_s / (p.elapsed_s + p.eta_s);
   if (p.stages > 0 && p.stage_index > 0) return (p.stage_index - 1) / p.stages; // a staged recipe
@@ -24,7 +34,8 @@ function fraction(job) {
   if (p.runs > 0 && p.run > 0 && updates > 0) { // a recipe of several learnings (anjidani2017)
     return Math.min((p.run - 1 + (p.update || 0) / updates) / p.runs, 1);
   }
-  const max = job.spec && (job.spec.max_iterations || job.spec.updates); // dp, ddp / pi2
+  const params = (job.spec && job.spec.params) || {};
+  const max = job.spec && (job.spec.max_iterations || job.spec.updates || params.max_rounds); // dp, ddp / pi2, biped
   const done = p.iteration || p.update;
   return done && max ? Math.min(done / max, 1) : 0;
 }
@@ -80,25 +91,33 @@ function jobRow(job, selected, onSelect) {
 }
 
 export class JobList {
-  constructor(tbody, detail, filter) {
+  constructor(tbody, detail, filter, note) {
     this.tbody = tbody;
     this.detail = detail;
     this.filter = filter;
+    this.note = note;
     this.selected = null;
     filter.addEventListener("change", () => this.refresh());
   }
 
   select(id) {
     this.selected = id;
-    this.detail.show(id);
+    this.detail.show(id).then(() => this.detail.root.scrollIntoView({ block: "start" }));
     this.refresh();
   }
 
   async refresh() {
     const jobs = await listJobs(this.filter.value);
     this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id))));
+    this.note.textContent = jobs.length >= LIST_LIMIT
+      ? `The newest ${LIST_LIMIT} jobs are listed; filter by status to reach others.` : "";
     const current = jobs.find((j) => j.id === this.selected);
+    const shown = this.detail.job;
     if (current) this.detail.update(current);
+    // a selected job the filter (or the list's limit) hides still needs its updates
+    else if (shown && shown.id === this.selected && !TERMINAL.has(shown.status)) {
+      this.detail.update(await getJob(this.selected));
+    }
   }
 
   // onError(message or null) tells the page whether the last poll reached the service.
@@ -147,6 +166,8 @@ export class JobDetail {
     this.root.hidden = false;
     q("detail-title").textContent = `Job ${job.id} · ${job.kind} · ${job.status}`;
     q("cancel-button").hidden = TERMINAL.has(job.status);
+    q("cancel-button").disabled = Boolean(job.cancel_requested);
+    q("cancel-button").textContent = job.cancel_requested ? "Cancel requested…" : "Cancel job";
     q("continue-button").hidden = !(job.kind === "pi2" && job.status === "succeeded");
     q("detail-progress-bar").value = fraction(job);
     q("detail-progress").textContent = detailProgress(job);

@@ -49,7 +49,8 @@ async function start() {
     kind.dispatchEvent(new Event("change"));
     pi2.continueFrom(job);
   });
-  const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"));
+  const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"),
+    $("[data-testid=job-list-note]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
   new DDPForm($("[data-testid=ddp-form]"), (job) => list.select(job.id));

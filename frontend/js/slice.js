@@ -105,10 +105,12 @@ export class SliceView {
   }
 
   async draw() {
+    const ticket = (this.requests = (this.requests || 0) + 1);   // only the latest is drawn
     const [x, y] = this.shownAxes();
     const message = this.q("heatmap-message");
     if (x === y) {
       message.textContent = "Choose two different axes.";
+      this.blank();
       return;
     }
     const artifact = this.artifact;
@@ -119,16 +121,25 @@ export class SliceView {
     try {
       const component = Number(this.q("heatmap-component").value || 0);
       const slice = await getSlice(this.jobId, artifact.name, [x, y], at, component);
+      if (ticket !== this.requests) return;      // a newer choice was made meanwhile
       drawHeatmap(this.canvas, slice, axes[x], axes[y], this.title(component));
       this.canvas.dataset.artifact = artifact.name;
-      message.textContent = "";
+      const finite = slice.values.some((row) => row.some((v) => v !== null && Number.isFinite(v)));
+      message.textContent = finite ? "" : "This slice holds no finite values.";
     } catch (e) {
-      message.textContent = e.message;
+      if (ticket === this.requests) message.textContent = e.message;
     }
+  }
+
+  blank() {
+    const context = this.canvas.getContext("2d");
+    context.clearRect(0, 0, this.canvas.width, this.canvas.height);
+    delete this.canvas.dataset.artifact;
   }
 }
 
+// The value table first, then time, policy and basin ("running_value_double" ranks as value).
 function rank(name) {
-  const k = PREFERRED.indexOf(name);
+  const k = PREFERRED.findIndex((p) => name === p || name.split("_").includes(p));
   return k < 0 ? PREFERRED.length : k;
 }

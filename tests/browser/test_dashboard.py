@@ -121,6 +121,14 @@ def test_form_follows_the_chosen_model(page, service, client):
     # the model's suggested boxes become the grid and action defaults
     assert float(page.input_value("[name=grid-upper-1]")) == pendulum["state_bounds"]["upper"][1]
     assert float(page.input_value("[name=action-lower-0]")) == pendulum["action_bounds"]["lower"][0]
+    # found by probing (2026-12-20): editing a parameter rebuilt the tables, so a typed
+    # divisions count and target bound went back to their defaults unseen
+    page.fill("[name=grid-divisions-0]", "21")
+    page.fill("[name=target-lower-0]", "-0.5")
+    page.fill(f"[name=param-{first['name']}]", "0.9")
+    page.dispatch_event(f"[name=param-{first['name']}]", "change")
+    assert page.input_value("[name=grid-divisions-0]") == "21"
+    assert page.input_value("[name=target-lower-0]") == "-0.5"
     page.select_option("[data-testid=model-select]", "linear")
     page.fill("[name=param-A]", "[[0,1,0],[0,0,1],[0,0,0]]")
     page.dispatch_event("[name=param-A]", "change")
@@ -178,6 +186,21 @@ def test_heatmap_of_a_finished_job(page, service, client, spec):
     expect(page.locator("[data-testid=heatmap-at] input")).to_have_count(0)
     assert canvas_stats(page)["colours"] >= 3  # the three actions -1, 0, 1
     expect(page.get_by_test_id("heatmap-message")).to_have_text("")
+
+    # found by probing (2026-12-20): a slow slice that arrived after a newer choice was drawn
+    # under the newer one's title
+    page.evaluate("""() => {
+        const plain = window.fetch;
+        window.fetch = (url, options) => String(url).includes("/artifacts/time/slice")
+          ? new Promise((resolve) => setTimeout(() => resolve(plain(url, options)), 1500))
+          : plain(url, options);
+    }""")
+    page.select_option("[data-testid=heatmap-artifact]", "time")
+    page.select_option("[data-testid=heatmap-artifact]", "policy")
+    expect(canvas).to_have_attribute("data-title", "policy: u0")
+    page.wait_for_timeout(2500)                       # the late time slice has come and gone
+    expect(canvas).to_have_attribute("data-artifact", "policy")
+    expect(canvas).to_have_attribute("data-title", "policy: u0")
 
 
 def test_heatmap_swaps_axes_and_slices_a_3d_table(page, service, client, spec):
@@ -299,3 +322,18 @@ def test_status_filter(page, service, client, spec, failing_job):
     assert set(statuses) == {"failed"}
     page.select_option("[data-testid=status-filter]", "")
     expect(row(page, ok.id)).to_have_count(1)
+
+
+def test_a_selected_job_the_filter_hides_keeps_updating(page, service, client, spec):
+    # found by probing (2026-12-20): the detail froze at "running", Cancel still offered
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
+                tolerance=1e-12, max_iterations=3000)
+    job = client.submit(spec)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text(job.id)
+    page.select_option("[data-testid=status-filter]", "failed")
+    expect(row(page, job.id)).to_have_count(0)
+    job.wait(progress=False, timeout=120)
+    expect(page.get_by_test_id("detail-title")).to_contain_text("succeeded", timeout=10000)
+    expect(page.get_by_test_id("cancel-button")).to_be_hidden()
