@@ -10,7 +10,9 @@
 // phase portraits, q̇ against q, one chart per joint whose labels pair up as q and q_dot
 // (Anjidani et al. 2017, Fig. 8).
 
+import { getArtifactJson } from "./api.js";
 import { ArtifactChart } from "./artifact_chart.js";
+import { el } from "./dom.js";
 import { allPositive, COLOURS, drawLines } from "./line_plot.js";
 
 const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart order; other kinds follow
@@ -32,6 +34,19 @@ export function isTrajectory(artifact) {
 export function isProfile(artifact) {
   return (artifact.shape || []).length === 1 && axes(artifact).length === 1
     && axes(artifact)[0].name === "step";
+}
+
+// A 1-D array over a grid axis (Fig. 3.4's landing angles against apex height).
+export function isGridCurve(artifact) {
+  const [axis] = axes(artifact);
+  return (artifact.shape || []).length === 1 && axes(artifact).length === 1
+    && Number.isFinite(axis.lower) && Number.isFinite(axis.upper);
+}
+
+function gridPoints(axis) {
+  const n = axis.divisions;
+  const step = (axis.upper - axis.lower) / (axis.periodic ? n : Math.max(n - 1, 1));
+  return Array.from({ length: n }, (_, i) => axis.lower + i * step);
 }
 
 export function isCostCurve(artifact) {
@@ -193,9 +208,40 @@ export class TrajectoryView {
       this.charts.push(chart);
       chart.load(job.id, costs);
     }
+    this.loadGridCurves(job, artifacts.filter(isGridCurve));
     if (!this.charts.length) return;
     this.root.querySelector("[data-testid=trajectory-charts]").replaceChildren(...this.charts.map((c) => c.root));
     this.root.hidden = false;
+  }
+
+  // One chart per quantity (attrs.quantity, else the name) over a grid axis, every array of
+  // it drawn together: a DP's landing angles next to the root finder's.
+  loadGridCurves(job, curves) {
+    const groups = new Map();
+    for (const a of curves) {
+      const key = `${(a.attrs && a.attrs.quantity) || a.name} along ${axes(a)[0].name}`;
+      groups.set(key, [...(groups.get(key) || []), a]);
+    }
+    for (const [key, members] of groups) {
+      const canvas = el("canvas", { testid: "chart-canvas", width: 900, height: 260 });
+      const message = el("span", { testid: "chart-message", class: "hint" });
+      const root = el("div", { testid: "artifact-chart", class: "chart", "data-group": key },
+        el("div", { class: "controls" }, el("strong", {}, key), message), canvas);
+      let live = true;
+      this.charts.push({ root, discard: () => { live = false; root.remove(); } });
+      Promise.all(members.map((a) => getArtifactJson(job.id, a.name))).then((tables) => {
+        if (!live) return;
+        const axis = tables[0].axes[0];
+        const unit = members[0].attrs && members[0].attrs.unit;
+        drawLines(canvas, gridPoints(axis), tables.map((t, k) => ({
+          name: t.name, values: t.data.map(nullToNaN), colour: COLOURS[k % COLOURS.length] })), {
+          title: key, xTitle: withUnit(axis.name, axis.unit),
+          yTitle: withUnit(members[0].attrs && members[0].attrs.quantity || members[0].name, unit),
+          markers: axis.divisions <= 60 });
+        canvas.dataset.artifact = members.map((a) => a.name).join(",");
+        message.textContent = `${tables.length} array(s) · ${axis.divisions} points`;
+      }).catch((e) => { if (live) message.textContent = e.message; });
+    }
   }
 
   // One chart per joint over the state tables that hold it (the plain walk before others).

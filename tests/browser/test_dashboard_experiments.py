@@ -5,7 +5,7 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from tests.browser.test_dashboard import canvas_stats
+from tests.browser.test_dashboard import canvas_stats, row
 
 # A biped policy solve on a coarse grid with a short rollout: tens of seconds on a busy machine.
 COARSE = {"flight_z_divisions": 7, "alpha_deg_divisions": 11, "leg_divisions": 5, "step_divisions": 8,
@@ -226,3 +226,20 @@ def test_a_recipe_of_several_learnings_shows_which_one_runs(page, service, clien
     expect(page.get_by_test_id("detail-progress")).to_contain_text(re.compile(r"run [23] of 3 \(G1\)"))
     page.get_by_test_id("cancel-button").click()
     expect(row).to_have_attribute("data-status", "cancelled", timeout=60_000)
+
+
+def test_curves_over_a_grid_axis_are_drawn_together(page, service, client):
+    """Found by probing (2026-12-20): Fig. 3.4's landing angles, 1-D arrays over the apex
+    height, had no chart at all."""
+    job = client.run_experiment("martin2019_fig3_4", apex_divisions=11, angle_divisions=400)
+    job.wait(progress=False, timeout=300)
+    page.goto(service.url + "/")
+    row(page, job.id).click()
+    chart = page.locator("[data-testid=artifact-chart][data-group='landing_angle along apex_height']")
+    canvas = chart.get_by_test_id("chart-canvas")
+    expect(canvas).to_have_attribute("data-artifact", "deadbeat_angle_deg,dp_angle_deg",
+                                     timeout=30_000)
+    expect(chart.get_by_test_id("chart-message")).to_have_text("2 array(s) · 11 points")
+    pixels = plot_pixels(canvas)
+    assert all(n > 20 for n in pixels["near"][:2]), pixels       # both curves are drawn
+    assert pixels["xTicks"] and pixels["yTicks"] and pixels["legend"], pixels
