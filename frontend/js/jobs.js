@@ -100,15 +100,19 @@ export class JobList {
     filter.addEventListener("change", () => this.refresh());
   }
 
-  select(id) {
+  // scroll: bring the detail into view (a click in the list; a submitted job stays put). The
+  // address keeps the selection (#job=<id>), so a reload shows the same job.
+  select(id, scroll = false) {
     this.selected = id;
-    this.detail.show(id).then(() => this.detail.root.scrollIntoView({ block: "start" }));
+    history.replaceState(null, "", `#job=${encodeURIComponent(id)}`);
+    this.detail.show(id).then(() => { if (scroll) this.detail.root.scrollIntoView({ block: "start" }); },
+      () => {});
     this.refresh();
   }
 
   async refresh() {
     const jobs = await listJobs(this.filter.value);
-    this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id))));
+    this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id, true))));
     this.note.textContent = jobs.length >= LIST_LIMIT
       ? `The newest ${LIST_LIMIT} jobs are listed; filter by status to reach others.` : "";
     const current = jobs.find((j) => j.id === this.selected);

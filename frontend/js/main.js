@@ -60,6 +60,8 @@ async function start() {
     $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";
     $("[data-testid=pi2-form]").hidden = kind.value !== "pi2";
   });
+  const chosen = /^#job=(.+)$/.exec(location.hash);
+  if (chosen) list.select(decodeURIComponent(chosen[1]), true);
   const connection = $("[data-testid=connection]");
   list.poll(1000, (message) => {
     connection.hidden = !message;

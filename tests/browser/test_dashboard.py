@@ -337,3 +337,15 @@ def test_a_selected_job_the_filter_hides_keeps_updating(page, service, client, s
     job.wait(progress=False, timeout=120)
     expect(page.get_by_test_id("detail-title")).to_contain_text("succeeded", timeout=10000)
     expect(page.get_by_test_id("cancel-button")).to_be_hidden()
+
+
+def test_a_reload_keeps_the_selected_job(page, service, client, spec):
+    # found by probing (2026-12-20): a reload hid the detail panel
+    job = client.submit(spec).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text(job.id)
+    assert page.url.endswith(f"#job={job.id}")
+    page.reload()
+    expect(page.get_by_test_id("detail-title")).to_contain_text(f"{job.id} · dp · succeeded")
+    expect(row(page, job.id)).to_have_class(re.compile("selected"))
