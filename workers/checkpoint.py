@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workers.monitor import progress_dict
+
 log = logging.getLogger(__name__)
 
 
@@ -66,7 +68,8 @@ class Checkpoints:
         self._saved_at[key] = time.monotonic()
 
         def callback(p) -> None:
-            self.report(p)
+            # a recipe of several solves says which one reports (walking, running, …)
+            self.report({**progress_dict(p), "solve": key} if key else p)
             self._latest[key] = p
             if time.monotonic() - self._saved_at[key] >= self.every_s:
                 self._save(key, p)

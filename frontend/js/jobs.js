@@ -49,7 +49,7 @@ function progressText(job) {
   }
   if (p.stage) return stageText(p);
   if (p.iteration === undefined || p.iteration === null) return "";
-  let text = `it ${p.iteration}`;
+  let text = `${p.solve ? `${p.solve} · ` : ""}it ${p.iteration}`;
   if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
   if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) text += ` · eta ${Number(p.eta_s).toFixed(1)} s`;
   return text;
@@ -209,6 +209,7 @@ function detailProgress(job) {
   const parts = [];
   if (p.stage) parts.push(stageText(p));
   if (p.runs > 0) parts.push(runText(p));
+  if (p.solve) parts.push(`solve ${p.solve}`);
   if (p.iteration !== undefined && p.iteration !== null) parts.push(`iteration ${p.iteration}`);
   if (p.update !== undefined && p.update !== null) parts.push(`update ${p.update}`);
   if (p.cost !== undefined && p.cost !== null) parts.push(`cost ${Number(p.cost).toExponential(3)}`);

@@ -96,6 +96,7 @@ def test_biped_basins_run_through_a_worker_and_their_alpha_90_slice_can_be_read(
         summary = job["result"]
         for key in ("walking_basin_states", "running_basin_states", "overlap_states"):
             assert summary[key] > 0
+        assert job["progress"]["solve"] == "running"     # the last of its two solves
         assert 0 < summary["overlap_fraction"] <= 1
         names = {a["name"] for a in job["artifacts"]}
         assert {"running_time_alpha90", "walking_value_double", "walk_to_run"} <= names
