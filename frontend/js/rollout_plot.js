@@ -19,10 +19,12 @@ const PHASES = [ // phase column: 0 flight, 1 single, 2 double support
 
 const columnAxis = (artifact) => (artifact.axes || []).find((a) => a.name === "column");
 
+// A ragged array (a motion library's trajectories end to end, split by attrs.offsets) is
+// no rollout: drawn as one it would retrace from each trajectory's end to the next's start.
 export function isRollout(artifact) {
   const axis = columnAxis(artifact);
   return Boolean(axis && Array.isArray(axis.labels) && axis.labels.includes("time")
-    && (artifact.shape || []).length === 2);
+    && (artifact.shape || []).length === 2 && !(artifact.attrs && artifact.attrs.offsets));
 }
 
 const withUnit = (name) => (UNITS[name] ? `${name} [${UNITS[name]}]` : name);

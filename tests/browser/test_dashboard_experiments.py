@@ -243,3 +243,22 @@ def test_curves_over_a_grid_axis_are_drawn_together(page, service, client):
     pixels = plot_pixels(canvas)
     assert all(n > 20 for n in pixels["near"][:2]), pixels       # both curves are drawn
     assert pixels["xTicks"] and pixels["yTicks"] and pixels["legend"], pixels
+
+
+def test_a_motion_library_is_not_drawn_as_one_rollout(page, service, client):
+    """Found by probing (2026-12-20): its trajectories, stored end to end, were drawn as one
+    line retracing from each end to the next start, with an empty leg-force chart."""
+    source = client.run_experiment("martin2019_biped_policy", **{**COARSE, "max_rounds": 3,
+                                                                  "rollout_duration": 0.2})
+    source.wait(progress=False, timeout=300)
+    library = client.run_experiment("martin2019_motion_library", job=source.id, gait="policy",
+                                    apex_z_divisions=2, stance_z_divisions=2, x_dot_divisions=3,
+                                    duration=0.5)
+    library.wait(progress=False, timeout=300)
+    page.goto(service.url + "/")
+    row(page, source.id).click()
+    expect(page.get_by_test_id("rollout")).to_be_visible()      # a real rollout is drawn
+    row(page, library.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text(f"{library.id} · experiment · succeeded")
+    expect(page.get_by_test_id("artifact-link").filter(has_text="library_rows")).to_have_count(1)
+    expect(page.get_by_test_id("rollout")).to_be_hidden()
