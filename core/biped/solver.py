@@ -15,13 +15,13 @@ import numpy as np
 from core.biped import kernels
 from core.biped.problem import PHASES, BipedProblem
 from core.dp.problem import SolveCancelled, SolveDiverged, SweepProgress
-from core.dp.solver import MAX_SWEEP_STEPS
 
 CHUNKS_PER_THREAD = 64
-# An improvement sweep runs in blocks of nodes with a stop check between them: a round of
-# Table 3.1's grids takes 20-40 s on two cores, too long for a cancel to wait. Larger
-# rounds get more blocks, so no block runs more than the DP solver's MAX_SWEEP_STEPS.
-BLOCKS_PER_ROUND = 16
+# An improvement sweep runs in blocks of about BLOCK_STEPS RK4 steps, with a stop check
+# between them: a round of Table 3.1's grids (2e7 steps) took 20-40 s on two cores, too long
+# for a cancel to wait. Each block costs a parallel launch: 16 blocks made a sweep of the
+# 1.16 M-state grid 10-20 % slower, so sweeps below BLOCK_STEPS stay one call.
+BLOCK_STEPS = 10_000_000
 
 
 @dataclass
@@ -59,10 +59,10 @@ def chunk_count(size: int) -> int:
     return max(1, min(size, numba.get_num_threads() * CHUNKS_PER_THREAD))
 
 
-def blocks(size: int, steps: int = 0) -> list[tuple[int, int]]:
+def blocks(size: int, steps: int) -> list[tuple[int, int]]:
     """The node ranges of one improvement sweep of ``steps`` RK4 steps, run one after
     another."""
-    count = max(1, min(size, max(BLOCKS_PER_ROUND, -(-steps // MAX_SWEEP_STEPS))))
+    count = max(1, min(size, -(-steps // BLOCK_STEPS)))
     return [(b * size // count, (b + 1) * size // count) for b in range(count)]
 
 

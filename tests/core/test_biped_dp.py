@@ -121,10 +121,14 @@ def test_resuming_from_a_checkpoint_continues_the_same_solve():
     assert sum(resumed.basin_sizes().values()) > sum(restarted.basin_sizes().values())
 
 
-def test_a_stop_request_ends_a_round_between_two_blocks_of_nodes():
+def test_a_stop_request_ends_a_round_between_two_blocks_of_nodes(monkeypatch):
     # a round of Table 3.1's grids takes 20-40 s on two cores; a cancel waited for it to end
-    from core.biped.solver import BLOCKS_PER_ROUND
+    import core.biped.solver as biped_solver
     from core.dp.problem import SolveCancelled
+
+    problem = small_problem(RUNNING, max_rounds=5)
+    steps = biped_solver.samples_per_round(problem) * problem.substeps
+    monkeypatch.setattr(biped_solver, "BLOCK_STEPS", steps // 16 + 1)    # 16 blocks a sweep
 
     asked = []
 
@@ -133,16 +137,16 @@ def test_a_stop_request_ends_a_round_between_two_blocks_of_nodes():
         return len(asked) > 3        # the round's check, then two block boundaries
 
     with pytest.raises(SolveCancelled, match="in round 1"):
-        solve(small_problem(RUNNING, max_rounds=5), should_stop=should_stop)
-    assert len(asked) == 4 < BLOCKS_PER_ROUND
+        solve(problem, should_stop=should_stop)
+    assert len(asked) == 4
 
 
 def test_the_blocks_of_a_round_give_the_solve_of_one_sweep(monkeypatch):
     import core.biped.solver as biped_solver
 
-    blocked = solve(small_problem(RUNNING, max_rounds=6, tolerance=1e-9))
-    monkeypatch.setattr(biped_solver, "BLOCKS_PER_ROUND", 1)
     whole = solve(small_problem(RUNNING, max_rounds=6, tolerance=1e-9))
+    monkeypatch.setattr(biped_solver, "BLOCK_STEPS", 1000)              # hundreds of blocks
+    blocked = solve(small_problem(RUNNING, max_rounds=6, tolerance=1e-9))
     for a, b, pa, pb in zip(blocked.value, whole.value, blocked.policy, whole.policy):
         assert np.array_equal(a, b) and np.array_equal(pa, pb)
 
