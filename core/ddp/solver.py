@@ -57,7 +57,7 @@ class DDPResult:
     disturbance_weights: np.ndarray
     weight_raise: np.ndarray
     timings: dict = field(default_factory=dict)
-    stop: str = ""          # why the iterations ended: STOP_* below
+    stop: str = ""          # why the iterations ended: one of the STOP_* above
 
     def policy(self, i: int, x: np.ndarray) -> np.ndarray:
         return self.u[i] + self.gains[i] @ (np.asarray(x) - self.x[i])

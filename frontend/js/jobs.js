@@ -20,7 +20,10 @@ function cell(text, testid) {
 // While a job runs its bar only moves forward: the ETA comes and goes, and a recipe's second
 // solve starts its iterations again.
 function fraction(job) {
-  if (TERMINAL.has(job.status)) return job.status === "succeeded" ? 1 : estimate(job);
+  if (TERMINAL.has(job.status)) {
+    shownFraction.delete(job.id);
+    return job.status === "succeeded" ? 1 : estimate(job);
+  }
   const value = Math.max(shownFraction.get(job.id) || 0, estimate(job));
   shownFraction.set(job.id, value);
   return value;

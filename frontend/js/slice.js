@@ -27,6 +27,7 @@ export class SliceView {
     this.root = root;
     this.q = (id) => root.querySelector(`[data-testid=${id}]`);
     this.canvas = this.q("heatmap-canvas");
+    this.requests = 0;            // slices asked for: only the latest one is drawn
     for (const id of ["heatmap-artifact", "heatmap-axis-x", "heatmap-axis-y"]) {
       this.q(id).addEventListener("change", () => (id === "heatmap-artifact" ? this.renderAxes() : this.renderAt()));
     }
@@ -105,7 +106,7 @@ export class SliceView {
   }
 
   async draw() {
-    const ticket = (this.requests = (this.requests || 0) + 1);   // only the latest is drawn
+    const ticket = ++this.requests;
     const [x, y] = this.shownAxes();
     const message = this.q("heatmap-message");
     if (x === y) {
