@@ -43,6 +43,16 @@ export function formatTicks(values) {
   return values.map(String);
 }
 
+// A grid axis has bounds (a policy's trailing component axis has none); its points are
+// evenly spaced, a periodic axis's last point one step short of its upper bound.
+export const isGridAxis = (axis) => Number.isFinite(axis.lower) && Number.isFinite(axis.upper);
+
+export function axisPoints(axis) {
+  const n = axis.divisions;
+  const step = (axis.upper - axis.lower) / (axis.periodic ? n : Math.max(n - 1, 1));
+  return Array.from({ length: n }, (_, i) => axis.lower + i * step);
+}
+
 export function axisTitle(axis) {
   if (!axis) return "";
   return axis.unit ? `${axis.name} [${axis.unit}]` : axis.name;

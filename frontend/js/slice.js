@@ -1,7 +1,7 @@
 // Heatmap controls for a finished job: which artifact, which two axes, where the others sit.
 
 import { getSlice } from "./api.js";
-import { axisTitle, drawHeatmap, formatTick } from "./heatmap.js";
+import { axisPoints, axisTitle, drawHeatmap, formatTick, isGridAxis } from "./heatmap.js";
 
 const PREFERRED = ["value", "time", "policy", "basin"];
 
@@ -13,14 +13,7 @@ function option(value, text) {
 }
 
 // A policy's axes end with a component axis ({name, labels, units}) that has no bounds.
-const isGridAxis = (axis) => Number.isFinite(axis.lower) && Number.isFinite(axis.upper);
 const gridAxes = (artifact) => (artifact.axes || []).filter(isGridAxis);
-
-function coordinates(axis) {
-  const n = axis.divisions;
-  const step = (axis.upper - axis.lower) / (axis.periodic ? n : n - 1);
-  return Array.from({ length: n }, (_, i) => axis.lower + i * step);
-}
 
 export class SliceView {
   constructor(root) {
@@ -84,7 +77,7 @@ export class SliceView {
     const shown = this.shownAxes();
     const sliders = gridAxes(this.artifact).map((axis, i) => {
       if (shown.includes(i)) return null;
-      const coords = coordinates(axis);
+      const coords = axisPoints(axis);
       const label = document.createElement("label");
       const input = document.createElement("input");
       Object.assign(input, { type: "range", min: 0, max: coords.length - 1, step: 1, value: Math.floor(coords.length / 2) });
@@ -117,7 +110,7 @@ export class SliceView {
     const artifact = this.artifact;
     const axes = gridAxes(artifact);
     const at = [...this.q("heatmap-at").querySelectorAll("input")].map((input) =>
-      coordinates(axes[Number(input.dataset.axis)])[input.value]);
+      axisPoints(axes[Number(input.dataset.axis)])[input.value]);
     message.textContent = "loading…";
     try {
       const component = Number(this.q("heatmap-component").value || 0);

@@ -13,6 +13,7 @@
 import { getArtifactJson } from "./api.js";
 import { ArtifactChart } from "./artifact_chart.js";
 import { el } from "./dom.js";
+import { axisPoints, isGridAxis } from "./heatmap.js";
 import { allPositive, COLOURS, drawLines } from "./line_plot.js";
 
 const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart order; other kinds follow
@@ -38,15 +39,8 @@ export function isProfile(artifact) {
 
 // A 1-D array over a grid axis (Fig. 3.4's landing angles against apex height).
 export function isGridCurve(artifact) {
-  const [axis] = axes(artifact);
   return (artifact.shape || []).length === 1 && axes(artifact).length === 1
-    && Number.isFinite(axis.lower) && Number.isFinite(axis.upper);
-}
-
-function gridPoints(axis) {
-  const n = axis.divisions;
-  const step = (axis.upper - axis.lower) / (axis.periodic ? n : Math.max(n - 1, 1));
-  return Array.from({ length: n }, (_, i) => axis.lower + i * step);
+    && isGridAxis(axes(artifact)[0]);
 }
 
 export function isCostCurve(artifact) {
@@ -233,7 +227,7 @@ export class TrajectoryView {
         if (!live) return;
         const axis = tables[0].axes[0];
         const unit = members[0].attrs && members[0].attrs.unit;
-        drawLines(canvas, gridPoints(axis), tables.map((t, k) => ({
+        drawLines(canvas, axisPoints(axis), tables.map((t, k) => ({
           name: t.name, values: t.data.map(nullToNaN), colour: COLOURS[k % COLOURS.length] })), {
           title: key, xTitle: withUnit(axis.name, axis.unit),
           yTitle: withUnit(members[0].attrs && members[0].attrs.quantity || members[0].name, unit),
