@@ -14,7 +14,7 @@ from fastapi.staticfiles import StaticFiles
 
 from api import requeue
 from api.deps import require_token
-from api.routes import artifacts, health, jobs, library, models
+from api.routes import artifacts, health, jobs, library, models, workers
 from storage.artifacts import ArtifactMissing
 from storage.settings import Settings, get_settings
 
@@ -75,7 +75,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(ArtifactMissing, artifact_missing)
     app.include_router(health.router)
     guarded = [Depends(require_token)]
-    for router in (models.router, jobs.router, artifacts.router, library.router):
+    for router in (models.router, jobs.router, artifacts.router, library.router, workers.router):
         app.include_router(router, dependencies=guarded)
     if FRONTEND_DIR.is_dir():
         app.mount("/", StaticFiles(directory=FRONTEND_DIR, html=True), name="dashboard")

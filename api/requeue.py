@@ -13,7 +13,7 @@ import logging
 
 from fastapi.concurrency import run_in_threadpool
 
-from storage import artifacts, jobs
+from storage import artifacts, jobs, worker_registry
 from storage.db import session_for
 from storage.queue import enqueue, prune_delivered
 from storage.settings import Settings
@@ -47,6 +47,7 @@ def resend_due(settings: Settings) -> int:
         for job_id in closed:
             artifacts.remove_tree(settings.artifact_dir, job_id)   # dead workers' partial files
         due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
+        worker_registry.prune(session, settings.heartbeat_stale_s)   # killed workers' rows
     sent = resend(settings, due)
     try:
         prune_delivered(settings.broker_url)

@@ -299,6 +299,23 @@ class JobList(BaseModel):
     jobs: list[JobOut]
 
 
+class WorkerOut(BaseModel):
+    name: str
+    host: str
+    pid: int
+    queue: str
+    state: Literal["starting", "ready"] = Field(
+        description="starting: compiling or loading its kernels; ready: takes jobs")
+    started_at: datetime
+    beat_at: datetime = Field(description="its last beat; a worker gone quiet for the stale "
+                              "limit (STRIDER_HEARTBEAT_STALE_S) is not listed")
+    job_id: str | None = Field(description="the job it runs, if any")
+
+
+class WorkerList(BaseModel):
+    workers: list[WorkerOut]
+
+
 class SliceOut(BaseModel):
     name: str
     axes: list[dict[str, Any]] = Field(description="the two free axes; values[a][b] is at "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from celery import Celery
-from celery.signals import worker_init, worker_shutting_down
+from celery.signals import worker_init, worker_ready, worker_shutdown, worker_shutting_down
 
 from storage.queue import broker_transport_options
 from storage.settings import get_settings
@@ -33,9 +33,18 @@ def make_app() -> Celery:
 app = make_app()
 
 
+# this process's row in the worker registry, beating from start-up to shutdown
+_beat: list = []
+
+
 @worker_init.connect
 def _warm_up(**_kwargs) -> None:
-    # Compile (or load from Numba's cache) every kernel before the first job arrives.
+    # Compile (or load from Numba's cache) every kernel before the first job arrives; the
+    # registry says "starting" meanwhile, so a queued job's wait has a visible reason.
+    from workers.registry_beat import RegistryBeat
+    from workers.tasks import worker_name
+    _beat.append(RegistryBeat(get_settings(), worker_name()))
+    _beat[0].start()
     from core.ddp.spec import warm_up as warm_up_ddp
     from core.dp.solver import warm_up
     from core.pi2.spec import warm_up as warm_up_pi2
@@ -43,6 +52,18 @@ def _warm_up(**_kwargs) -> None:
     warm_up()
     warm_up_ddp()  # the DDP passes with both models' steps and Jacobians
     warm_up_pi2()  # RABBIT's walk and the PI² update
+
+
+@worker_ready.connect
+def _mark_ready(**_kwargs) -> None:
+    for beat in _beat:
+        beat.ready()
+
+
+@worker_shutdown.connect
+def _leave_registry(**_kwargs) -> None:
+    while _beat:
+        _beat.pop().stop()
 
 
 @worker_shutting_down.connect

@@ -1,4 +1,8 @@
-"""GET /v1/health: is the database reachable, is the broker reachable. Never needs a token."""
+"""GET /v1/health: is the database reachable, is the broker reachable, how many workers
+are alive. Never needs a token.
+
+No live worker is no failure of the service (it stores jobs and serves results), so the
+status stays ok; ``warning`` says that queued jobs will wait."""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy import text
 
 from api.deps import get_settings
+from api.routes.workers import live_workers
 from storage.db import get_engine
 from storage.queue import ping
 from storage.settings import Settings
@@ -31,4 +36,21 @@ async def health(settings: Settings = Depends(get_settings)):
         except Exception as exc:  # noqa: BLE001 — reported, not raised
             checks[name] = f"error: {type(exc).__name__}: {exc}"
     ok = all(v == "ok" for v in checks.values())
-    return JSONResponse({"status": "ok" if ok else "degraded", **checks}, status_code=200 if ok else 503)
+    body = {"status": "ok" if ok else "degraded", **checks}
+    if checks["database"] == "ok":
+        body.update(await _workers(settings))
+    return JSONResponse(body, status_code=200 if ok else 503)
+
+
+async def _workers(settings: Settings) -> dict:
+    try:
+        found = await run_in_threadpool(live_workers, settings)
+    except Exception as exc:  # noqa: BLE001 — e.g. a database not yet migrated to the registry
+        return {"workers": f"error: {type(exc).__name__}: {exc}"}
+    counts = {state: sum(w["state"] == state for w in found) for state in ("ready", "starting")}
+    body: dict = {"workers": counts}
+    if not counts["ready"]:
+        body["warning"] = ("no worker is ready: queued jobs wait until one is "
+                           + ("done starting" if counts["starting"] else
+                              "started (python -m workers, or strider serve --workers N)"))
+    return body

@@ -69,6 +69,7 @@ export function listJobs(status = "") {
   const query = status ? `?status=${encodeURIComponent(status)}` : "";
   return getJson(`/v1/jobs${query}`).then((b) => (Array.isArray(b) ? b : b.jobs || []));
 }
+export const listWorkers = () => getJson("/v1/workers").then((b) => b.workers);
 export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);
 export const listModels = () => getJson("/v1/models").then((b) => (Array.isArray(b) ? b : b.models || []));
 export const listExperiments = () => getJson("/v1/experiments").then((b) => (Array.isArray(b) ? b : b.experiments || []));

@@ -1,6 +1,6 @@
 // The job list (polled every second) and the detail panel of the selected job.
 
-import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs } from "./api.js";
+import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs, listWorkers } from "./api.js";
 import { RolloutView } from "./rollout_plot.js";
 import { SliceView } from "./slice.js";
 import { TrajectoryView } from "./trajectory_plot.js";
@@ -93,12 +93,27 @@ function jobRow(job, selected, onSelect) {
   return tr;
 }
 
+// What the worker registry says, so that a queued job's wait has a visible reason.
+export function workerText(workers) {
+  const ready = workers.filter((w) => w.state === "ready");
+  const starting = workers.length - ready.length;
+  const busy = ready.filter((w) => w.job_id).length;
+  const startingText = starting ? `${starting} starting (loading its kernels)` : "";
+  if (!ready.length) {
+    return starting ? `No worker is ready yet: ${startingText}; queued jobs start once one is ready.`
+      : "No worker is running: queued jobs wait until one starts (strider worker).";
+  }
+  const parts = [`${ready.length} ready, ${busy} running a job`, startingText].filter(Boolean);
+  return `Workers: ${parts.join(", ")}.`;
+}
+
 export class JobList {
-  constructor(tbody, detail, filter, note) {
+  constructor(tbody, detail, filter, note, workerNote) {
     this.tbody = tbody;
     this.detail = detail;
     this.filter = filter;
     this.note = note;
+    this.workerNote = workerNote;
     this.selected = null;
     filter.addEventListener("change", () => this.refresh());
   }
@@ -114,7 +129,8 @@ export class JobList {
   }
 
   async refresh() {
-    const jobs = await listJobs(this.filter.value);
+    const [jobs, workers] = await Promise.all([listJobs(this.filter.value), listWorkers().catch(() => null)]);
+    this.showWorkers(workers);
     this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id, true))));
     this.note.textContent = jobs.length >= LIST_LIMIT
       ? `The newest ${LIST_LIMIT} jobs are listed; filter by status to reach others.` : "";
@@ -125,6 +141,13 @@ export class JobList {
     else if (shown && shown.id === this.selected && !TERMINAL.has(shown.status)) {
       this.detail.update(await getJob(this.selected));
     }
+  }
+
+  // workers: null when the service has no registry to ask (an older one)
+  showWorkers(workers) {
+    if (!this.workerNote) return;
+    this.workerNote.textContent = workers ? workerText(workers) : "";
+    this.workerNote.classList.toggle("warning", Boolean(workers) && !workers.some((w) => w.state === "ready"));
   }
 
   // onError(message or null) tells the page whether the last poll reached the service.

@@ -50,7 +50,7 @@ async function start() {
     pi2.continueFrom(job);
   });
   const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"),
-    $("[data-testid=job-list-note]"));
+    $("[data-testid=job-list-note]"), $("[data-testid=worker-note]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
   new DDPForm($("[data-testid=ddp-form]"), (job) => list.select(job.id));

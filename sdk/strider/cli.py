@@ -67,14 +67,28 @@ def cmd_experiment(client: Client, args) -> int:
     return 0
 
 
+def _print_table(header: tuple, rows: list[tuple]) -> None:
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    for row in [header, *rows]:
+        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)).rstrip())
+
+
 def cmd_jobs(client: Client, args) -> int:
     jobs = client.jobs(status=args.status, kind=args.kind, limit=args.limit)
     rows = [(j.id, j.data.get("kind", ""), j.data.get("status", ""), _progress_text(j.data),
              str(j.data.get("created_at", ""))) for j in jobs]
-    header = ("ID", "KIND", "STATUS", "PROGRESS", "CREATED")
-    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
-    for row in [header, *rows]:
-        print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)).rstrip())
+    _print_table(("ID", "KIND", "STATUS", "PROGRESS", "CREATED"), rows)
+    return 0
+
+
+def cmd_workers(client: Client, args) -> int:
+    workers = client.workers()
+    if not workers:
+        print("no live worker: queued jobs wait until one starts (strider worker)")
+        return 0
+    rows = [(w["name"], w["state"], w["host"], w["pid"], w["job_id"] or "-", w["beat_at"])
+            for w in workers]
+    _print_table(("NAME", "STATE", "HOST", "PID", "JOB", "LAST BEAT"), rows)
     return 0
 
 
@@ -190,6 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kind")
     p.add_argument("--limit", type=int, help="at most this many (the service's default: 100)")
     p.set_defaults(func=cmd_jobs)
+
+    p = sub.add_parser("workers", help="list the live workers and the jobs they run")
+    p.set_defaults(func=cmd_workers)
 
     p = sub.add_parser("show", help="print a job as JSON")
     p.add_argument("id")

@@ -68,6 +68,11 @@ class Client:
     def health(self) -> dict:
         return self.get_json("/v1/health")
 
+    def workers(self) -> list[dict]:
+        """The live worker processes: name, host, pid, queue, state (starting, ready), their
+        last beat and the job each runs (``job_id``, or None)."""
+        return self.get_json("/v1/workers")["workers"]
+
     def models(self) -> list[dict]:
         """The models the service can solve, with dimensions, parameters and defaults."""
         body = self.get_json("/v1/models")

@@ -349,3 +349,22 @@ def test_a_reload_keeps_the_selected_job(page, service, client, spec):
     page.reload()
     expect(page.get_by_test_id("detail-title")).to_contain_text(f"{job.id} · dp · succeeded")
     expect(row(page, job.id)).to_have_class(re.compile("selected"))
+
+
+def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):
+    from tests.conftest import start_service
+
+    bare = start_service(tmp_path / "no-workers", workers=0)
+    try:
+        open_dashboard(page, bare.url)
+        note = page.get_by_test_id("worker-note")
+        expect(note).to_have_text(re.compile("^No worker is running: queued jobs wait"))
+        expect(note).to_have_class(re.compile("warning"))
+        job = Client(bare.url, token="").submit(spec)
+        expect(row(page, job.id)).to_have_attribute("data-status", "queued")
+        bare.start_worker()
+        expect(row(page, job.id)).to_have_attribute("data-status", "succeeded", timeout=120_000)
+        expect(note).to_have_text("Workers: 1 ready, 0 running a job.")
+        expect(note).not_to_have_class(re.compile("warning"))
+    finally:
+        bare.stop()

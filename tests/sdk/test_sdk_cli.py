@@ -92,6 +92,22 @@ def test_models_lists_both(service):
     assert "five_link (ddp): state 10, control 4, disturbance 5" in out
 
 
+def test_workers_lists_the_live_worker_and_the_client_sees_the_same(service):
+    import time
+
+    from strider import Client
+
+    deadline = time.monotonic() + 120           # the embedded service starts one
+    with Client(service.url) as client:
+        while not (found := client.workers()) and time.monotonic() < deadline:
+            time.sleep(0.2)
+    [worker] = found
+    assert worker["state"] in ("starting", "ready")
+    lines = run("workers", url=service.url).stdout.splitlines()
+    assert lines[0].split() == ["NAME", "STATE", "HOST", "PID", "JOB", "LAST", "BEAT"]
+    assert lines[1].split()[0] == worker["name"] and str(worker["pid"]) in lines[1].split()
+
+
 def test_mjcf_writes_the_model_file(service, tmp_path):
     target = tmp_path / "leg.xml"
     run("mjcf", "swing_leg", "--params", '{"shank_mass": 0.1}', "-o", str(target), url=service.url)

@@ -18,7 +18,7 @@ def guarded(tmp_path_factory):
 @pytest.mark.parametrize("method,path", [("GET", "/v1/jobs"), ("GET", "/v1/models"),
                                          ("GET", "/v1/experiments"), ("POST", "/v1/jobs"),
                                          ("GET", "/v1/jobs/x"), ("POST", "/v1/jobs/x/cancel"),
-                                         ("GET", "/v1/jobs/x/events"),
+                                         ("GET", "/v1/jobs/x/events"), ("GET", "/v1/workers"),
                                          ("GET", "/v1/jobs/x/artifacts/value")])
 def test_endpoints_need_the_token(guarded, method, path):
     with guarded.client() as http:

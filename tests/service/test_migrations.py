@@ -1,4 +1,4 @@
-"""The Alembic migration creates (and drops) both tables on SQLite and Postgres."""
+"""The Alembic migrations create (and drop) the tables on SQLite and Postgres."""
 
 from sqlalchemy import create_engine, inspect
 
@@ -11,8 +11,8 @@ def check_schema(url: str) -> None:
     upgrade(url)
     engine = create_engine(url)
     inspector = inspect(engine)
-    assert {"jobs", "artifacts", "alembic_version"} <= set(inspector.get_table_names())
-    for table in ("jobs", "artifacts"):
+    assert {"jobs", "artifacts", "workers", "alembic_version"} <= set(inspector.get_table_names())
+    for table in ("jobs", "artifacts", "workers"):
         # The migration and the ORM agree column for column.
         migrated = {c["name"] for c in inspector.get_columns(table)}
         assert migrated == set(Base.metadata.tables[table].columns.keys())
@@ -42,7 +42,7 @@ def test_downgrade_removes_tables(tmp_path):
     url = f"sqlite:///{tmp_path / 'down.sqlite'}"
     upgrade(url)
     command.downgrade(alembic_config(url), "base")
-    assert not {"jobs", "artifacts"} & set(inspect(create_engine(url)).get_table_names())
+    assert not {"jobs", "artifacts", "workers"} & set(inspect(create_engine(url)).get_table_names())
 
 
 def test_orm_and_migration_agree(tmp_path):
