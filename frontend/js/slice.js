@@ -57,9 +57,11 @@ export class SliceView {
     const components = shape.length > axes.length ? shape[shape.length - 1] : 1;
     const extra = (this.artifact.axes || []).find((a) => !isGridAxis(a)) || {};
     const names = Array.from({ length: components }, (_, k) => axisTitle({
-      name: (extra.labels && extra.labels[k]) || `component ${k}`, unit: extra.units && extra.units[k] }));
+      name: (extra.labels && extra.labels[k]) || `component ${k}`,
+      unit: (extra.units && extra.units[k]) || extra.unit }));   // one unit each, or one for all
     this.q("heatmap-component").replaceChildren(...names.map((n, k) => option(k, n)));
     this.q("heatmap-component-label").hidden = components < 2;
+    this.q("heatmap-component-name").textContent = extra.name || "component";  // action, quantity …
     this.componentNames = components > 1 || extra.labels ? names : null;
     this.renderAt();
   }

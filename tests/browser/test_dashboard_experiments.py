@@ -131,6 +131,15 @@ def test_experiment_form_runs_a_biped_policy_and_plots_its_rollout(page, service
     expect(heat).to_have_attribute("data-x-label", "leg [m]")
     assert canvas_stats(page)["colours"] > 5
 
+    # the double-support stiffness has a component per leg, in one unit for both: the picker
+    # is named after the axis and the title keeps the unit (found by probing, 2026-12-20)
+    page.select_option("[data-testid=heatmap-artifact]", "policy_stiffness_double")
+    expect(page.get_by_test_id("heatmap-component-name")).to_have_text("leg")
+    expect(page.get_by_test_id("heatmap-component-label")).to_be_visible()
+    expect(heat).to_have_attribute("data-title", "policy_stiffness_double: trailing [m g / l0]")
+    page.select_option("[data-testid=heatmap-component]", "1")
+    expect(heat).to_have_attribute("data-title", "policy_stiffness_double: leading [m g / l0]")
+
 
 def test_bad_experiment_param_shows_the_server_error(page, service, client):
     open_dashboard(page, service.url)
