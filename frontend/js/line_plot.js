@@ -55,7 +55,8 @@ function fitted(ctx, text, room) {
 
 // xs: (n,) shared abscissa; series: [{name, label?, values, colour, xs?}], where a series' own
 // xs (a phase portrait: q̇ against q) replaces the shared one and the x range spans them all;
-// a series' dash ([on, off] pixels) draws it dashed; bands: [{from, to, fill, name}] shaded
+// a series' dash ([on, off] pixels) draws it dashed, legend: false leaves it out of the
+// legend (a bundle of trajectories lists one entry for all); bands: [{from, to, fill, name}] shaded
 // behind the lines (legend entries once per name); markers: a dot per sample; minSpan: the x
 // range drawn for a single sample.
 export function drawLines(canvas, xs, series, {
@@ -170,7 +171,7 @@ export function drawLines(canvas, xs, series, {
   const lx = MARGIN.left + pw + 14;
   let ly = MARGIN.top + 8;
   const room = width - lx - 28 - 4;
-  for (const s of series) {
+  for (const s of series.filter((one) => one.legend !== false)) {   // a bundle lists one
     ctx.strokeStyle = s.colour;
     ctx.lineWidth = 3;
     ctx.setLineDash(s.dash || []);

@@ -8,10 +8,12 @@
 // design's weight_raise, the ν_i of G_i = G + ν_i I), drawn against time like a trajectory's
 // lines. A RABBIT walking job's (pi2, anjidani2017) state tables are also drawn as
 // phase portraits, q̇ against q, one chart per joint whose labels pair up as q and q_dot
-// (Anjidani et al. 2017, Fig. 8).
+// (Anjidani et al. 2017, Fig. 8). Bundles of trajectories (stilman2005_pendulum's rollouts)
+// are bundle_plot.js's.
 
 import { getArtifactJson } from "./api.js";
 import { ArtifactChart } from "./artifact_chart.js";
+import { bundleCharts } from "./bundle_plot.js";
 import { el } from "./dom.js";
 import { axisPoints, isGridAxis } from "./heatmap.js";
 import { allPositive, COLOURS, drawLines } from "./line_plot.js";
@@ -203,6 +205,7 @@ export class TrajectoryView {
       chart.load(job.id, costs);
     }
     this.loadGridCurves(job, artifacts.filter(isGridCurve));
+    this.charts.push(...bundleCharts(job.id, artifacts));
     if (!this.charts.length) return;
     this.root.querySelector("[data-testid=trajectory-charts]").replaceChildren(...this.charts.map((c) => c.root));
     this.root.hidden = false;

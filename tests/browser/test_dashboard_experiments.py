@@ -271,3 +271,41 @@ def test_a_motion_library_is_not_drawn_as_one_rollout(page, service, client):
     expect(page.get_by_test_id("detail-title")).to_contain_text(f"{library.id} · experiment · succeeded")
     expect(page.get_by_test_id("artifact-link").filter(has_text="library_rows")).to_have_count(1)
     expect(page.get_by_test_id("rollout")).to_be_hidden()
+
+
+def test_the_pendulum_rollouts_are_drawn_as_bundles(page, service, client):
+    """Found by probing (2026-12-20): stilman2005_pendulum's rollouts (trajectory × time ×
+    state) and their energy had no chart."""
+    job = client.run_experiment("stilman2005_pendulum", theta_divisions=61, velocity_divisions=61,
+                                torque_divisions=11, rollouts_theta=4, rollouts_velocity=3,
+                                duration_s=6.0)
+    job.wait(progress=False, timeout=300)
+    page.goto(service.url + "/")
+    row(page, job.id).click()
+    energy = page.locator("[data-testid=artifact-chart][data-group='bundle-rollout_energy']")
+    canvas = energy.get_by_test_id("chart-canvas")
+    expect(canvas).to_have_attribute("data-artifact", "rollout_energy", timeout=30_000)
+    expect(energy.get_by_test_id("chart-message")).to_have_text("12 trajectories · 301 points each")
+    assert canvas.get_attribute("data-x-label") == "time [s]"
+    assert canvas.get_attribute("data-y-label") == "rollout_energy [J]"
+    assert len(canvas.get_attribute("data-series").split(",")) == 12
+    t0, t1 = map(float, canvas.get_attribute("data-x-range").split(","))
+    assert (t0, t1) == (0.0, pytest.approx(6.0))
+    pixels = plot_pixels(canvas)
+    # many lines, not one (they meet at E_des, where the last drawn cover the others)
+    assert sum(n > 20 for n in pixels["near"][:8]) >= 4, pixels
+    assert pixels["legend"], pixels
+
+    portrait = page.locator("[data-testid=artifact-chart][data-group='bundle-rollout_states-theta']")
+    canvas = portrait.get_by_test_id("chart-canvas")
+    expect(canvas).to_have_attribute("data-artifact", "rollout_states")
+    expect(portrait.get_by_test_id("chart-message")).to_contain_text("12 trajectories · theta wrapped")
+    assert canvas.get_attribute("data-x-label") == "theta [rad]"
+    assert canvas.get_attribute("data-y-label") == "theta_dot [rad/s]"
+    x0, x1 = map(float, canvas.get_attribute("data-x-range").split(","))
+    span = (x1 - x0) / 1.1                                             # the plot pads 5 % a side
+    assert span <= 2 * 3.1416 and -3.1416 <= x0 + 0.05 * span          # θ on the grid's one turn
+    # theta_dot has theta's portrait, not a chart of its own
+    expect(page.locator("[data-testid=artifact-chart][data-group^='bundle-rollout_states']")).to_have_count(1)
+    assert plot_pixels(canvas)["nonWhite"] > 500
+    page.get_by_test_id("trajectory").screenshot(path="/tmp/strider-bundles.png")
