@@ -92,6 +92,14 @@ export function getSlice(id, name, axes, at, component = 0) {
   return getJson(`/v1/jobs/${encodeURIComponent(id)}/artifacts/${encodeURIComponent(name)}/slice?${params}`);
 }
 
+// A motion library's trajectory whose start is nearest to state [z, x_dot, z_dot] (phase: "",
+// "flight" or "single"): {index, distance, lookup_us, start, columns, rows}.
+export function libraryNearest(id, state, phase = "") {
+  const params = new URLSearchParams({ state: state.join(",") });
+  if (phase) params.set("phase", phase);
+  return getJson(`/v1/jobs/${encodeURIComponent(id)}/library/nearest?${params}`);
+}
+
 // A plain link cannot carry the Authorization header, so with a token we fetch the bytes.
 export async function downloadWithToken(url, filename) {
   const blob = await (await request("GET", url)).blob();

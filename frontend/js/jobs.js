@@ -1,6 +1,7 @@
 // The job list (polled every second) and the detail panel of the selected job.
 
 import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs, listWorkers } from "./api.js";
+import { LibraryView } from "./library_view.js";
 import { RolloutView } from "./rollout_plot.js";
 import { SliceView } from "./slice.js";
 import { TrajectoryView } from "./trajectory_plot.js";
@@ -173,6 +174,7 @@ export class JobDetail {
     this.slice = new SliceView(root.querySelector("[data-testid=heatmap]"));
     this.rollout = new RolloutView(root.querySelector("[data-testid=rollout]"));
     this.trajectory = new TrajectoryView(root.querySelector("[data-testid=trajectory]"));
+    this.library = new LibraryView(root.querySelector("[data-testid=library]"));
     root.querySelector("[data-testid=cancel-button]").addEventListener("click", () => this.cancel());
     root.querySelector("[data-testid=continue-button]").addEventListener("click", () => onContinue(this.job));
   }
@@ -211,10 +213,12 @@ export class JobDetail {
       this.slice.load(job.id, artifacts);
       this.rollout.load(job.id, artifacts);
       this.trajectory.load(job, artifacts);
+      this.library.load(job, artifacts);
     } else if (job.status !== "succeeded") {
       this.slice.clear();
       this.rollout.clear();
       this.trajectory.clear();
+      this.library.clear();
     }
   }
 }

@@ -6,7 +6,7 @@ import { getArtifactJson } from "./api.js";
 import { formatTick } from "./heatmap.js";
 import { COLOURS, drawLines } from "./line_plot.js";
 
-const CHARTS = [
+export const CHARTS = [
   { testid: "rollout-states-canvas", columns: ["z", "x_dot", "z_dot"], yTitle: "z [m] · x_dot, z_dot [m/s]", title: "body state" },
   { testid: "rollout-forces-canvas", columns: ["force_0", "force_1"], yTitle: "leg force [N]", title: "leg forces" },
 ];
@@ -27,10 +27,10 @@ export function isRollout(artifact) {
     && (artifact.shape || []).length === 2 && !(artifact.attrs && artifact.attrs.offsets));
 }
 
-const withUnit = (name) => (UNITS[name] ? `${name} [${UNITS[name]}]` : name);
+export const withUnit = (name) => (UNITS[name] ? `${name} [${UNITS[name]}]` : name);
 
 // One band per run of samples in the same phase.
-function phaseBands(time, phase) {
+export function phaseBands(time, phase) {
   const bands = [];
   let start = 0;
   for (let i = 1; i <= time.length; i++) {

@@ -273,6 +273,35 @@ def test_a_motion_library_is_not_drawn_as_one_rollout(page, service, client):
     expect(page.get_by_test_id("rollout")).to_be_hidden()
 
 
+    # the library has a view of its own: the trajectory nearest a start, found by the k-d tree
+    panel = page.get_by_test_id("library")
+    expect(panel).to_be_visible()
+    message = page.get_by_test_id("library-message")
+    canvas = page.get_by_test_id("library-canvas")
+    expect(message).to_contain_text("flight apex")          # the middle of the apex grid, at once
+    first = int(canvas.get_attribute("data-index"))
+    page.fill("[data-testid=library-z]", "0.9")
+    page.fill("[data-testid=library-x-dot]", "4")
+    page.select_option("[data-testid=library-phase]", "single")
+    page.click("[data-testid=library-find]")
+    expect(message).to_contain_text("single-support apex")
+    expected = client.get_json(f"/v1/jobs/{library.id}/library/nearest", state="0.9,4,0",
+                               phase="single")
+    expect(canvas).to_have_attribute("data-index", str(expected["index"]))
+    assert expected["index"] != first
+    expect(message).to_contain_text(f"trajectory {expected['index']}: ")
+    expect(message).to_contain_text(f"{len(expected['rows'])} rows")
+    assert canvas.get_attribute("data-series") == "z,x_dot,z_dot"
+    t0, t1 = map(float, canvas.get_attribute("data-x-range").split(","))
+    times = [r[0] for r in expected["rows"]]
+    assert t0 == pytest.approx(min(times)) and t1 == pytest.approx(max(times))
+    assert plot_pixels(canvas)["nonWhite"] > 500
+    page.fill("[data-testid=library-z]", "")                 # a bad start is said, not sent
+    page.click("[data-testid=library-find]")
+    expect(message).to_have_text("give z, x_dot and z_dot as numbers")
+    panel.screenshot(path="/tmp/strider-library.png")
+
+
 def test_the_pendulum_rollouts_are_drawn_as_bundles(page, service, client):
     """Found by probing (2026-12-20): stilman2005_pendulum's rollouts (trajectory × time ×
     state) and their energy had no chart."""
