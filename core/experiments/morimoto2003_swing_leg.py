@@ -71,6 +71,11 @@ def run_policy(p, result, dt):
     return x, u
 
 
+def _sample_sd(values: list[float]) -> float | None:
+    """The trials' sample standard deviation; one trial has none (None, not 0)."""
+    return float(np.std(values, ddof=1)) if len(values) > 1 else None
+
+
 def trial_legs(v: dict) -> list[np.ndarray]:
     rng = np.random.default_rng(int(v["seed"]))
     nominal, legs = leg.params(), []
@@ -120,7 +125,7 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     # says how many did
     summary = {"table7": {m: float(np.mean(deviation[m])) for m in METHODS},
                "table8": {m: float(np.mean(cost[m])) for m in METHODS},
-               "table7_sd": {m: float(np.std(deviation[m])) for m in METHODS},
+               "table7_sd": {m: _sample_sd(deviation[m]) for m in METHODS},
                "diverged": diverged, "steps": steps,
                "designs": {m: design_summary(r) for m, r in designs.items()}}
     model, timed = MODELS["swing_leg"], {"dt": dt}

@@ -41,3 +41,14 @@ def test_experiment_params_are_validated():
         get_experiment("martin2019_fit").validate({"job": "x", "seed": 10**30})
     assert isinstance(exp.validate({"torque_limit": 2})["torque_limit"], float)
     assert all(e.describe()["params"] for e in EXPERIMENTS.values())
+
+
+def test_the_swing_leg_spread_is_a_sample_sd_and_one_trial_has_none():
+    exp = get_experiment("morimoto2003_swing_leg")
+    one = exp.run(exp.validate({"trials": 1})).summary
+    assert one["table7_sd"] == {"pd": None, "ddp": None, "minimax": None}   # not a spread of 0
+    two = exp.run(exp.validate({"trials": 2})).summary
+    for method, sd in two["table7_sd"].items():
+        # two trials a and b, mean m: the sample s.d. is |a - b| / √2 = √2 |a - m|
+        first_of_two = 2 * two["table7"][method] - one["table7"][method]   # the same first leg
+        assert sd == pytest.approx(abs(one["table7"][method] - first_of_two) / 2 ** 0.5, rel=1e-9)
