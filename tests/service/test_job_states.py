@@ -3,28 +3,10 @@
 from datetime import timedelta
 
 import numpy as np
-import pytest
 from sqlalchemy import update
 
 from storage import artifacts, jobs
-from storage.db import session_for
-from storage.migrate import upgrade
 from storage.models import Job, utcnow
-from tests.conftest import fresh_pg_schema
-
-
-@pytest.fixture(params=["sqlite", "postgres"])
-def session(request, tmp_path):
-    if request.param == "sqlite":
-        url = f"sqlite:///{tmp_path / 'states.sqlite'}"
-        upgrade(url)
-        with session_for(url) as s:
-            yield s
-        return
-    with fresh_pg_schema() as url:
-        upgrade(url)
-        with session_for(url) as s:
-            yield s
 
 
 def age_heartbeat(session, job_id, seconds):

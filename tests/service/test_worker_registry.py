@@ -9,25 +9,9 @@ import pytest
 from sqlalchemy import update
 
 from storage import jobs, worker_registry
-from storage.db import session_for
-from storage.migrate import upgrade
 from storage.models import Worker, utcnow
-from tests.conftest import LINEAR_MIN_TIME, fresh_pg_schema, start_service, wait_status
+from tests.conftest import LINEAR_MIN_TIME, start_service, wait_status
 from tests.service.test_resume import MEDIUM_SOLVE
-
-
-@pytest.fixture(params=["sqlite", "postgres"])
-def session(request, tmp_path):
-    if request.param == "sqlite":
-        url = f"sqlite:///{tmp_path / 'registry.sqlite'}"
-        upgrade(url)
-        with session_for(url) as s:
-            yield s
-        return
-    with fresh_pg_schema() as url:
-        upgrade(url)
-        with session_for(url) as s:
-            yield s
 
 
 def age(session, name, seconds):
