@@ -47,12 +47,16 @@ def resend_due(settings: Settings) -> int:
         for job_id in closed:
             artifacts.remove_tree(settings.artifact_dir, job_id)   # dead workers' partial files
         due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
-        worker_registry.prune(session, settings.heartbeat_stale_s)   # killed workers' rows
     sent = resend(settings, due)
     try:
         prune_delivered(settings.broker_url)
     except Exception as exc:  # noqa: BLE001 — the broker's file is busy; the next round prunes
         log.warning("pruning delivered broker messages failed: %s", exc)
+    try:
+        with session_for(settings.database_url) as session:
+            worker_registry.prune(session, settings.heartbeat_stale_s)   # killed workers' rows
+    except Exception as exc:  # noqa: BLE001 — e.g. a database not yet migrated to the registry
+        log.warning("pruning the worker registry failed: %s", exc)
     return sent
 
 

@@ -78,18 +78,19 @@ WORKER_STATES = ("starting", "ready")
 
 
 class Worker(Base):
-    """A live worker process, as it last reported itself. Workers beat every few seconds; one
-    whose beat is older than the stale limit is gone (killed, cut off) and is not counted."""
+    """A live worker process, as it last reported itself: one row per process (host, pid).
+    Workers beat every second; one whose beat is older than the stale limit is gone (killed,
+    cut off) and is not counted."""
 
     __tablename__ = "workers"
     __table_args__ = (CheckConstraint(
         "state IN (" + ", ".join(f"'{s}'" for s in WORKER_STATES) + ")", name="ck_workers_state"),)
 
-    name: Mapped[str] = mapped_column(String(255), primary_key=True)
-    host: Mapped[str] = mapped_column(String(255))
-    pid: Mapped[int] = mapped_column(Integer)
+    host: Mapped[str] = mapped_column(String(255), primary_key=True)
+    pid: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(255), index=True)   # as recorded on its jobs
     queue: Mapped[str] = mapped_column(String(255))
-    # "starting" while it compiles or loads its kernels, "ready" once it takes jobs
+    # "starting" while it imports and compiles or loads its kernels, "ready" once it takes jobs
     state: Mapped[str] = mapped_column(String(16))
     started_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     beat_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow, index=True)

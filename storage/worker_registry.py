@@ -1,9 +1,10 @@
-"""The worker registry: each worker process beats its row every few seconds, so the API can
-tell whether any worker will take the jobs it queues."""
+"""The worker registry: each worker process beats its row every second, so the API can tell
+whether any worker will take the jobs it queues, and which job each one runs."""
 
 from __future__ import annotations
 
-from datetime import timedelta
+from dataclasses import dataclass
+from datetime import datetime, timedelta
 
 from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session
@@ -11,44 +12,65 @@ from sqlalchemy.orm import Session
 from storage.jobs import as_utc
 from storage.models import WORKER_STATES, Job, Worker, utcnow
 
-
-def beat_interval(stale_s: float) -> float:
-    """How often a worker beats: several beats fit in the stale limit, so one late beat
-    does not make a live worker look gone."""
-    return max(0.5, min(5.0, stale_s / 4))
+# How often a worker beats. Fixed, not derived from the stale limit, so that an API and a
+# worker configured with different limits still agree while the API's limit is over a second.
+BEAT_INTERVAL_S = 1.0
 
 
-def beat(session: Session, name: str, *, host: str, pid: int, queue: str, state: str) -> None:
-    """Record that worker ``name`` is alive (insert its row, or refresh it)."""
+@dataclass(frozen=True)
+class Process:
+    """One worker process: the name it records on its jobs, where it runs, when it started."""
+
+    name: str
+    host: str
+    pid: int
+    queue: str
+    started_at: datetime
+
+
+def beat(session: Session, process: Process, state: str) -> None:
+    """Record that ``process`` is alive (insert its row, or refresh it)."""
     assert state in WORKER_STATES
-    now = utcnow()
-    res = session.execute(update(Worker).where(Worker.name == name, Worker.pid == pid)
-                          .values(state=state, beat_at=now, host=host, queue=queue))
-    if res.rowcount == 0:   # a first beat, or a new process under a name used before
-        session.execute(delete(Worker).where(Worker.name == name))
-        session.add(Worker(name=name, host=host, pid=pid, queue=queue, state=state,
-                           started_at=now, beat_at=now))
+    mine = (Worker.host == process.host) & (Worker.pid == process.pid)
+    res = session.execute(update(Worker).where(mine).values(state=state, beat_at=utcnow(),
+                                                            name=process.name))
+    if res.rowcount == 0:   # a first beat, or one after the API pruned a row gone stale
+        session.add(Worker(host=process.host, pid=process.pid, name=process.name,
+                           queue=process.queue, state=state, started_at=process.started_at,
+                           beat_at=utcnow()))
     session.commit()
 
 
-def remove(session: Session, name: str, pid: int) -> None:
+def remove(session: Session, process: Process) -> None:
     """A worker that shuts down takes its row with it."""
-    session.execute(delete(Worker).where(Worker.name == name, Worker.pid == pid))
+    session.execute(delete(Worker).where(Worker.host == process.host, Worker.pid == process.pid))
     session.commit()
+
+
+def name_taken(session: Session, process: Process, stale_s: float) -> Worker | None:
+    """Another live process under ``process``'s name: the two would be told apart nowhere
+    (a job records its worker's name), so a second one must not start."""
+    cutoff = utcnow() - timedelta(seconds=stale_s)
+    return session.scalars(select(Worker).where(
+        Worker.name == process.name, Worker.beat_at >= cutoff,
+        ~((Worker.host == process.host) & (Worker.pid == process.pid)))).first()
 
 
 def live(session: Session, stale_s: float, queue: str | None = None) -> list[dict]:
-    """The workers whose last beat is within ``stale_s``, each with the job it runs (or None)."""
+    """The workers whose last beat is within ``stale_s``, oldest first, each with the job it
+    runs: a running job under its name whose heartbeat is live too (a dead predecessor of the
+    same name leaves a job whose heartbeat has stopped)."""
     cutoff = utcnow() - timedelta(seconds=stale_s)
-    query = select(Worker).where(Worker.beat_at >= cutoff).order_by(Worker.started_at, Worker.name)
+    query = select(Worker).where(Worker.beat_at >= cutoff).order_by(Worker.started_at, Worker.pid)
     if queue is not None:
         query = query.where(Worker.queue == queue)
     workers = session.scalars(query).all()
     running = dict(session.execute(select(Job.worker, Job.id).where(
-        Job.status == "running", Job.worker.in_([w.name for w in workers]))).all())
+        Job.status == "running", Job.heartbeat_at >= cutoff,
+        Job.worker.in_([w.name for w in workers]))).all())
     return [{"name": w.name, "host": w.host, "pid": w.pid, "queue": w.queue, "state": w.state,
-             "started_at": as_utc(w.started_at), "beat_at": as_utc(w.beat_at), "job_id": running.get(w.name)}
-            for w in workers]
+             "started_at": as_utc(w.started_at), "beat_at": as_utc(w.beat_at),
+             "job_id": running.get(w.name)} for w in workers]
 
 
 def prune(session: Session, older_than_s: float) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from celery import Celery
-from celery.signals import worker_init, worker_ready, worker_shutdown, worker_shutting_down
+from celery.signals import worker_init, worker_ready, worker_shutting_down
 
 from storage.queue import broker_transport_options
 from storage.settings import get_settings
@@ -33,18 +33,10 @@ def make_app() -> Celery:
 app = make_app()
 
 
-# this process's row in the worker registry, beating from start-up to shutdown
-_beat: list = []
-
-
 @worker_init.connect
 def _warm_up(**_kwargs) -> None:
     # Compile (or load from Numba's cache) every kernel before the first job arrives; the
-    # registry says "starting" meanwhile, so a queued job's wait has a visible reason.
-    from workers.registry_beat import RegistryBeat
-    from workers.tasks import worker_name
-    _beat.append(RegistryBeat(get_settings(), worker_name()))
-    _beat[0].start()
+    # worker registry says "starting" meanwhile (workers/__main__.py registered the process).
     from core.ddp.spec import warm_up as warm_up_ddp
     from core.dp.solver import warm_up
     from core.pi2.spec import warm_up as warm_up_pi2
@@ -56,14 +48,9 @@ def _warm_up(**_kwargs) -> None:
 
 @worker_ready.connect
 def _mark_ready(**_kwargs) -> None:
-    for beat in _beat:
-        beat.ready()
-
-
-@worker_shutdown.connect
-def _leave_registry(**_kwargs) -> None:
-    while _beat:
-        _beat.pop().stop()
+    from workers import registry_beat
+    if registry_beat.current is not None:
+        registry_beat.current.ready()
 
 
 @worker_shutting_down.connect

@@ -12,7 +12,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy import text
 
 from api.deps import get_settings
-from api.routes.workers import live_workers
+from api.routes.workers import RegistryUnreadable, live_workers
 from storage.db import get_engine
 from storage.queue import ping
 from storage.settings import Settings
@@ -45,12 +45,13 @@ async def health(settings: Settings = Depends(get_settings)):
 async def _workers(settings: Settings) -> dict:
     try:
         found = await run_in_threadpool(live_workers, settings)
-    except Exception as exc:  # noqa: BLE001 — e.g. a database not yet migrated to the registry
-        return {"workers": f"error: {type(exc).__name__}: {exc}"}
+    except RegistryUnreadable as exc:
+        return {"workers": None, "warning": str(exc)}
     counts = {state: sum(w["state"] == state for w in found) for state in ("ready", "starting")}
     body: dict = {"workers": counts}
     if not counts["ready"]:
-        body["warning"] = ("no worker is ready: queued jobs wait until one is "
-                           + ("done starting" if counts["starting"] else
-                              "started (python -m workers, or strider serve --workers N)"))
+        body["warning"] = (f"no worker is ready on queue '{settings.queue}': queued jobs wait "
+                           "until one is " + ("done starting" if counts["starting"] else
+                                              "started (strider worker, or python -m workers, "
+                                              "with the same STRIDER_QUEUE and database)"))
     return body

@@ -130,8 +130,10 @@ export class JobList {
   }
 
   async refresh() {
-    const [jobs, workers] = await Promise.all([listJobs(this.filter.value), listWorkers().catch(() => null)]);
-    this.showWorkers(workers);
+    const [listed, registry] = await Promise.allSettled([listJobs(this.filter.value), listWorkers()]);
+    this.showWorkers(registry);
+    if (listed.status === "rejected") throw listed.reason;
+    const jobs = listed.value;
     this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id, true))));
     this.note.textContent = jobs.length >= LIST_LIMIT
       ? `The newest ${LIST_LIMIT} jobs are listed; filter by status to reach others.` : "";
@@ -144,11 +146,14 @@ export class JobList {
     }
   }
 
-  // workers: null when the service has no registry to ask (an older one)
-  showWorkers(workers) {
+  // registry: the settled GET /v1/workers (a 404: an older service, which has no registry)
+  showWorkers(registry) {
     if (!this.workerNote) return;
-    this.workerNote.textContent = workers ? workerText(workers) : "";
-    this.workerNote.classList.toggle("warning", Boolean(workers) && !workers.some((w) => w.state === "ready"));
+    const workers = registry.status === "fulfilled" ? registry.value : null;
+    const failed = !workers && registry.reason && registry.reason.status !== 404;
+    this.workerNote.textContent = workers ? workerText(workers)
+      : failed ? `Workers unknown: ${registry.reason.message}` : "";
+    this.workerNote.classList.toggle("warning", failed || Boolean(workers && !workers.some((w) => w.state === "ready")));
   }
 
   // onError(message or null) tells the page whether the last poll reached the service.

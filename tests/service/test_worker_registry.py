@@ -2,6 +2,8 @@
 appear in /v1/workers and /v1/health, show the job they run, and leave when stopped or killed."""
 
 import signal
+import subprocess
+import sys
 import time
 from datetime import timedelta
 
@@ -9,53 +11,68 @@ import pytest
 from sqlalchemy import update
 
 from storage import jobs, worker_registry
-from storage.models import Worker, utcnow
-from tests.conftest import LINEAR_MIN_TIME, start_service, wait_status
+from storage.models import Job, Worker, utcnow
+from tests.conftest import LINEAR_MIN_TIME, ROOT, die_with_parent, start_service, wait_status
 from tests.service.test_resume import MEDIUM_SOLVE
 
 
-def age(session, name, seconds):
-    session.execute(update(Worker).where(Worker.name == name)
+def age(session, pid, seconds):
+    session.execute(update(Worker).where(Worker.pid == pid)
                     .values(beat_at=utcnow() - timedelta(seconds=seconds)))
     session.commit()
 
 
+def process(name, pid, queue="q", host="h"):
+    return worker_registry.Process(name=name, host=host, pid=pid, queue=queue,
+                                   started_at=utcnow())
+
+
 def test_a_beating_worker_is_live_until_its_beat_goes_stale(session):
-    worker_registry.beat(session, "w1", host="h", pid=10, queue="q", state="starting")
+    w1 = process("w1", 10)
+    worker_registry.beat(session, w1, "starting")
     [row] = worker_registry.live(session, stale_s=60)
     assert (row["name"], row["state"], row["pid"], row["job_id"]) == ("w1", "starting", 10, None)
-    started = row["started_at"]
-    worker_registry.beat(session, "w1", host="h", pid=10, queue="q", state="ready")
+    worker_registry.beat(session, w1, "ready")
     [row] = worker_registry.live(session, stale_s=60)
-    assert row["state"] == "ready" and row["started_at"] == started
-    age(session, "w1", 120)
+    assert row["state"] == "ready" and row["started_at"] == w1.started_at
+    age(session, 10, 120)
     assert worker_registry.live(session, stale_s=60) == []
     assert worker_registry.prune(session, older_than_s=60) == 1
     assert session.query(Worker).count() == 0
+    # a worker that was paused past the limit comes back with its own start time, so the
+    # list stays oldest first (found by probing, 2026-12-20: it restarted the clock)
+    worker_registry.beat(session, w1, "ready")
+    assert worker_registry.live(session, stale_s=60)[0]["started_at"] == w1.started_at
 
 
-def test_a_new_process_under_an_old_name_starts_afresh_and_removal_is_its_own(session):
-    worker_registry.beat(session, "w", host="h", pid=1, queue="q", state="ready")
-    age(session, "w", 30)
-    worker_registry.beat(session, "w", host="h", pid=2, queue="q", state="starting")
-    [row] = worker_registry.live(session, stale_s=60)
-    assert (row["pid"], row["state"]) == (2, "starting")
-    assert utcnow() - row["started_at"] < timedelta(seconds=10)   # not the old process's start
-    worker_registry.remove(session, "w", pid=1)                   # the old process's exit
-    assert len(worker_registry.live(session, stale_s=60)) == 1
-    worker_registry.remove(session, "w", pid=2)
+def test_a_name_is_one_live_process_and_each_process_removes_only_its_own_row(session):
+    old, new = process("w", 1), process("w", 2)
+    worker_registry.beat(session, old, "ready")
+    assert worker_registry.name_taken(session, new, stale_s=60).pid == 1
+    assert worker_registry.name_taken(session, old, stale_s=60) is None      # itself
+    assert worker_registry.name_taken(session, process("other", 3), stale_s=60) is None
+    age(session, 1, 120)                           # killed: the name is free once it is stale
+    assert worker_registry.name_taken(session, new, stale_s=60) is None
+    worker_registry.beat(session, new, "starting")
+    assert [w["pid"] for w in worker_registry.live(session, stale_s=60)] == [2]
+    worker_registry.remove(session, old)
+    assert session.query(Worker).count() == 1
+    worker_registry.remove(session, new)
     assert worker_registry.live(session, stale_s=60) == []
 
 
-def test_live_workers_show_their_running_job_and_only_their_queue(session):
-    worker_registry.beat(session, "a", host="h", pid=1, queue="q", state="ready")
-    worker_registry.beat(session, "b", host="h", pid=2, queue="q", state="ready")
-    worker_registry.beat(session, "c", host="h", pid=3, queue="other", state="ready")
+def test_live_workers_show_the_job_they_run_and_only_their_queue(session):
+    for name, pid, queue in (("a", 1, "q"), ("b", 2, "q"), ("c", 3, "other")):
+        worker_registry.beat(session, process(name, pid, queue), "ready")
     job_id = jobs.create(session, "dp", {}, "h").id
     assert jobs.claim(session, job_id, "b", "v1", stale_s=60)
     found = {w["name"]: w["job_id"] for w in worker_registry.live(session, 60, queue="q")}
     assert found == {"a": None, "b": job_id}
-    assert jobs.finish(session, job_id, "b", "succeeded")
+    # a job whose heartbeat stopped is no one's, though it bears the name of the worker that
+    # died with it and that a restarted process may reuse (found by probing, 2026-12-20)
+    session.execute(update(Job).where(Job.id == job_id)
+                    .values(heartbeat_at=utcnow() - timedelta(seconds=120)))
+    session.commit()
     assert all(w["job_id"] is None for w in worker_registry.live(session, 60))
 
 
@@ -82,7 +99,7 @@ def test_workers_appear_show_their_job_and_leave(bare_service):
         assert http.get("/v1/workers").json() == {"workers": []}
         health = http.get("/v1/health").json()
         assert health["status"] == "ok" and health["workers"] == {"ready": 0, "starting": 0}
-        assert "no worker is ready" in health["warning"]
+        assert f"no worker is ready on queue '{bare_service.queue}'" in health["warning"]
 
         proc = bare_service.start_worker()
         [worker] = wait_for_workers(http, lambda ws: [w["state"] for w in ws] == ["ready"])
@@ -116,3 +133,61 @@ def test_a_killed_worker_drops_out_after_the_stale_limit(bare_service):
         bare_service.start_worker()               # the queued job runs once one starts
         assert wait_status(http, job_id, {"succeeded", "failed"})["status"] == "succeeded"
     bare_service.stop_workers()
+
+
+def own_worker(service, tmp_path, name, **env):
+    """A worker process under ``name`` with extra settings; its output goes to a file."""
+    log = tmp_path / f"{name}-{len(list(tmp_path.glob('*.log')))}.log"
+    proc = subprocess.Popen([sys.executable, "-m", "workers"], cwd=ROOT,
+                            env={**service.env, "STRIDER_WORKER_NAME": name, **env},
+                            stdout=open(log, "wb"), stderr=subprocess.STDOUT,
+                            preexec_fn=die_with_parent)
+    return proc, log
+
+
+def test_a_second_live_worker_under_one_name_is_refused(bare_service, tmp_path):
+    with bare_service.client() as http:
+        first, _ = own_worker(bare_service, tmp_path, "fixed")
+        try:
+            wait_for_workers(http, lambda ws: [w["pid"] for w in ws] == [first.pid])
+            second, log = own_worker(bare_service, tmp_path, "fixed")
+            assert second.wait(timeout=60) == 2
+            assert "the worker name 'fixed' is in use by a live worker" in log.read_text()
+            assert [w["pid"] for w in http.get("/v1/workers").json()["workers"]] == [first.pid]
+        finally:
+            first.terminate()
+            first.wait(timeout=30)
+
+
+def test_a_worker_stopped_while_it_starts_leaves_the_registry(bare_service, tmp_path):
+    """Found by probing (2026-12-20): SIGTERM before Celery's handlers were installed killed
+    the process with its row left "starting" until the stale limit."""
+    with bare_service.client() as http:
+        # an empty kernel cache: the worker compiles its kernels for minutes, "starting"
+        proc, _ = own_worker(bare_service, tmp_path, "slow", STRIDER_KERNEL_CACHE=str(tmp_path / "cold"))
+        wait_for_workers(http, lambda ws: [(w["pid"], w["state"]) for w in ws] == [(proc.pid, "starting")])
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) != 0
+        assert http.get("/v1/workers").json() == {"workers": []}     # at once, not when stale
+
+
+def test_an_unreadable_registry_is_said_and_the_resend_loop_goes_on(tmp_path):
+    """Found by probing (2026-12-20): on a database not migrated to the registry /v1/workers
+    answered a bare 500, health put the SQL in "workers", and the failing prune stopped the
+    resend loop from re-sending queued jobs."""
+    from alembic import command
+
+    from api.requeue import resend_due
+    from api.routes.workers import RegistryUnreadable, live_workers
+    from storage.db import session_for
+    from storage.migrate import alembic_config
+    from storage.settings import Settings
+
+    settings = Settings(data_dir=tmp_path, reenqueue_after_s=0)
+    settings.ensure_dirs()
+    command.upgrade(alembic_config(settings.database_url), "0002")
+    with pytest.raises(RegistryUnreadable, match="the worker registry cannot be read .*migrated"):
+        live_workers(settings)
+    with session_for(settings.database_url) as session:
+        jobs.create(session, "dp", {}, "h")
+    assert resend_due(settings) == 1
