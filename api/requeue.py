@@ -1,9 +1,11 @@
 """A job is never lost: the API re-sends job ids the broker may have dropped.
 
-At startup every queued job is sent again; then, every few seconds, queued jobs not sent
-for ``reenqueue_after_s`` and running jobs whose worker stopped beating are sent again, up
-to ``max_retries`` times a job; a job whose worker is lost once more fails.
-Duplicates are harmless: a worker claims a job in SQL before it runs it.
+At startup, and then every few seconds, queued jobs not sent for ``reenqueue_after_s`` are
+sent again, but only as many as the broker lacks: with Q jobs waiting and M messages on the
+queue, the Q − M longest unsent (so jobs waiting behind a busy worker pile up no duplicates).
+Running jobs whose worker stopped beating are sent again too, up to ``max_retries`` times a
+job; a job whose worker is lost once more fails. The duplicates that remain are harmless: a
+worker claims a job in SQL before it runs it.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from storage import artifacts, jobs, worker_registry
 from storage.db import session_for
-from storage.queue import enqueue, prune_delivered
+from storage.queue import enqueue, prune_delivered, waiting_messages
 from storage.settings import Settings
 
 log = logging.getLogger(__name__)
@@ -35,9 +37,18 @@ def resend(settings: Settings, job_ids: list[str]) -> int:
     return sent
 
 
+def lost_messages(settings: Settings, session, candidates: list[str]) -> list[str]:
+    """Of queued jobs due for a resend (longest unsent first), as many as the queue lacks
+    messages for; all of them when the broker cannot be asked."""
+    found = waiting_messages(settings.broker_url, settings.queue)
+    if found is None:
+        return candidates
+    return candidates[:max(0, jobs.waiting(session) - found)]
+
+
 def resend_all_queued(settings: Settings) -> int:
     with session_for(settings.database_url) as session:
-        return resend(settings, jobs.queued_ids(session))
+        return resend(settings, lost_messages(settings, session, jobs.queued_due(session, 0)))
 
 
 def resend_due(settings: Settings) -> int:
@@ -46,7 +57,8 @@ def resend_due(settings: Settings) -> int:
             session, settings.heartbeat_stale_s, settings.max_retries)
         for job_id in closed:
             artifacts.remove_tree(settings.artifact_dir, job_id)   # dead workers' partial files
-        due = jobs.due_for_enqueue(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
+        due = jobs.abandoned_running(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
+        due += lost_messages(settings, session, jobs.queued_due(session, settings.reenqueue_after_s))
     sent = resend(settings, due)
     try:
         prune_delivered(settings.broker_url)

@@ -49,21 +49,31 @@ def mark_enqueued(session: Session, job_id: str) -> None:
     session.commit()
 
 
-def due_for_enqueue(session: Session, older_than_s: float, stale_s: float) -> list[str]:
-    """Jobs the broker may have lost: queued and not sent recently, or running with a dead heartbeat."""
-    now = utcnow()
-    sent_before = now - timedelta(seconds=older_than_s)
-    query = select(Job.id).where(or_(
-        (Job.status == "queued") & (Job.cancel_requested.is_(False))
-        & or_(Job.enqueued_at.is_(None), Job.enqueued_at < sent_before),
-        (Job.status == "running") & (Job.heartbeat_at < now - timedelta(seconds=stale_s))
-        & or_(Job.enqueued_at.is_(None), Job.enqueued_at < sent_before),
-    ))
+def queued_due(session: Session, older_than_s: float) -> list[str]:
+    """Queued jobs (no cancel asked) not sent for ``older_than_s``, the longest unsent first:
+    those whose message the broker may have lost."""
+    sent_before = utcnow() - timedelta(seconds=older_than_s)
+    query = (select(Job.id)
+             .where(Job.status == "queued", Job.cancel_requested.is_(False),
+                    or_(Job.enqueued_at.is_(None), Job.enqueued_at <= sent_before))
+             .order_by(Job.enqueued_at.is_not(None), Job.enqueued_at, Job.created_at))
     return list(session.scalars(query))
 
 
-def queued_ids(session: Session) -> list[str]:
-    return list(session.scalars(select(Job.id).where(Job.status == "queued")))
+def abandoned_running(session: Session, older_than_s: float, stale_s: float) -> list[str]:
+    """Running jobs whose worker stopped beating, not sent for ``older_than_s``: another
+    worker may take them over."""
+    now = utcnow()
+    query = select(Job.id).where(
+        Job.status == "running", Job.heartbeat_at < now - timedelta(seconds=stale_s),
+        or_(Job.enqueued_at.is_(None), Job.enqueued_at < now - timedelta(seconds=older_than_s)))
+    return list(session.scalars(query))
+
+
+def waiting(session: Session) -> int:
+    """How many queued jobs wait for a worker (a queued job flagged for cancel runs never)."""
+    return session.scalar(select(func.count()).select_from(Job).where(
+        Job.status == "queued", Job.cancel_requested.is_(False)))
 
 
 def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s: float,

@@ -64,6 +64,21 @@ def enqueue_chunk(broker_url: str, queue: str, job_id: str, index: int) -> None:
                                           ignore_result=True)
 
 
+def waiting_messages(broker_url: str, queue: str) -> int | None:
+    """How many messages wait on ``queue`` (not those a worker holds); None when the broker
+    cannot say (it is down)."""
+    from kombu.exceptions import ChannelError
+    try:
+        with producer(broker_url, queue).connection_for_read() as conn:
+            conn.ensure_connection(max_retries=1, timeout=5)
+            try:
+                return conn.default_channel.queue_declare(queue=queue, passive=True).message_count
+            except ChannelError:        # Redis: an empty queue has no key, so "no queue"
+                return 0
+    except Exception:  # noqa: BLE001 — unreachable broker: the caller sends what is due
+        return None
+
+
 def ping(broker_url: str, queue: str) -> None:
     """Raise if the broker does not answer."""
     with producer(broker_url, queue).connection_for_write() as conn:

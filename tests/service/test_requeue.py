@@ -97,3 +97,36 @@ def test_the_embedded_broker_drops_what_it_delivered(tmp_path):
         broker.close()
     finally:
         service.stop()
+
+
+def test_jobs_waiting_for_a_worker_pile_up_no_duplicates_and_lost_ones_are_sent_again(tmp_path):
+    """Found by probing (2026-12-20): each queued job was sent again every 30 s while no
+    worker took it, so 500 jobs behind a long one put ~1,000 duplicate messages a minute into
+    the broker, which a worker then had to skip one by one. Now only what the broker lacks is
+    sent again."""
+    import sqlite3
+
+    service = start_service(tmp_path / "waiting", workers=0, env={"STRIDER_REENQUEUE_AFTER_S": "0.5"})
+    try:
+        broker = sqlite3.connect(service.data_dir / "broker.sqlite", timeout=30)
+        waiting = lambda: broker.execute(  # noqa: E731
+            "SELECT count(*) FROM kombu_message WHERE visible = 1").fetchone()[0]
+        with service.client() as http:
+            ids = [http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"] for _ in range(4)]
+            time.sleep(4)                                # eight resend rounds
+            assert waiting() == 4
+            with broker:                                 # the broker loses two messages
+                broker.execute("DELETE FROM kombu_message WHERE id IN "
+                               "(SELECT id FROM kombu_message WHERE visible = 1 LIMIT 2)")
+            deadline = time.monotonic() + 30
+            while waiting() < 4:
+                assert time.monotonic() < deadline, "lost messages were not sent again"
+                time.sleep(0.2)
+            time.sleep(2)
+            assert waiting() == 4
+            service.start_worker()
+            for job_id in ids:
+                assert wait_status(http, job_id, {"succeeded", "failed"})["status"] == "succeeded"
+        broker.close()
+    finally:
+        service.stop()
