@@ -274,14 +274,15 @@ class ArtifactInfo(BaseModel):
     slice_url: str | None = None       # arrays with two or more grid axes only
 
 
-class JobOut(BaseModel):
+class JobSummary(BaseModel):
+    """A job without its result and artifacts: what a list needs (``GET /v1/jobs?view=summary``)."""
+
     id: str
     kind: str
     status: JobStatus
     spec: dict[str, Any]
     spec_hash: str
     progress: Progress | None
-    result: dict[str, Any] | None
     error: str | None
     cancel_requested: bool
     created_at: datetime
@@ -292,11 +293,19 @@ class JobOut(BaseModel):
     code_version: str | None
     attempts: int
     retries: int
+
+
+class JobOut(JobSummary):
+    result: dict[str, Any] | None
     artifacts: list[ArtifactInfo]
 
 
 class JobList(BaseModel):
     jobs: list[JobOut]
+
+
+class JobSummaryList(BaseModel):
+    jobs: list[JobSummary]
 
 
 class WorkerOut(BaseModel):

@@ -15,6 +15,8 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
     cursor.execute("PRAGMA journal_mode=WAL")
     cursor.execute("PRAGMA busy_timeout=30000")
     cursor.execute("PRAGMA foreign_keys=ON")
+    # the WAL file is cut back to 64 MiB after a checkpoint; by default it keeps its largest size
+    cursor.execute("PRAGMA journal_size_limit=67108864")
     cursor.close()
 
 

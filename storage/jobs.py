@@ -10,7 +10,7 @@ from datetime import datetime, timedelta, timezone
 from typing import Any
 
 from sqlalchemy import case, func, or_, select, update
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session, defer, selectinload
 
 from storage.models import TERMINAL_STATUSES, Artifact, Job, utcnow
 
@@ -31,12 +31,18 @@ def get(session: Session, job_id: str) -> Job | None:
 
 
 def list_jobs(session: Session, status: str | None = None, kind: str | None = None,
-              limit: int = 100) -> list[Job]:
-    query = select(Job).options(selectinload(Job.artifacts)).order_by(Job.created_at.desc())
+              limit: int = 100, before: Job | None = None, full: bool = True) -> list[Job]:
+    """Newest first; ``before``: only jobs older than that one (the next page); ``full``:
+    with results and artifacts (a summary list reads neither)."""
+    query = select(Job).order_by(Job.created_at.desc(), Job.id.desc())
+    query = query.options(selectinload(Job.artifacts)) if full else query.options(defer(Job.result))
     if status:
         query = query.where(Job.status == status)
     if kind:
         query = query.where(Job.kind == kind)
+    if before is not None:
+        query = query.where(or_(Job.created_at < before.created_at,
+                                (Job.created_at == before.created_at) & (Job.id < before.id)))
     return list(session.scalars(query.limit(limit)))
 
 

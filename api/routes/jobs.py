@@ -5,17 +5,17 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
-from typing import Annotated
+from typing import Annotated, Literal
 
-from fastapi import APIRouter, Body, Depends, Query, Request
+from fastapi import APIRouter, Body, Depends, HTTPException, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, StreamingResponse
 from sqlalchemy.orm import Session
 
 from api import validation
 from api.deps import get_session, get_settings, load_job, no_job
-from api.schemas import Accepted, JobKind, JobList, JobOut, JobSpec, JobStatus
-from api.views import job_out
+from api.schemas import Accepted, JobKind, JobList, JobOut, JobSpec, JobStatus, JobSummaryList
+from api.views import job_out, job_summary
 from storage import jobs
 from storage.db import session_for
 from storage.models import TERMINAL_STATUSES
@@ -50,10 +50,23 @@ def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"
     return Accepted(id=job.id, status="queued")
 
 
-@router.get("", response_model=JobList)
+@router.get("", response_model=JobList | JobSummaryList)
 def list_jobs(status: JobStatus | None = None, kind: JobKind | None = None,
-              limit: int = Query(100, ge=1, le=1000), session: Session = Depends(get_session)):
-    return JobList(jobs=[job_out(j) for j in jobs.list_jobs(session, status, kind, limit)])
+              limit: int = Query(100, ge=1, le=1000),
+              before: str | None = Query(None, description="a job id: only older jobs (the "
+                                         "next page after the list that ended with it)"),
+              view: Literal["full", "summary"] = Query("full", description="summary: without "
+                                                       "results and artifacts (a poll's list)"),
+              session: Session = Depends(get_session)):
+    after = None
+    if before is not None:
+        after = jobs.get(session, before)
+        if after is None:
+            raise HTTPException(422, f"before: {no_job(before).detail}")
+    found = jobs.list_jobs(session, status, kind, limit, after, full=view == "full")
+    if view == "summary":
+        return JobSummaryList(jobs=[job_summary(j) for j in found])
+    return JobList(jobs=[job_out(j) for j in found])
 
 
 @router.get("/{job_id}", response_model=JobOut)

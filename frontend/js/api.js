@@ -65,9 +65,11 @@ export async function request(method, path, body) {
 export const getJson = async (path) => (await request("GET", path)).json();
 export const postJson = async (path, body) => (await request("POST", path, body)).json();
 
+// The newest jobs without results and artifacts (a poll every second; getJob has them).
 export function listJobs(status = "") {
-  const query = status ? `?status=${encodeURIComponent(status)}` : "";
-  return getJson(`/v1/jobs${query}`).then((b) => (Array.isArray(b) ? b : b.jobs || []));
+  const params = new URLSearchParams({ view: "summary" });
+  if (status) params.set("status", status);
+  return getJson(`/v1/jobs?${params}`).then((b) => (Array.isArray(b) ? b : b.jobs || []));
 }
 export const listWorkers = () => getJson("/v1/workers").then((b) => b.workers);
 export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);

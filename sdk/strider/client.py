@@ -104,9 +104,13 @@ class Client:
         return Job(self, body["id"], body)
 
     def jobs(self, status: str | None = None, kind: str | None = None,
-             limit: int | None = None) -> list[Job]:
-        """Jobs in the service's order (newest first), optionally filtered."""
-        body = self.get_json("/v1/jobs", status=status, kind=kind, limit=limit)
+             limit: int | None = None, before: str | None = None,
+             view: str | None = None) -> list[Job]:
+        """Jobs in the service's order (newest first), optionally filtered; ``before``: a job
+        id, for the jobs older than it (the next page); ``view="summary"``: without results
+        and artifacts (``Job.refresh()`` reads them)."""
+        body = self.get_json("/v1/jobs", status=status, kind=kind, limit=limit, before=before,
+                             view=view)
         items = body["jobs"] if isinstance(body, dict) and "jobs" in body else body
         return [Job(self, item["id"], item) for item in items]
 

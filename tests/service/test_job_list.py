@@ -1,0 +1,52 @@
+"""GET /v1/jobs: the summary view a poll uses, and pages through the whole table."""
+
+from sqlalchemy import text
+
+from storage import jobs
+from storage.db import session_for
+from storage.migrate import upgrade
+from tests.conftest import LINEAR_MIN_TIME, wait_status
+
+
+def test_a_summary_list_leaves_out_results_and_artifacts(service):
+    with service.client() as http:
+        job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        wait_status(http, job_id, {"succeeded", "failed"})
+        full = next(j for j in http.get("/v1/jobs").json()["jobs"] if j["id"] == job_id)
+        summary = next(j for j in http.get("/v1/jobs", params={"view": "summary"}).json()["jobs"]
+                       if j["id"] == job_id)
+    assert full["result"]["converged"] is True and full["artifacts"]
+    assert set(full) - set(summary) == {"result", "artifacts"}
+    assert {k: full[k] for k in summary} == summary
+
+
+def test_pages_reach_every_job_in_order(service):
+    with service.client() as http:
+        for _ in range(3):
+            http.post("/v1/jobs", json=LINEAR_MIN_TIME)
+        every = [j["id"] for j in http.get("/v1/jobs", params={"limit": 1000}).json()["jobs"]]
+        paged, before = [], None
+        while True:
+            page = http.get("/v1/jobs", params={"limit": 2, "view": "summary",
+                                                **({"before": before} if before else {})}).json()["jobs"]
+            if not page:
+                break
+            paged += [j["id"] for j in page]
+            before = page[-1]["id"]
+        assert paged == every and len(every) >= 3
+        response = http.get("/v1/jobs", params={"before": "no-such-job"})
+        assert response.status_code == 422 and "before: no job 'no-such-job'" in response.text
+
+
+def test_a_filtered_list_reads_its_page_off_an_index(tmp_path):
+    """Found by probing (2026-12-20): a list filtered by status or kind sorted every matching
+    job (27–146 ms at 20,000 jobs, against 1.1 ms unfiltered)."""
+    url = f"sqlite:///{tmp_path / 'plan.sqlite'}"
+    upgrade(url)
+    with session_for(url) as session:
+        for column, value in (("status", "succeeded"), ("kind", "dp")):
+            plan = " ".join(str(row[-1]) for row in session.execute(text(
+                f"EXPLAIN QUERY PLAN SELECT id FROM jobs WHERE {column} = :v "
+                "ORDER BY created_at DESC, id DESC LIMIT 100"), {"v": value}))
+            assert f"ix_jobs_{column}_created_at" in plan and "TEMP B-TREE" not in plan, plan
+        assert jobs.list_jobs(session, status="succeeded") == []
