@@ -308,6 +308,11 @@ class JobSummaryList(BaseModel):
     jobs: list[JobSummary]
 
 
+class Deleted(BaseModel):
+    id: str
+    bytes_freed: int = Field(description="size of the job's artifact folder that was removed")
+
+
 class WorkerOut(BaseModel):
     name: str
     host: str

@@ -58,6 +58,11 @@ def grid_axes(axes: list[dict]) -> list[dict]:
     return [a for a in axes if "lower" in a and "upper" in a]
 
 
+def tree_bytes(root: Path, relpath: str) -> int:
+    """The size of the files under ``root/relpath`` (0 if it is not there)."""
+    return sum(f.stat().st_size for f in (root / relpath).rglob("*") if f.is_file())
+
+
 def remove_tree(root: Path, relpath: str) -> None:
     """Delete ``root/relpath`` and everything under it, if it is there."""
     shutil.rmtree(root / relpath, ignore_errors=True)

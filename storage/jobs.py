@@ -9,7 +9,8 @@ from __future__ import annotations
 from datetime import datetime, timedelta, timezone
 from typing import Any
 
-from sqlalchemy import case, func, or_, select, update
+from sqlalchemy import String, case, cast, func, or_, select, update
+from sqlalchemy import delete as sa_delete
 from sqlalchemy.orm import Session, defer, selectinload
 
 from storage.models import TERMINAL_STATUSES, Artifact, Job, utcnow
@@ -171,6 +172,23 @@ def request_cancel(session: Session, job_id: str) -> str | None:
                     .values(cancel_requested=True))
     session.commit()
     return session.scalar(select(Job.status).where(Job.id == job_id))
+
+
+def readers(session: Session, job_id: str) -> list[tuple[str, str]]:
+    """Queued or running jobs whose spec names ``job_id`` (a recipe's source job, a pi2
+    job's continue_from): (id, status) of each."""
+    return list(session.execute(select(Job.id, Job.status).where(
+        Job.status.in_(("queued", "running")), Job.id != job_id,
+        cast(Job.spec, String).contains(job_id))).all())
+
+
+def delete(session: Session, job_id: str) -> bool:
+    """Remove a finished job and its artifact records (not its files); False if it is not
+    finished (a queued or running one is cancelled first)."""
+    res = session.execute(sa_delete(Job).where(Job.id == job_id,
+                                               Job.status.in_(TERMINAL_STATUSES)))
+    session.commit()
+    return res.rowcount == 1
 
 
 def as_utc(moment: datetime | None) -> datetime | None:

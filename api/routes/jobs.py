@@ -14,9 +14,10 @@ from sqlalchemy.orm import Session
 
 from api import validation
 from api.deps import get_session, get_settings, load_job, no_job
-from api.schemas import Accepted, JobKind, JobList, JobOut, JobSpec, JobStatus, JobSummaryList
+from api.schemas import (Accepted, Deleted, JobKind, JobList, JobOut, JobSpec, JobStatus,
+                         JobSummaryList)
 from api.views import job_out, job_summary
-from storage import jobs
+from storage import artifacts, jobs
 from storage.db import session_for
 from storage.models import TERMINAL_STATUSES
 from storage.queue import enqueue
@@ -72,6 +73,27 @@ def list_jobs(status: JobStatus | None = None, kind: JobKind | None = None,
 @router.get("/{job_id}", response_model=JobOut)
 def get_job(job_id: str, session: Session = Depends(get_session)):
     return job_out(load_job(session, job_id))
+
+
+@router.delete("/{job_id}", response_model=Deleted,
+               responses={409: {"description": "the job is not finished, or a job waiting or "
+                                               "running reads it"}})
+def delete_job(job_id: str, session: Session = Depends(get_session),
+               settings: Settings = Depends(get_settings)):
+    """Remove a finished job: its record, its artifacts' records and their files."""
+    job = load_job(session, job_id)
+    if job.status not in TERMINAL_STATUSES:
+        raise HTTPException(409, f"job {job_id} is {job.status}: cancel it first, then delete it")
+    readers = jobs.readers(session, job_id)
+    if readers:
+        named = ", ".join(f"{i} ({status})" for i, status in readers[:5])
+        raise HTTPException(409, f"job {job_id} is read by {len(readers)} job(s) not finished: "
+                                 f"{named}; delete it once they are")
+    freed = artifacts.tree_bytes(settings.artifact_dir, job_id)
+    if not jobs.delete(session, job_id):          # it was resubmitted meanwhile? (not finished)
+        raise HTTPException(409, f"job {job_id} is no longer finished")
+    artifacts.remove_tree(settings.artifact_dir, job_id)
+    return Deleted(id=job_id, bytes_freed=freed)
 
 
 @router.post("/{job_id}/cancel", response_model=JobOut)

@@ -76,6 +76,7 @@ export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);
 export const listModels = () => getJson("/v1/models").then((b) => (Array.isArray(b) ? b : b.models || []));
 export const listExperiments = () => getJson("/v1/experiments").then((b) => (Array.isArray(b) ? b : b.experiments || []));
 export const submitJob = (spec) => postJson("/v1/jobs", spec);
+export const deleteJob = (id) => request("DELETE", `/v1/jobs/${encodeURIComponent(id)}`).then((r) => r.json());
 export const cancelJob = (id) => postJson(`/v1/jobs/${encodeURIComponent(id)}/cancel`);
 
 export function artifactUrl(id, name) {

@@ -1,6 +1,6 @@
 // The job list (polled every second) and the detail panel of the selected job.
 
-import { artifactUrl, cancelJob, downloadWithToken, getJob, getToken, listJobs, listWorkers } from "./api.js";
+import { artifactUrl, cancelJob, deleteJob, downloadWithToken, getJob, getToken, listJobs, listWorkers } from "./api.js";
 import { LibraryView } from "./library_view.js";
 import { RolloutView } from "./rollout_plot.js";
 import { SliceView } from "./slice.js";
@@ -129,6 +129,15 @@ export class JobList {
     this.refresh();
   }
 
+  forget(id) {
+    if (this.selected === id) {
+      this.selected = null;
+      history.replaceState(null, "", location.pathname + location.search);
+    }
+    shownFraction.delete(id);
+    return this.refresh();
+  }
+
   async refresh() {
     const [listed, registry] = await Promise.allSettled([listJobs(this.filter.value), listWorkers()]);
     this.showWorkers(registry);
@@ -172,21 +181,43 @@ export class JobList {
 }
 
 export class JobDetail {
-  // onContinue(job): a succeeded pi2 job's "continue learning" button was pressed
-  constructor(root, onContinue = () => {}) {
+  // onContinue(job): a succeeded pi2 job's "continue learning" button was pressed;
+  // onDeleted(id): the shown job was deleted
+  constructor(root, onContinue = () => {}, onDeleted = () => {}) {
     this.root = root;
     this.job = null;
+    this.onDeleted = onDeleted;
     this.slice = new SliceView(root.querySelector("[data-testid=heatmap]"));
     this.rollout = new RolloutView(root.querySelector("[data-testid=rollout]"));
     this.trajectory = new TrajectoryView(root.querySelector("[data-testid=trajectory]"));
     this.library = new LibraryView(root.querySelector("[data-testid=library]"));
     root.querySelector("[data-testid=cancel-button]").addEventListener("click", () => this.cancel());
     root.querySelector("[data-testid=continue-button]").addEventListener("click", () => onContinue(this.job));
+    root.querySelector("[data-testid=delete-button]").addEventListener("click", () => this.remove());
   }
 
   async show(id) {
     this.job = null;
     this.update(await getJob(id));
+  }
+
+  // A finished job and its artifacts, after the user confirms; a refusal (a job that reads
+  // it is still waiting or running) is shown where errors are.
+  async remove() {
+    const job = this.job;
+    if (!job || !window.confirm(`Delete job ${job.id} and its artifacts? This cannot be undone.`)) return;
+    try {
+      await deleteJob(job.id);
+    } catch (e) {
+      const error = this.root.querySelector("[data-testid=job-error]");
+      error.textContent = `Not deleted: ${e.message}`;
+      error.hidden = false;
+      return;
+    }
+    this.job = null;
+    this.root.hidden = true;
+    [this.slice, this.rollout, this.trajectory, this.library].forEach((view) => view.clear());
+    this.onDeleted(job.id);
   }
 
   async cancel() {
@@ -206,6 +237,7 @@ export class JobDetail {
     q("cancel-button").disabled = Boolean(job.cancel_requested);
     q("cancel-button").textContent = job.cancel_requested ? "Cancel requested…" : "Cancel job";
     q("continue-button").hidden = !(job.kind === "pi2" && job.status === "succeeded");
+    q("delete-button").hidden = !TERMINAL.has(job.status);
     q("detail-progress-bar").value = fraction(job);
     q("detail-progress").textContent = detailProgress(job);
     q("job-error").textContent = job.error || "";

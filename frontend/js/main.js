@@ -44,12 +44,13 @@ async function start() {
 
   const kind = $("[data-testid=job-kind]");
   let pi2 = null;
+  let list = null;
   const detail = new JobDetail($("[data-testid=job-detail]"), (job) => {
     kind.value = "pi2";
     kind.dispatchEvent(new Event("change"));
     pi2.continueFrom(job);
-  });
-  const list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"),
+  }, (id) => list.forget(id));
+  list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"),
     $("[data-testid=job-list-note]"), $("[data-testid=worker-note]"));
   const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
   const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));

@@ -108,6 +108,12 @@ def cmd_cancel(client: Client, args) -> int:
     return 0
 
 
+def cmd_delete(client: Client, args) -> int:
+    freed = client.job(args.id).delete()
+    print(f"{args.id}: deleted ({freed / 1e6:.1f} MB of artifacts freed)")
+    return 0
+
+
 def cmd_download(client: Client, args) -> int:
     import numpy as np
 
@@ -217,6 +223,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("cancel", help="cancel a queued or running job")
     p.add_argument("id")
     p.set_defaults(func=cmd_cancel)
+
+    p = sub.add_parser("delete", help="remove a finished job and its artifacts")
+    p.add_argument("id")
+    p.set_defaults(func=cmd_delete)
 
     p = sub.add_parser("download", help="save an artifact as .npy or .json")
     p.add_argument("id")

@@ -104,6 +104,11 @@ class Job:
             self.data.update(body)
         return self
 
+    def delete(self) -> int:
+        """Remove this finished job and its artifacts from the service; returns the bytes
+        freed. A queued or running job is refused (409): cancel it first."""
+        return self.client.request("DELETE", self._path).json()["bytes_freed"]
+
     def wait(self, progress: bool = True, timeout: float | None = None,
              poll: float = 0.5, outage: float = 60.0) -> "Job":
         """Block until the job finishes; raise ``JobFailed`` unless it succeeded.

@@ -368,3 +368,23 @@ def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):
         expect(note).not_to_have_class(re.compile("warning"))
     finally:
         bare.stop()
+
+
+def test_a_finished_job_is_deleted_from_the_detail_panel(page, service, client, spec):
+    job = client.submit(spec).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    delete = page.get_by_test_id("delete-button")
+    expect(delete).to_be_visible()
+    asked = []
+    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))   # "Cancel": kept
+    delete.click()
+    expect(row(page, job.id)).to_have_count(1)
+    assert asked and job.id in asked[0]
+    page.once("dialog", lambda d: d.accept())
+    delete.click()
+    expect(row(page, job.id)).to_have_count(0)
+    expect(page.get_by_test_id("job-detail")).to_be_hidden()
+    assert "#job=" not in page.url
+    assert job.id not in {j["id"] for j in client.get_json("/v1/jobs", view="summary")["jobs"]}
+    assert page.request.get(f"{service.url}/v1/jobs/{job.id}").status == 404

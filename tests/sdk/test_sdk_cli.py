@@ -174,3 +174,11 @@ def test_experiment_command_lists_recipes_and_runs_one_with_key_value_params(ser
     assert result["states"] == 11 and result["mean_abs_deg"] < 0.59
     bad = run("experiment", "martin2019_basins", "leg_high=1.05", url=service.url, check=False)
     assert bad.returncode != 0 and "rest length" in bad.stderr
+
+
+def test_delete_removes_a_finished_job(service, spec_file):
+    job_id = run("submit", str(spec_file), "--wait", "--quiet", url=service.url).stdout.split("\n")[0]
+    out = run("delete", job_id, url=service.url).stdout
+    assert out.startswith(f"{job_id}: deleted (") and "MB of artifacts freed" in out
+    gone = run("show", job_id, url=service.url, check=False)
+    assert gone.returncode == 1 and "no job" in gone.stderr

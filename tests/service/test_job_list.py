@@ -5,6 +5,7 @@ from sqlalchemy import text
 from storage import jobs
 from storage.db import session_for
 from storage.migrate import upgrade
+from storage.models import Job, utcnow
 from tests.conftest import LINEAR_MIN_TIME, wait_status
 
 
@@ -50,3 +51,43 @@ def test_a_filtered_list_reads_its_page_off_an_index(tmp_path):
                 "ORDER BY created_at DESC, id DESC LIMIT 100"), {"v": value}))
             assert f"ix_jobs_{column}_created_at" in plan and "TEMP B-TREE" not in plan, plan
         assert jobs.list_jobs(session, status="succeeded") == []
+
+
+def test_a_finished_job_is_deleted_with_its_files_and_a_running_or_read_one_is_kept(service):
+    from tests.service.test_resume import MEDIUM_SOLVE
+
+    with service.client() as http:
+        done = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        wait_status(http, done, {"succeeded"})
+        folder = service.data_dir / "artifacts" / done
+        assert any(folder.rglob("*.json"))
+
+        # a job not finished that reads it (a recipe's source, a continue_from) keeps it
+        with session_for(service.database_url) as session:    # running on no worker of ours
+            reader = Job(kind="experiment", spec={"kind": "experiment", "params": {"job": done}},
+                         spec_hash="h", status="running", worker="a-worker-elsewhere",
+                         heartbeat_at=utcnow(), created_at=utcnow(), attempts=1, retries=0)
+            session.add(reader)
+            session.commit()
+            reader = reader.id
+        response = http.delete(f"/v1/jobs/{done}")
+        assert response.status_code == 409, response.text
+        assert f"read by 1 job(s) not finished: {reader} (running)" in response.json()["detail"]
+        with session_for(service.database_url) as session:
+            assert jobs.finish(session, reader, "a-worker-elsewhere", "failed", error="test")
+
+        response = http.delete(f"/v1/jobs/{done}")
+        assert response.status_code == 200, response.text
+        assert response.json()["bytes_freed"] > 0
+        assert not folder.exists()
+        assert http.get(f"/v1/jobs/{done}").status_code == 404
+        assert done not in {j["id"] for j in http.get("/v1/jobs").json()["jobs"]}
+        assert http.delete(f"/v1/jobs/{done}").status_code == 404
+
+        running = http.post("/v1/jobs", json=MEDIUM_SOLVE).json()["id"]
+        wait_status(http, running, {"running"})
+        response = http.delete(f"/v1/jobs/{running}")
+        assert response.status_code == 409 and "cancel it first" in response.json()["detail"]
+        http.post(f"/v1/jobs/{running}/cancel")
+        wait_status(http, running, {"cancelled"})
+        assert http.delete(f"/v1/jobs/{running}").status_code == 200
