@@ -66,7 +66,7 @@ def resend_due(settings: Settings) -> int:
         log.warning("pruning delivered broker messages failed: %s", exc)
     try:
         with session_for(settings.database_url) as session:
-            worker_registry.prune(session, settings.heartbeat_stale_s)   # killed workers' rows
+            worker_registry.prune(session, worker_registry.stale_after(settings.heartbeat_stale_s))
     except Exception as exc:  # noqa: BLE001 — e.g. a database not yet migrated to the registry
         log.warning("pruning the worker registry failed: %s", exc)
     return sent

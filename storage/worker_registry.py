@@ -17,6 +17,12 @@ from storage.models import WORKER_STATES, Job, Worker, utcnow
 BEAT_INTERVAL_S = 1.0
 
 
+def stale_after(heartbeat_stale_s: float) -> float:
+    """When a worker counts as gone: ten missed beats, or the job stale limit if shorter. A
+    job waits the longer limit before it is taken over; the list need not."""
+    return min(heartbeat_stale_s, 10 * BEAT_INTERVAL_S)
+
+
 @dataclass(frozen=True)
 class Process:
     """One worker process: the name it records on its jobs, where it runs, when it started."""

@@ -74,8 +74,8 @@ class RegistryBeat:
     def _refuse_a_taken_name(self) -> None:
         try:
             with session_for(self.settings.database_url) as session:
-                other = worker_registry.name_taken(session, self.process,
-                                                   self.settings.heartbeat_stale_s)
+                other = worker_registry.name_taken(session, self.process, worker_registry.stale_after(
+                    self.settings.heartbeat_stale_s))
         except Exception as exc:  # noqa: BLE001 — cannot tell; the beats will keep trying
             log.warning("could not check the worker registry: %s", exc)
             return

@@ -21,7 +21,8 @@ class RegistryUnreadable(Exception):
 def live_workers(settings: Settings) -> list[dict]:
     try:
         with session_for(settings.database_url) as session:
-            return worker_registry.live(session, settings.heartbeat_stale_s, settings.queue)
+            return worker_registry.live(session, worker_registry.stale_after(
+                settings.heartbeat_stale_s), settings.queue)
     except Exception as exc:  # noqa: BLE001 — said in one line, without the SQL
         first = str(exc).splitlines()[0] if str(exc) else ""
         raise RegistryUnreadable(f"the worker registry cannot be read ({type(exc).__name__}: "

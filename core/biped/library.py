@@ -90,5 +90,8 @@ class LibraryIndex:
             raise ValueError("state: too large to compare with the library's starts (give "
                              "z, x_dot, z_dot in m and m/s)")
         distance, k = tree.query(scaled)
+        if not np.isfinite(distance):    # its squared distance overflows: no start is nearest
+            raise ValueError("state: too far from every start of the library to compare (give "
+                             "z, x_dot, z_dot in m and m/s)")
         index = int(members[k])
         return NearestTrajectory(index, float(distance), self.starts[index])

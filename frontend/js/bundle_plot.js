@@ -33,7 +33,8 @@ function wrappedPoints(xs, ys, axis) {
   const period = axis.upper - axis.lower;
   const out = { xs: [], values: [] };
   xs.forEach((x, i) => {
-    const w = axis.lower + ((((x - axis.lower) % period) + period) % period);
+    let w = axis.lower + ((((x - axis.lower) % period) + period) % period);
+    if (axis.upper - w < 1e-6 * period) w = axis.lower;  // −π stored as float32 lies just below −π
     const last = out.xs[out.xs.length - 1];
     if (i && Math.abs(w - last) > period / 2) { out.xs.push(NaN); out.values.push(NaN); }
     out.xs.push(w);

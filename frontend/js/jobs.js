@@ -8,6 +8,7 @@ import { TrajectoryView } from "./trajectory_plot.js";
 
 const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
 const LIST_LIMIT = 100;     // GET /v1/jobs's default limit
+const QUIET_S = 15;         // a running job's heartbeat beats every 0.5 s; this long silent is news
 const shownFraction = new Map();   // job id → the bar's value, which never moves back
 
 function cell(text, testid) {
@@ -69,29 +70,38 @@ function stageText(p) {
   return `stage ${p.stage_index} of ${p.stages}: ${p.stage}`;
 }
 
-function jobRow(job, selected, onSelect) {
+function jobRow(job, onSelect) {
   const tr = document.createElement("tr");
   tr.dataset.testid = "job-row";
   tr.dataset.jobId = job.id;
+  const status = cell("", "job-status");
+  const bar = document.createElement("progress");
+  bar.max = 1;
+  bar.dataset.testid = "job-progress";
+  const prog = cell("", null);
+  prog.append(bar, document.createTextNode(""));
+  const id = cell(job.id.slice(0, 8), "job-id");
+  id.title = job.id;
+  tr.append(id, cell(job.kind), cell(""), status, prog, cell(""));
+  tr.addEventListener("click", () => onSelect(job.id));
+  return tr;
+}
+
+// A row's cells from the job. Rows are kept and refilled on every poll, not rebuilt: a row
+// replaced between a press and its release got no click (1–5 clicks of 20 were lost).
+function fillRow(tr, job, selected) {
   tr.dataset.status = job.status;
-  if (selected) tr.classList.add("selected");
+  tr.classList.toggle("selected", selected);
   const spec = job.spec || {};
   const model = typeof spec.model === "string" ? spec.model
     : spec.model ? spec.model.name : spec.name || spec.scenario; // a recipe's name, a pi2 scenario
-  const status = cell(job.status, "job-status");
+  const [, , modelCell, status, prog, created] = tr.cells;
+  modelCell.textContent = model || "";
+  status.textContent = job.status;
   status.className = `status ${job.status}`;
-  const bar = document.createElement("progress");
-  bar.max = 1;
-  bar.value = fraction(job);
-  bar.dataset.testid = "job-progress";
-  const prog = cell("", null);
-  prog.append(bar, " ", progressText(job));
-  const id = cell(job.id.slice(0, 8), "job-id");
-  id.title = job.id;
-  tr.append(id, cell(job.kind), cell(model || ""), status, prog,
-    cell(job.created_at ? new Date(job.created_at).toLocaleTimeString() : ""));
-  tr.addEventListener("click", () => onSelect(job.id));
-  return tr;
+  prog.firstChild.value = fraction(job);
+  prog.lastChild.textContent = ` ${progressText(job)}`;
+  created.textContent = job.created_at ? new Date(job.created_at).toLocaleTimeString() : "";
 }
 
 // What the worker registry says, so that a queued job's wait has a visible reason.
@@ -143,7 +153,7 @@ export class JobList {
     this.showWorkers(registry);
     if (listed.status === "rejected") throw listed.reason;
     const jobs = listed.value;
-    this.tbody.replaceChildren(...jobs.map((j) => jobRow(j, j.id === this.selected, (id) => this.select(id, true))));
+    this.showRows(jobs);
     this.note.textContent = jobs.length >= LIST_LIMIT
       ? `The newest ${LIST_LIMIT} jobs are listed; filter by status to reach others.` : "";
     const current = jobs.find((j) => j.id === this.selected);
@@ -153,6 +163,19 @@ export class JobList {
     else if (shown && shown.id === this.selected && !TERMINAL.has(shown.status)) {
       this.detail.update(await getJob(this.selected));
     }
+  }
+
+  // The rows in the list's order, each kept from the last poll where it was there; the
+  // table's children change only when the jobs listed or their order do.
+  showRows(jobs) {
+    const kept = new Map([...this.tbody.rows].map((tr) => [tr.dataset.jobId, tr]));
+    const rows = jobs.map((job) => {
+      const tr = kept.get(job.id) || jobRow(job, (id) => this.select(id, true));
+      fillRow(tr, job, job.id === this.selected);
+      return tr;
+    });
+    const same = rows.length === this.tbody.rows.length && rows.every((tr, i) => this.tbody.rows[i] === tr);
+    if (!same) this.tbody.replaceChildren(...rows);
   }
 
   // registry: the settled GET /v1/workers (a 404: an older service, which has no registry)
@@ -285,6 +308,10 @@ function detailProgress(job) {
   if (p.elapsed_s !== undefined && p.elapsed_s !== null) parts.push(`elapsed ${Number(p.elapsed_s).toFixed(1)} s`);
   if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) parts.push(`ETA ${Number(p.eta_s).toFixed(1)} s`);
   if (TERMINAL.has(job.status)) return parts.length ? `${job.status} · last progress: ${parts.join(" · ")}` : job.status;
+  const quiet = job.status === "running" && job.heartbeat_at ? (Date.now() - Date.parse(job.heartbeat_at)) / 1000 : 0;
+  if (quiet > QUIET_S) {   // its worker was killed or cut off: the job is taken over after the stale limit
+    parts.push(`no heartbeat for ${Math.round(quiet)} s: its worker may be lost`);
+  }
   return parts.join(" · ") || job.status;
 }
 

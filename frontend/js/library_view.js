@@ -35,8 +35,9 @@ export class LibraryView {
     this.jobId = job.id;
     this.root.hidden = false;
     const params = (job.spec && job.spec.params) || {};
-    this.q("library-z").value = String(middle(params, "apex_z"));
-    this.q("library-x-dot").value = String(middle(params, "x_dot"));
+    const shown = (v) => String(Number(v.toPrecision(12)));     // 1.05, not 1.0499999999999998
+    this.q("library-z").value = shown(middle(params, "apex_z"));
+    this.q("library-x-dot").value = shown(middle(params, "x_dot"));
     this.q("library-z-dot").value = "0";
     this.q("library-phase").value = "flight";
     return this.find();
@@ -55,15 +56,23 @@ export class LibraryView {
     try {
       hit = await libraryNearest(this.jobId, state, this.q("library-phase").value);
     } catch (e) {
-      if (generation === this.generation) message.textContent = e.message;
+      if (generation !== this.generation) return;
+      message.textContent = e.message;
+      this.blank();                                  // the last trajectory is not this answer
       return;
     }
     if (generation !== this.generation) return;     // a newer lookup, or another job
     this.draw(hit);
     const s = hit.start;
     message.textContent = `trajectory ${hit.index}: ${PHASE_NAMES[s.phase] || `phase ${s.phase}`} at z ${formatTick(s.z)} m, `
-      + `x_dot ${formatTick(s.x_dot)}, z_dot ${formatTick(s.z_dot)} m/s · distance ${formatTick(hit.distance)} · `
+      + `x_dot ${formatTick(s.x_dot)}, z_dot ${formatTick(s.z_dot)} m/s · distance ${formatTick(hit.distance)} (in steps of 0.01 m, 0.1 m/s) · `
       + `${hit.rows.length} rows · lookup ${formatTick(hit.lookup_us)} µs`;
+  }
+
+  blank() {
+    const canvas = this.q("library-canvas");
+    canvas.getContext("2d").clearRect(0, 0, canvas.width, canvas.height);
+    delete canvas.dataset.index;
   }
 
   draw(hit) {

@@ -63,6 +63,7 @@ export class SliceView {
     this.q("heatmap-component-label").hidden = components < 2;
     this.q("heatmap-component-name").textContent = extra.name || "component";  // action, quantity …
     this.componentNames = components > 1 || extra.labels ? names : null;
+    this.componentUnit = extra.unit || "";       // a single action's unit (the pendulum's N*m)
     this.renderAt();
   }
 
@@ -71,8 +72,11 @@ export class SliceView {
   title(component) {
     const artifact = this.artifact;
     if (this.componentNames) return `${artifact.name}: ${this.componentNames[component]}`;
-    const unit = artifact.attrs && artifact.attrs.unit;
-    return unit ? `${artifact.name} [${unit}]` : artifact.name;
+    const attrs = artifact.attrs || {};
+    const unit = attrs.unit || this.componentUnit;
+    const name = attrs.quantity && attrs.quantity !== artifact.name && this.componentUnit
+      ? `${artifact.name}: ${attrs.quantity}` : artifact.name;     // "policy: hip_torque [N*m]"
+    return unit ? `${name} [${unit}]` : name;
   }
 
   renderAt() {

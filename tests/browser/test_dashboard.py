@@ -370,6 +370,22 @@ def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):
         bare.stop()
 
 
+def test_the_rows_stay_the_same_elements_between_polls(page, service, client, spec):
+    """Found by probing (2026-12-20): the list rebuilt every row each second, so a click
+    whose press and release straddled a poll was lost (1-5 of 20)."""
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
+                tolerance=1e-12, max_iterations=4000)
+    job = client.submit(spec)                      # running: its progress cell changes each poll
+    open_dashboard(page, service.url)
+    expect(row(page, job.id)).to_have_attribute("data-status", "running", timeout=60_000)
+    page.evaluate("id => { window.kept = document.querySelector(`[data-job-id='${id}']`); }", job.id)
+    first = row(page, job.id).get_by_test_id("job-progress").evaluate("b => b.value")
+    page.wait_for_timeout(2500)
+    assert page.evaluate("id => window.kept === document.querySelector(`[data-job-id='${id}']`)", job.id)
+    assert row(page, job.id).get_by_test_id("job-progress").evaluate("b => b.value") > first
+    job.cancel()
+
+
 def test_a_finished_job_is_deleted_from_the_detail_panel(page, service, client, spec):
     job = client.submit(spec).wait(progress=False, timeout=120)
     open_dashboard(page, service.url)

@@ -296,6 +296,10 @@ def test_a_motion_library_is_not_drawn_as_one_rollout(page, service, client):
     times = [r[0] for r in expected["rows"]]
     assert t0 == pytest.approx(min(times)) and t1 == pytest.approx(max(times))
     assert plot_pixels(canvas)["nonWhite"] > 500
+    page.fill("[data-testid=library-z]", "1e200")            # found by probing: a 500
+    page.click("[data-testid=library-find]")
+    expect(message).to_contain_text("too far from every start")
+    expect(canvas).not_to_have_attribute("data-index", re.compile("."))   # the old one is gone
     page.fill("[data-testid=library-z]", "")                 # a bad start is said, not sent
     page.click("[data-testid=library-find]")
     expect(message).to_have_text("give z, x_dot and z_dot as numbers")
@@ -338,3 +342,6 @@ def test_the_pendulum_rollouts_are_drawn_as_bundles(page, service, client):
     expect(page.locator("[data-testid=artifact-chart][data-group^='bundle-rollout_states']")).to_have_count(1)
     assert plot_pixels(canvas)["nonWhite"] > 500
     page.get_by_test_id("trajectory").screenshot(path="/tmp/strider-bundles.png")
+    # a single action's quantity and unit make the title (found by probing: just "policy")
+    page.select_option("[data-testid=heatmap-artifact]", "policy")
+    expect(page.get_by_test_id("heatmap-canvas")).to_have_attribute("data-title", "policy: hip_torque [N*m]")

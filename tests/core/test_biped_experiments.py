@@ -134,6 +134,10 @@ def test_a_motion_library_rolls_out_every_start_and_finds_the_nearest(basins):
     for k in (0, 13, 23):
         probe = starts[k, 1:] + np.array([0.001, 0.01, 0.005])
         assert index.nearest(probe, int(starts[k, 0])).index == k
+    # found by probing (2026-12-20): a start this far off overflowed the squared distance,
+    # and scipy's "no neighbour" index n raised an IndexError (a 500 from the API)
+    with pytest.raises(ValueError, match="too far from every start"):
+        index.nearest(np.array([1e200, 0.0, 0.0]))
 
 
 def test_spring_damper_legs_reach_the_model():
