@@ -40,6 +40,8 @@ def resend(settings: Settings, job_ids: list[str]) -> int:
 def lost_messages(settings: Settings, session, candidates: list[str]) -> list[str]:
     """Of queued jobs due for a resend (longest unsent first), as many as the queue lacks
     messages for; all of them when the broker cannot be asked."""
+    if not candidates:                  # the usual round: nothing to ask the broker about
+        return []
     found = waiting_messages(settings.broker_url, settings.queue)
     if found is None:
         return candidates

@@ -8,11 +8,9 @@
 
 import { ArtifactChart } from "./artifact_chart.js";
 import { axisPoints, isGridAxis } from "./heatmap.js";
-import { COLOURS, drawLines } from "./line_plot.js";
+import { COLOURS, drawLines, nullToNaN, withUnit } from "./line_plot.js";
 
 const axes = (artifact) => artifact.axes || [];
-const nullToNaN = (v) => (v === null ? NaN : v);
-const withUnit = (name, unit) => (unit ? `${name} [${unit}]` : name);
 
 export function isBundle(artifact) {
   const [first, second, third] = axes(artifact);

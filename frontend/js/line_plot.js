@@ -5,6 +5,9 @@
 import { formatTicks, ticks } from "./heatmap.js";
 
 export const MARGIN = { left: 64, right: 150, top: 26, bottom: 44 };
+// JSON's null (a value that was not finite) as NaN, which breaks a line; "name [unit]".
+export const nullToNaN = (v) => (v === null ? NaN : v);
+export const withUnit = (name, unit) => (unit ? `${name} [${unit}]` : name);
 export const COLOURS = ["#2e6bd8", "#d8572e", "#1a8a4a", "#8a3fc4", "#c49a00", "#0f9aa8", "#c43f7a", "#5c6370"];
 
 function range(series, value) {

@@ -16,7 +16,7 @@ import { ArtifactChart } from "./artifact_chart.js";
 import { bundleCharts } from "./bundle_plot.js";
 import { el } from "./dom.js";
 import { axisPoints, isGridAxis } from "./heatmap.js";
-import { allPositive, COLOURS, drawLines } from "./line_plot.js";
+import { allPositive, COLOURS, drawLines, nullToNaN, withUnit } from "./line_plot.js";
 
 const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart order; other kinds follow
 const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances",
@@ -65,8 +65,6 @@ const curveRank = (artifact) => (/cost|curve/.test(artifact.name) ? 0 : 1);
 // The plain trajectory (x, ddp_u, walk_minimax_states) before the value gradient (value_x).
 const rank = (artifact) => (artifact.name.includes("value") ? 1 : 0);
 
-const nullToNaN = (v) => (v === null ? NaN : v);
-const withUnit = (name, unit) => (unit ? `${name} [${unit}]` : name);
 
 // The table's own dt attribute, else the job's (a ddp spec's dt, or a recipe's dt parameter).
 function timeStep(job, table) {
