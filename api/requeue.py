@@ -1,8 +1,9 @@
 """A job is never lost: the API re-sends job ids the broker may have dropped.
 
 At startup, and then every few seconds, queued jobs not sent for ``reenqueue_after_s`` are
-sent again, but only as many as the broker lacks: with Q jobs waiting and M messages on the
-queue, the Q − M longest unsent (so jobs waiting behind a busy worker pile up no duplicates).
+sent again: every one whose send was never confirmed, and of the others only as many as the
+broker lacks: with Q jobs waiting and M messages on the queue, the Q − M longest unsent (so
+jobs waiting behind a busy worker pile up no duplicates).
 Running jobs whose worker stopped beating are sent again too, up to ``max_retries`` times a
 job; a job whose worker is lost once more fails. The duplicates that remain are harmless: a
 worker claims a job in SQL before it runs it.
@@ -17,6 +18,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from storage import artifacts, jobs, worker_registry
 from storage.db import session_for
+from storage.models import utcnow
 from storage.queue import enqueue, prune_delivered, waiting_messages
 from storage.settings import Settings
 
@@ -37,20 +39,26 @@ def resend(settings: Settings, job_ids: list[str]) -> int:
     return sent
 
 
-def lost_messages(settings: Settings, session, candidates: list[str]) -> list[str]:
-    """Of queued jobs due for a resend (longest unsent first), as many as the queue lacks
-    messages for; all of them when the broker cannot be asked."""
-    if not candidates:                  # the usual round: nothing to ask the broker about
-        return []
+def lost_messages(settings: Settings, session, older_than_s: float) -> list[str]:
+    """Queued jobs to send again: each never confirmed sent, and of those sent over
+    ``older_than_s`` ago (longest unsent first) as many as the queue lacks messages for, or
+    all of them when the broker cannot be asked. Only jobs confirmed sent before the broker
+    is read are counted against its messages: one being submitted meanwhile is not yet a
+    message, and counting it would send an older job twice."""
+    unsent = jobs.queued_unsent(session, older_than_s)
+    sent = jobs.queued_sent(session, older_than_s)
+    if not sent:                        # the usual round: nothing to ask the broker about
+        return unsent
+    asked_at = utcnow()
     found = waiting_messages(settings.broker_url, settings.queue)
     if found is None:
-        return candidates
-    return candidates[:max(0, jobs.waiting(session) - found)]
+        return unsent + sent
+    return unsent + sent[:max(0, jobs.waiting_sent_by(session, asked_at) - found)]
 
 
 def resend_all_queued(settings: Settings) -> int:
     with session_for(settings.database_url) as session:
-        return resend(settings, lost_messages(settings, session, jobs.queued_due(session, 0)))
+        return resend(settings, lost_messages(settings, session, 0))
 
 
 def resend_due(settings: Settings) -> int:
@@ -60,7 +68,7 @@ def resend_due(settings: Settings) -> int:
         for job_id in closed:
             artifacts.remove_tree(settings.artifact_dir, job_id)   # dead workers' partial files
         due = jobs.abandoned_running(session, settings.reenqueue_after_s, settings.heartbeat_stale_s)
-        due += lost_messages(settings, session, jobs.queued_due(session, settings.reenqueue_after_s))
+        due += lost_messages(settings, session, settings.reenqueue_after_s)
     sent = resend(settings, due)
     try:
         prune_delivered(settings.broker_url)

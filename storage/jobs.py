@@ -56,15 +56,29 @@ def mark_enqueued(session: Session, job_id: str) -> None:
     session.commit()
 
 
-def queued_due(session: Session, older_than_s: float) -> list[str]:
-    """Queued jobs (no cancel asked) not sent for ``older_than_s``, the longest unsent first:
-    those whose message the broker may have lost."""
-    sent_before = utcnow() - timedelta(seconds=older_than_s)
+def queued_unsent(session: Session, older_than_s: float) -> list[str]:
+    """Queued jobs (no cancel asked) no send of which was confirmed, created (or handed back)
+    over ``older_than_s`` ago: the submission's send failed, or the API stopped before it
+    recorded one. Younger ones are still being sent."""
     query = (select(Job.id)
              .where(Job.status == "queued", Job.cancel_requested.is_(False),
-                    or_(Job.enqueued_at.is_(None), Job.enqueued_at <= sent_before))
-             .order_by(Job.enqueued_at.is_not(None), Job.enqueued_at, Job.created_at))
+                    Job.enqueued_at.is_(None), Job.created_at <= _ago(older_than_s))
+             .order_by(Job.created_at))
     return list(session.scalars(query))
+
+
+def queued_sent(session: Session, older_than_s: float) -> list[str]:
+    """Queued jobs (no cancel asked) last sent over ``older_than_s`` ago, the longest unsent
+    first: those whose message the broker may have lost."""
+    query = (select(Job.id)
+             .where(Job.status == "queued", Job.cancel_requested.is_(False),
+                    Job.enqueued_at <= _ago(older_than_s))
+             .order_by(Job.enqueued_at, Job.created_at))
+    return list(session.scalars(query))
+
+
+def _ago(seconds: float) -> datetime:
+    return utcnow() - timedelta(seconds=seconds)
 
 
 def abandoned_running(session: Session, older_than_s: float, stale_s: float) -> list[str]:
@@ -77,10 +91,12 @@ def abandoned_running(session: Session, older_than_s: float, stale_s: float) -> 
     return list(session.scalars(query))
 
 
-def waiting(session: Session) -> int:
-    """How many queued jobs wait for a worker (a queued job flagged for cancel runs never)."""
+def waiting_sent_by(session: Session, moment: datetime) -> int:
+    """How many queued jobs wait for a worker with a send confirmed by ``moment``: each has
+    its message on the queue then, unless the broker lost it. (A queued job flagged for
+    cancel runs never.)"""
     return session.scalar(select(func.count()).select_from(Job).where(
-        Job.status == "queued", Job.cancel_requested.is_(False)))
+        Job.status == "queued", Job.cancel_requested.is_(False), Job.enqueued_at <= moment))
 
 
 def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s: float,

@@ -79,16 +79,23 @@ def test_due_for_enqueue_finds_what_the_broker_may_have_lost(session):
     alive = jobs.create(session, "dp", {}, "h").id
     jobs.claim(session, alive, "b", "v1", stale_s=60)
     age_heartbeat(session, abandoned, 120)
-    assert jobs.queued_due(session, older_than_s=30) == [never_sent]
+    assert jobs.queued_unsent(session, older_than_s=30) == []     # its submission is sending it
+    assert jobs.queued_unsent(session, older_than_s=0) == [never_sent]
+    assert jobs.queued_sent(session, older_than_s=30) == []
     assert jobs.abandoned_running(session, older_than_s=30, stale_s=60) == [abandoned]
-    assert jobs.waiting(session) == 2
-    # the longest unsent first: never sent, then sent long ago
+    # only a confirmed send counts as a message on the queue
+    assert jobs.waiting_sent_by(session, utcnow()) == 1
+    assert jobs.waiting_sent_by(session, utcnow() - timedelta(seconds=10)) == 0
+    session.execute(update(Job).where(Job.id.in_([just_sent, never_sent]))
+                    .values(created_at=utcnow() - timedelta(seconds=100)))
     session.execute(update(Job).where(Job.id == just_sent)
                     .values(enqueued_at=utcnow() - timedelta(seconds=100)))
     session.commit()
-    assert jobs.queued_due(session, older_than_s=30) == [never_sent, just_sent]
+    assert jobs.queued_unsent(session, older_than_s=30) == [never_sent]
+    assert jobs.queued_sent(session, older_than_s=30) == [just_sent]
     jobs.request_cancel(session, never_sent)        # a cancelled one is sent no more
-    assert jobs.queued_due(session, older_than_s=30) == [just_sent] and jobs.waiting(session) == 1
+    assert jobs.queued_unsent(session, older_than_s=0) == []
+    assert jobs.waiting_sent_by(session, utcnow()) == 1
 
 
 def test_release_puts_a_job_back_and_cancel_abandoned_closes_it(session):

@@ -99,6 +99,38 @@ def test_the_embedded_broker_drops_what_it_delivered(tmp_path):
         service.stop()
 
 
+def test_a_job_submitted_during_a_round_sends_no_other_job_twice(session, tmp_path):
+    """Found by CI (2026-12-20): a round that ran between a submission's row and its message
+    counted the new job among those the broker should hold, found one message too few, and
+    sent an older job a second time."""
+    import sqlite3
+    from datetime import timedelta
+
+    from sqlalchemy import update
+
+    from api.requeue import lost_messages
+    from storage.models import Job, utcnow
+    from storage.queue import enqueue
+    from storage.settings import Settings
+
+    settings = Settings(data_dir=tmp_path / "data")
+    settings.ensure_dirs()
+    sent = [jobs.create(session, "dp", {}, "h").id for _ in range(3)]
+    for job_id in sent:
+        enqueue(settings.broker_url, settings.queue, job_id)
+        jobs.mark_enqueued(session, job_id)
+    session.execute(update(Job).where(Job.id.in_(sent))
+                    .values(enqueued_at=utcnow() - timedelta(seconds=100)))
+    session.commit()
+    jobs.create(session, "dp", {}, "h")                 # stored; its message is not sent yet
+    assert lost_messages(settings, session, 30) == []
+    broker = sqlite3.connect(settings.data_dir / "broker.sqlite", timeout=30)
+    with broker:                                        # the broker loses one message
+        broker.execute("DELETE FROM kombu_message WHERE id = (SELECT min(id) FROM kombu_message)")
+    broker.close()
+    assert lost_messages(settings, session, 30) == sent[:1]
+
+
 def test_jobs_waiting_for_a_worker_pile_up_no_duplicates_and_lost_ones_are_sent_again(tmp_path):
     """Found by probing (2026-12-20): each queued job was sent again every 30 s while no
     worker took it, so 500 jobs behind a long one put ~1,000 duplicate messages a minute into
