@@ -65,10 +65,12 @@ export async function request(method, path, body) {
 export const getJson = async (path) => (await request("GET", path)).json();
 export const postJson = async (path, body) => (await request("POST", path, body)).json();
 
-// The newest jobs without results and artifacts (a poll every second; getJob has them).
-export function listJobs(status = "") {
+// The newest jobs without results and artifacts (a poll every second; getJob has them);
+// before: a job id, for the page of jobs older than it.
+export function listJobs(status = "", before = null) {
   const params = new URLSearchParams({ view: "summary" });
   if (status) params.set("status", status);
+  if (before) params.set("before", before);
   return getJson(`/v1/jobs?${params}`).then((b) => (Array.isArray(b) ? b : b.jobs || []));
 }
 export const listWorkers = () => getJson("/v1/workers").then((b) => b.workers);

@@ -118,15 +118,39 @@ export function workerText(workers) {
   return `Workers: ${parts.join(", ")}.`;
 }
 
+// The list shows one page of LIST_LIMIT jobs, newest first; "Older jobs" pages on through
+// GET /v1/jobs?before=<the page's last job>, and each page is polled like the first.
 export class JobList {
-  constructor(tbody, detail, filter, note, workerNote) {
+  // pager: the note under the list and its "older" and "newer" buttons
+  constructor(tbody, detail, filter, pager, workerNote) {
     this.tbody = tbody;
     this.detail = detail;
     this.filter = filter;
-    this.note = note;
+    this.pager = pager;
     this.workerNote = workerNote;
     this.selected = null;
-    filter.addEventListener("change", () => this.refresh());
+    this.cursors = [];      // per page shown past the first: the id of the last job before it
+    filter.addEventListener("change", () => this.showPage([]));
+    pager.older.addEventListener("click", () => {
+      const last = this.tbody.rows[this.tbody.rows.length - 1];
+      if (last) this.showPage([...this.cursors, last.dataset.jobId]);
+    });
+    pager.newer.addEventListener("click", () => this.showPage(this.cursors.slice(0, -1)));
+  }
+
+  showPage(cursors) {
+    this.cursors = cursors;
+    return this.refresh().catch(() => {});      // the next poll reports a lost connection
+  }
+
+  currentPage() {
+    return `${this.filter.value}|${this.cursors[this.cursors.length - 1] || ""}`;
+  }
+
+  // A job just submitted from a form: the first page, where it is listed, and its detail.
+  showSubmitted(id) {
+    this.cursors = [];
+    this.select(id);
   }
 
   // scroll: bring the detail into view (a click in the list; a submitted job stays put). The
@@ -149,13 +173,19 @@ export class JobList {
   }
 
   async refresh() {
-    const [listed, registry] = await Promise.allSettled([listJobs(this.filter.value), listWorkers()]);
+    const cursor = this.cursors[this.cursors.length - 1] || null;
+    const page = this.currentPage();
+    const [listed, registry] = await Promise.allSettled([listJobs(this.filter.value, cursor), listWorkers()]);
     this.showWorkers(registry);
-    if (listed.status === "rejected") throw listed.reason;
+    if (page !== this.currentPage()) return;   // a click moved to another page meanwhile
+    if (listed.status === "rejected") {
+      // the job the page starts after was deleted: the pages are renumbered from the first
+      if (cursor && listed.reason.status === 422) return this.showPage([]);
+      throw listed.reason;
+    }
     const jobs = listed.value;
     this.showRows(jobs);
-    this.note.textContent = jobs.length >= LIST_LIMIT
-      ? `The newest ${LIST_LIMIT} jobs are listed; filter by status to reach others.` : "";
+    this.showPager(jobs.length);
     const current = jobs.find((j) => j.id === this.selected);
     const shown = this.detail.job;
     if (current) this.detail.update(current);
@@ -176,6 +206,15 @@ export class JobList {
     });
     const same = rows.length === this.tbody.rows.length && rows.every((tr, i) => this.tbody.rows[i] === tr);
     if (!same) this.tbody.replaceChildren(...rows);
+  }
+
+  showPager(count) {
+    const first = this.cursors.length * LIST_LIMIT;
+    const { note, older, newer } = this.pager;
+    note.textContent = !count ? (first ? "No older jobs." : "")
+      : first || count >= LIST_LIMIT ? `Jobs ${first + 1}–${first + count}, newest first.` : "";
+    older.hidden = count < LIST_LIMIT;
+    newer.hidden = !first;
   }
 
   // registry: the settled GET /v1/workers (a 404: an older service, which has no registry)

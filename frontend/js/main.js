@@ -50,12 +50,14 @@ async function start() {
     kind.dispatchEvent(new Event("change"));
     pi2.continueFrom(job);
   }, (id) => list.forget(id));
+  const pager = { note: $("[data-testid=job-list-note]"), older: $("[data-testid=older-jobs]"),
+    newer: $("[data-testid=newer-jobs]") };
   list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"),
-    $("[data-testid=job-list-note]"), $("[data-testid=worker-note]"));
-  const form = new JobForm($("[data-testid=submit-form]"), (job) => list.select(job.id));
-  const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.select(job.id));
-  new DDPForm($("[data-testid=ddp-form]"), (job) => list.select(job.id));
-  pi2 = new PI2Form($("[data-testid=pi2-form]"), (job) => list.select(job.id));
+    pager, $("[data-testid=worker-note]"));
+  const form = new JobForm($("[data-testid=submit-form]"), (job) => list.showSubmitted(job.id));
+  const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.showSubmitted(job.id));
+  new DDPForm($("[data-testid=ddp-form]"), (job) => list.showSubmitted(job.id));
+  pi2 = new PI2Form($("[data-testid=pi2-form]"), (job) => list.showSubmitted(job.id));
   kind.addEventListener("change", () => {
     $("[data-testid=submit-form]").hidden = kind.value !== "dp";
     $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";

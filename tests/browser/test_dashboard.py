@@ -404,3 +404,36 @@ def test_a_finished_job_is_deleted_from_the_detail_panel(page, service, client, 
     assert "#job=" not in page.url
     assert job.id not in {j["id"] for j in client.get_json("/v1/jobs", view="summary")["jobs"]}
     assert page.request.get(f"{service.url}/v1/jobs/{job.id}").status == 404
+
+
+def test_older_jobs_are_reached_page_by_page(page, tmp_path, spec):
+    """The list showed the newest 100 jobs and no way past them."""
+    from tests.conftest import start_service
+
+    bare = start_service(tmp_path / "many-jobs", workers=0)
+    try:
+        with Client(bare.url, token="") as client:
+            ids = [client.submit(spec).id for _ in range(105)]       # newest last
+        open_dashboard(page, bare.url)
+        rows = page.get_by_test_id("job-row")
+        older, newer = page.get_by_test_id("older-jobs"), page.get_by_test_id("newer-jobs")
+        note = page.get_by_test_id("job-list-note")
+        expect(rows).to_have_count(100)
+        expect(note).to_have_text("Jobs 1–100, newest first.")
+        expect(newer).to_be_hidden()
+        assert rows.first.get_attribute("data-job-id") == ids[-1]
+        older.click()
+        expect(rows).to_have_count(5)
+        expect(note).to_have_text("Jobs 101–105, newest first.")
+        assert [r.get_attribute("data-job-id") for r in rows.all()] == ids[4::-1]
+        expect(older).to_be_hidden()
+        page.wait_for_timeout(1500)                   # the older page is polled as it is
+        expect(rows).to_have_count(5)
+        rows.first.click()
+        expect(page.get_by_test_id("job-detail")).to_contain_text(ids[4])
+        newer.click()
+        expect(rows).to_have_count(100)
+        expect(newer).to_be_hidden()
+        assert rows.first.get_attribute("data-job-id") == ids[-1]
+    finally:
+        bare.stop()
