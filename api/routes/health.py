@@ -48,6 +48,7 @@ async def _workers(settings: Settings) -> dict:
     except RegistryUnreadable as exc:
         return {"workers": None, "warning": str(exc)}
     counts = {state: sum(w["state"] == state for w in found) for state in ("ready", "starting")}
+    counts["busy"] = sum(w["state"] == "ready" and w["job_id"] is not None for w in found)
     body: dict = {"workers": counts}
     if not counts["ready"]:
         body["warning"] = (f"no worker is ready on queue '{settings.queue}': queued jobs wait "

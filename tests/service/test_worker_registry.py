@@ -105,18 +105,19 @@ def test_workers_appear_show_their_job_and_leave(bare_service):
     with bare_service.client() as http:
         assert http.get("/v1/workers").json() == {"workers": []}
         health = http.get("/v1/health").json()
-        assert health["status"] == "ok" and health["workers"] == {"ready": 0, "starting": 0}
+        assert health["status"] == "ok" and health["workers"] == {"ready": 0, "starting": 0, "busy": 0}
         assert f"no worker is ready on queue '{bare_service.queue}'" in health["warning"]
 
         proc = bare_service.start_worker()
         [worker] = wait_for_workers(http, lambda ws: [w["state"] for w in ws] == ["ready"])
         assert worker["pid"] == proc.pid and worker["queue"] == bare_service.queue
         health = http.get("/v1/health").json()
-        assert health["workers"] == {"ready": 1, "starting": 0} and "warning" not in health
+        assert health["workers"] == {"ready": 1, "starting": 0, "busy": 0} and "warning" not in health
 
         job_id = http.post("/v1/jobs", json=MEDIUM_SOLVE).json()["id"]
         [worker] = wait_for_workers(http, lambda ws: ws and ws[0]["job_id"] == job_id)
         assert http.get(f"/v1/jobs/{job_id}").json()["worker"] == worker["name"]
+        assert http.get("/v1/health").json()["workers"] == {"ready": 1, "starting": 0, "busy": 1}
         http.post(f"/v1/jobs/{job_id}/cancel")
         wait_status(http, job_id, {"cancelled"})
 
