@@ -19,7 +19,7 @@ from fastapi.concurrency import run_in_threadpool
 from storage import artifacts, jobs, worker_registry
 from storage.db import session_for
 from storage.models import utcnow
-from storage.queue import enqueue, prune_delivered, waiting_messages
+from storage.queue import declare_queue, enqueue, prune_delivered, waiting_messages
 from storage.settings import Settings
 
 log = logging.getLogger(__name__)
@@ -84,6 +84,8 @@ def resend_due(settings: Settings) -> int:
 
 async def loop(settings: Settings) -> None:
     every_s = max(0.5, min(5.0, settings.reenqueue_after_s / 2))
+    # before the first submission's send races a starting worker's declaration of it
+    await run_in_threadpool(declare_queue, settings.broker_url, settings.queue)
     try:
         n = await run_in_threadpool(resend_all_queued, settings)
         if n:

@@ -3,6 +3,7 @@ so it never imports the workers' code."""
 
 from __future__ import annotations
 
+import time
 from functools import lru_cache
 
 from celery import Celery
@@ -62,6 +63,28 @@ def enqueue_chunk(broker_url: str, queue: str, job_id: str, index: int) -> None:
     """Offer chunk ``index`` of a chunked job to any idle worker."""
     producer(broker_url, queue).send_task(RUN_CHUNK, args=[job_id, index], queue=queue,
                                           ignore_result=True)
+
+
+def declare_queue(broker_url: str, queue: str, tries: int = 5) -> bool:
+    """Create ``queue`` on the broker unless it exists; False when the broker cannot be
+    reached (the caller goes on: Celery retries the connection itself).
+
+    On kombu's SQLAlchemy transport the first declaration inserts the queue's row, and two
+    processes declaring it at once (workers started together on a fresh broker) make one
+    fail on the unique name: a Celery worker stops for good on that error. Declared here
+    first, with retries, the loser finds the winner's row.
+    """
+    for attempt in range(tries):
+        try:
+            with producer(broker_url, queue).connection_for_write() as conn:
+                conn.ensure_connection(max_retries=1, timeout=5)
+                conn.default_channel.queue_declare(queue=queue, durable=True, auto_delete=False)
+            return True
+        except Exception:  # noqa: BLE001 — a lost race (retried) or an unreachable broker
+            if attempt == tries - 1:
+                return False
+            time.sleep(0.2 * (attempt + 1))
+    return False
 
 
 def waiting_messages(broker_url: str, queue: str) -> int | None:

@@ -40,6 +40,9 @@ def main(argv: list[str] | None = None) -> None:
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, _exit_at_once)
     try:
+        from storage.queue import declare_queue
+        if not declare_queue(settings.broker_url, settings.queue):
+            logging.getLogger("workers").warning("the broker did not answer; Celery keeps trying")
         from workers.celery_app import app
         app.worker_main(["worker", "--pool=solo", "--concurrency=1", f"--hostname={args.name}",
                          f"--loglevel={args.loglevel}", f"--queues={settings.queue}",

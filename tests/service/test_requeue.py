@@ -63,8 +63,9 @@ def test_duplicate_deliveries_run_a_job_once(tmp_path):
     try:
         with session_for(service.database_url) as session:
             job_id = jobs.create(session, "dp", LINEAR_MIN_TIME, "d" * 64).id
-        for _ in range(4):  # two workers race for the same id
-            enqueue(service.broker_url, service.queue, job_id)
+            for _ in range(4):  # two workers race for the same id
+                enqueue(service.broker_url, service.queue, job_id)
+            jobs.mark_enqueued(session, job_id)        # as a submission records its send
         with service.client() as http:
             wait_status(http, job_id, {"succeeded", "failed"})
             deadline = time.monotonic() + 60  # the losing deliveries are consumed and skipped
@@ -138,14 +139,15 @@ def test_jobs_waiting_for_a_worker_pile_up_no_duplicates_and_lost_ones_are_sent_
     sent again."""
     import sqlite3
 
-    service = start_service(tmp_path / "waiting", workers=0, env={"STRIDER_REENQUEUE_AFTER_S": "0.5"})
+    # rounds every second; a submission's send is given 2 s before it counts as failed
+    service = start_service(tmp_path / "waiting", workers=0, env={"STRIDER_REENQUEUE_AFTER_S": "2"})
     try:
         broker = sqlite3.connect(service.data_dir / "broker.sqlite", timeout=30)
         waiting = lambda: broker.execute(  # noqa: E731
             "SELECT count(*) FROM kombu_message WHERE visible = 1").fetchone()[0]
         with service.client() as http:
             ids = [http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"] for _ in range(4)]
-            time.sleep(4)                                # eight resend rounds
+            time.sleep(6)                                # six resend rounds
             assert waiting() == 4
             with broker:                                 # the broker loses two messages
                 broker.execute("DELETE FROM kombu_message WHERE id IN "
@@ -154,7 +156,7 @@ def test_jobs_waiting_for_a_worker_pile_up_no_duplicates_and_lost_ones_are_sent_
             while waiting() < 4:
                 assert time.monotonic() < deadline, "lost messages were not sent again"
                 time.sleep(0.2)
-            time.sleep(2)
+            time.sleep(3)                                # three more rounds
             assert waiting() == 4
             service.start_worker()
             for job_id in ids:
@@ -162,3 +164,23 @@ def test_jobs_waiting_for_a_worker_pile_up_no_duplicates_and_lost_ones_are_sent_
         broker.close()
     finally:
         service.stop()
+
+
+def _declare(url):
+    from storage.queue import declare_queue
+    return declare_queue(url, "strider")
+
+
+def test_workers_started_together_on_a_fresh_broker_all_declare_its_queue(tmp_path):
+    """Found by a test run (2026-12-20): two workers started at once on a new SQLite broker
+    both inserted the queue's row, and the one that lost the race on the unique name stopped
+    ("Unrecoverable error: IntegrityError"). Four processes declare at once, ten times over."""
+    import multiprocessing
+    import sqlite3
+
+    for trial in range(10):
+        broker = tmp_path / f"broker-{trial}.sqlite"
+        with multiprocessing.get_context("fork").Pool(4) as pool:
+            assert pool.map(_declare, [f"sqla+sqlite:///{broker}"] * 4) == [True] * 4
+        with sqlite3.connect(broker) as db:
+            assert db.execute("SELECT name FROM kombu_queue").fetchall() == [("strider",)]
