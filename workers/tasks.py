@@ -72,12 +72,13 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
                 log.error("job %s failed:\n%s", job_id, traceback.format_exc())
                 error = f"{type(exc).__name__}: {exc}"
     if status == "lost":
-        log.warning("job %s was taken over by another worker; this attempt stopped", job_id)
         artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
         with session_for(settings.database_url) as session:
             job = jobs.get(session, job_id)
             if job is None or job.status in TERMINAL_STATUSES:   # a checkpoint written since
                 checkpoint.remove_all(settings.artifact_dir, job_id)
+        # logged once its files are gone, so that the line means the attempt left nothing
+        log.warning("job %s was taken over by another worker; this attempt stopped", job_id)
         return status
     with session_for(settings.database_url) as session:
         if status == "interrupted":
@@ -94,8 +95,8 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
             owned = jobs.finish(session, job_id, worker, status,
                                 error=f"recording the result failed: {type(exc).__name__}: {exc}")
         if not owned:  # the checkpoint now belongs to the worker that took the job over
-            log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
             artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
+            log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
             return status
     checkpoint.remove_all(settings.artifact_dir, job_id)
     remove_other_attempts(settings, job_id, attempt)
