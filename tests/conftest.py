@@ -71,6 +71,18 @@ def compile_kernels() -> None:
         _COMPILED.append(True)
 
 
+def wait_workers_ready(url: str, count: int = 1, timeout: float = 300) -> None:
+    """Until ``count`` workers have loaded their kernels (health's ``workers.ready``): a
+    worker's start takes 10-40 s on a slow CI machine, which no job's timing should hold."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        workers = httpx.get(f"{url}/v1/health", timeout=10).json().get("workers") or {}
+        if workers.get("ready", 0) >= count:
+            return
+        time.sleep(0.3)
+    raise RuntimeError(f"{count} worker(s) not ready after {timeout}s")
+
+
 @pytest.fixture(scope="session")
 def local_service():
     """The embedded service as a user starts it (``strider.local.LocalService``), shared by the
@@ -79,6 +91,7 @@ def local_service():
 
     compile_kernels()
     with LocalService(cwd=ROOT) as svc:
+        wait_workers_ready(svc.url)
         yield svc
 
 
@@ -89,6 +102,7 @@ def token_service():
 
     compile_kernels()
     with LocalService(cwd=ROOT, token="test-token") as svc:
+        wait_workers_ready(svc.url)
         yield svc
 
 
@@ -140,6 +154,12 @@ class Service:
             time.sleep(0.3)
         raise RuntimeError(f"service not healthy after {timeout}s:\n{self.log()}")
 
+    def wait_workers_ready(self, count: int) -> None:
+        try:
+            wait_workers_ready(self.url, count)
+        except RuntimeError as exc:
+            raise RuntimeError(f"{exc}:\n{self.log()}") from None
+
     def start_worker(self) -> subprocess.Popen:
         """An extra ``python -m workers`` process on the same settings."""
         log = open(self.data_dir / f"worker-{len(self.extra)}.log", "ab")
@@ -181,7 +201,8 @@ class Service:
 
 def start_service(data_dir: Path, env: dict | None = None, workers: int = 1,
                   healthy: bool = True) -> Service:
-    """Start ``python -m api.serve``; wait until health answers (200, or anything if not ``healthy``)."""
+    """Start ``python -m api.serve``; wait until health answers (200, or anything if not
+    ``healthy``) and, when healthy, until its workers are ready."""
     compile_kernels()
     data_dir.mkdir(parents=True, exist_ok=True)
     port = free_port()
@@ -196,6 +217,8 @@ def start_service(data_dir: Path, env: dict | None = None, workers: int = 1,
                                     preexec_fn=die_with_parent)
     try:
         service.wait_healthy(statuses=(200,) if healthy else (200, 503))
+        if healthy and workers:
+            service.wait_workers_ready(workers)
     except Exception:
         service.stop()
         raise

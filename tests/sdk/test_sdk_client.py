@@ -135,6 +135,10 @@ def test_unreachable_service_is_a_clear_error():
 
 def test_cancel_stops_a_running_job(client, slow_spec):
     job = client.submit(slow_spec)
+    deadline = time.monotonic() + 120           # a busy machine's worker may take a while
+    while job.status() != "running":
+        assert time.monotonic() < deadline, job.data
+        time.sleep(0.1)
     with pytest.raises(WaitTimeout):
         job.wait(progress=False, timeout=1.5, poll=0.2)
     job.cancel()
@@ -212,12 +216,14 @@ def test_wait_rides_out_a_service_restart(tmp_path, make_spec):
         job = client.submit(spec)
     # the service is down now; wait() keeps polling while a new one starts on the same port
     result = {}
-    waiter = threading.Thread(target=lambda: result.update(job=job.wait(progress=False, poll=0.2)))
+    # the restarted service loads its kernels before it answers: minutes on a slow machine
+    waiter = threading.Thread(target=lambda: result.update(job=job.wait(progress=False, poll=0.2,
+                                                                        outage=300)))
     waiter.start()
     time.sleep(1.0)
     assert waiter.is_alive()
     with LocalService(data_dir=tmp_path, cwd=REPO, port=port):
-        waiter.join(timeout=120)
+        waiter.join(timeout=300)
         assert not waiter.is_alive()
     assert result["job"].data["status"] == "succeeded"
     assert result["job"].result["iterations"] == 300

@@ -34,7 +34,7 @@ def run_until_checkpointed(service, http):
     worker = service.start_worker()
     job_id = http.post("/v1/jobs", json=MEDIUM_SOLVE).json()["id"]
     checkpoint = service.data_dir / "artifacts" / job_id / "checkpoint.npz"
-    deadline = time.monotonic() + 90
+    deadline = time.monotonic() + 300                 # the worker loads its kernels first
     while not checkpoint.exists():
         job = http.get(f"/v1/jobs/{job_id}").json()
         assert job["status"] in ("queued", "running"), job
@@ -44,6 +44,33 @@ def run_until_checkpointed(service, http):
     return worker, job_id
 
 
+def pause_outside_a_write(proc, database):
+    """SIGSTOP ``proc``, but not while it holds SQLite's write lock (it writes a few times a
+    second): paused inside a write it would block every other writer for good."""
+    import sqlite3
+    for _ in range(50):
+        os.kill(proc.pid, signal.SIGSTOP)
+        probe = sqlite3.connect(database, timeout=0.5, isolation_level=None)
+        try:
+            probe.execute("BEGIN IMMEDIATE")
+            probe.execute("ROLLBACK")
+            return
+        except sqlite3.OperationalError:             # "database is locked": by the paused one
+            os.kill(proc.pid, signal.SIGCONT)
+            time.sleep(0.05)
+        finally:
+            probe.close()
+    raise AssertionError("the worker held the database's write lock at every try")
+
+
+def wait_gone(path, timeout=10):
+    """A worker removes its files just after it commits the job's outcome."""
+    deadline = time.monotonic() + timeout
+    while path.exists():
+        assert time.monotonic() < deadline, f"{path} is still there"
+        time.sleep(0.1)
+
+
 def finish_on_a_new_worker(service, http, job_id, first_worker_name):
     service.start_worker()
     job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"})
@@ -51,7 +78,7 @@ def finish_on_a_new_worker(service, http, job_id, first_worker_name):
     assert job["result"]["resumed_from"] > 0
     assert job["attempts"] == 2 and job["worker"] != first_worker_name
     assert job["result"]["converged"] is True
-    assert not (service.data_dir / "artifacts" / job_id / "checkpoint.npz").exists()
+    wait_gone(service.data_dir / "artifacts" / job_id / "checkpoint.npz")
 
 
 def test_killed_worker_job_resumes_from_checkpoint(recovery):
@@ -101,7 +128,7 @@ def test_killed_worker_biped_experiment_resumes_its_solve(recovery):
         assert job["status"] == "succeeded", job
         assert job["worker"] != first and job["attempts"] == 2
         assert 0 < job["result"]["resumed_from"] < 60 and job["result"]["rounds"] == 60
-        assert not checkpoint.exists()
+        wait_gone(checkpoint)
 
 
 TAKEN_OVER = "was taken over by another worker"
@@ -118,12 +145,13 @@ def test_a_paused_worker_that_lost_its_job_writes_nothing(recovery):
         first = http.get(f"/v1/jobs/{job_id}").json()["worker"]
         log = recovery.data_dir / "worker-0.log"              # the paused one's (appended to)
         said = log.read_text().count(TAKEN_OVER)
-        os.kill(paused.pid, signal.SIGSTOP)
+        pause_outside_a_write(paused, recovery.data_dir / "strider.sqlite")
         try:
             time.sleep(3.5)                               # past STRIDER_HEARTBEAT_STALE_S
             finish_on_a_new_worker(recovery, http, job_id, first)
             value = http.get(f"/v1/jobs/{job_id}/artifacts/value").content
             folder = recovery.data_dir / "artifacts" / job_id
+            wait_gone(folder / "checkpoint.npz")         # removed just after the job's commit
             assert sorted(p.name for p in folder.iterdir()) == ["attempt-2"]
         finally:
             os.kill(paused.pid, signal.SIGCONT)
@@ -146,7 +174,7 @@ def test_a_job_whose_workers_keep_dying_fails_after_its_retries(recovery):
         os.kill(first.pid, signal.SIGKILL)
         first.wait()
         second = recovery.start_worker()
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 300             # the new worker loads its kernels first
         while http.get(f"/v1/jobs/{job_id}").json()["retries"] < 1:
             assert time.monotonic() < deadline, "the job was not taken over"
             time.sleep(0.2)
@@ -156,4 +184,5 @@ def test_a_job_whose_workers_keep_dying_fails_after_its_retries(recovery):
         job = wait_status(http, job_id, {"succeeded", "failed", "cancelled"})
         assert (job["status"], job["attempts"], job["retries"]) == ("failed", 2, 1), job
         assert "lost 2 time(s)" in job["error"] and "STRIDER_MAX_RETRIES=1" in job["error"]
-        assert not (recovery.data_dir / "artifacts" / job_id).exists()   # no partial files
+        wait_gone(recovery.data_dir / "artifacts" / job_id)   # no partial files (removed
+                                                              # just after the job's commit)

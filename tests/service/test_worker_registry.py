@@ -156,10 +156,12 @@ def test_a_second_live_worker_under_one_name_is_refused(bare_service, tmp_path):
         first, _ = own_worker(bare_service, tmp_path, "fixed")
         try:
             wait_for_workers(http, lambda ws: [w["pid"] for w in ws] == [first.pid])
-            second, log = own_worker(bare_service, tmp_path, "fixed")
+            # the second one counts a worker as gone after 10 s without a beat, not 3 s: the
+            # first one's beats may slip while it loads its kernels on a busy machine
+            second, log = own_worker(bare_service, tmp_path, "fixed", STRIDER_HEARTBEAT_STALE_S="30")
             assert second.wait(timeout=60) == 2
             assert "the worker name 'fixed' is in use by a live worker" in log.read_text()
-            assert [w["pid"] for w in http.get("/v1/workers").json()["workers"]] == [first.pid]
+            wait_for_workers(http, lambda ws: [w["pid"] for w in ws] == [first.pid])
         finally:
             first.terminate()
             first.wait(timeout=30)
