@@ -12,6 +12,7 @@ services:
   api:
     build: .
     command: ["python", "-m", "api.serve", "--workers", "0", "--host", "0.0.0.0", "--port", "8000"]
+    restart: unless-stopped
     environment: *strider-env
     ports:
       - "${STRIDER_PORT:-8000}:8000"
@@ -31,6 +32,7 @@ services:
   worker:
     build: .
     command: ["python", "-m", "workers"]
+    restart: unless-stopped          # a worker killed for memory comes back
     environment: *strider-env
     volumes:
       - artifacts:/data

@@ -1,5 +1,6 @@
 """The embedded launcher (``python -m api.serve``, ``strider serve``): migrate the database,
-start N worker processes, serve the API, stop the workers on exit."""
+start N worker processes (each started again if it dies), serve the API, stop the workers
+on exit."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import os
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 log = logging.getLogger("strider.serve")
 
@@ -21,17 +24,68 @@ def die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
 
 
-def start_workers(n: int) -> list[subprocess.Popen]:
-    procs = []
-    threads = {}
+def _worker_env(n: int) -> dict:
     if n > 1 and "NUMBA_NUM_THREADS" not in os.environ:
         # N workers on one machine share its cores instead of each starting one thread per core.
-        threads = {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // n))}
-    for k in range(n):
-        env = {**os.environ, **threads, "STRIDER_WORKER_NAME": f"worker-{k + 1}@{os.getpid()}"}
-        procs.append(subprocess.Popen([sys.executable, "-m", "workers"], env=env,
-                                      preexec_fn=die_with_parent))
-    return procs
+        return {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // n))}
+    return {}
+
+
+def start_worker(name: str, extra_env: dict) -> subprocess.Popen:
+    env = {**os.environ, **extra_env, "STRIDER_WORKER_NAME": name}
+    return subprocess.Popen([sys.executable, "-m", "workers"], env=env, preexec_fn=die_with_parent)
+
+
+def start_workers(n: int) -> list[subprocess.Popen]:
+    extra = _worker_env(n)
+    return [start_worker(f"worker-{k + 1}@{os.getpid()}", extra) for k in range(n)]
+
+
+class WorkerPool:
+    """The launcher's N workers, each started again when it dies (killed for memory, a
+    crash): a queued job must not wait for a worker that is gone. A restart gets a new name
+    (``worker-2.3@<launcher pid>``: slot 2, third start), since the dead one's name stays in
+    the worker registry until its beats go stale. A worker that dies within
+    ``QUICK_EXIT_S`` of its start waits longer each time before the next (up to 60 s)."""
+
+    QUICK_EXIT_S = 30.0
+
+    def __init__(self, n: int):
+        self.extra = _worker_env(n)
+        self.procs = start_workers(n)
+        self.starts = [1] * n
+        self.started_at = [time.monotonic()] * n
+        self.delay = [1.0] * n
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="worker-pool", daemon=True)
+        self._thread.start()
+
+    def _watch(self) -> None:
+        # This thread must outlive the workers it starts: Linux sends a child its parent-death
+        # signal when the *thread* that forked it ends. So it ends only at stop().
+        while not self._stop.wait(1.0):
+            for k, proc in enumerate(self.procs):
+                if proc.poll() is not None and not self._stop.is_set():
+                    try:
+                        self._restart(k, proc.returncode)
+                    except Exception:  # noqa: BLE001 — e.g. no memory to fork; next second
+                        log.exception("starting worker %d again failed", k + 1)
+
+    def _restart(self, k: int, code: int) -> None:
+        quick = time.monotonic() - self.started_at[k] < self.QUICK_EXIT_S
+        self.delay[k] = min(60.0, self.delay[k] * 2) if quick else 1.0
+        log.warning("worker %d exited (status %s); starting it again in %.0f s", k + 1, code,
+                    self.delay[k])
+        if self._stop.wait(self.delay[k]):
+            return
+        self.starts[k] += 1
+        self.started_at[k] = time.monotonic()
+        self.procs[k] = start_worker(f"worker-{k + 1}.{self.starts[k]}@{os.getpid()}", self.extra)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+        stop_workers(self.procs)
 
 
 def _exit(signum, _frame) -> None:
@@ -81,15 +135,15 @@ def main(argv: list[str] | None = None) -> None:
     # uvicorn re-raises the signal that stopped it once it is done; with this handler in place
     # that becomes SystemExit, so the finally below still stops the workers.
     signal.signal(signal.SIGTERM, _exit)
-    procs = start_workers(args.workers)
+    pool = WorkerPool(args.workers)
     log.info("Strider on http://%s:%d (database %s, broker %s, %d worker(s))", host, port,
-             settings.database_url.split("@")[-1], settings.broker_url.split("@")[-1], len(procs))
+             settings.database_url.split("@")[-1], settings.broker_url.split("@")[-1], args.workers)
     try:
         # Bounded: open event streams would otherwise hold the shutdown until their jobs end.
         uvicorn.run(create_app(settings), host=host, port=port, log_level=args.log_level,
                     timeout_graceful_shutdown=5)
     finally:
-        stop_workers(procs)
+        pool.stop()
 
 
 if __name__ == "__main__":

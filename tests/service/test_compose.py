@@ -31,4 +31,5 @@ def test_compose_config_accepts_the_file():
     assert env["STRIDER_BROKER_URL"].startswith("redis://")
     assert env["STRIDER_DATABASE_URL"].startswith("postgresql")
     assert services["worker"]["deploy"]["replicas"] >= 1
+    assert services["worker"]["restart"] == services["api"]["restart"] == "unless-stopped"
     assert "artifacts" in str(services["worker"]["volumes"]) and "artifacts" in str(services["api"]["volumes"])

@@ -1,5 +1,6 @@
 """`python -m api.serve` owns its worker processes: they stop when it stops, even when it is killed."""
 
+import os
 import signal
 import sys
 import time
@@ -12,8 +13,12 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="re
 
 
 def children(pid: int) -> list[int]:
-    with open(f"/proc/{pid}/task/{pid}/children") as f:
-        return [int(p) for p in f.read().split()]
+    """Child processes of ``pid``, whichever of its threads started them."""
+    found = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/children") as f:
+            found += [int(p) for p in f.read().split()]
+    return sorted(found)
 
 
 def alive(pid: int) -> bool:
@@ -65,5 +70,29 @@ def test_open_event_stream_does_not_hold_the_shutdown(tmp_path):
         service.proc.send_signal(signal.SIGTERM)
         service.proc.wait(timeout=40)
         assert time.monotonic() - started < 25
+    finally:
+        service.stop()
+
+
+def test_a_worker_that_dies_is_started_again(tmp_path):
+    """The launcher's workers were started once: one killed (out of memory, a crash) left
+    the service with none, and queued jobs waited for good."""
+    from tests.conftest import LINEAR_MIN_TIME, wait_status
+    from tests.service.test_worker_registry import wait_for_workers
+
+    service = start_service(tmp_path / "supervised", workers=1)
+    try:
+        with service.client() as http:
+            [first] = http.get("/v1/workers").json()["workers"]
+            [pid] = children(service.proc.pid)
+            assert first["pid"] == pid
+            os.kill(pid, signal.SIGKILL)
+            [second] = wait_for_workers(http, lambda ws: len(ws) == 1 and ws[0]["pid"] != pid
+                                        and ws[0]["state"] == "ready")
+            assert second["name"] != first["name"] and children(service.proc.pid) == [second["pid"]]
+            job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+            job = wait_status(http, job_id, {"succeeded", "failed"})
+            assert job["status"] == "succeeded" and job["worker"] == second["name"]
+            assert "worker 1 exited (status -9); starting it again" in service.log()
     finally:
         service.stop()
