@@ -127,9 +127,11 @@ def main(argv: list[str] | None = None) -> None:
     if args.workers:
         # Compile the kernels once here (seconds when Numba's cache is warm, ~30 s on a fresh
         # checkout) so the workers load them from the cache instead of each compiling them.
+        from core.ddp.spec import warm_up as warm_up_ddp
         from core.dp.solver import warm_up
         from core.pi2.spec import warm_up as warm_up_pi2
         warm_up()
+        warm_up_ddp()
         warm_up_pi2()
     host, port = args.host or settings.host, args.port or settings.port
     # uvicorn re-raises the signal that stopped it once it is done; with this handler in place
