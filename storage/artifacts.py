@@ -47,10 +47,10 @@ def chunk_shape(shape: tuple[int, ...], itemsize: int, grid_ndim: int | None = N
                 chunks[i] = side
             break
         for i in short:
-            chunks[i] = shape[i]
+            chunks[i] = max(1, shape[i])       # an empty axis still has chunks of one
             budget = max(1, budget // max(1, shape[i]))
             free.remove(i)
-    return tuple(chunks) + tuple(shape[grid_ndim:])
+    return tuple(chunks) + tuple(max(1, n) for n in shape[grid_ndim:])
 
 
 def grid_axes(axes: list[dict]) -> list[dict]:
@@ -117,6 +117,8 @@ def require_chunks(z: zarr.Array, root: Path, relpath: str,
     array; ints and full slices) needs is gone, instead of reading it as fill values."""
     if not z.attrs.get(ALL_CHUNKS):
         return                        # written before every chunk was kept: cannot tell
+    if 0 in z.shape:
+        return                        # an empty array has no chunks (older ones: chunks of 0)
     per_axis = [range(-(-n // c)) if index is None or isinstance(index[k], slice)
                 else [index[k] // c] for k, (n, c) in enumerate(zip(z.shape, z.chunks))]
     folder = root / relpath / "c"

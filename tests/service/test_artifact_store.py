@@ -109,3 +109,20 @@ def test_a_damaged_chunk_or_metadata_file_is_reported_as_damage(tmp_path):
             artifacts.read_array(tmp_path, name)
         with pytest.raises(artifacts.ArtifactMissing, match="is damaged"):
             artifacts.read_slice(tmp_path, name, axes, 0, 1, {})
+
+
+def test_an_empty_array_reads_back_empty(tmp_path):
+    """Found by probing (2026-12-20): a pi2 test walk that fell before its first strike
+    stored `test_impacts` of shape (0, 29) with chunks of 0, and every read of it was a 500
+    (integer division by zero while listing its chunk files)."""
+    axes = [{"name": "impact", "unit": "", "divisions": 0},
+            {"name": "column", "unit": "", "divisions": 29}]
+    artifacts.write_array(tmp_path, "job/test_impacts", np.empty((0, 29)), axes)
+    assert artifacts.open_array(tmp_path, "job/test_impacts").chunks == (1, 29)
+    assert artifacts.read_array(tmp_path, "job/test_impacts").shape == (0, 29)
+
+    import zarr                                  # one written before, with chunks of 0
+    old = zarr.create_array(store=str(tmp_path / "job/old"), shape=(0, 29), dtype="f8",
+                            chunks=(0, 29))
+    old.attrs.update({"axes": axes, artifacts.ALL_CHUNKS: True})
+    assert artifacts.read_array(tmp_path, "job/old").shape == (0, 29)
