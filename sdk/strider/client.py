@@ -40,11 +40,19 @@ class Client:
         self._http.close()
 
     def request(self, method: str, path: str, **kwargs) -> httpx.Response:
-        """Send one request; raise ``StriderError`` with the server's message on 4xx/5xx."""
-        try:
-            response = self._http.request(method, path, **kwargs)
-        except httpx.HTTPError as exc:
-            raise StriderError(f"cannot reach {self.url}: {exc}") from exc
+        """Send one request; raise ``StriderError`` with the server's message on 4xx/5xx.
+
+        A GET whose kept-alive connection the server had closed (it does after a 500, or
+        when idle) is sent once more on a new one."""
+        for attempt in range(2):
+            try:
+                response = self._http.request(method, path, **kwargs)
+                break
+            except STALE_CONNECTION as exc:
+                if attempt or method.upper() != "GET":
+                    raise StriderError(f"cannot reach {self.url}: {exc}") from exc
+            except httpx.HTTPError as exc:
+                raise StriderError(f"cannot reach {self.url}: {exc}") from exc
         _raise_for(response)
         return response
 
@@ -116,6 +124,10 @@ class Client:
 
     def job(self, job_id: str) -> Job:
         return Job(self, job_id).refresh()
+
+
+# what a request sent on a connection the server has just closed raises
+STALE_CONNECTION = (httpx.RemoteProtocolError, httpx.ReadError, httpx.WriteError)
 
 
 def _raise_for(response: httpx.Response) -> None:

@@ -245,3 +245,50 @@ def test_run_experiment_fills_defaults_and_lists_choices(client):
     job.wait(timeout=300)
     assert job.data["spec"]["params"]["speed"] == 5.0  # a default, filled in by the service
     assert job.result["states"] == 11
+
+
+def test_a_get_on_a_connection_the_server_closed_is_sent_again():
+    """Found by probing (2026-12-20): after a 500 the server closes the kept-alive
+    connection, and the client's next request on it failed as "cannot reach" (3 of 4 tries)
+    though the service was up. A server here answers each connection's first request and
+    drops its second unanswered; GETs go through, a POST is not sent twice."""
+    import socket
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+    seen = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            with conn:
+                for n in range(2):
+                    request = b""
+                    while b"\r\n\r\n" not in request:
+                        chunk = conn.recv(65536)
+                        if not chunk:
+                            break
+                        request += chunk
+                    if not request:
+                        break
+                    seen.append(request.split(b" ", 2)[:2])
+                    if n == 1:
+                        break                         # dropped, unanswered
+                    conn.sendall(b"HTTP/1.1 200 OK\r\ncontent-type: application/json\r\n"
+                                 b"content-length: 2\r\nconnection: keep-alive\r\n\r\n{}")
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        with Client(f"http://127.0.0.1:{server.getsockname()[1]}", token="") as client:
+            assert client.get_json("/v1/health") == {}
+            assert client.get_json("/v1/health") == {}          # dropped once, sent again
+            assert [m for m, _ in seen] == [b"GET", b"GET", b"GET"]
+            with pytest.raises(StriderError, match="cannot reach"):   # the second request
+                client.request("POST", "/v1/jobs", json={})          # on its connection
+            assert [m for m, _ in seen] == [b"GET", b"GET", b"GET", b"POST"]   # sent once
+    finally:
+        server.close()
