@@ -8,7 +8,12 @@ import sys
 from pathlib import Path
 
 from strider.client import Client
-from strider.errors import StriderError
+from strider.errors import StriderError, WaitTimeout
+
+
+class UsageError(Exception):
+    """Bad input on the command line (exit status 2), found before any request."""
+
 
 SERVICE_HINT = ("the Strider service is not installed in this environment; install it "
                 "(pip install -e . in the repository root) to use 'strider {cmd}'")
@@ -33,9 +38,20 @@ def _progress_text(job: dict) -> str:
     return text
 
 
+def read_spec(source: str) -> dict:
+    """The job spec in file ``source`` ("-": standard input); UsageError if unreadable."""
+    where = "standard input" if source == "-" else source
+    try:
+        text = sys.stdin.read() if source == "-" else Path(source).read_text()
+        return json.loads(text)
+    except OSError as exc:
+        raise UsageError(f"cannot read the spec file {where}: {exc.strerror or exc}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UsageError(f"the spec in {where} is not JSON: {exc}") from None
+
+
 def cmd_submit(client: Client, args) -> int:
-    text = sys.stdin.read() if args.spec == "-" else Path(args.spec).read_text()
-    job = client.submit(json.loads(text))
+    job = client.submit(read_spec(args.spec))
     print(job.id)
     if args.wait:
         job.wait(progress=not args.quiet, timeout=args.timeout)
@@ -185,7 +201,10 @@ def run_service(cmd: str, argv: list[str]) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="strider", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="strider", description=__doc__,
+        epilog="exit status: 0 done, 1 refused by the service or the job failed, 2 bad input "
+               "on the command line, 3 --wait ran past --timeout")
     parser.add_argument("--url", help="service address (env STRIDER_URL, "
                         "default http://127.0.0.1:8000)")
     parser.add_argument("--token", help="API token (env STRIDER_API_TOKEN)")
@@ -194,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("submit", help="submit a job spec (JSON file, or - for stdin)")
     p.add_argument("spec")
     p.add_argument("--wait", action="store_true", help="wait and print the result summary")
-    p.add_argument("--timeout", type=float, help="seconds to wait at most")
+    p.add_argument("--timeout", type=float, help="seconds to wait at most (then exit status 3)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_submit)
 
@@ -202,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", nargs="?")
     p.add_argument("params", nargs="*", help="parameters as key=value")
     p.add_argument("--wait", action="store_true", help="wait and print the result summary")
-    p.add_argument("--timeout", type=float, help="seconds to wait at most")
+    p.add_argument("--timeout", type=float, help="seconds to wait at most (then exit status 3)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_experiment)
 
@@ -268,6 +287,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with Client(args.url, args.token) as client:
             return args.func(client, args)
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except WaitTimeout as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
     except StriderError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -222,7 +222,9 @@ def _update_bar(bar, data: dict) -> None:
     if bar.total is None:  # known once the job's spec has been fetched
         bar.total = spec.get("max_iterations") or spec.get("updates")  # dp, ddp / pi2
     prog = data.get("progress") or {}
-    iteration = prog.get("iteration", prog.get("update"))   # a pi2 job counts updates
+    iteration = prog.get("iteration")
+    if iteration is None:                   # a pi2 job counts updates (its iteration is null)
+        iteration = prog.get("update")
     if iteration is not None:
         if bar.total is not None and iteration > bar.total:
             bar.total = iteration

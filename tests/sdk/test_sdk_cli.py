@@ -123,13 +123,25 @@ def test_cancel_a_running_job(service, tmp_path, slow_spec):
     said = run("cancel", job_id, url=service.url).stdout
     assert said.startswith(job_id) and ("cancel requested (running)" in said or "cancelled" in said)
     proc = run("submit", str(path), "--wait", "--timeout", "0.5", "--quiet", url=service.url, check=False)
-    assert proc.returncode == 1 and "after 0.5 s" in proc.stderr
+    assert proc.returncode == 3 and "after 0.5 s" in proc.stderr
     run("cancel", proc.stdout.strip(), url=service.url)
     for _ in range(100):
         status = json.loads(run("show", job_id, url=service.url).stdout)["status"]
         if status == "cancelled":
             break
     assert status == "cancelled"
+
+
+def test_an_unreadable_spec_file_exits_2_with_a_message(service, tmp_path):
+    """Found by probing (2026-12-20): a Python traceback instead."""
+    proc = run("submit", str(tmp_path / "missing.json"), url=service.url, check=False)
+    assert (proc.returncode, proc.stderr.strip()) == (
+        2, f"error: cannot read the spec file {tmp_path / 'missing.json'}: No such file or directory")
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"kind": "dp",')
+    proc = run("submit", str(broken), url=service.url, check=False)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith(f"error: the spec in {broken} is not JSON: ")
 
 
 def test_bad_spec_exits_1_with_the_server_message(service, tmp_path, make_spec):

@@ -56,3 +56,13 @@ def test_pi2_job_learns_and_a_second_job_continues_it(client):
     np.testing.assert_array_equal(follow.artifact("theta").array[0], gait.array)
     # its first noiseless walk is the gait's from the first job's final x0
     assert follow.artifact("learning_curve").array[0] == summary["cost_gait"]
+
+
+def test_wait_counts_a_pi2_jobs_updates_and_every_artifact_reads(client, capsys):
+    """Found by probing (2026-12-20): the bar stayed at 0 (the progress's null iteration hid
+    its update), and a test walk that fell before its first strike left `test_impacts` empty,
+    which no read got past (a 500)."""
+    job = client.submit(TINY).wait(progress=True, timeout=240)
+    assert "2/2" in capsys.readouterr().err and job.progress["update"] == 2
+    shapes = {a["name"]: client.job(job.id).artifact(a["name"]).array.shape for a in job.artifacts}
+    assert shapes["test_impacts"][0] == job.result["test"]["steps_walked"]
