@@ -251,8 +251,10 @@ def load_inputs(settings: Settings, source: str, names: list[str]) -> dict:
     """{name: (array, axes)} of a finished job's artifacts and ``"__spec__"``, its spec."""
     with session_for(settings.database_url) as session:
         job = jobs.get(session, source)
-        found = {a.name: (a.path, a.axes) for a in job.artifacts} if job is not None else {}
-        spec = dict(job.spec) if job is not None else {}
+        if job is None:     # deleted between this job's submission and its start
+            raise ValueError(f"job {source}, which this job reads, no longer exists (deleted)")
+        found = {a.name: (a.path, a.axes) for a in job.artifacts}
+        spec = dict(job.spec)
     missing = [n for n in names if n not in found]
     if missing:
         raise ValueError(f"job {source} has no artifact(s) {missing}")

@@ -1,5 +1,6 @@
 """GET /v1/jobs: the summary view a poll uses, and pages through the whole table."""
 
+import pytest
 from sqlalchemy import text
 
 from storage import jobs
@@ -91,3 +92,19 @@ def test_a_finished_job_is_deleted_with_its_files_and_a_running_or_read_one_is_k
         http.post(f"/v1/jobs/{running}/cancel")
         wait_status(http, running, {"cancelled"})
         assert http.delete(f"/v1/jobs/{running}").status_code == 200
+
+
+def test_a_job_whose_source_was_deleted_before_it_started_says_so(tmp_path):
+    """Found by reading (2026-12-20): a source deleted between a job's submission and its
+    start (the delete's check for readers cannot see a job not yet stored) failed the job
+    with "job X has no artifact(s) ['theta', 'x0']", as if the source had never had them."""
+    from storage.settings import Settings
+    from workers.tasks import load_inputs, pi2_continuation
+
+    settings = Settings(data_dir=tmp_path)
+    settings.ensure_dirs()
+    upgrade(settings.database_url)
+    for read in (lambda: load_inputs(settings, "gone", ["theta"]),
+                 lambda: pi2_continuation(settings, "gone")):
+        with pytest.raises(ValueError, match=r"^job gone, which this job reads, no longer exists"):
+            read()
