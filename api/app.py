@@ -13,6 +13,7 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from api import requeue
+from api.head import HeadAsGet
 from api.deps import require_token
 from api.routes import artifacts, health, jobs, library, models, workers
 from storage.artifacts import ArtifactMissing
@@ -71,6 +72,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Control policies for legged robots: submit solve jobs, watch them, "
                               "download value functions, policies and slices.")
     app.state.settings = settings
+    app.add_middleware(HeadAsGet)
     app.add_exception_handler(RequestValidationError, validation_error)
     app.add_exception_handler(ArtifactMissing, artifact_missing)
     app.include_router(health.router)
