@@ -77,11 +77,10 @@ def _axis_index(token: str, axes: list[dict], param: str = "axes") -> int:
     names = [a["name"] for a in axes]
     if token in names:
         return names.index(token)
-    try:
-        i = int(token)
-    except ValueError:
+    if not re.fullmatch(r"-?[0-9]+", token):     # int() would take "+1" and "١" too
         raise HTTPException(422, f"{param}: {short(token, 100)} is neither an axis index nor a "
-                                 f"name in {names}") from None
+                                 f"name in {names}")
+    i = int(token)
     if not 0 <= i < len(axes):
         raise HTTPException(422, f"{param}: index {i} out of range 0..{len(axes) - 1}")
     return i

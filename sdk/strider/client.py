@@ -10,7 +10,7 @@ from typing import Iterator
 import httpx
 
 from strider.errors import StriderError, detail_message
-from strider.job import Job
+from strider.job import Job, segment
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 
@@ -96,7 +96,7 @@ class Client:
         query = {k: str(v).lower() for k, v in options.items()}
         if params is not None:
             query["params"] = json.dumps(params)
-        return self.request("GET", f"/v1/models/{name}/mjcf", params=query).text
+        return self.request("GET", f"/v1/models/{segment(name)}/mjcf", params=query).text
 
     def experiments(self) -> list[dict]:
         """The named recipes (``GET /v1/experiments``) with their parameters and defaults."""

@@ -7,6 +7,7 @@ import json
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Iterator, Sequence
+from urllib.parse import quote
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -71,7 +72,9 @@ class Job:
 
     @property
     def _path(self) -> str:
-        return f"/v1/jobs/{self.id}"
+        if "/" in str(self.id):   # the service routes on the decoded path: %2F is a "/" there
+            raise StriderError(f"no job {self.id!r} (a job id holds no '/')", 404)
+        return f"/v1/jobs/{segment(self.id)}"
 
     def refresh(self) -> "Job":
         self.data = self.client.get_json(self._path)
@@ -188,25 +191,26 @@ class Job:
     def artifact(self, name: str) -> Artifact:
         """Download a whole artifact as a numpy array, with its axis metadata."""
         meta = self._artifact_meta(name)
-        response = self.client.request("GET", f"{self._path}/artifacts/{name}",
+        response = self.client.request("GET", f"{self._path}/artifacts/{segment(name)}",
                                        params={"format": "npy"})
         array = np.load(io.BytesIO(response.content), allow_pickle=False)
         return Artifact(name, array, list(meta.get("axes") or []), meta)
 
-    def slice(self, name: str, axes: Sequence[int] = (0, 1),
+    def slice(self, name: str, axes: Sequence[int | str] = (0, 1),
               at: Sequence[float] | dict | None = None) -> dict:
-        """A 2-D slice of an artifact as the service's JSON (``values``, ``coords``, ...).
+        """A 2-D slice of an artifact as the service's JSON (``values``, ``coords``, ...);
+        ``axes``: the two free grid axes, by index or name.
 
         ``at`` fixes the other axes: a sequence of coordinates in axis order (one per
         axis not in ``axes``), or a dict ``{axis index or name: coordinate}`` for some of
         them; the service puts the rest at their midpoint.
         """
-        params = {"axes": ",".join(str(int(a)) for a in axes)}
+        params = {"axes": ",".join(_axis_token(a) for a in axes)}
         if isinstance(at, dict):
             params["at"] = ",".join(f"{k}:{float(v)!r}" for k, v in at.items())
         elif at is not None and len(at):
             params["at"] = ",".join(repr(float(v)) for v in at)
-        return self.client.get_json(f"{self._path}/artifacts/{name}/slice", **params)
+        return self.client.get_json(f"{self._path}/artifacts/{segment(name)}/slice", **params)
 
     def nearest(self, state: Sequence[float], phase: str | None = None,
                 rows: bool = True) -> dict:
@@ -215,6 +219,21 @@ class Job:
         params = {"state": ",".join(repr(float(v)) for v in state), "phase": phase,
                   "rows": str(bool(rows)).lower()}
         return self.client.get_json(f"{self._path}/library/nearest", **params)
+
+
+def segment(text: str) -> str:
+    """``text`` as one URL path segment: a job id or artifact name with "?", "#" or ".." in
+    it names no other resource (the service answers 404 for it)."""
+    quoted = quote(str(text), safe="")
+    return quoted.replace(".", "%2E") if quoted in (".", "..") else quoted
+
+
+def _axis_token(axis) -> str:
+    if isinstance(axis, str):
+        return axis
+    if isinstance(axis, (bool, float)) or not isinstance(axis, (int, np.integer)):
+        raise TypeError(f"a slice axis is an index (int) or a name (str), not {axis!r}")
+    return str(int(axis))
 
 
 def _update_bar(bar, data: dict) -> None:

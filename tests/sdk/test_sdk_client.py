@@ -9,6 +9,7 @@ import pytest
 
 from strider import Client, Job, JobFailed, StriderError, WaitTimeout
 from strider.errors import detail_message
+from strider.job import segment
 from strider.local import LocalService
 
 REPO = Path(__file__).resolve().parents[2]
@@ -80,6 +81,25 @@ def test_slice_matches_the_downloaded_array(client, finished_job):
     assert cut["coords"]["x"][0] == -3 and len(cut["coords"]["y"]) == 41
     transposed = np.array(job.slice("time", axes=(1, 0))["values"], dtype=float)
     np.testing.assert_allclose(transposed, values.T, rtol=1e-6)
+    # by name too (found by probing, 2026-12-20: names raised ValueError, and floats were
+    # cut down to the axis below)
+    names = [a["name"] for a in job.artifact("time").axes]
+    assert job.slice("time", axes=(names[1], names[0]))["values"] == job.slice("time", axes=(1, 0))["values"]
+    with pytest.raises(TypeError, match="index .* or a name"):
+        job.slice("time", axes=(0.7, 1.2))
+
+
+def test_ids_and_names_are_one_path_segment(client, finished_job):
+    """Found by probing (2026-12-20): ids went into the URL as they were, so
+    client.job("../health") returned the health body as a job."""
+    for odd in ("../health", "..", "a?b=1", "a#b", f"{finished_job['id']}/artifacts"):
+        with pytest.raises(StriderError) as err:
+            client.job(odd)
+        assert err.value.status == 404, odd
+    job = client.job(finished_job["id"])
+    with pytest.raises(StriderError) as err:
+        job.client.request("GET", f"{job._path}/artifacts/{segment('../../health')}")
+    assert err.value.status == 404
 
 
 def test_slice_at_fixes_the_other_axis(client, make_spec):

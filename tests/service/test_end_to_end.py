@@ -76,6 +76,9 @@ def test_slice_of_policy_by_axis_names(sqlite_service):
         assert set(np.unique(policy)) <= {-1.0, 0.0, 1.0}
         bad = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice", params={"axes": "0,nope"})
         assert bad.status_code == 422 and "nope" in bad.text
+        for odd in ("+1,0", "\u0661,0"):          # int() reads both as 1 (an Arabic-Indic one)
+            bad = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice", params={"axes": odd})
+            assert bad.status_code == 422 and "neither an axis index nor a name" in bad.text
         assert http.get(f"/v1/jobs/{job_id}/artifacts/nothing").status_code == 404
         listed = http.get(f"/v1/jobs/{job_id}/artifacts").json()
         assert [a["name"] for a in listed] == [a["name"] for a in job["artifacts"]]
