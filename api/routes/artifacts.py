@@ -25,14 +25,21 @@ router = APIRouter(prefix="/v1/jobs/{job_id}/artifacts", tags=["artifacts"])
 MAX_JSON_ELEMENTS = 1_000_000
 
 
+def why_none(status: str) -> str:
+    """Why a job of ``status`` lists no artifacts, for a 404's message ("" if it succeeded)."""
+    if status in ("queued", "running"):
+        return f" (it is {status}: a job's artifacts appear when it succeeds)"
+    if status in ("failed", "cancelled"):
+        return f" (it {'failed' if status == 'failed' else 'was cancelled'}: such a job keeps none)"
+    return ""
+
+
 def _artifact(session: Session, job_id: str, name: str) -> Artifact:
     job = load_job(session, job_id)
     artifact = next((a for a in job.artifacts if a.name == name), None)
     if artifact is None:
-        pending = (f" (it is {job.status}: a job's artifacts appear when it succeeds)"
-                   if job.status in ("queued", "running") else "")
         raise HTTPException(404, f"job {short(job_id, 100)} has no artifact {short(name, 100)}"
-                                 f"{pending}")
+                                 f"{why_none(job.status)}")
     return artifact
 
 

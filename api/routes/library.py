@@ -12,7 +12,7 @@ from fastapi import APIRouter, Depends, HTTPException, Query
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
-from api.routes.artifacts import NUMBER
+from api.routes.artifacts import NUMBER, why_none
 from core.models.base import short
 from storage import artifacts as store
 from storage.settings import Settings
@@ -23,10 +23,11 @@ PARTS = ("library_starts", "library_offsets", "library_rows")
 
 
 def _paths(session: Session, job_id: str) -> tuple[str, ...]:
-    found = {a.name: a.path for a in load_job(session, job_id).artifacts if a.name in PARTS}
+    job = load_job(session, job_id)
+    found = {a.name: a.path for a in job.artifacts if a.name in PARTS}
     if len(found) != len(PARTS):
-        raise HTTPException(404, f"job '{job_id}' holds no motion library (run the "
-                                 "martin2019_motion_library experiment)")
+        why = why_none(job.status) or " (run the martin2019_motion_library experiment)"
+        raise HTTPException(404, f"job '{job_id}' holds no motion library{why}")
     return tuple(found[p] for p in PARTS)
 
 

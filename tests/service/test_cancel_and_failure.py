@@ -63,6 +63,11 @@ def test_failing_job_is_marked_failed_and_service_stays_up(service):
         assert failed["status"] == "failed"
         assert "retired_model" in failed["error"] and "ValueError" in failed["error"]
         assert failed["artifacts"] == []
+        missing = http.get(f"/v1/jobs/{job.id}/artifacts/value")
+        assert missing.status_code == 404 and missing.json()["detail"].endswith(
+            "has no artifact 'value' (it failed: such a job keeps none)")
+        nearest = http.get(f"/v1/jobs/{job.id}/library/nearest", params={"state": "1,1,0"})
+        assert nearest.status_code == 404 and "holds no motion library (it failed" in nearest.text
         assert http.get("/v1/health").status_code == 200
         ok = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
         assert wait_status(http, ok, {"succeeded", "failed"})["status"] == "succeeded"
