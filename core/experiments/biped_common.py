@@ -175,12 +175,11 @@ def tables(gait: str, problem, result) -> dict:
         axes = phase_axes(problem, q)
         out[f"{gait}_value_{phase}"] = (result.value[q], axes, {"quantity": "value",
                                                                "target": gait})
-        if q > 0:
-            out[f"{gait}_stiffness_{phase}"] = (
-                result.policy[q], axes + [{"name": "leg", "unit": "m g / l0", "divisions": 2,
-                                           "labels": ["trailing", "leading"] if q == 2
-                                           else ["stance", "unused"]}],
-                {"quantity": "stiffness"})
+        if q > 0:   # the component axis is not "leg": single support's grid has a leg length
+            legs = {"name": "stance_leg", "unit": "m g / l0", "divisions": 2,
+                    "labels": ["trailing", "leading"] if q == 2 else ["stance", "unused"]}
+            out[f"{gait}_stiffness_{phase}"] = (result.policy[q], axes + [legs],
+                                                {"quantity": "stiffness"})
     a = alpha_index(problem)
     alpha = {"alpha_deg": float(np.degrees(problem.grids[1].axis(0)[a]))}
     out[f"{gait}_value_alpha90"] = (result.value[1][a], phase_axes(problem, 1)[1:],

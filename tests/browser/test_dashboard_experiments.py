@@ -134,7 +134,8 @@ def test_experiment_form_runs_a_biped_policy_and_plots_its_rollout(page, service
     # the double-support stiffness has a component per leg, in one unit for both: the picker
     # is named after the axis and the title keeps the unit (found by probing, 2026-12-20)
     page.select_option("[data-testid=heatmap-artifact]", "policy_stiffness_double")
-    expect(page.get_by_test_id("heatmap-component-name")).to_have_text("leg")
+    # (not "leg", the single-support grid's leg-length axis: found by probing, 2026-12-20)
+    expect(page.get_by_test_id("heatmap-component-name")).to_have_text("stance_leg")
     expect(page.get_by_test_id("heatmap-component-label")).to_be_visible()
     expect(heat).to_have_attribute("data-title", "policy_stiffness_double: trailing [m g / l0]")
     page.select_option("[data-testid=heatmap-component]", "1")
