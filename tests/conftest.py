@@ -57,9 +57,9 @@ _COMPILED = []
 def compile_kernels() -> None:
     """Compile every solver kernel into Numba's on-disk cache here, once, before the first
     service starts. On a fresh checkout the launcher's own warm-up compiles them before the
-    service answers, and on a slow machine that takes longer than a service's start-up wait
-    (about 4 minutes on a 2.0 GHz Xeon VM against LocalService's 120 s); from the cache every
-    later launcher and worker loads them in seconds."""
+    service answers, which on a slow machine takes minutes (about 4 on a 2.0 GHz Xeon VM),
+    inside one test's start-up wait; from the cache every later launcher and worker loads
+    them in seconds."""
     if not _COMPILED:
         from core.ddp.spec import warm_up as warm_up_ddp
         from core.dp.solver import warm_up

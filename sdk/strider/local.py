@@ -29,13 +29,15 @@ class LocalService:
         data_dir: folder for the database and artifacts; a temporary one when None.
         token: sets ``STRIDER_API_TOKEN`` for the service.
         args: extra arguments for ``api.serve``.
-        startup_s: how long to wait for the health check.
+        startup_s: how long to wait for the health check. The first start of a fresh
+            install compiles the solver kernels before it answers: minutes on a slow machine
+            (about 4 on a 2.0 GHz Xeon VM); later starts load them in seconds.
         cwd: working folder of the service (the repository root when it is not installed).
         port: where to listen; a free one when None.
     """
 
     def __init__(self, data_dir: str | Path | None = None, token: str | None = None,
-                 args: tuple[str, ...] = (), startup_s: float = 120.0, cwd: str | Path | None = None,
+                 args: tuple[str, ...] = (), startup_s: float = 600.0, cwd: str | Path | None = None,
                  port: int | None = None):
         self._tmp = None if data_dir else tempfile.TemporaryDirectory(prefix="strider-")
         self.data_dir = Path(data_dir or self._tmp.name)
