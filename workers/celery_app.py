@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import atexit
 import logging
 
 from celery import Celery
@@ -34,9 +35,29 @@ app = make_app()
 
 
 @worker_init.connect
+def _register(**_kwargs) -> None:
+    # A worker started by Celery's own command line (celery -A workers.celery_app worker)
+    # registers here; python -m workers has registered before its imports.
+    from workers import registry_beat
+    if registry_beat.current is not None:
+        return
+    import os
+
+    from workers.tasks import worker_name
+    name = worker_name()
+    os.environ["STRIDER_WORKER_NAME"] = name        # the same name on the jobs it runs
+    try:
+        registry_beat.RegistryBeat(get_settings(), name).start()
+    except registry_beat.NameTaken as exc:
+        log.error("%s", exc)
+        raise SystemExit(2) from None   # Celery logs and swallows a receiver's Exception
+    atexit.register(registry_beat.current.stop)
+
+
+@worker_init.connect
 def _warm_up(**_kwargs) -> None:
     # Compile (or load from Numba's cache) every kernel before the first job arrives; the
-    # worker registry says "starting" meanwhile (workers/__main__.py registered the process).
+    # worker registry says "starting" meanwhile.
     from core.ddp.spec import warm_up as warm_up_ddp
     from core.dp.solver import warm_up
     from core.pi2.spec import warm_up as warm_up_pi2

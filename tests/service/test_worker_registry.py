@@ -6,6 +6,7 @@ import subprocess
 import sys
 import time
 from datetime import timedelta
+from pathlib import Path
 
 import pytest
 from sqlalchemy import update
@@ -199,3 +200,27 @@ def test_an_unreadable_registry_is_said_and_the_resend_loop_goes_on(tmp_path):
     with session_for(settings.database_url) as session:
         jobs.create(session, "dp", {}, "h")
     assert resend_due(settings) == 1
+
+
+def test_a_worker_started_by_celerys_own_command_registers_too(bare_service, tmp_path):
+    """A worker started as `celery -A workers.celery_app worker` never registered, so health
+    said no worker was ready while it ran jobs."""
+    log = tmp_path / "celery.log"
+    proc = subprocess.Popen([str(Path(sys.executable).with_name("celery")), "-A", "workers.celery_app",
+                             "worker", "--pool=solo", f"--queues={bare_service.queue}",
+                             "--without-gossip", "--without-mingle", "--without-heartbeat"],
+                            cwd=ROOT, env=bare_service.env, stdout=open(log, "wb"),
+                            stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
+    try:
+        with bare_service.client() as http:
+            [worker] = wait_for_workers(http, lambda ws: [(w["pid"], w["state"]) for w in ws]
+                                        == [(proc.pid, "ready")])
+            job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+            job = wait_status(http, job_id, {"succeeded", "failed"})
+            assert job["status"] == "succeeded" and job["worker"] == worker["name"]
+            proc.terminate()
+            proc.wait(timeout=60)
+            wait_for_workers(http, lambda ws: ws == [], timeout=5)   # removed as it exited
+    finally:
+        if proc.poll() is None:
+            proc.kill()
