@@ -13,8 +13,8 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from api import requeue
-from api.head import HeadAsGet
 from api.deps import require_token
+from api.head import HeadAsGet
 from api.routes import artifacts, health, jobs, library, models, workers
 from storage.artifacts import ArtifactMissing
 from storage.settings import Settings, get_settings

@@ -125,8 +125,9 @@ def main(argv: list[str] | None = None) -> None:
     settings.ensure_dirs()
     upgrade(settings.database_url)
     if args.workers:
-        # Compile the kernels once here (seconds when Numba's cache is warm, ~30 s on a fresh
-        # checkout) so the workers load them from the cache instead of each compiling them.
+        # Compile the kernels once here (seconds when Numba's cache is warm, minutes on a slow
+        # machine's fresh checkout) so the workers load them from the cache instead of each
+        # compiling them.
         from core.ddp.spec import warm_up as warm_up_ddp
         from core.dp.solver import warm_up
         from core.pi2.spec import warm_up as warm_up_pi2

@@ -75,15 +75,17 @@ def declare_queue(broker_url: str, queue: str, tries: int = 5) -> bool:
     first, with retries, the loser finds the winner's row.
     """
     for attempt in range(tries):
-        try:
-            with producer(broker_url, queue).connection_for_write() as conn:
+        with producer(broker_url, queue).connection_for_write() as conn:
+            try:
                 conn.ensure_connection(max_retries=1, timeout=5)
-                conn.default_channel.queue_declare(queue=queue, durable=True, auto_delete=False)
-            return True
-        except Exception:  # noqa: BLE001 — a lost race (retried) or an unreachable broker
-            if attempt == tries - 1:
+            except Exception:  # noqa: BLE001 — unreachable: no race to retry; Celery waits
                 return False
-            time.sleep(0.2 * (attempt + 1))
+            try:
+                conn.default_channel.queue_declare(queue=queue, durable=True, auto_delete=False)
+                return True
+            except Exception:  # noqa: BLE001 — the race lost: the winner's row is there now
+                pass
+        time.sleep(0.2 * (attempt + 1))
     return False
 
 
