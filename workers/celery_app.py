@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import atexit
 import logging
+import os
 
 from celery import Celery
 from celery.signals import worker_init, worker_ready, worker_shutting_down
@@ -41,8 +42,6 @@ def _register(**_kwargs) -> None:
     from workers import registry_beat
     if registry_beat.current is not None:
         return
-    import os
-
     from workers.tasks import worker_name
     name = worker_name()
     os.environ["STRIDER_WORKER_NAME"] = name        # the same name on the jobs it runs
