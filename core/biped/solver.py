@@ -15,6 +15,7 @@ import numpy as np
 from core.biped import kernels
 from core.biped.problem import PHASES, BipedProblem
 from core.dp.problem import SolveCancelled, SolveDiverged, SweepProgress
+from core.models.base import counted
 
 CHUNKS_PER_THREAD = 64
 # An improvement sweep runs in blocks of about BLOCK_STEPS RK4 steps, with a stop check
@@ -140,7 +141,7 @@ def iterate(problem, value, policy, improve, evaluate, per_round, start_round, p
     basin, grew = int((value < inside).sum()), True
     while rounds < problem.max_rounds and (mean_change >= problem.tolerance or grew):
         if should_stop is not None and should_stop():
-            raise SolveCancelled(f"cancelled after {rounds} rounds")
+            raise SolveCancelled(f"cancelled after {counted(rounds, 'round')}")
         before = value.copy()
         improve(value, value_new, rounds)
         value, value_new = value_new, value

@@ -19,6 +19,7 @@ import numpy as np
 
 from core.ddp import kernels
 from core.ddp.problem import DDPProblem
+from core.models.base import counted
 
 ALPHAS = tuple(0.5 ** k for k in range(10))
 ACCEPT = 0.1
@@ -126,7 +127,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     while iterations < pb.max_iterations and not converged:
         if should_stop is not None and should_stop():
             from core.dp.problem import SolveCancelled
-            raise SolveCancelled(f"cancelled after {iterations} iterations")
+            raise SolveCancelled(f"cancelled after {counted(iterations, 'iteration')}")
         t0 = time.perf_counter()
         kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
         t1 = time.perf_counter()

@@ -13,6 +13,7 @@ from core.dp import kernels
 from core.dp.problem import (ActionSet, DPProblem, DPResult, MinTimeCost, SolveCancelled,
                              SolveDiverged, SweepProgress)
 from core.grid import Grid
+from core.models.base import counted
 
 CACHE_LIMIT_BYTES = 1 << 30
 CACHE_BLOCK_STATES = 4096
@@ -136,7 +137,7 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
     eta = _Eta(problem.tolerance)
     iteration, residual = start_iteration, math.inf
     while iteration < problem.max_iterations and residual >= problem.tolerance:
-        _check_stop(should_stop, f"cancelled after {iteration} sweeps")
+        _check_stop(should_stop, f"cancelled after {counted(iteration, 'sweep')}")
         sweep_started = time.perf_counter()
         if cached:
             residual = kernels.sweep_cached(value, value_new, policy, positions, costs, table, n,

@@ -179,6 +179,11 @@ def short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit] + "…"
 
 
+def counted(n: int, noun: str) -> str:
+    """"1 iteration", "2 iterations": a count for a message."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def describe_params(params: tuple[Param, ...]) -> list[dict]:
     return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit,
              **({"choices": list(p.choices)} if p.choices else {}),

@@ -16,6 +16,7 @@ from typing import Callable
 import numpy as np
 
 from core.dp.problem import SolveCancelled
+from core.models.base import counted
 from core.models.rabbit import hzd, params
 from core.models.rabbit import walk as W
 from core.models.rabbit.bezier import elevate
@@ -239,7 +240,7 @@ def cheapest_passing(result: LearningResult,
     costs = noiseless_costs(settings, result.thetas, result.x0)
     for n, u in enumerate(np.argsort(costs, kind="stable")):
         if should_stop is not None and should_stop():
-            raise LearningStopped(f"cancelled after {settings.updates} updates, while testing "
+            raise LearningStopped(f"cancelled after {counted(settings.updates, 'update')}, while testing "
                                   f"their gaits ({n} of {len(costs)} tested)")
         stats, _ = test_walk(settings, result.thetas[u], result.x0)
         if passes(stats, settings.test_steps):
@@ -294,7 +295,7 @@ def learn(settings: Settings, progress: Callable | None = None,
     curve.append(c)
     for u in range(settings.updates):
         if should_stop is not None and should_stop():
-            raise LearningStopped(f"cancelled after {u} updates")
+            raise LearningStopped(f"cancelled after {counted(u, 'update')}")
         rho = settings.rho(u)
         sigma2 = S.NOISE_SHARES * rho
         eps = rng.standard_normal((K,) + theta.shape) * np.sqrt(sigma2)[None, :, None]

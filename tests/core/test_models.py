@@ -95,3 +95,10 @@ def test_every_model_describes_itself():
         assert d["state_dim"] == len(d["state_names"]) >= 1
         assert d["action_dim"] == len(d["action_names"]) >= 1
         assert {p["name"] for p in d["params"]} == {p.name for p in model.params}
+
+
+def test_a_count_in_a_message_agrees_with_its_noun():
+    """A cancel said "cancelled after 1 iterations"."""
+    from core.models.base import counted
+    assert [counted(n, "iteration") for n in (0, 1, 2)] == ["0 iterations", "1 iteration",
+                                                            "2 iterations"]

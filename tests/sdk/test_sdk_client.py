@@ -163,7 +163,7 @@ def test_cancel_stops_a_running_job(client, slow_spec):
         job.wait(progress=False, timeout=1.5, poll=0.2)
     job.cancel()
     # with the server's reason
-    with pytest.raises(JobFailed, match=r"was cancelled: cancelled (after \d+ sweeps|while)") as err:
+    with pytest.raises(JobFailed, match=r"was cancelled: cancelled (after \d+ sweeps?|while)") as err:
         job.wait(progress=False, timeout=30, poll=0.2)
     assert err.value.job.data["status"] == "cancelled"
     assert job.data["progress"].get("iteration", 0) < slow_spec["max_iterations"]
