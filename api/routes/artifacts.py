@@ -8,7 +8,7 @@ import re
 from typing import Literal
 
 import numpy as np
-from fastapi import APIRouter, Depends, HTTPException, Query
+from fastapi import APIRouter, Depends, HTTPException, Query, Request
 from fastapi.responses import Response
 from sqlalchemy.orm import Session
 
@@ -126,8 +126,16 @@ def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dic
     return fixed
 
 
+def _given_once(request: Request, names: tuple[str, ...]) -> None:
+    """A parameter repeated would silently keep its last value (at=x2:0.1&at=x3:0.2)."""
+    for name in names:
+        if len(request.query_params.getlist(name)) > 1:
+            raise HTTPException(422, f"{name}: given more than once; give it once (at: the "
+                                     "axis:value pairs in one at=, comma-separated)")
+
+
 @router.get("/{name}/slice", response_model=SliceOut)
-def slice_2d(job_id: str, name: str,
+def slice_2d(job_id: str, name: str, request: Request,
              axes: str = Query("0,1", description="two grid axes, by index or name: '0,1' or 'theta,omega'"),
              at: str | None = Query(None, description="coordinates of the other axes: all of them "
                                     "in axis order ('0.5,1.2'), or some as axis:value pairs "
@@ -135,6 +143,7 @@ def slice_2d(job_id: str, name: str,
                                     "the nearest grid point is used"),
              component: int = Query(0, ge=0, description="entry of a trailing axis (policy action)"),
              settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
+    _given_once(request, ("axes", "at", "component"))
     artifact = _artifact(session, job_id, name)
     grid_axes = store.grid_axes(artifact.axes)
     if len(grid_axes) < 2:

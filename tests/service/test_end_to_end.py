@@ -76,6 +76,8 @@ def test_slice_of_policy_by_axis_names(sqlite_service):
         assert set(np.unique(policy)) <= {-1.0, 0.0, 1.0}
         bad = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice", params={"axes": "0,nope"})
         assert bad.status_code == 422 and "nope" in bad.text
+        twice = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice?axes=0,1&axes=1,0")
+        assert twice.status_code == 422 and "axes: given more than once" in twice.text
         for odd in ("+1,0", "\u0661,0"):          # int() reads both as 1 (an Arabic-Indic one)
             bad = http.get(f"/v1/jobs/{job_id}/artifacts/policy/slice", params={"axes": odd})
             assert bad.status_code == 422 and "neither an axis index nor a name" in bad.text
