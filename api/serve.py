@@ -36,11 +36,6 @@ def start_worker(name: str, extra_env: dict) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "workers"], env=env, preexec_fn=die_with_parent)
 
 
-def start_workers(n: int) -> list[subprocess.Popen]:
-    extra = _worker_env(n)
-    return [start_worker(f"worker-{k + 1}@{os.getpid()}", extra) for k in range(n)]
-
-
 class WorkerPool:
     """The launcher's N workers, each started again when it dies (killed for memory, a
     crash): a queued job must not wait for a worker that is gone. A restart gets a new name
@@ -52,7 +47,7 @@ class WorkerPool:
 
     def __init__(self, n: int):
         self.extra = _worker_env(n)
-        self.procs = start_workers(n)
+        self.procs = [start_worker(f"worker-{k + 1}@{os.getpid()}", self.extra) for k in range(n)]
         self.starts = [1] * n
         self.started_at = [time.monotonic()] * n
         self.delay = [1.0] * n

@@ -65,7 +65,6 @@ const curveRank = (artifact) => (/cost|curve/.test(artifact.name) ? 0 : 1);
 // The plain trajectory (x, ddp_u, walk_minimax_states) before the value gradient (value_x).
 const rank = (artifact) => (artifact.name.includes("value") ? 1 : 0);
 
-
 // The table's own dt attribute, else the job's (a ddp spec's dt, or a recipe's dt parameter).
 function timeStep(job, table) {
   const candidates = [table.attrs && table.attrs.dt, job.spec && job.spec.dt,
