@@ -177,7 +177,8 @@ def tables(gait: str, problem, result) -> dict:
                                                                "target": gait})
         if q > 0:   # the component axis is not "leg": single support's grid has a leg length
             legs = {"name": "stance_leg", "unit": "m g / l0", "divisions": 2,
-                    "labels": ["trailing", "leading"] if q == 2 else ["stance", "unused"]}
+                    "labels": ["trailing", "leading"] if q == 2 else ["stance", "unused"],
+                    **({} if q == 2 else {"unused": [1]})}   # components that hold no policy
             out[f"{gait}_stiffness_{phase}"] = (result.policy[q], axes + [legs],
                                                 {"quantity": "stiffness"})
     a = alpha_index(problem)

@@ -59,8 +59,9 @@ export class SliceView {
     const names = Array.from({ length: components }, (_, k) => axisTitle({
       name: (extra.labels && extra.labels[k]) || `component ${k}`,
       unit: (extra.units && extra.units[k]) || extra.unit }));   // one unit each, or one for all
-    this.q("heatmap-component").replaceChildren(...names.map((n, k) => option(k, n)));
-    this.q("heatmap-component-label").hidden = components < 2;
+    const used = names.map((_, k) => k).filter((k) => !(extra.unused || []).includes(k));
+    this.q("heatmap-component").replaceChildren(...used.map((k) => option(k, names[k])));
+    this.q("heatmap-component-label").hidden = used.length < 2;
     this.q("heatmap-component-name").textContent = extra.name || "component";  // action, quantity …
     this.componentNames = components > 1 || extra.labels ? names : null;
     this.componentUnit = extra.unit || "";       // a single action's unit (the pendulum's N*m)

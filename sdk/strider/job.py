@@ -43,9 +43,26 @@ class Artifact:
         """The state-grid axes only (those with bounds)."""
         return [a for a in self.axes if "lower" in a and "upper" in a]
 
-    def coords(self, i: int) -> np.ndarray:
-        """Coordinates of the points on axis ``i``: a grid axis's (periodic axes exclude
-        ``upper``), or the times of a trajectory's step axis (``attrs["dt"]`` apart)."""
+    def axis_index(self, axis: int | str) -> int:
+        """The position of ``axis``, given by index or by name."""
+        names = [a.get("name") for a in self.axes]
+        if isinstance(axis, str):
+            if names.count(axis) != 1:
+                found = "names no axis" if axis not in names else "names more than one axis"
+                raise StriderError(f"'{axis}' {found} of '{self.name}'; its axes are {names}")
+            return names.index(axis)
+        if isinstance(axis, (bool, float)) or not isinstance(axis, (int, np.integer)):
+            raise TypeError(f"an axis is an index (int) or a name (str), not {axis!r}")
+        if not -len(self.axes) <= axis < len(self.axes):
+            raise StriderError(f"'{self.name}' has {len(self.axes)} axes {names}; there is no "
+                               f"axis {int(axis)}")
+        return int(axis) % len(self.axes)
+
+    def coords(self, axis: int | str) -> np.ndarray:
+        """Coordinates of the points on ``axis`` (an index or a name): a grid axis's (periodic
+        axes exclude ``upper``), or the times of a trajectory's step axis (``attrs["dt"]``
+        apart)."""
+        i = self.axis_index(axis)
         ax = self.axes[i]
         n = ax["divisions"]
         if "lower" not in ax or "upper" not in ax:

@@ -140,6 +140,12 @@ def test_experiment_form_runs_a_biped_policy_and_plots_its_rollout(page, service
     expect(heat).to_have_attribute("data-title", "policy_stiffness_double: trailing [m g / l0]")
     page.select_option("[data-testid=heatmap-component]", "1")
     expect(heat).to_have_attribute("data-title", "policy_stiffness_double: leading [m g / l0]")
+    # single support has one stance leg: its table's unused slot is not offered
+    page.select_option("[data-testid=heatmap-artifact]", "policy_stiffness_single")
+    expect(heat).to_have_attribute("data-title", "policy_stiffness_single: stance [m g / l0]")
+    expect(page.get_by_test_id("heatmap-component-label")).to_be_hidden()
+    offered = page.locator("[data-testid=heatmap-component] option").evaluate_all("os => os.map(o => o.value)")
+    assert offered == ["0"]
 
 
 def test_bad_experiment_param_shows_the_server_error(page, service, client):

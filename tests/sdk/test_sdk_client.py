@@ -63,6 +63,13 @@ def test_artifact_is_the_value_table_with_its_axes(client, finished_job):
     assert policy.array.shape == (41, 41, 1) and len(policy.grid_axes) == 2
     with pytest.raises(StriderError, match="axis 2 .* is not a grid axis"):
         policy.coords(2)
+    np.testing.assert_array_equal(value.coords(value.axes[1]["name"]), value.coords(1))
+    with pytest.raises(StriderError, match=r"has 2 axes .* no axis 9"):
+        value.coords(9)
+    with pytest.raises(StriderError, match="names no axis"):
+        value.coords("nonsense")
+    with pytest.raises(TypeError, match="index .* or a name"):
+        value.coords(1.0)
     assert set(np.unique(policy.array)) <= {-1.0, 0.0, 1.0}
 
 

@@ -45,6 +45,8 @@ def test_a_minimax_ddp_job_reaches_the_goal_posture(sqlite_service):
         axes = {a["name"]: a["axes"] for a in job["artifacts"]}
         assert axes["x"][1]["units"] == ["rad", "rad", "rad/s", "rad/s"]
         assert axes["u"][1]["units"] == axes["w"][1]["units"] == ["N*m", "N*m"]
+        # V_xx's two state axes have names of their own, so that either can be named
+        assert [a["name"] for a in axes["value_xx"]] == ["step", "state", "state_column"]
 
 
 def test_bad_ddp_specs_are_refused_with_the_reason(sqlite_service):
