@@ -43,6 +43,7 @@ function wrappedPoints(xs, ys, axis) {
 
 const bundleSeries = (lines, pick) => lines.map((line, k) => ({
   name: `trajectory ${k}`, label: `${lines.length} trajectories`, legend: k === 0,
+  swatch: COLOURS.slice(0, Math.min(lines.length, COLOURS.length)),
   colour: COLOURS[k % COLOURS.length], ...pick(line) }));
 
 function drawOverTime(canvas, table, column) {

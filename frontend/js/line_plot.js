@@ -174,11 +174,16 @@ export function drawLines(canvas, xs, series, {
   const lx = MARGIN.left + pw + 14;
   let ly = MARGIN.top + 8;
   const room = width - lx - 28 - 4;
-  for (const s of series.filter((one) => one.legend !== false)) {   // a bundle lists one
-    ctx.strokeStyle = s.colour;
+  const listed = series.filter((one) => one.legend !== false);     // a bundle lists one
+  for (const s of listed) {
+    const colours = s.swatch || [s.colour];   // a bundle's swatch: the colours its lines cycle through
+    const part = 22 / colours.length;
     ctx.lineWidth = 3;
     ctx.setLineDash(s.dash || []);
-    ctx.beginPath(); ctx.moveTo(lx, ly); ctx.lineTo(lx + 22, ly); ctx.stroke();
+    colours.forEach((colour, i) => {
+      ctx.strokeStyle = colour;
+      ctx.beginPath(); ctx.moveTo(lx + i * part, ly); ctx.lineTo(lx + (i + 1) * part, ly); ctx.stroke();
+    });
     ctx.setLineDash([]);
     ctx.lineWidth = 1;
     ctx.fillStyle = "#222";
@@ -201,6 +206,7 @@ export function drawLines(canvas, xs, series, {
 
   canvas.dataset.series = series.map((s) => s.name).join(",");
   canvas.dataset.colours = series.map((s) => s.colour).join(",");
+  canvas.dataset.legendColours = listed.map((s) => (s.swatch || [s.colour]).join("|")).join(",");
   canvas.dataset.points = String(xs.length);
   canvas.dataset.xRange = `${x0},${x1}`;
   canvas.dataset.yRange = logY ? `${10 ** y0},${10 ** y1}` : `${y0},${y1}`;

@@ -335,6 +335,10 @@ def test_the_pendulum_rollouts_are_drawn_as_bundles(page, service, client):
     # many lines, not one (they meet at E_des, where the last drawn cover the others)
     assert sum(n > 20 for n in pixels["near"][:8]) >= 4, pixels
     assert pixels["legend"], pixels
+    # its one legend entry shows every colour the lines cycle through, not the first line's
+    drawn = set(canvas.get_attribute("data-colours").split(","))
+    swatch = canvas.get_attribute("data-legend-colours").split("|")
+    assert len(drawn) > 1 and set(swatch) == drawn, (drawn, swatch)
 
     portrait = page.locator("[data-testid=artifact-chart][data-group='bundle-rollout_states-theta']")
     canvas = portrait.get_by_test_id("chart-canvas")
