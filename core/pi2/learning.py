@@ -200,7 +200,10 @@ class LearningResult:
         learning: Remark 5.4 moved x0 only where that lowered it)."""
         if self.passing is not None and self.passing.update is not None:
             return self.passing.cost
-        return float(self.curve[-1] if self.settings.learned_gait == "final" else self.best_cost)
+        last = len(self.curve) - 1
+        if self.settings.learned_gait == "final" and self.best_update != last:
+            return float(self.curve[-1])    # x0 last moved before the last update's walk
+        return float(self.best_cost)
 
 
 @dataclass(frozen=True)
@@ -215,8 +218,10 @@ class Passing:
 
 
 def passes(stats: dict, test_steps: int) -> bool:
-    """A test walk passes when it walks every strike asked of it with NEC4 and NEC5 met."""
-    return stats["steps_walked"] >= test_steps and stats["nec4"] and stats["nec5"]
+    """A test walk passes when it walks every strike asked of it with NEC4 and NEC5 met, and
+    the last of them did not fail."""
+    return (stats["steps_walked"] >= test_steps and stats["outcome"] == W.OUTCOMES[W.RAN]
+            and stats["nec4"] and stats["nec5"])
 
 
 def noiseless_costs(settings: Settings, thetas: np.ndarray, x0: np.ndarray, chunk: int = 256):
@@ -313,6 +318,10 @@ def learn(settings: Settings, progress: Callable | None = None,
         rhos.append(rho)
         if progress is not None:
             progress(u + 1, c, rho)
+    # the starting Θ (an earlier job's gait, say) is one of the learning's, from the final x0
+    c0 = curve[0] if np.array_equal(x0, settings.initial_state()) else noiseless(thetas[0], x0)[0]
+    if c0 < best:
+        best, best_update = c0, 0
     result = LearningResult(settings, np.asarray(thetas), np.asarray(curve), np.asarray(costs),
                             np.asarray(rhos), x0, best_update, time.perf_counter() - start, best)
     if settings.learned_gait == "passing":

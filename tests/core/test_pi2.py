@@ -15,7 +15,7 @@ from core.pi2 import scenarios as S
 from core.pi2.learning import (Settings, Walks, controller_params, gait_statistics, learn,
                                plant_params)
 from core.pi2.spec import (continuation, continuation_names, record_bytes, result_artifacts,
-                           result_bytes, settings_from_spec, summary)
+                           result_bytes, settings_from_spec, summary, walk_artifacts)
 from core.pi2.update import probabilities, projected_noise, simplified_update, update
 
 
@@ -249,6 +249,47 @@ def test_passing_takes_the_cheapest_theta_whose_test_walk_passes():
     stopped = r"while testing their gaits \(2 of 4 tested\)"
     with pytest.raises(learning.LearningStopped, match=stopped):
         learning.cheapest_passing(result, stop_after_two_walks)
+
+
+def test_a_slip_just_after_a_strike_adds_no_sample_and_fails_the_test():
+    """Found by probing (2026-12-25): a stance foot that slipped just after a strike ended the
+    walk as a failing sample would, so its records took one more, never filled, sample row,
+    whose zero force read as μ 200; and ``passes`` took a walk whose last strike failed."""
+    data = json.loads((pathlib.Path(__file__).parent / "data" / "pi2_g7_candidates.json").read_text())
+    x0 = np.asarray(data["x0"])
+    theta = np.asarray(data["thetas"][0])
+    theta = theta + np.random.default_rng(0).standard_normal(theta.shape) * 0.01
+    settings = Settings(scenario="slope_-18", test_steps=1)
+    # μ 0.668 holds every sample and the strike; the new stance foot needs 0.671 just after it
+    w = learning.walk_all(settings, learning.make_ctrl(settings, theta, learning.TEST_LIMIT)[None],
+                          x0, learning.plant_params(settings), 400, 5, settings.test_impact_dt, 0.668)
+    done, n_imp, outcome = w.done[0]
+    assert (n_imp, outcome) == (1, W.POST_STRIKE_SLIP)
+    rows = W.recorded(done, outcome)
+    assert rows == done and np.all(w.samples[0, :rows, W.S_FN] > 0)
+    stats = gait_statistics(settings, w)
+    post = w.impacts[0, 0]
+    assert stats["mu_req"] == C.friction_ratio(post[W.I_POST_FT:W.I_POST_FT + 1],
+                                               post[W.I_POST_FN:W.I_POST_FN + 1])[0] > 0.668
+    assert stats["steps_walked"] == 1 and stats["nec4"] and stats["nec5"]
+    assert not learning.passes(stats, 1)
+    assert stats["outcome"] == "new stance foot slipped or lifted just after a strike"
+    arrays = walk_artifacts(w, settings.dt, "t_")
+    assert len(arrays["t_torques"][0]) == len(arrays["t_contact_forces"][0]) == rows
+
+
+def test_the_starting_theta_is_the_best_when_no_update_beats_it():
+    """Found by probing (2026-12-25): ``best_update`` and learned_gait "best" never weighed
+    update 0, so a continuation whose noisy updates were all worse tested a costlier Θ than
+    the one it started from."""
+    base = dict(scenario="flat", updates=12, rollouts=3, steps=60, seed=5, test_steps=0)
+    first = learn(Settings(**base, learned_gait="best"))
+    on = learn(Settings(**{**base, "updates": 2}, learned_gait="best", theta=first.gait,
+                        x0=first.x0, rho_init=0.5, rho_final=0.5))
+    assert on.curve[1:].min() > on.curve[0]          # the noise made every update worse
+    assert on.best_update == on.gait_update == 0 and on.best_cost == on.curve[0]
+    np.testing.assert_array_equal(on.gait, first.gait)
+    assert summary(on)["cost_best"] == summary(on)["cost_gait"] == on.curve[0]
 
 
 def test_the_recipe_ranks_restarts_whose_gait_passed_first():

@@ -31,10 +31,11 @@ from core.no_refcount import no_refcount
 from core.models.rabbit.zero_dynamics import TABLE, statistics, table
 
 # walk outcomes
-RAN, SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP, STRIKE_SLIP, NO_LIFT_OFF, NOT_FINITE = range(8)
+(RAN, SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP, STRIKE_SLIP, NO_LIFT_OFF, NOT_FINITE,
+ POST_STRIKE_SLIP) = range(9)
 OUTCOMES = ("ran", "singular decoupling matrix", "fell (hip too low)", "walked backwards",
             "stance foot slipped or lifted", "strike slipped or pulled", "stance foot did not lift off",
-            "state not finite")
+            "state not finite", "new stance foot slipped or lifted just after a strike")
 SAMPLE_FAILURES = (SINGULAR_CONTROL, FELL, BACKWARDS, STANCE_SLIP)   # found at a filled sample record
 
 
@@ -97,8 +98,8 @@ def _record_impact(x, ctrl, p, context, k1, zs, V, t, j, mu, row, post):
             return STRIKE_SLIP
         if vn <= 0.0:
             return NO_LIFT_OFF
-        if fn1 <= 0.0 or abs(ft1) > mu * fn1:
-            return STANCE_SLIP
+        if fn1 <= 0.0 or abs(ft1) > mu * fn1:      # at the strike's record, not a sample's
+            return POST_STRIKE_SLIP
     return RAN
 
 
