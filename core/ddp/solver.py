@@ -177,7 +177,10 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
             progress(iterations, cost)
     # the local policy of the final trajectory: one more backward pass about it
     kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
+    raised = gs.copy()
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
+    if not np.array_equal(raised, gs):   # that pass raised G: the final cost under the G_i reported
+        costs[-1] = _rollout(pb, x0, u, w, gs)[1]
     m = u.shape[1]
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),

@@ -178,6 +178,23 @@ def test_raising_G_where_there_is_no_saddle_solves_the_raised_game_exactly():
                    base.R, base.P_N, np.zeros((0, 0)), raise_G=True)
 
 
+def test_a_raise_in_the_last_backward_pass_is_in_the_reported_cost():
+    """Found by probing (2026-12-25): the backward pass about the final trajectory, which
+    gives the local policy, can raise G once more. The reported cost was then that of the
+    weights before it, while ``weight_raise`` and the gains were those after it."""
+    from core.ddp.solver import _rollout
+    from core.ddp.spec import problem_from_spec
+    pb = problem_from_spec({"model": "swing_leg", "method": "minimax", "raise_G": True,
+                            "dt": 0.001, "steps": 300, "x0": [-0.3, 0.6, 0, 0],
+                            "x_goal": [0.4, 0.2, 0, 0], "P": [0.1] * 4, "R": [10, 10],
+                            "P_N": [5000, 5000, 10, 10], "G": [0.05, 0.05], "max_iterations": 1})
+    r = solve(pb)
+    assert r.weight_raise.max() > 0
+    assert np.allclose(r.disturbance_weights, pb.G + r.weight_raise[:, None, None] * np.eye(2))
+    assert r.costs[-1] == pytest.approx(_rollout(pb, r.x[0], r.u, r.w, r.disturbance_weights)[1],
+                                        rel=1e-12)
+
+
 def test_the_saddle_test_agrees_with_the_eigenvalues():
     """Q_zz is a saddle when Q_ww < 0 and Q_uu − Q_uw Q_ww⁻¹ Q_wu > 0 (Cholesky factors)."""
     from core.ddp.q_function import is_saddle
