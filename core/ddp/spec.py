@@ -209,7 +209,8 @@ def trajectory_artifacts(model_name: str, result: DDPResult, dt: float, prefix: 
     out = {"x": (result.x, state_axes(model, steps + 1), timed),
            "u": (result.u, control_axes(model, steps), timed),
            "gains": (result.gains, step_axes(steps, "control", model.controls) + [state], timed),
-           "value_x": (result.value_x, step_axes(steps + 1, "state", model.states), timed),
+           "value_x": (result.value_x, step_axes(steps + 1, "state", model.states),
+                       {**timed, "quantity": "value_gradient"}),
            "value_xx": (result.value_xx, step_axes(steps + 1, "state", model.states)
                         + [{**state, "name": "state_column"}], timed),
            "costs": (np.asarray(result.costs), [{"name": "iteration", "unit": "",

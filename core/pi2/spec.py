@@ -217,7 +217,8 @@ def result_artifacts(result: LearningResult, test_walk: Walks | None = None, pre
         "rollout_costs": (result.rollout_costs,
                           [{"name": "update", "unit": "", "divisions": s.updates},
                            {"name": "rollout", "unit": "", "divisions": s.rollouts}], {}),
-        "rho": (result.rho, [{"name": "update", "unit": "", "divisions": s.updates}], {}),
+        "rho": (result.rho, [{"name": "update", "unit": "", "divisions": s.updates}],
+                {"first_update": 1}),         # ρ[k] drew the noise of update k + 1
         "x0": (result.x0, [{"name": "state", "unit": "", "divisions": 10,
                             "labels": list(STATE_LABELS), "units": state_units(STATE_LABELS)}], {}),
         "gait": (result.gait, [joints, {"name": "coefficient", "unit": "", "divisions": L1}],

@@ -21,22 +21,25 @@ export const SWING_LEG_TASK = {
   max_iterations: 100, tolerance: 1e-7, second_order: true, raise_G: false,
 };
 
-// [name, label, kind]: "number" inputs, "json" text, "check" boxes; in the order shown.
+// [name, label, kind]: "number" and "integer" inputs, "json" text, "check" boxes; in the order shown.
 const FIELDS = [
   ["params", "model parameters", "json"],
-  ["dt", "dt [s]", "number"], ["steps", "steps N", "number"],
+  ["dt", "dt [s]", "number"], ["steps", "steps N", "integer"],
   ["x0", "x0", "json"], ["x_goal", "x_goal", "json"],
   ["P", "P (running, state)", "json"], ["R", "R (running, control)", "json"],
   ["P_N", "P_N (terminal)", "json"], ["G", "G (disturbance, minimax)", "json"],
   ["raise_G", "raise G where the game has no saddle (minimax)", "check"],
-  ["max_iterations", "max iterations", "number"], ["tolerance", "tolerance", "number"],
+  ["max_iterations", "max iterations", "integer"], ["tolerance", "tolerance", "number"],
   ["second_order", "second-order dynamics terms (off: iLQR)", "check"],
 ];
 
 function input(name, kind, value) {
   const attrs = { name: `ddp-${name}`, testid: `ddp-${name}` };
   if (kind === "check") return el("input", { ...attrs, type: "checkbox", checked: Boolean(value) });
-  if (kind === "number") return el("input", { ...attrs, type: "number", step: "any", required: "", value: String(value) });
+  if (kind === "number" || kind === "integer") {
+    return el("input", { ...attrs, type: "number", step: kind === "integer" ? "1" : "any", required: "",
+      value: String(value) });
+  }
   return el("input", { ...attrs, class: "json", value: JSON.stringify(value) });
 }
 
@@ -73,7 +76,7 @@ export class DDPForm extends SpecForm {
       const field = this.q(`ddp-${name}`);
       if (field.disabled) continue;
       if (kind === "check") out[name] = field.checked;
-      else if (kind === "number") out[name] = Number(field.value);
+      else if (kind === "number" || kind === "integer") out[name] = Number(field.value);
       else {
         try { out[name] = JSON.parse(field.value); } catch { throw new Error(`${name}: not valid JSON (${field.value})`); }
       }

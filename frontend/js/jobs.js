@@ -52,7 +52,7 @@ function progressText(job) {
     const run = p.runs > 0 ? `${runText(p)} · ` : "";
     return `${run}update ${p.update}${cost}`;
   }
-  if (p.stage) return stageText(p);
+  if (p.stage) return job.status === "succeeded" ? `all ${p.stages} stages` : stageText(p);
   if (p.iteration === undefined || p.iteration === null) return "";
   let text = `${p.solve ? `${p.solve} · ` : ""}it ${p.iteration}`;
   if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
@@ -79,6 +79,7 @@ function jobRow(job, onSelect) {
   bar.max = 1;
   bar.dataset.testid = "job-progress";
   const prog = cell("", null);
+  prog.className = "progress";            // its text wraps: the list stays within its panel
   prog.append(bar, document.createTextNode(""));
   const id = cell(job.id.slice(0, 8), "job-id");
   id.title = job.id;
@@ -327,7 +328,10 @@ export class JobDetail {
 export function flatten(result, prefix = "") {
   return Object.entries(result).flatMap(([k, v]) => {
     const key = prefix ? `${prefix}.${k}` : k;
-    if (v && typeof v === "object") return Array.isArray(v) ? [] : flatten(v, key);
+    if (Array.isArray(v) && v.every((x) => x === null || typeof x !== "object")) {
+      return [[key, JSON.stringify(v)]];             // a list of numbers: one row
+    }
+    if (v && typeof v === "object") return flatten(Array.isArray(v) ? { ...v } : v, key);  // rows "rounds.0.cost"
     return [[key, v]];
   });
 }
@@ -358,9 +362,13 @@ function summaryRows(result) {
   if (!result) return [];
   return flatten(result).map(([k, v]) => {
     const tr = document.createElement("tr");
-    const value = String(typeof v === "number" && !Number.isInteger(v) ? Number(v.toPrecision(4)) : v);
-    const shown = cell(value.length > 20 ? `${value.slice(0, 12)}…` : value);
-    shown.title = value;
+    // four digits, as 1.655e+6 rather than 1655000, which would read as exact; the full
+    // value on hover
+    const rounded = typeof v === "number" && !Number.isInteger(v);
+    const value = rounded ? String(Number(v.toPrecision(4))) : String(v);
+    const text = rounded && value.replace(/[-.]/g, "").replace(/^0+/, "").length > 4 ? v.toPrecision(4) : value;
+    const shown = cell(text.length > 20 ? `${text.slice(0, 12)}…` : text);
+    shown.title = String(v);
     tr.append(cell(k), shown);
     return tr;
   });

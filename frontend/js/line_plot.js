@@ -4,7 +4,9 @@
 
 import { formatTicks, ticks } from "./heatmap.js";
 
+// the least margins; the left grows with the y ticks' labels and the right with the legend's
 export const MARGIN = { left: 64, right: 150, top: 26, bottom: 44 };
+const LEGEND_MAX = 0.34;                 // of the canvas width, at most
 // JSON's null (a value that was not finite) as NaN, which breaks a line; "name [unit]".
 export const nullToNaN = (v) => (v === null ? NaN : v);
 export const withUnit = (name, unit) => (unit ? `${name} [${unit}]` : name);
@@ -48,6 +50,15 @@ export function yTicks(y0, y1, logY) {
 export const allPositive = (values) => values.some(Number.isFinite)
   && values.every((v) => !Number.isFinite(v) || v > 0);
 
+// ticks at whole numbers within [lo, hi]: every one when few, else ``ticks``' that are whole
+function integerTicks(lo, hi) {
+  const whole = ticks(lo, hi, 7).filter(Number.isInteger);
+  if (whole.length >= 2) return whole;
+  const out = [];
+  for (let t = Math.ceil(lo); t <= Math.floor(hi) && out.length < 8; t++) out.push(t);
+  return out.length ? out : [Math.round(lo)];
+}
+
 // text cut with an ellipsis to fit ``room`` pixels in the context's font
 function fitted(ctx, text, room) {
   if (ctx.measureText(text).width <= room) return text;
@@ -61,13 +72,13 @@ function fitted(ctx, text, room) {
 // a series' dash ([on, off] pixels) draws it dashed, legend: false leaves it out of the
 // legend (a bundle of trajectories lists one entry for all); bands: [{from, to, fill, name}] shaded
 // behind the lines (legend entries once per name); markers: a dot per sample; minSpan: the x
-// range drawn for a single sample.
+// range drawn for a single sample; integerX: ticks at whole x only (iterations, updates).
 export function drawLines(canvas, xs, series, {
   title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false, minSpan = 1,
+  integerX = false,
 } = {}) {
   const ctx = canvas.getContext("2d");
   const { width, height } = canvas;
-  const pw = width - MARGIN.left - MARGIN.right, ph = height - MARGIN.top - MARGIN.bottom;
   ctx.clearRect(0, 0, width, height);
   ctx.fillStyle = "#fff";
   ctx.fillRect(0, 0, width, height);
@@ -83,7 +94,16 @@ export function drawLines(canvas, xs, series, {
     x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + minSpan;
   }
   const [y0, y1] = range(series, value);
-  const px = (x) => MARGIN.left + ((x - x0) / (x1 - x0)) * pw;
+  const yLabels = yTicks(y0, y1, logY);
+  const listed = series.filter((one) => one.legend !== false);     // a bundle lists one
+  ctx.font = "12px system-ui, sans-serif";
+  const widest = Math.max(0, ...yLabels.map(([, text]) => ctx.measureText(text).width));
+  const named = Math.max(0, ...listed.map((s) => ctx.measureText(s.label || s.name).width),
+    ...bands.map((b) => ctx.measureText(b.name || "").width));
+  const left = Math.max(MARGIN.left, Math.ceil(widest) + 36);    // ticks, then the y title
+  const right = Math.round(Math.min(Math.max(MARGIN.right, named + 50), LEGEND_MAX * width));
+  const pw = width - left - right, ph = height - MARGIN.top - MARGIN.bottom;
+  const px = (x) => left + ((x - x0) / (x1 - x0)) * pw;
   const py = (v) => MARGIN.top + ph - ((v - y0) / (y1 - y0)) * ph;
 
   for (const b of bands) {
@@ -98,7 +118,8 @@ export function drawLines(canvas, xs, series, {
   ctx.lineWidth = 1;
   ctx.textAlign = "center";
   ctx.textBaseline = "top";
-  for (const [t, text] of labelled(ticks(x0, x1, 7))) {
+  const xTicks = labelled(integerX ? integerTicks(x0, x1) : ticks(x0, x1, 7));
+  for (const [t, text] of xTicks) {
     const x = Math.round(px(t)) + 0.5;
     ctx.beginPath(); ctx.moveTo(x, MARGIN.top); ctx.lineTo(x, MARGIN.top + ph); ctx.stroke();
     ctx.fillRect(x - 0.5, MARGIN.top + ph, 1, 5);
@@ -106,20 +127,17 @@ export function drawLines(canvas, xs, series, {
   }
   ctx.textAlign = "right";
   ctx.textBaseline = "middle";
-  let widest = 0;
-  const yLabels = yTicks(y0, y1, logY);
   for (const [v, text] of yLabels) {
     const y = Math.round(py(v)) + 0.5;
-    ctx.beginPath(); ctx.moveTo(MARGIN.left, y); ctx.lineTo(MARGIN.left + pw, y); ctx.stroke();
-    ctx.fillRect(MARGIN.left - 5, y - 0.5, 5, 1);
-    ctx.fillText(text, MARGIN.left - 8, y);
-    widest = Math.max(widest, ctx.measureText(text).width);
+    ctx.beginPath(); ctx.moveTo(left, y); ctx.lineTo(left + pw, y); ctx.stroke();
+    ctx.fillRect(left - 5, y - 0.5, 5, 1);
+    ctx.fillText(text, left - 8, y);
   }
 
   // the lines, broken where a value is missing (null: not finite)
   ctx.save();
   ctx.beginPath();
-  ctx.rect(MARGIN.left, MARGIN.top, pw, ph);
+  ctx.rect(left, MARGIN.top, pw, ph);
   ctx.clip();
   ctx.lineWidth = 2;
   ctx.lineJoin = "round";
@@ -149,19 +167,19 @@ export function drawLines(canvas, xs, series, {
   ctx.setLineDash([]);
   ctx.strokeStyle = "#333";
   ctx.lineWidth = 1;
-  ctx.strokeRect(MARGIN.left + 0.5, MARGIN.top + 0.5, pw, ph);
+  ctx.strokeRect(left + 0.5, MARGIN.top + 0.5, pw, ph);
 
   ctx.fillStyle = "#222";
   ctx.font = "13px system-ui, sans-serif";
   ctx.textAlign = "center";
   ctx.textBaseline = "bottom";
-  ctx.fillText(xTitle, MARGIN.left + pw / 2, height - 4);
+  ctx.fillText(xTitle, left + pw / 2, height - 4);
   if (title) {
     ctx.textBaseline = "top";
-    ctx.fillText(title, MARGIN.left + pw / 2, 5);
+    ctx.fillText(title, left + pw / 2, 5);
   }
   ctx.save();            // the y title left of the widest tick label, as far as the edge allows
-  ctx.translate(Math.max(8, Math.min(14, MARGIN.left - 8 - widest - 10)), MARGIN.top + ph / 2);
+  ctx.translate(Math.max(8, Math.min(14, left - 8 - widest - 10)), MARGIN.top + ph / 2);
   ctx.rotate(-Math.PI / 2);
   ctx.textBaseline = "middle";
   ctx.fillText(logY ? `${yTitle} (log)` : yTitle, 0, 0);
@@ -171,10 +189,9 @@ export function drawLines(canvas, xs, series, {
   ctx.font = "12px system-ui, sans-serif";
   ctx.textAlign = "left";
   ctx.textBaseline = "middle";
-  const lx = MARGIN.left + pw + 14;
+  const lx = left + pw + 14;
   let ly = MARGIN.top + 8;
   const room = width - lx - 28 - 4;
-  const listed = series.filter((one) => one.legend !== false);     // a bundle lists one
   for (const s of listed) {
     const colours = s.swatch || [s.colour];   // a bundle's swatch: the colours its lines cycle through
     const part = 22 / colours.length;
@@ -213,4 +230,6 @@ export function drawLines(canvas, xs, series, {
   canvas.dataset.xLabel = xTitle;
   canvas.dataset.yLabel = yTitle;
   canvas.dataset.logY = String(logY);
+  canvas.dataset.xTicks = xTicks.map(([t]) => t).join(",");
+  canvas.dataset.plotBox = `${left},${MARGIN.top},${pw},${ph}`;     // for the browser tests
 }

@@ -63,8 +63,16 @@ async function start() {
     $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";
     $("[data-testid=pi2-form]").hidden = kind.value !== "pi2";
   });
-  const chosen = /^#job=(.+)$/.exec(location.hash);
-  if (chosen) list.select(decodeURIComponent(chosen[1]), true);
+  const chosenJob = () => {
+    const chosen = /^#job=(.+)$/.exec(location.hash);
+    return chosen ? decodeURIComponent(chosen[1]) : null;
+  };
+  if (chosenJob()) list.select(chosenJob(), true);
+  // an address edited by hand, or a link to another job, shows that job (a selection in the
+  // page replaces the address without firing this)
+  window.addEventListener("hashchange", () => {
+    if (chosenJob() && chosenJob() !== list.selected) list.select(chosenJob(), true);
+  });
   const connection = $("[data-testid=connection]");
   list.poll(1000, (message) => {
     connection.hidden = !message;

@@ -20,7 +20,7 @@ import { allPositive, COLOURS, drawLines, nullToNaN, withUnit } from "./line_plo
 
 const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart order; other kinds follow
 const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances",
-  joint: "joint torques", force: "contact forces" };
+  joint: "joint torques", force: "contact forces", value_gradient: "value gradient V_x" };
 const CURVE_AXES = ["iteration", "update"];
 // jobs whose state tables are RABBIT walks: pi2 jobs and the recipe that runs them
 const walksRabbit = (job) => job.kind === "pi2"
@@ -62,8 +62,8 @@ export function phasePairs(artifact) {
 // Costs (costs, learning_curve) before other curves along the same axis (rho).
 const curveRank = (artifact) => (/cost|curve/.test(artifact.name) ? 0 : 1);
 
-// The plain trajectory (x, ddp_u, walk_minimax_states) before the value gradient (value_x).
-const rank = (artifact) => (artifact.name.includes("value") ? 1 : 0);
+// The plain designs (x, ddp_u, minimax_w) before those on the learned model (minimax_learned_w).
+const rank = (artifact) => (artifact.name.includes("learned") ? 1 : 0);
 
 // The table's own dt attribute, else the job's (a ddp spec's dt, or a recipe's dt parameter).
 function timeStep(job, table) {
@@ -113,7 +113,8 @@ function drawTrajectory(job, canvas, table) {
     markers: table.data.length <= 60, minSpan: dt || 1,
   });
   const rows = table.data.length;
-  return (dt ? `${rows} steps of ${dt} s` : `${rows} steps (no dt known)`) + walkEnd(job, table);
+  const steps = `${rows} step${rows === 1 ? "" : "s"}`;
+  return (dt ? `${steps} of ${dt} s` : `${steps} (no dt known)`) + walkEnd(job, table);
 }
 
 function drawProfile(job, canvas, table) {
@@ -131,11 +132,13 @@ function drawCosts(canvas, table) {
   const values = table.data.map(nullToNaN);
   const logY = allPositive(values);
   const name = curveRank(table) === 0 ? "cost" : table.name;
-  drawLines(canvas, values.map((_, i) => i), [{ name, values, colour: COLOURS[0] }], {
+  const first = (table.attrs && table.attrs.first_update) || 0;   // ρ of update 1 is its first
+  drawLines(canvas, values.map((_, i) => i + first), [{ name, values, colour: COLOURS[0] }], {
     title: table.name, xTitle: table.axes[0].name, yTitle: name, logY, markers: values.length <= 60,
+    integerX: true,
   });
-  const first = values[0], last = values[values.length - 1];
-  return `${values.length} values · ${Number(first.toPrecision(4))} → ${Number(last.toPrecision(4))}`;
+  const head = values[0], last = values[values.length - 1];
+  return `${values.length} values · ${Number(head.toPrecision(4))} → ${Number(last.toPrecision(4))}`;
 }
 
 function drawPhase(canvas, table, joint, colour) {
@@ -148,7 +151,8 @@ function drawPhase(canvas, table, joint, colour) {
     title: `${table.name}: ${joint}`, xTitle: withUnit(joint, unit(q)),
     yTitle: withUnit(columns.labels[qdot], unit(qdot)), markers: table.data.length <= 60,
   });
-  return `${table.data.length} samples`;
+  const n = table.data.length;
+  return `${n} sample${n === 1 ? "" : "s"}`;
 }
 
 export class TrajectoryView {
@@ -167,7 +171,7 @@ export class TrajectoryView {
     this.clear();
     const groups = new Map();
     for (const a of artifacts.filter(isTrajectory)) {
-      const kind = axes(a)[1].name;
+      const kind = (a.attrs && a.attrs.quantity) || axes(a)[1].name;   // V_x lists states too
       if (!groups.has(kind)) groups.set(kind, []);
       groups.get(kind).push(a);
     }

@@ -349,6 +349,12 @@ def test_a_reload_keeps_the_selected_job(page, service, client, spec):
     page.reload()
     expect(page.get_by_test_id("detail-title")).to_contain_text(f"{job.id} · dp · succeeded")
     expect(row(page, job.id)).to_have_class(re.compile("selected"))
+    # an address changed in place shows its job (found by probing, 2026-12-25: the detail kept
+    # the old one)
+    other = client.submit(spec).wait(progress=False, timeout=120)
+    page.evaluate(f"location.hash = '#job={other.id}'")
+    expect(page.get_by_test_id("detail-title")).to_contain_text(f"{other.id} · dp · succeeded")
+    expect(row(page, other.id)).to_have_class(re.compile("selected"))
 
 
 def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):

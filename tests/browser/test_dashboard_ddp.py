@@ -78,10 +78,13 @@ def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, clien
 
     # one chart per kind of trajectory table, then the cost curve
     charts = page.get_by_test_id("artifact-chart")
-    expect(charts).to_have_count(4)
-    assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == ["state", "control", "disturbance", "cost"]
+    expect(charts).to_have_count(5)
+    assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == [
+        "state", "control", "disturbance", "value_gradient", "cost"]
+    # the value gradient lists the states too, but is not one (found by probing, 2026-12-25:
+    # it was offered in the states' chart and drawn as states)
     options = chart(page, "state").locator("option").evaluate_all("os => os.map(o => o.value)")
-    assert options == ["x", "value_x"]  # the trajectory before the value gradient
+    assert options == ["x"]
 
     states = chart(page, "state").get_by_test_id("chart-canvas")
     expect(states).to_have_attribute("data-artifact", "x")
@@ -116,13 +119,14 @@ def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, clien
     stats = plot_pixels(cost)
     assert stats["near"][0] > 50 and stats["yTicks"] and stats["legend"], stats
     expect(chart(page, "cost").get_by_test_id("chart-message")).to_contain_text(f"{len(costs)} values")
+    ticks = [float(t) for t in cost.get_attribute("data-x-ticks").split(",")]
+    assert len(ticks) >= 2 and all(t == int(t) for t in ticks)     # no iteration 1.5
     page.get_by_test_id("trajectory").screenshot(path=SCREENSHOT)
 
-    # another table of the same kind replaces the drawing
-    chart(page, "state").get_by_test_id("chart-artifact").select_option("value_x")
-    expect(states).to_have_attribute("data-artifact", "value_x")
+    gradient = chart(page, "value_gradient").get_by_test_id("chart-canvas")
+    expect(gradient).to_have_attribute("data-artifact", "value_x")
     value_x = job.artifact("value_x").array
-    lo, hi = map(float, states.get_attribute("data-y-range").split(","))
+    lo, hi = map(float, gradient.get_attribute("data-y-range").split(","))
     assert lo <= value_x.min() and hi >= value_x.max()
 
 
@@ -154,10 +158,16 @@ def test_recipe_trajectories_are_grouped_and_timed(page, service, client):
     open_dashboard(page, service.url)
     row(page, job.id).click()
     expect(page.get_by_test_id("detail-title")).to_contain_text("succeeded")
+    # a finished recipe's row no longer names a stage under way (found by probing, 2026-12-25)
+    expect(row(page, job.id)).to_contain_text("all 3 stages")
+    fits = page.get_by_test_id("job-list").evaluate("t => t.scrollWidth <= t.parentElement.clientWidth")
+    assert fits, "the job list overflows its panel"
     names = {a["name"] for a in job.artifacts}
     offered = chart(page, "state").locator("option").evaluate_all("os => os.map(o => o.value)")
-    assert set(offered) == {n for n in names if n.endswith("_x")}
-    assert offered[:3] == [n for n in offered if "value" not in n] and len(offered) == 5
+    assert set(offered) == {n for n in names if n.endswith("_x") and "value" not in n}
+    assert len(offered) == 3
+    gradients = chart(page, "value_gradient").locator("option").evaluate_all("os => os.map(o => o.value)")
+    assert set(gradients) == {"ddp_value_x", "minimax_value_x"}
     controls = chart(page, "control").locator("option").evaluate_all("os => os.map(o => o.value)")
     assert set(controls) == {"nominal_u", "ddp_u", "minimax_u"}
     cost_options = chart(page, "cost").locator("option").evaluate_all("os => os.map(o => o.value)")

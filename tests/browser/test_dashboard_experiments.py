@@ -33,8 +33,8 @@ def plot_pixels(canvas):
     tick (left, bottom) and legend (right) margins hold dark text pixels."""
     return canvas.evaluate("""c => {
         const ctx = c.getContext("2d");
-        const left = 64, right = 150, top = 26, bottom = 44;
-        const w = c.width - left - right, h = c.height - top - bottom;
+        const [left, top, w, h] = c.dataset.plotBox.split(",").map(Number);
+        const right = c.width - left - w, bottom = c.height - top - h;
         const d = ctx.getImageData(left + 2, top + 2, w - 4, h - 4).data;
         const colours = c.dataset.colours.split(",").map(hex =>
           [1, 3, 5].map(k => parseInt(hex.slice(k, k + 2), 16)));

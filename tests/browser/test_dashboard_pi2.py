@@ -72,6 +72,13 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
     summary = page.get_by_test_id("result-summary")
     for key in ("test.steps_walked", "test.outcome", "test.speed_last_step", "cost_final"):
         expect(summary).to_contain_text(key)
+    # four digits shown, not as a rounded number that reads as exact; the full one on hover
+    # (found by probing, 2026-12-25: 1655466.38 read "1655000")
+    value = summary.locator("tr", has=page.locator("td", has_text=re.compile("^cost_final$"))).locator("td").nth(1)
+    assert float(value.get_attribute("title")) == pytest.approx(job.result["cost_final"], rel=1e-12)
+    shown = value.text_content()
+    assert float(shown) == pytest.approx(job.result["cost_final"], rel=1e-3)
+    assert len(re.sub(r"e.*|[-.]", "", shown).lstrip("0")) <= 4, shown
 
     charts = page.get_by_test_id("artifact-chart")
     groups = ["state", "joint", "force", *(f"phase-{j}" for j in JOINTS), "cost"]
@@ -89,6 +96,11 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
     lo, hi = map(float, cost.get_attribute("data-y-range").split(","))
     assert lo <= curve.min() and hi >= curve.max()
     assert plot_pixels(cost)["nonWhite"] > 30
+    assert cost.get_attribute("data-x-range") == "0,6"          # the curve starts at Θ₀
+    # ρ[k] drew update k + 1's noise: it is drawn at updates 1–6 (found by probing, 2026-12-25)
+    chart(page, "cost").get_by_test_id("chart-artifact").select_option("rho")
+    expect(cost).to_have_attribute("data-artifact", "rho")
+    assert cost.get_attribute("data-x-range") == "1,6"
 
     states = job.artifact("test_states").array
     for k, joint in enumerate(JOINTS):
