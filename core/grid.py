@@ -13,6 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 MAX_DIMENSIONS = 6
+# A box edge within this fraction of a spacing of a grid point holds that point: an edge meant to
+# sit on one (0.05 on a 0.05 grid from −2) misses it by a rounding of the point's coordinate.
+EDGE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -77,12 +80,19 @@ class Grid:
         """Coordinates of the points on axis ``i``."""
         return self.lower[i] + self.spacing[i] * np.arange(self.divisions[i])
 
+    def within(self, i: int, lo: float, hi: float) -> np.ndarray:
+        """(divisions[i],) bool: the points of axis ``i`` in [lo, hi] (to ``EDGE``)."""
+        tol = EDGE * self.spacing[i]
+        ax = self.axis(i)
+        return (ax >= lo - tol) & (ax <= hi + tol)
+
     def has_point_in(self, i: int, lo: float, hi: float) -> bool:
-        """Whether a point of axis ``i`` lies in [lo, hi], without building the axis (a huge
-        grid's axis may not fit in memory)."""
+        """Whether a point of axis ``i`` lies in [lo, hi] (to ``EDGE``), without building the
+        axis (a huge grid's axis may not fit in memory)."""
         start, spacing, n = self.lower[i], self.spacing[i], self.divisions[i]
+        tol = EDGE * spacing
         first = math.ceil((lo - start) / spacing) if lo > start else 0
-        return any(0 <= k < n and lo <= start + spacing * k <= hi
+        return any(0 <= k < n and lo - tol <= start + spacing * k <= hi + tol
                    for k in (first - 1, first, first + 1))
 
     def points(self) -> np.ndarray:

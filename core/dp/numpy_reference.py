@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.dp.problem import DPProblem
-from core.grid import Grid
+from core.grid import EDGE, Grid
 
 
 def rk4(f, x: np.ndarray, u: np.ndarray, h: float, substeps: int) -> np.ndarray:
@@ -60,8 +60,9 @@ def target_states(problem: DPProblem) -> np.ndarray:
     if not problem.min_time:
         return np.zeros(problem.grid.size, dtype=bool)
     pts = problem.grid.points()
+    tol = EDGE * problem.grid.spacing           # an edge meant to sit on a point holds it
     lo, hi = np.asarray(problem.cost.target_lower), np.asarray(problem.cost.target_upper)
-    return np.all((pts >= lo) & (pts <= hi), axis=1)
+    return np.all((pts >= lo - tol) & (pts <= hi + tol), axis=1)
 
 
 def backups(problem: DPProblem, value: np.ndarray, candidates: np.ndarray) -> np.ndarray:

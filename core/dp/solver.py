@@ -78,8 +78,7 @@ def target_mask(grid: Grid, cost) -> np.ndarray:
         return np.zeros(grid.size, dtype=np.uint8)
     mask = np.ones(grid.shape, dtype=bool)
     for i in range(grid.ndim):
-        ax = grid.axis(i)
-        inside = (ax >= cost.target_lower[i]) & (ax <= cost.target_upper[i])
+        inside = grid.within(i, cost.target_lower[i], cost.target_upper[i])
         shape = [1] * grid.ndim
         shape[i] = -1
         mask &= inside.reshape(shape)

@@ -25,15 +25,44 @@ def _bang_bang_time(x, v):
                     -v + 2 * np.sqrt(np.maximum(0.5 * v * v - x, 0)))
 
 
+def _two_point_time(x1, v1, x2, v2):
+    """Minimum time of ẍ = u, |u| ≤ 1 from (x1, v1) to (x2, v2): u = +1 then −1, or −1 then
+    +1, switching where the two parabolas through the states meet."""
+    best = np.inf
+    for sign in (1.0, -1.0):
+        meet = sign * ((x2 + sign * v2 ** 2 / 2) - (x1 - sign * v1 ** 2 / 2))
+        vs = sign * np.sqrt(np.maximum(meet, 0.0))
+        ok = (meet >= 0) & (sign * (vs - v1) >= -1e-12) & (sign * (vs - v2) >= -1e-12)
+        best = np.where(ok, np.minimum(best, sign * (2 * vs - v1 - v2)), best)
+    return best
+
+
+def _box_time(x, v, half, n=201):
+    """Minimum time to the box |x|, |v| ≤ half: to the nearest of n points per edge."""
+    s = np.linspace(-half, half, n)
+    edge = np.concatenate([np.stack([s, np.full(n, c)], 1) for c in (half, -half)]
+                          + [np.stack([np.full(n, c), s], 1) for c in (half, -half)])
+    t = _two_point_time(x[:, None], v[:, None], edge[None, :, 0], edge[None, :, 1]).min(axis=1)
+    return np.where((np.abs(x) <= half) & (np.abs(v) <= half), 0.0, t)
+
+
 def test_min_time_double_integrator_matches_bang_bang_solution():
+    pts = np.random.default_rng(0).uniform(-2, 2, (50, 2))
+    np.testing.assert_allclose(_two_point_time(pts[:, 0], pts[:, 1], 0.0, 0.0),
+                               _bang_bang_time(pts[:, 0], pts[:, 1]), atol=1e-12)
+    errors = []
+    for n in (81, 161):       # the scheme's error (thesis eq. 3.9) falls with the grid step
+        problem = _double_integrator(n=n)
+        result = solve(problem)
+        assert result.converged and result.residual < 1e-6
+        pts = problem.grid.points()
+        exact = _box_time(pts[:, 0], pts[:, 1], 0.1).reshape(problem.grid.shape)
+        region = (exact < 2.5) & (np.abs(pts[:, 0]).reshape(problem.grid.shape) < 1.5)
+        errors.append(np.abs(result.time - exact)[region])
+    assert np.median(errors[1]) < 0.1 and errors[1].mean() < 0.15
+    assert np.median(errors[1]) < 0.75 * np.median(errors[0])
     problem = _double_integrator()
     result = solve(problem)
-    assert result.converged and result.residual < 1e-6
-    pts = problem.grid.points()
-    exact = _bang_bang_time(pts[:, 0], pts[:, 1]).reshape(problem.grid.shape)
-    region = (exact < 2.5) & (np.abs(pts[:, 0]).reshape(problem.grid.shape) < 1.5)
-    error = np.abs(result.time - exact)[region]
-    assert np.median(error) < 0.1 and error.mean() < 0.15
     # Kruzkov transform and basin are consistent
     finite = np.isfinite(result.time)
     np.testing.assert_allclose(result.time[finite], -np.log1p(-result.value[finite].astype(float)), rtol=1e-5)
@@ -43,6 +72,24 @@ def test_min_time_double_integrator_matches_bang_bang_solution():
     # the policy pushes towards the origin: u = −1 above the switching curve
     i, j = problem.grid.nearest_index(0, 1.0), problem.grid.nearest_index(1, 0.5)
     assert result.policy[i, j, 0] == -1.0
+
+
+def test_a_target_edge_on_a_grid_point_holds_that_point():
+    """Found by probing (2026-12-25): on a 0.05 grid from −2 the point meant to be 0.05 is
+    0.05000000000000027, and a ±0.05 box held 4 points instead of 9 (lopsided, and the times
+    near it 6 % long)."""
+    from core.dp.solver import target_mask
+    from core.dp.numpy_reference import target_states
+    grid = Grid.create([-2, -2], [2, 2], [81, 81])
+    box = MinTimeCost((-0.05, -0.05), (0.05, 0.05))
+    mask = target_mask(grid, box).reshape(grid.shape)
+    assert mask.sum() == 9 and mask[39:42, 39:42].all()
+    problem = DPProblem(get_model("linear").resolve({}), grid, ActionSet((-1.0,), (1.0,), (3,)),
+                        box, dt=0.05)
+    np.testing.assert_array_equal(target_states(problem), mask.ravel())
+    # a box between two points holds none: an edge a rounding away from a point holds it only
+    assert not grid.has_point_in(0, 0.051, 0.099) and grid.has_point_in(0, 0.05 + 1e-14, 0.06)
+    assert target_mask(grid, MinTimeCost((0.0, 0.0), (0.05 - 1e-6, 0.0))).sum() == 1
 
 
 def test_discounted_linear_quadratic_matches_riccati():
