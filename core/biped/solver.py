@@ -121,20 +121,32 @@ def solve(problem: BipedProblem, progress: Callable[[SweepProgress], None] | Non
         kernels.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns,
                          strides, offsets, kernels.PHASE_DIMS, target, chunks)
 
-    value, rounds, mean_change, max_change, samples = iterate(
-        problem, value, policy, improve, evaluate, per_round, start_round, progress,
-        should_stop, started)
-    return result(problem, value, policy, rounds, mean_change, max_change,
-                  time.perf_counter() - started, samples)
+    run = iterate(problem, value, policy, improve, evaluate, per_round, start_round, progress,
+                  should_stop, started)
+    return result(problem, run, policy, time.perf_counter() - started)
+
+
+@dataclass(frozen=True)
+class Rounds:
+    """Where ``iterate`` stopped: the value table, the rounds done, the last round's mean and
+    largest change, samples drawn, and whether it stopped by the convergence rule (not by
+    ``max_rounds``)."""
+
+    value: np.ndarray
+    rounds: int
+    mean_change: float
+    max_change: float
+    samples: int
+    converged: bool
 
 
 def iterate(problem, value, policy, improve, evaluate, per_round, start_round, progress,
-            should_stop, started):
+            should_stop, started) -> Rounds:
     """Rounds of ``improve(value, value_new, round)`` then ``problem.evaluation_sweeps`` of
     ``evaluate(value, value_new)``, each writing ``value_new`` from ``value``, until the mean
     absolute change of a round is below ``problem.tolerance`` in a round that added no node to
     the basin (a round that only opens a few far states first is not convergence), or
-    ``problem.max_rounds``. Returns (value, rounds, mean change, max change, samples)."""
+    ``problem.max_rounds``."""
     value_new = value.copy()
     rounds, mean_change, max_change, samples = start_round, math.inf, math.inf, 0
     inside = problem.fail_value * (1 - problem.basin_epsilon)
@@ -161,7 +173,8 @@ def iterate(problem, value, policy, improve, evaluate, per_round, start_round, p
         if progress is not None:
             progress(SweepProgress(rounds, mean_change, time.perf_counter() - started, None,
                                    value, policy))
-    return value, rounds, mean_change, max_change, samples
+    return Rounds(value, rounds, mean_change, max_change, samples,
+                  mean_change < problem.tolerance and not grew)
 
 
 def split(problem: BipedProblem, flat: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -171,10 +184,10 @@ def split(problem: BipedProblem, flat: np.ndarray) -> tuple[np.ndarray, ...]:
                  for q, g in enumerate(problem.grids))
 
 
-def result(problem, value, policy, rounds, mean_change, max_change, wall, samples,
-           names=PHASES) -> BipedResult:
+def result(problem, run: Rounds, policy, wall, names=PHASES) -> BipedResult:
     """The per-table result of a solve of ``problem`` (a phase or gait-event problem whose
     cost vector starts (kind, μ_t) with kind 0 for minimum time)."""
+    value = run.value
     basin = value < problem.fail_value * (1 - problem.basin_epsilon)
     time_to_target = None
     if int(problem.cost[0]) == 0:
@@ -183,9 +196,9 @@ def result(problem, value, policy, rounds, mean_change, max_change, wall, sample
         time_to_target = split(problem, np.where(basin, t, np.inf).astype(np.float32))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     return BipedResult(split(problem, value), split(problem, policy),
-                       split(problem, basin.astype(np.uint8)), time_to_target, rounds,
-                       mean_change, max_change, mean_change < problem.tolerance, wall, samples,
+                       split(problem, basin.astype(np.uint8)), time_to_target, run.rounds,
+                       run.mean_change, run.max_change, run.converged, wall, run.samples,
                        peak, names)
 
 
-__all__ = ["BipedResult", "initial_tables", "iterate", "result", "samples_per_round", "solve", "split"]
+__all__ = ["BipedResult", "Rounds", "initial_tables", "iterate", "result", "samples_per_round", "solve", "split"]

@@ -96,6 +96,15 @@ def test_a_small_solve_has_a_basin_in_every_phase_and_values_in_the_kruzkov_rang
     assert (flat[target == 1] == 0).all() and (flat[target == 0] > 0).all()
 
 
+def test_a_solve_stopped_while_its_basin_grows_is_not_converged():
+    """Found by probing (2026-12-25): ``converged`` read only the mean change, so a solve cut
+    off by ``max_rounds`` while its basin still grew said it had converged."""
+    cut = solve(small_problem(RUNNING, max_rounds=1, tolerance=1e9))
+    assert cut.rounds == 1 and cut.mean_change < 1e9 and not cut.converged
+    done = solve(small_problem(RUNNING, max_rounds=200, tolerance=1e9))
+    assert done.converged and 1 < done.rounds < 200
+
+
 def test_more_rounds_never_raise_a_value(running_solution):
     problem, result = running_solution
     shorter = solve(small_problem(RUNNING, max_rounds=20, tolerance=1e-9))

@@ -58,11 +58,9 @@ def solve(problem: GaitEventProblem, progress: Callable[[SweepProgress], None] |
         shared.evaluate(value, value_new, arr_phase, arr_pos, arr_cost, arr_decay, ns, strides,
                         offsets, DIMS, target, chunks)
 
-    value, rounds, mean_change, max_change, samples = iterate(
-        problem, value, policy, improve, evaluate, problem.samples * problem.size, start_round,
-        progress, should_stop, started)
-    return result(problem, value, policy, rounds, mean_change, max_change,
-                  time.perf_counter() - started, samples, SURFACES)
+    run = iterate(problem, value, policy, improve, evaluate, problem.samples * problem.size,
+                  start_round, progress, should_stop, started)
+    return result(problem, run, policy, time.perf_counter() - started, SURFACES)
 
 
 __all__ = ["initial_tables", "solve"]
