@@ -11,7 +11,9 @@ const rad = (deg) => (deg * Math.PI) / 180;
 // The API does not list DDP models (GET /v1/models holds the DP ones); core/ddp/spec.py does.
 const MODELS = [
   { name: "swing_leg", hint: "state theta1, theta2 [rad], theta1_dot, theta2_dot [rad/s]; torques hip, knee [N·m]; disturbances hip, knee" },
-  { name: "five_link", hint: "state q1…q5 [rad], q1_dot…q5_dot [rad/s]; 4 joint torques; 5 disturbances (ankle, joints)" },
+  { name: "five_link", hint: "state q1…q5 [rad], q1_dot…q5_dot [rad/s]; 4 joint torques; 5 disturbances (ankle, joints). "
+    + "The fields below still hold the swing leg's task: give x0, x_goal and P with 10 numbers, R with 4, G with 5. "
+    + "The paper's walking design (a periodic half cycle with its impact map) runs as the morimoto2003 experiment." },
 ];
 
 export const SWING_LEG_TASK = {

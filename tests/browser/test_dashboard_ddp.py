@@ -146,6 +146,8 @@ def test_bad_ddp_spec_shows_the_api_error(page, service, client):
         field(page, name).fill(original)
     page.select_option("[data-testid=ddp-model]", "five_link")
     expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("q1")
+    # the prefilled fields are the swing leg's: the hint says what the five-link needs
+    expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("x0, x_goal and P with 10 numbers")
     page.click("[data-testid=ddp-submit]")
     expect(error).to_contain_text("'x0' needs 10 numbers")
     assert len(client.jobs()) == before
