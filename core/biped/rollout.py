@@ -117,11 +117,13 @@ def _in_target(cur, box):
 
 
 @njit(cache=True, error_model="numpy")
-def run(value, pol0, pol1, p, w, grids, box, dt, substeps, min_phase_time, k_scale, c, cur, steps, out_t, out_s, out_phase, out_force, out_feet, events):
-    """Roll out for ``steps`` horizons from state ``cur`` with contacts ``c`` (both in place).
+def run(value, pol0, pol1, p, w, grids, box, dt, substeps, min_phase_time, k_scale, c, cur, duration, out_t, out_s, out_phase, out_force, out_feet, events):
+    """Roll out for ``duration`` s from state ``cur`` with contacts ``c`` (both in place), in
+    horizons of dt, each cut short where a foot is placed.
 
-    Rows go to out_* (at most 2·steps + 1), events to ``events`` (time, kind, foot x).
-    Returns (rows, events, time the target box was first reached or NaN, fell).
+    Rows go to out_* (at most 2·⌈duration/dt⌉ + 1: a placement adds one), events to
+    ``events`` (time, kind, foot x). Returns (rows, events, time the target box was first
+    reached or NaN, fell).
     """
     scratch, offs = np.empty((3, 5)), np.empty(5, dtype=np.int64)
     u, work, log = np.array([0.0, 0.0, np.pi / 2, np.inf]), np.empty((7, 4)), np.empty((MAX_EVENTS, 2))
@@ -129,15 +131,15 @@ def run(value, pol0, pol1, p, w, grids, box, dt, substeps, min_phase_time, k_sca
     row, n_events = 0, 0
     _record(row, t, cur, c, p, out_t, out_s, out_phase, out_force, out_feet)
     row += 1
-    for _ in range(steps):
+    while t < duration - 1e-9 * dt and row < out_t.shape[0]:
         if _in_target(cur, box) and np.isnan(reached):
             reached = t
         _stiffness(pol0, pol1, cur, c, k_scale, grids, scratch, offs, u)
-        horizon = dt
+        horizon, placing = min(dt, duration - t), False
         if t - last_switch >= min_phase_time and int(c[0]) < DOUBLE:
             when = _best_placement(value, cur, c, u, p, w, grids, scratch, offs, work, log)
-            if 0.0 <= when < dt:
-                horizon = when
+            if 0.0 <= when < horizon:
+                horizon, placing = when, True
         if horizon > 0.0:
             q = advance(cur, c, u, p, horizon, max(1, int(np.ceil(substeps * horizon / dt))), w,
                         work, log)[0]
@@ -152,7 +154,7 @@ def run(value, pol0, pol1, p, w, grids, box, dt, substeps, min_phase_time, k_sca
             if q == FALLEN:
                 fell = True
                 break
-        if horizon < dt:  # the foot goes down now
+        if placing:  # the foot goes down now
             touch_down(c, cur[0] + np.sqrt(p[LEG] ** 2 - cur[1] ** 2), 0.0)
             if n_events < events.shape[0]:
                 events[n_events, 0], events[n_events, 1] = t, EVENT_TOUCHDOWN
@@ -227,6 +229,6 @@ def rollout(tables: PolicyTables, phase: int, encoding, duration: float = 3.0,
     rows, n_events, reached, fell = run(
         tables.value, tables.k0, tables.k1, problem.params, problem.cost, tables.grids,
         tables.box, problem.dt, problem.substeps, min_phase_time, problem.stiffness_scale(), c,
-        s, steps, out_t, out_s, out_phase, out_force, out_feet, events)
+        s, float(duration), out_t, out_s, out_phase, out_force, out_feet, events)
     return Rollout(out_t[:rows], out_s[:rows], out_phase[:rows], out_force[:rows], out_feet[:rows],
                    events[:n_events], reached, bool(fell))

@@ -171,3 +171,7 @@ def test_a_rollout_from_the_walking_target_reaches_the_running_target(running_so
     assert abs(z - RUNNING.z) <= 0.03 and abs(xd - 3.0) <= 0.1 and abs(zd + 1.0) <= 0.1
     assert set(np.unique(r.phase)) >= {0, 1}  # it ran: flight phases appeared
     assert (r.events[:, 1] == 0).sum() >= 1
+    # the whole duration, though every placement cuts its horizon short (found by probing,
+    # 2026-12-25: each touchdown lost up to a dt, 2.9 of 3 s walked)
+    assert r.time[-1] == pytest.approx(4.0, abs=1e-9) and r.summary()["duration_s"] == r.time[-1]
+    assert np.all(np.diff(r.time) <= problem.dt + 1e-12)
