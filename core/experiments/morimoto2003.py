@@ -33,7 +33,8 @@ import numpy as np
 from numba import njit
 
 from core.ddp import DDPProblem, solve
-from core.ddp.spec import MAX_WEIGHT, MODELS, control_axes, state_axes, trajectory_artifacts
+from core.ddp.spec import (MAX_WEIGHT, MODELS, control_axes, state_axes, state_units, step_axes,
+                           trajectory_artifacts)
 from core.ddp.spec import summary as design_summary
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
 from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
@@ -139,12 +140,14 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                            "speed": float(pd_walk["speed"])}}
     stored = _walk_tables(v, p, designs, x_ref, base, large, stages, summary)
     stages.begin("table6: learning the error model")
-    learned, history = _table6(v, p, designs["minimax"], large, summary, should_stop)
+    learned, correction, history = _table6(v, p, designs["minimax"], large, summary, should_stop)
     summary["table6_rounds"] = history
     summary["designs"] = {m: design_summary(r) for m, r in {**designs,
                                                              "minimax_learned": learned}.items()}
     artifacts = _artifacts(x_ref, u_init, {**designs, "minimax_learned": learned}, v["dt"])
     artifacts.update(_walk_artifacts(stored, int(v["stored_steps"]), v["dt"]))
+    if correction is not None:
+        artifacts["minimax_learned_correction"] = _correction_artifact(correction, v["dt"])
     if v["swing_leg"]:
         stages.begin("the swing leg")
         swing = morimoto2003_swing_leg.run(morimoto2003_swing_leg.EXPERIMENT.validate(None),
@@ -188,7 +191,7 @@ def _table6(v, p, without, friction, summary, should_stop=None):
             return without
         return design(v, p, step_x, u, True, step_x[0], correction, should_stop)
 
-    learned, history = morimoto2003_learning.learn(
+    learned, correction, history = morimoto2003_learning.learn(
         redesign, p, v["dt"], friction, int(v["learning_steps"]), int(v["learning_rounds"]),
         int(v["basis"]))
     steps = int(v["steps"])
@@ -197,7 +200,18 @@ def _table6(v, p, without, friction, summary, should_stop=None):
     summary["table6"] = {key: _cost(w, steps) for key, w in walks.items()}
     summary["table6_steps"] = {key: int(w["steps"]) for key, w in walks.items()}
     summary["table6_speed"] = {key: float(w["speed"]) for key, w in walks.items()}
-    return learned, history
+    return learned, correction, history
+
+
+def _correction_artifact(correction: np.ndarray, dt: float) -> tuple:
+    """The learned ΔF̂ of eq. (11) the accepted redesign ran on: row i maps (x, u, 1) to the
+    state correction at step i, x_{i+1} = F(x_i, u_i, w_i) + C_i (x_i, u_i, 1)."""
+    model = MODELS["five_link"]
+    terms = list(model.states) + list(model.controls) + ["1"]
+    return (correction, step_axes(len(correction), "state", model.states,
+                                  state_units(model.states))
+            + [{"name": "term", "unit": "", "divisions": len(terms), "labels": terms}],
+            {"dt": dt})
 
 
 def _cost(walk: dict, steps: int):

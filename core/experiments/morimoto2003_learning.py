@@ -78,9 +78,11 @@ def learn(design, p, dt, friction, walk_steps, rounds, basis, tolerance=0.05):
     nominal model). The redesign's nominal x^d is the last walked step, the current
     trajectory on which the error is learned, and its horizon that step's length. A
     redesign whose policy falls while the next round collects data is rejected and
-    learning stops. Returns the accepted design and one record per round."""
+    learning stops. Returns the accepted design, the correction it was designed on (None for
+    the nominal model) and one record per round."""
     result = accepted = design(None, None, None)
     walks, correction, history, settled = [], None, [], False
+    kept = None                           # the accepted design's correction
     for round_ in range(rounds + 1):      # the last walk only tests the last redesign
         walk = five_link.walk(p, steps=walk_steps, dt=dt, friction=friction, x0=result.x[0],
                               policy=policy_table(result.u, result.gains, result.x))
@@ -89,7 +91,7 @@ def learn(design, p, dt, friction, walk_steps, rounds, basis, tolerance=0.05):
         if (walk["steps"] < walk_steps and result is not accepted) or walk["steps"] < 2:
             record["rejected"] = True
             break
-        accepted = result
+        accepted, kept = result, correction
         if round_ == rounds or settled:
             break
         walks.append(walk)
@@ -106,7 +108,7 @@ def learn(design, p, dt, friction, walk_steps, rounds, basis, tolerance=0.05):
         correction = new
         result = design(step_x, tracking_controls(result, step_x, step_u, correction, p, dt),
                         correction)
-    return accepted, history
+    return accepted, kept, history
 
 
 __all__ = ["error_samples", "last_step", "learn", "tracking_controls"]

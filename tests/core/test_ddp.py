@@ -386,6 +386,17 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     assert set(s["table6"]) == {"without", "with"}
     assert [r["steps_walked"] for r in s["table6_rounds"]][:1] == [2]
     assert s["table6_rounds"][0]["step_samples"] > 100 and len(s["table6_rounds"]) == 2
+    # the learned design's states follow from its controls, disturbances and the stored ΔF̂
+    # (found by probing, 2026-12-25: without ΔF̂ they could not be reproduced)
+    from core.models.five_link.dynamics import step as five_link_step
+    x, u, w = (result.artifacts[f"minimax_learned_{k}"][0] for k in ("x", "u", "w"))
+    C, c_axes, _ = result.artifacts["minimax_learned_correction"]
+    assert C.shape == (len(u), 10, 15) and [a["name"] for a in c_axes] == ["step", "state", "term"]
+    p, nxt = five_link.params(), np.empty(10)
+    for i in range(len(u)):
+        five_link_step(x[i], u[i], w[i], p, 0.002, nxt)
+        assert np.allclose(nxt + C[i] @ np.concatenate([x[i], u[i], [1.0]]), x[i + 1],
+                           rtol=1e-9, atol=1e-12)
     states, axes, attrs = result.artifacts["walk_minimax_states"]
     strikes = result.artifacts["walk_minimax_strikes"][0]
     assert strikes.shape == (2, 4) and len(states) == strikes[-1, 0] + 1 and attrs["dt"] == 0.002
