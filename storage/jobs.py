@@ -112,6 +112,7 @@ def claim(session: Session, job_id: str, worker: str, code_version: str, stale_s
         .where(Job.id == job_id, Job.cancel_requested.is_(False),
                or_(Job.status == "queued", abandoned))
         .values(status="running", worker=worker, code_version=code_version, heartbeat_at=now,
+                progress=None,               # a retry's progress is its own, not the dead one's
                 started_at=func.coalesce(Job.started_at, now), attempts=Job.attempts + 1,
                 retries=Job.retries + case((Job.status == "running", 1), else_=0)))
     session.commit()

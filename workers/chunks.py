@@ -1,9 +1,10 @@
 """Chunked experiments: the job's worker offers every chunk to the queue, runs whichever
 chunks nobody has taken, waits for the rest and merges them.
 
-A chunk is claimed by creating ``chunks/<i>.claim`` exclusively in the job's artifact folder
-and finished by writing ``chunks/<i>.npz`` atomically. A claim older than ``STALE_S`` without
-its result belongs to a worker that died and may be taken again.
+A chunk is claimed by creating ``chunks/<i>.claim`` (holding the claimant's name) exclusively
+in the job's artifact folder and finished by writing ``chunks/<i>.npz`` atomically. A claim
+without its result may be taken again once its claimant has left the worker registry (it
+died), or after ``STALE_S`` where the registry cannot be read.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from storage import worker_registry
+from storage.db import session_for
 from storage.queue import enqueue_chunk
 from storage.settings import Settings
 
@@ -23,15 +26,38 @@ STALE_S = 600.0
 POLL_S = 0.2
 
 
+folder_name = "chunks"
+
+
 def folder(settings: Settings, job_id: str) -> Path:
-    return settings.artifact_dir / job_id / "chunks"
+    return settings.artifact_dir / job_id / folder_name
 
 
-def _claim(path: Path, worker: str) -> bool:
+def live_workers(settings: Settings) -> set[str] | None:
+    """The names of the workers beating now; None when the registry cannot be read."""
+    try:
+        with session_for(settings.database_url) as session:
+            return {w["name"] for w in worker_registry.live(
+                session, worker_registry.stale_after(settings.heartbeat_stale_s))}
+    except Exception as exc:  # noqa: BLE001 — fall back on the claims' age
+        log.warning("could not read the worker registry: %s", exc)
+        return None
+
+
+def _abandoned(path: Path, live: set[str] | None, grace_s: float) -> bool:
+    """Whether the claim at ``path`` belongs to a worker that died."""
+    age = time.time() - path.stat().st_mtime
+    if live is None or age < grace_s:       # a claimant a moment old may not have beaten yet
+        return age > STALE_S
+    return path.read_text() not in live
+
+
+def _claim(path: Path, worker: str, live: set[str] | None = None, grace_s: float = 0.0) -> bool:
     try:
         fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
     except FileExistsError:
-        if time.time() - path.stat().st_mtime > STALE_S:  # its worker died: take it over
+        if _abandoned(path, live, grace_s):  # its worker died: take it over
+            log.warning("taking over chunk claim %s of a worker that is gone", path)
             path.unlink(missing_ok=True)
             return _claim(path, worker)
         return False
@@ -41,19 +67,25 @@ def _claim(path: Path, worker: str) -> bool:
 
 
 def run_one(settings: Settings, job_id: str, experiment, params: dict, prepared,
-            index: int, worker: str) -> bool:
-    """Run chunk ``index`` unless it is done or claimed; True when this call ran it."""
+            index: int, worker: str, live: set[str] | None = None) -> bool:
+    """Run chunk ``index`` unless it is done or claimed by a live worker (``live``: the
+    registry's names; None trusts every claim younger than ``STALE_S``); True when this call
+    ran it."""
     where = folder(settings, job_id)
     result = where / f"{index}.npz"
+    grace = worker_registry.stale_after(settings.heartbeat_stale_s)
     try:
-        if result.exists() or not _claim(where / f"{index}.claim", worker):
+        if result.exists() or not _claim(where / f"{index}.claim", worker, live, grace):
             return False
     except FileNotFoundError:  # the job merged its chunks and removed the folder already
         return False
     arrays = experiment.run_chunk(params, prepared, index)
     tmp = where / f"{index}.tmp.npz"
-    np.savez(tmp, **arrays)
-    os.replace(tmp, result)
+    try:
+        np.savez(tmp, **arrays)
+        os.replace(tmp, result)
+    except FileNotFoundError:  # the job ended (cancelled, failed) and its chunks went meanwhile
+        return False
     return True
 
 
@@ -80,7 +112,8 @@ def run_in_chunks(settings: Settings, job_id: str, experiment, params: dict, inp
             break
         if monitor.should_stop():
             raise SolveCancelled(f"cancelled with {len(done)} of {n} chunks done")
-        if not any(run_one(settings, job_id, experiment, params, prepared, i, worker)
+        live = live_workers(settings)
+        if not any(run_one(settings, job_id, experiment, params, prepared, i, worker, live)
                    for i in range(n) if i not in done):
             time.sleep(POLL_S)
     parts = []

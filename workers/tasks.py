@@ -102,6 +102,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
     remove_other_attempts(settings, job_id, attempt)
     if status != "succeeded":       # arrays written before a failure are registered nowhere
         artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
+        artifacts.remove_tree(settings.artifact_dir, f"{job_id}/{chunks.folder_name}")  # unmerged chunks
     return status
 
 

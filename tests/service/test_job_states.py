@@ -19,8 +19,14 @@ def test_one_claim_wins_and_a_stale_job_can_be_taken_over(session):
     job_id = jobs.create(session, "dp", {}, "h").id
     assert jobs.claim(session, job_id, "a", "v1", stale_s=60)
     assert not jobs.claim(session, job_id, "b", "v1", stale_s=60)  # a is alive
+    jobs.heartbeat(session, job_id, "a", {"iteration": 1661})
     age_heartbeat(session, job_id, 120)
     assert jobs.claim(session, job_id, "b", "v1", stale_s=60)
+    # the retry starts with no progress: the dead attempt's would run backwards (found by
+    # probing, 2026-12-25)
+    job = jobs.get(session, job_id)
+    session.refresh(job)
+    assert job.progress is None
     assert not jobs.finish(session, job_id, "a", "succeeded")  # a lost the job
     assert jobs.finish(session, job_id, "b", "succeeded", result={"x": 1})
     job = jobs.get(session, job_id)

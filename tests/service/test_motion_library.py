@@ -1,6 +1,7 @@
 """A motion library job: chunks shared by two workers, ragged arrays, nearest-neighbour queries."""
 
 import io
+import time
 
 import numpy as np
 import pytest
@@ -73,3 +74,41 @@ def test_library_chunks_run_on_both_workers_and_the_nearest_trajectory_is_return
         assert huge.status_code == 422 and "too large" in huge.text, huge.text   # not scipy's words
         assert http.get(f"/v1/jobs/{source['id']}/library/nearest",
                         params={"state": "1,2,3"}).status_code == 404
+
+        # a cancelled library leaves no chunks behind (found by probing, 2026-12-25: they
+        # stayed until the job was deleted)
+        cancelled = http.post("/v1/jobs", json={"kind": "experiment",
+                                                "name": "martin2019_motion_library",
+                                                "params": params}).json()["id"]
+        deadline = time.monotonic() + 300
+        while ((http.get(f"/v1/jobs/{cancelled}").json().get("progress") or {}).get("iteration") or 0) < 2:
+            assert time.monotonic() < deadline, "no chunk of the second library finished"
+            time.sleep(0.2)
+        http.post(f"/v1/jobs/{cancelled}/cancel")
+        assert wait_status(http, cancelled, {"cancelled", "succeeded"}, timeout=120)["status"] == "cancelled"
+        folder = two_workers.data_dir / "artifacts" / cancelled / "chunks"
+        while folder.exists():          # a chunk another worker ran may land just after
+            assert time.monotonic() < deadline + 30, sorted(p.name for p in folder.iterdir())
+            time.sleep(0.2)
+
+
+def test_a_chunk_claimed_by_a_worker_that_died_is_taken_over(tmp_path):
+    """Found by probing (2026-12-25): a chunk worker killed mid-chunk left its claim, which
+    counted as live for 10 minutes while the job waited on it. A claim is now abandoned once
+    its claimant has left the worker registry."""
+    import os
+    import time
+
+    from workers import chunks
+
+    claim = tmp_path / "0.claim"
+    claim.write_text("worker-2@41")
+    assert not chunks._claim(claim, "worker-1@40", {"worker-1@40", "worker-2@41"}, 0.0)
+    assert not chunks._claim(claim, "worker-1@40", {"worker-1@40"}, grace_s=60.0)  # a moment old
+    assert not chunks._claim(claim, "worker-1@40", None)        # no registry: trust young claims
+    assert chunks._claim(claim, "worker-1@40", {"worker-1@40"}, 0.0)
+    assert claim.read_text() == "worker-1@40"
+    old = time.time() - chunks.STALE_S - 1
+    os.utime(claim, (old, old))
+    assert chunks._claim(claim, "worker-3@42", None)             # the registry unread: by age
+    assert claim.read_text() == "worker-3@42"
