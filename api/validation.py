@@ -48,6 +48,19 @@ def check(spec: AnySpec, settings: Settings, session=None) -> dict:
     return stored
 
 
+def sources(stored: dict) -> list[str]:
+    """The ids of the jobs a checked spec reads: a pi2 job's ``continue_from``, a recipe's
+    input job."""
+    if stored["kind"] == "pi2":
+        return [stored["continue_from"]] if stored.get("continue_from") else []
+    if stored["kind"] != "experiment":
+        return []
+    from core.experiments import get_experiment
+
+    experiment = get_experiment(stored["name"])
+    return [] if experiment.inputs is None else [experiment.inputs(stored["params"])[0]]
+
+
 def check_dp(stored: dict, settings: Settings) -> None:
     from core.dp.solver import VALUE_TABLE_BYTES, require_bounded_sweeps
     from core.dp.spec import problem_from_spec, table_bytes

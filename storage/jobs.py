@@ -9,16 +9,34 @@ from __future__ import annotations
 from datetime import datetime, timedelta, timezone
 from typing import Any
 
-from sqlalchemy import String, case, cast, func, or_, select, update
+from sqlalchemy import String, case, cast, exists, func, or_, select, update
 from sqlalchemy import delete as sa_delete
-from sqlalchemy.orm import Session, defer, selectinload
+from sqlalchemy.orm import Session, aliased, defer, selectinload
 
 from storage.models import TERMINAL_STATUSES, Artifact, Job, utcnow
 
 
-def create(session: Session, kind: str, spec: dict, spec_hash: str) -> Job:
+class SourceGone(Exception):
+    """A job that a new job reads was deleted while the new one was submitted."""
+
+    def __init__(self, source: str):
+        super().__init__(f"job {source}, which this job reads, was deleted while it was submitted")
+        self.source = source
+
+
+def create(session: Session, kind: str, spec: dict, spec_hash: str, reads=()) -> Job:
+    """Store a queued job. ``reads``: the jobs it reads, which must still have succeeded when
+    it is stored (``SourceGone`` otherwise, and nothing is stored): each is locked for the
+    check (on Postgres), so that a delete of it either waits and then finds this reader, or
+    has removed it before the check."""
     job = Job(kind=kind, spec=spec, spec_hash=spec_hash, status="queued", created_at=utcnow())
     session.add(job)
+    session.flush()
+    for source in reads:
+        held = select(Job.id).where(Job.id == source, Job.status == "succeeded")
+        if session.execute(held.with_for_update(read=True)).first() is None:
+            session.rollback()
+            raise SourceGone(source)
     session.commit()
     return job
 
@@ -201,9 +219,16 @@ def readers(session: Session, job_id: str) -> list[tuple[str, str]]:
 
 def delete(session: Session, job_id: str) -> bool:
     """Remove a finished job and its artifact records (not its files); False if it is not
-    finished (a queued or running one is cancelled first)."""
+    finished (a queued or running one is cancelled first) or a queued or running job reads
+    it. The row is locked first (on Postgres: a submit checking it as its source finishes
+    first), and the readers are checked in the delete itself (on SQLite the statement is
+    atomic), so a reader stored meanwhile keeps its source."""
+    session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
+    reader = aliased(Job)
+    unread = ~exists().where(reader.status.in_(("queued", "running")), reader.id != job_id,
+                             cast(reader.spec, String).contains(job_id))
     res = session.execute(sa_delete(Job).where(Job.id == job_id,
-                                               Job.status.in_(TERMINAL_STATUSES)))
+                                               Job.status.in_(TERMINAL_STATUSES), unread))
     session.commit()
     return res.rowcount == 1
 

@@ -42,7 +42,11 @@ def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"
     except validation.SpecError as exc:  # a lone surrogate in a quoted name cannot be encoded
         detail = str(exc).encode("utf-8", "backslashreplace").decode("utf-8")
         return JSONResponse({"detail": detail}, status_code=422)
-    job = jobs.create(session, stored["kind"], stored, validation.spec_hash(stored))
+    try:
+        job = jobs.create(session, stored["kind"], stored, validation.spec_hash(stored),
+                          reads=validation.sources(stored))
+    except jobs.SourceGone as exc:
+        return JSONResponse({"detail": str(exc)}, status_code=422)
     try:
         enqueue(settings.broker_url, settings.queue, job.id)
         jobs.mark_enqueued(session, job.id)
@@ -84,16 +88,21 @@ def delete_job(job_id: str, session: Session = Depends(get_session),
     job = load_job(session, job_id)
     if job.status not in TERMINAL_STATUSES:
         raise HTTPException(409, f"job {job_id} is {job.status}: cancel it first, then delete it")
+    _refuse_if_read(session, job_id)
+    freed = artifacts.tree_bytes(settings.artifact_dir, job_id)
+    if not jobs.delete(session, job_id):    # a reader was submitted meanwhile, or it was resubmitted
+        _refuse_if_read(session, job_id)
+        raise HTTPException(409, f"job {job_id} is no longer finished")
+    artifacts.remove_tree(settings.artifact_dir, job_id)
+    return Deleted(id=job_id, bytes_freed=freed)
+
+
+def _refuse_if_read(session: Session, job_id: str) -> None:
     readers = jobs.readers(session, job_id)
     if readers:
         named = ", ".join(f"{i} ({status})" for i, status in readers[:5])
         raise HTTPException(409, f"job {job_id} is read by {len(readers)} job(s) not finished: "
                                  f"{named}; delete it once they are")
-    freed = artifacts.tree_bytes(settings.artifact_dir, job_id)
-    if not jobs.delete(session, job_id):          # it was resubmitted meanwhile? (not finished)
-        raise HTTPException(409, f"job {job_id} is no longer finished")
-    artifacts.remove_tree(settings.artifact_dir, job_id)
-    return Deleted(id=job_id, bytes_freed=freed)
 
 
 @router.post("/{job_id}/cancel", response_model=JobOut)

@@ -3,6 +3,7 @@
 from datetime import timedelta
 
 import numpy as np
+import pytest
 from sqlalchemy import update
 
 from storage import artifacts, jobs
@@ -154,3 +155,56 @@ def test_a_job_is_retried_after_lost_workers_up_to_the_limit_then_failed(session
     session.refresh(job)
     assert job.status == "failed" and "STRIDER_MAX_RETRIES=1" in job.error, job.error
     assert not jobs.claim(session, job_id, "d", "v1", stale_s=0)
+
+
+def _succeeded(session):
+    job_id = jobs.create(session, "pi2", {}, "h").id
+    assert jobs.claim(session, job_id, "a", "v1", stale_s=60)
+    assert jobs.finish(session, job_id, "a", "succeeded", result={})
+    return job_id
+
+
+def test_a_job_and_a_reader_of_it_are_never_both_kept_and_deleted(session):
+    """Found by probing (2026-12-25): a delete and a submission that reads the deleted job,
+    sent together, both succeeded in 14 of 15 tries, and the reader failed in its worker.
+    Now the delete finds the reader, or the submission finds its source gone."""
+    import threading
+
+    from storage.db import session_for
+
+    source = _succeeded(session)
+    reader = jobs.create(session, "pi2", {"continue_from": source}, "h", reads=[source])
+    assert not jobs.delete(session, source)                 # read by a queued job
+    jobs.request_cancel(session, reader.id)
+    jobs.cancel_abandoned(session, 60)
+    assert jobs.delete(session, source)                     # its reader finished
+    with pytest.raises(jobs.SourceGone, match=f"job {source}, which this job reads, was deleted"):
+        jobs.create(session, "pi2", {"continue_from": source}, "h", reads=[source])
+    assert jobs.readers(session, source) == []              # nothing was stored
+
+    url = session.bind.url.render_as_string(hide_password=False)
+    for _ in range(12):                                     # both at once
+        source = _succeeded(session)
+        outcome, start = {}, threading.Barrier(2)
+
+        def submit():
+            with session_for(url) as own:
+                start.wait()
+                try:
+                    outcome["reader"] = jobs.create(own, "pi2", {"continue_from": source}, "h",
+                                                    reads=[source]).id
+                except jobs.SourceGone:
+                    outcome["reader"] = None
+
+        def remove():
+            with session_for(url) as own:
+                start.wait()
+                outcome["deleted"] = jobs.delete(own, source)
+
+        threads = [threading.Thread(target=f) for f in (submit, remove)]
+        [t.start() for t in threads]
+        [t.join(timeout=60) for t in threads]
+        assert outcome["deleted"] != (outcome["reader"] is not None), outcome
+        if outcome["reader"] is not None:                   # clear it for the next round
+            jobs.request_cancel(session, outcome["reader"])
+            jobs.cancel_abandoned(session, 60)
