@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -57,6 +58,21 @@ class Stages:
         """Within the current stage: raise SolveCancelled if a stop was asked for."""
         self._stop_if_asked(f"cancelled in stage {self.done} of {self.total} ({self.current}), "
                             f"{where}")
+
+    @contextmanager
+    def naming_cancels(self):
+        """Around a recipe's stages: a cancel raised by what a stage runs (a design's
+        "cancelled after 6 iterations", a nested recipe's own stages) names this stage too."""
+        from core.dp.problem import SolveCancelled
+        try:
+            yield
+        except SolveCancelled as exc:
+            text = str(exc)
+            if not self.done or text.startswith((f"cancelled after {self.done} of {self.total} stages",
+                                                  f"cancelled in stage {self.done} of {self.total} ")):
+                raise                              # raised by these stages themselves
+            raise SolveCancelled(f"cancelled in stage {self.done} of {self.total} ({self.current}): "
+                                 f"{text.removeprefix('cancelled ')}") from exc
 
     def _stop_if_asked(self, message: str) -> None:
         if self.should_stop is not None and self.should_stop():

@@ -127,6 +127,11 @@ def _stage_count(v: dict) -> int:
 
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     stages = Stages(_stage_count(v), progress, should_stop)
+    with stages.naming_cancels():
+        return _run(v, stages, should_stop)
+
+
+def _run(v: dict, stages: Stages, should_stop) -> ExperimentResult:
     p = five_link.params()
     stages.begin("the PD servo's nominal step")
     x_ref, u_init, pd_walk = nominal(v, p)

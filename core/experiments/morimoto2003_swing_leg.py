@@ -110,7 +110,8 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     stages, designs = Stages(len(METHODS[1:]) + 1, progress, should_stop), {}   # designs, trials
     for m in METHODS[1:]:
         stages.begin(f"the {m} design")
-        designs[m] = design(v, nominal_x, nominal_u, m == "minimax", should_stop)
+        with stages.naming_cancels():
+            designs[m] = design(v, nominal_x, nominal_u, m == "minimax", should_stop)
     stages.begin("the trials")
     deviation, cost = {m: [] for m in METHODS}, {m: [] for m in METHODS}
     diverged = {m: 0 for m in METHODS}

@@ -363,6 +363,10 @@ def test_the_swing_leg_recipe_keeps_the_papers_ordering():
     with pytest.raises(SolveCancelled, match=stopped):
         recipe.run(recipe.validate({"trials": 4}), reported.append, lambda: len(reported) == 3)
     assert [r["stage"] for r in reported] == ["the ddp design", "the minimax design", "the trials"]
+    reported.clear()                  # inside a design: the design's count and the stage
+    with pytest.raises(SolveCancelled,
+                       match=r"^cancelled in stage 1 of 3 \(the ddp design\): after 0 iterations$"):
+        recipe.run(recipe.validate({"trials": 4}), reported.append, lambda: len(reported) == 1)
 
 
 def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
@@ -411,7 +415,9 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
 
     # a cancel is honoured between the stages and inside a design
     reported.clear()
-    with pytest.raises(SolveCancelled, match="cancelled after 0 iterations"):
+    # found by probing (2026-12-25): the design's own message named no stage
+    with pytest.raises(SolveCancelled,
+                       match=r"^cancelled in stage 3 of 7 \(the minimax design\): after 0 iterations$"):
         recipe.run(values, reported.append, lambda: len(reported) == 3)
     assert [r["stage"] for r in reported][-1] == "the minimax design"
 
