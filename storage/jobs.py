@@ -202,7 +202,8 @@ def request_cancel(session: Session, job_id: str) -> str | None:
     """Cancel a queued job at once, flag a running one for its worker; return the new status."""
     now = utcnow()
     session.execute(update(Job).where(Job.id == job_id, Job.status == "queued")
-                    .values(status="cancelled", cancel_requested=True, finished_at=now))
+                    .values(status="cancelled", cancel_requested=True, finished_at=now,
+                            error="cancelled before it started"))   # as a running one says why
     session.execute(update(Job).where(Job.id == job_id, Job.status == "running")
                     .values(cancel_requested=True))
     session.commit()

@@ -1,6 +1,7 @@
 """Cancelling a running solve stops it within seconds; a job that fails is recorded as failed
 and the worker keeps serving."""
 
+import re
 import time
 
 from storage import jobs
@@ -48,6 +49,8 @@ def test_cancel_queued_job_is_immediate(sqlite_service):
         http.post(f"/v1/jobs/{blocker}/cancel")
         assert wait_status(http, blocker, {"cancelled", "failed", "succeeded"}, 30)["status"] == "cancelled"
         assert http.get(f"/v1/jobs/{queued}").json()["started_at"] is None
+        # it says why, as a job cancelled while running does (it said null)
+        assert http.get(f"/v1/jobs/{queued}").json()["error"] == "cancelled before it started"
         assert http.post("/v1/jobs/does-not-exist/cancel").status_code == 404
 
 
@@ -103,7 +106,9 @@ def test_cancel_running_walking_recipe_stops_inside_its_designs(sqlite_service):
         http.post(f"/v1/jobs/{job_id}/cancel")
         job = wait_status(http, job_id, {"cancelled", "succeeded", "failed"}, timeout=60)
         assert job["status"] == "cancelled", job
-        assert job["error"].startswith("cancelled after") and job["artifacts"] == []
+        assert re.match(r"cancelled in stage [23] of 13 \(the (ddp|minimax) design\): after \d+ "
+                        r"iterations?$", job["error"]), job["error"]
+        assert job["artifacts"] == []
 
 
 def test_a_job_past_the_run_time_limit_is_stopped_and_failed(tmp_path):
