@@ -10,6 +10,7 @@ died), or after ``STALE_S`` where the registry cannot be read.
 from __future__ import annotations
 
 import logging
+import math
 import os
 import time
 from pathlib import Path
@@ -104,7 +105,7 @@ def run_in_chunks(settings: Settings, job_id: str, experiment, params: dict, inp
             enqueue_chunk(settings.broker_url, settings.queue, job_id, i)
         except Exception:  # noqa: BLE001 — this worker runs whatever nobody else takes
             log.warning("could not offer chunk %d of job %s; running it here", i, job_id)
-    started = time.monotonic()
+    started, live, read_at = time.monotonic(), None, -math.inf
     while True:
         done = [i for i in range(n) if (where / f"{i}.npz").exists()]
         monitor.report({"iteration": len(done), "chunks": n, "elapsed_s": time.monotonic() - started})
@@ -112,7 +113,8 @@ def run_in_chunks(settings: Settings, job_id: str, experiment, params: dict, inp
             break
         if monitor.should_stop():
             raise SolveCancelled(f"cancelled with {len(done)} of {n} chunks done")
-        live = live_workers(settings)
+        if time.monotonic() - read_at >= worker_registry.BEAT_INTERVAL_S:   # not every poll
+            live, read_at = live_workers(settings), time.monotonic()
         if not any(run_one(settings, job_id, experiment, params, prepared, i, worker, live)
                    for i in range(n) if i not in done):
             time.sleep(POLL_S)
