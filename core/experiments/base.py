@@ -67,17 +67,19 @@ class Stages:
         try:
             yield
         except SolveCancelled as exc:
-            text = str(exc)
-            if not self.done or text.startswith((f"cancelled after {self.done} of {self.total} stages",
-                                                  f"cancelled in stage {self.done} of {self.total} ")):
+            if not self.done or getattr(exc, "stages", None) is self:
                 raise                              # raised by these stages themselves
-            raise SolveCancelled(f"cancelled in stage {self.done} of {self.total} ({self.current}): "
-                                 f"{text.removeprefix('cancelled ')}") from exc
+            named = SolveCancelled(f"cancelled in stage {self.done} of {self.total} "
+                                   f"({self.current}): {str(exc).removeprefix('cancelled ')}")
+            named.stages = self
+            raise named from exc
 
     def _stop_if_asked(self, message: str) -> None:
         if self.should_stop is not None and self.should_stop():
             from core.dp.problem import SolveCancelled
-            raise SolveCancelled(message)
+            stopped = SolveCancelled(message)
+            stopped.stages = self                  # naming_cancels leaves it as it is
+            raise stopped
 
 
 class NoCheckpoints:

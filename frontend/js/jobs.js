@@ -364,9 +364,9 @@ function summaryRows(result) {
     const tr = document.createElement("tr");
     // four digits, as 1.655e+6 rather than 1655000, which would read as exact; the full
     // value on hover
-    const rounded = typeof v === "number" && !Number.isInteger(v);
-    const value = rounded ? String(Number(v.toPrecision(4))) : String(v);
-    const text = rounded && value.replace(/[-.]/g, "").replace(/^0+/, "").length > 4 ? v.toPrecision(4) : value;
+    const text = typeof v === "number" && !Number.isInteger(v)
+      ? v.toPrecision(4).replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "")  // 12.5, not 12.50
+      : String(v);
     const shown = cell(text.length > 20 ? `${text.slice(0, 12)}…` : text);
     shown.title = String(v);
     tr.append(cell(k), shown);

@@ -51,8 +51,7 @@ class Artifact:
                 found = "names no axis" if axis not in names else "names more than one axis"
                 raise StriderError(f"'{axis}' {found} of '{self.name}'; its axes are {names}")
             return names.index(axis)
-        if isinstance(axis, (bool, float)) or not isinstance(axis, (int, np.integer)):
-            raise TypeError(f"an axis is an index (int) or a name (str), not {axis!r}")
+        _require_index(axis)
         if not -len(self.axes) <= axis < len(self.axes):
             raise StriderError(f"'{self.name}' has {len(self.axes)} axes {names}; there is no "
                                f"axis {int(axis)}")
@@ -245,11 +244,16 @@ def segment(text: str) -> str:
     return quoted.replace(".", "%2E") if quoted in (".", "..") else quoted
 
 
+def _require_index(axis) -> None:
+    """An axis not given by name must be an integer index (a float is not cut down)."""
+    if isinstance(axis, (bool, float)) or not isinstance(axis, (int, np.integer)):
+        raise TypeError(f"an axis is an index (int) or a name (str), not {axis!r}")
+
+
 def _axis_token(axis) -> str:
     if isinstance(axis, str):
         return axis
-    if isinstance(axis, (bool, float)) or not isinstance(axis, (int, np.integer)):
-        raise TypeError(f"a slice axis is an index (int) or a name (str), not {axis!r}")
+    _require_index(axis)
     return str(int(axis))
 
 
