@@ -300,12 +300,18 @@ class JobOut(JobSummary):
     artifacts: list[ArtifactInfo]
 
 
+NEXT_PAGE = Field(None, description="cursor of the next page (GET /v1/jobs?cursor=...), "
+                                     "null when this page is not full")
+
+
 class JobList(BaseModel):
     jobs: list[JobOut]
+    next: str | None = NEXT_PAGE
 
 
 class JobSummaryList(BaseModel):
     jobs: list[JobSummary]
+    next: str | None = NEXT_PAGE
 
 
 class Deleted(BaseModel):

@@ -50,9 +50,11 @@ def get(session: Session, job_id: str) -> Job | None:
 
 
 def list_jobs(session: Session, status: str | None = None, kind: str | None = None,
-              limit: int = 100, before: Job | None = None, full: bool = True) -> list[Job]:
-    """Newest first; ``before``: only jobs older than that one (the next page); ``full``:
-    with results and artifacts (a summary list reads neither)."""
+              limit: int = 100, before: tuple[datetime, str] | None = None,
+              full: bool = True) -> list[Job]:
+    """Newest first; ``before``: (created_at, id) of a job, only jobs listed after it (the
+    next page; that job need not exist any more); ``full``: with results and artifacts (a
+    summary list reads neither)."""
     query = select(Job).order_by(Job.created_at.desc(), Job.id.desc())
     query = query.options(selectinload(Job.artifacts)) if full else query.options(defer(Job.result))
     if status:
@@ -60,8 +62,9 @@ def list_jobs(session: Session, status: str | None = None, kind: str | None = No
     if kind:
         query = query.where(Job.kind == kind)
     if before is not None:
-        query = query.where(or_(Job.created_at < before.created_at,
-                                (Job.created_at == before.created_at) & (Job.id < before.id)))
+        created, job_id = before
+        query = query.where(or_(Job.created_at < created,
+                                (Job.created_at == created) & (Job.id < job_id)))
     return list(session.scalars(query.limit(limit)))
 
 

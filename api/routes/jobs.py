@@ -12,7 +12,7 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, StreamingResponse
 from sqlalchemy.orm import Session
 
-from api import validation
+from api import page_cursor, validation
 from api.deps import get_session, get_settings, load_job, no_job
 from api.schemas import (Accepted, Deleted, JobKind, JobList, JobOut, JobSpec, JobStatus,
                          JobSummaryList)
@@ -58,20 +58,38 @@ def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"
 @router.get("", response_model=JobList | JobSummaryList)
 def list_jobs(status: JobStatus | None = None, kind: JobKind | None = None,
               limit: int = Query(100, ge=1, le=1000),
+              cursor: str | None = Query(None, description="the `next` of the page before: only "
+                                         "jobs listed after that page (works after its last job "
+                                         "was deleted)"),
               before: str | None = Query(None, description="a job id: only older jobs (the "
                                          "next page after the list that ended with it)"),
               view: Literal["full", "summary"] = Query("full", description="summary: without "
                                                        "results and artifacts (a poll's list)"),
               session: Session = Depends(get_session)):
-    after = None
-    if before is not None:
-        after = jobs.get(session, before)
-        if after is None:
-            raise HTTPException(422, f"before: {no_job(before).detail}")
-    found = jobs.list_jobs(session, status, kind, limit, after, full=view == "full")
+    found = jobs.list_jobs(session, status, kind, limit, _position(session, cursor, before),
+                           full=view == "full")
+    following = page_cursor.of(found[-1]) if len(found) == limit else None
     if view == "summary":
-        return JobSummaryList(jobs=[job_summary(j) for j in found])
-    return JobList(jobs=[job_out(j) for j in found])
+        return JobSummaryList(jobs=[job_summary(j) for j in found], next=following)
+    return JobList(jobs=[job_out(j) for j in found], next=following)
+
+
+def _position(session: Session, cursor: str | None, before: str | None):
+    """Where the page starts: after the cursor's job or the ``before`` job, or at the top."""
+    if cursor is not None and before is not None:
+        raise HTTPException(422, "give cursor or before, not both")
+    if cursor is not None:
+        try:
+            return page_cursor.position(cursor)
+        except ValueError as exc:
+            raise HTTPException(422, f"cursor: {exc}") from None
+    if before is None:
+        return None
+    after = jobs.get(session, before)
+    if after is None:
+        raise HTTPException(422, f"before: {no_job(before).detail}; a page's `next` cursor "
+                                 "survives the deletion of its last job")
+    return after.created_at, after.id
 
 
 @router.get("/{job_id}", response_model=JobOut)

@@ -65,13 +65,13 @@ export async function request(method, path, body) {
 export const getJson = async (path) => (await request("GET", path)).json();
 export const postJson = async (path, body) => (await request("POST", path, body)).json();
 
-// The newest jobs without results and artifacts (a poll every second; getJob has them);
-// before: a job id, for the page of jobs older than it.
-export function listJobs(status = "", before = null) {
+// A page of the newest jobs without results and artifacts (a poll every second; getJob has
+// them), as { jobs, next }; cursor: the next of the page before, for the page after it.
+export function listJobs(status = "", cursor = null) {
   const params = new URLSearchParams({ view: "summary" });
   if (status) params.set("status", status);
-  if (before) params.set("before", before);
-  return getJson(`/v1/jobs?${params}`).then((b) => (Array.isArray(b) ? b : b.jobs || []));
+  if (cursor) params.set("cursor", cursor);
+  return getJson(`/v1/jobs?${params}`).then((b) => ({ jobs: b.jobs || [], next: b.next || null }));
 }
 export const listWorkers = () => getJson("/v1/workers").then((b) => b.workers);
 export const getJob = (id) => getJson(`/v1/jobs/${encodeURIComponent(id)}`);

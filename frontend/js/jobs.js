@@ -120,7 +120,7 @@ export function workerText(workers) {
 }
 
 // The list shows one page of LIST_LIMIT jobs, newest first; "Older jobs" pages on through
-// GET /v1/jobs?before=<the page's last job>, and each page is polled like the first.
+// GET /v1/jobs?cursor=<the page's next>, and each page is polled like the first.
 export class JobList {
   // pager: the note under the list and its "older" and "newer" buttons
   constructor(tbody, detail, filter, pager, workerNote) {
@@ -130,11 +130,11 @@ export class JobList {
     this.pager = pager;
     this.workerNote = workerNote;
     this.selected = null;
-    this.cursors = [];      // per page shown past the first: the id of the last job before it
+    this.cursors = [];      // per page shown past the first: the next of the page before it
+    this.next = null;       // the shown page's next
     filter.addEventListener("change", () => this.showPage([]));
     pager.older.addEventListener("click", () => {
-      const last = this.tbody.rows[this.tbody.rows.length - 1];
-      if (last) this.showPage([...this.cursors, last.dataset.jobId]);
+      if (this.next) this.showPage([...this.cursors, this.next]);
     });
     pager.newer.addEventListener("click", () => this.showPage(this.cursors.slice(0, -1)));
   }
@@ -180,11 +180,12 @@ export class JobList {
     this.showWorkers(registry);
     if (page !== this.currentPage()) return;   // a click moved to another page meanwhile
     if (listed.status === "rejected") {
-      // the job the page starts after was deleted: the pages are renumbered from the first
+      // a cursor the service no longer reads (it was upgraded): start again from the first page
       if (cursor && listed.reason.status === 422) return this.showPage([]);
       throw listed.reason;
     }
-    const jobs = listed.value;
+    const { jobs, next } = listed.value;
+    this.next = next;
     this.showRows(jobs);
     this.showPager(jobs.length);
     const current = jobs.find((j) => j.id === this.selected);
@@ -214,7 +215,7 @@ export class JobList {
     const { note, older, newer } = this.pager;
     note.textContent = !count ? (first ? "No older jobs." : "")
       : first || count >= LIST_LIMIT ? `Jobs ${first + 1}–${first + count}, newest first.` : "";
-    older.hidden = count < LIST_LIMIT;
+    older.hidden = !this.next;
     newer.hidden = !first;
   }
 

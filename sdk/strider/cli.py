@@ -91,10 +91,12 @@ def _print_table(header: tuple, rows: list[tuple]) -> None:
 
 def cmd_jobs(client: Client, args) -> int:
     jobs = client.jobs(status=args.status, kind=args.kind, limit=args.limit, before=args.before,
-                       view="summary")
+                       cursor=args.cursor, view="summary")
     rows = [(j.id, j.data.get("kind", ""), j.data.get("status", ""), _progress_text(j.data),
              str(j.data.get("created_at", ""))) for j in jobs]
     _print_table(("ID", "KIND", "STATUS", "PROGRESS", "CREATED"), rows)
+    if jobs.next:
+        print(f"older jobs: strider jobs --cursor {jobs.next}", file=sys.stderr)
     return 0
 
 
@@ -230,6 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kind")
     p.add_argument("--limit", type=int, help="at most this many (the service's default: 100)")
     p.add_argument("--before", metavar="ID", help="only jobs older than this one (the next page)")
+    p.add_argument("--cursor", help="the next page of a listing (the cursor it printed)")
     p.set_defaults(func=cmd_jobs)
 
     p = sub.add_parser("workers", help="list the live workers and the jobs they run")

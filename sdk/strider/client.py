@@ -113,17 +113,38 @@ class Client:
 
     def jobs(self, status: str | None = None, kind: str | None = None,
              limit: int | None = None, before: str | None = None,
-             view: str | None = None) -> list[Job]:
-        """Jobs in the service's order (newest first), optionally filtered; ``before``: a job
-        id, for the jobs older than it (the next page); ``view="summary"``: without results
-        and artifacts (``Job.refresh()`` reads them)."""
+             view: str | None = None, cursor: str | None = None) -> "JobPage":
+        """One page of jobs in the service's order (newest first), optionally filtered;
+        ``cursor``: the ``next`` of the page before, for the page after it (``before``: a job
+        id, the same for the jobs older than it, while it exists); ``view="summary"``:
+        without results and artifacts (``Job.refresh()`` reads them)."""
         body = self.get_json("/v1/jobs", status=status, kind=kind, limit=limit, before=before,
-                             view=view)
+                             view=view, cursor=cursor)
         items = body["jobs"] if isinstance(body, dict) and "jobs" in body else body
-        return [Job(self, item["id"], item) for item in items]
+        following = body.get("next") if isinstance(body, dict) else None
+        return JobPage([Job(self, item["id"], item) for item in items], following)
+
+    def all_jobs(self, status: str | None = None, kind: str | None = None,
+                 view: str | None = None, page_size: int = 100) -> Iterator[Job]:
+        """Every job, newest first, read a page at a time by the pages' cursors."""
+        cursor = None
+        while True:
+            page = self.jobs(status=status, kind=kind, limit=page_size, view=view, cursor=cursor)
+            yield from page
+            if page.next is None:
+                return
+            cursor = page.next
 
     def job(self, job_id: str) -> Job:
         return Job(self, job_id).refresh()
+
+
+class JobPage(list):
+    """A list of jobs with ``next``, the cursor of the page after it (None: no more)."""
+
+    def __init__(self, jobs: list[Job], next: str | None = None):
+        super().__init__(jobs)
+        self.next = next
 
 
 # what a request sent on a connection the server has just closed raises

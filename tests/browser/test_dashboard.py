@@ -435,6 +435,12 @@ def test_older_jobs_are_reached_page_by_page(page, tmp_path, spec):
         expect(older).to_be_hidden()
         page.wait_for_timeout(1500)                   # the older page is polled as it is
         expect(rows).to_have_count(5)
+        # the job this page follows is deleted: the page stays (it went back to the first)
+        with Client(bare.url, token="") as client:
+            client.job(ids[5]).cancel().delete()
+        page.wait_for_timeout(1500)
+        expect(note).to_have_text("Jobs 101–105, newest first.")
+        assert [r.get_attribute("data-job-id") for r in rows.all()] == ids[4::-1]
         rows.first.click()
         expect(page.get_by_test_id("job-detail")).to_contain_text(ids[4])
         newer.click()

@@ -27,17 +27,55 @@ def test_pages_reach_every_job_in_order(service):
         for _ in range(3):
             http.post("/v1/jobs", json=LINEAR_MIN_TIME)
         every = [j["id"] for j in http.get("/v1/jobs", params={"limit": 1000}).json()["jobs"]]
-        paged, before = [], None
-        while True:
-            page = http.get("/v1/jobs", params={"limit": 2, "view": "summary",
-                                                **({"before": before} if before else {})}).json()["jobs"]
-            if not page:
-                break
-            paged += [j["id"] for j in page]
-            before = page[-1]["id"]
-        assert paged == every and len(every) >= 3
+        for key in ("before", "cursor"):
+            paged, start = [], None
+            while True:
+                body = http.get("/v1/jobs", params={"limit": 2, "view": "summary",
+                                                    **({key: start} if start else {})}).json()
+                paged += [j["id"] for j in body["jobs"]]
+                assert (body["next"] is None) == (len(body["jobs"]) < 2)
+                if not body["jobs"]:
+                    break
+                start = body["jobs"][-1]["id"] if key == "before" else body["next"]
+            assert paged == every and len(every) >= 3, key
         response = http.get("/v1/jobs", params={"before": "no-such-job"})
         assert response.status_code == 422 and "before: no job 'no-such-job'" in response.text
+        for bad in ("no-such-cursor", "!!", "bm90IGEgY3Vyc29y"):
+            response = http.get("/v1/jobs", params={"cursor": bad})
+            assert response.status_code == 422 and "cursor: not a cursor" in response.text, bad
+        response = http.get("/v1/jobs", params={"cursor": body["next"] or "x", "before": every[0]})
+        assert response.status_code == 422 and "not both" in response.text
+
+
+def test_a_page_cursor_outlives_the_deletion_of_the_job_it_follows(service):
+    """Found by probing (2026-12-25): ``before=<id>`` of a job deleted since answered 422, so
+    the dashboard went back to the first page when someone deleted the last job of a page."""
+    with service.client() as http:
+        ids = [http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"] for _ in range(4)]
+        for job_id in ids:
+            wait_status(http, job_id, {"succeeded"})
+        listed = [j["id"] for j in http.get("/v1/jobs", params={"limit": 1000}).json()["jobs"]]
+        first = http.get("/v1/jobs", params={"limit": 2}).json()
+        assert [j["id"] for j in first["jobs"]] == listed[:2]
+        assert http.delete(f"/v1/jobs/{listed[1]}").status_code == 200
+        second = http.get("/v1/jobs", params={"limit": 2, "cursor": first["next"]})
+        assert second.status_code == 200, second.text
+        assert [j["id"] for j in second.json()["jobs"]] == listed[2:4]
+        assert http.get("/v1/jobs", params={"before": listed[1]}).status_code == 422
+
+
+def test_the_sdk_reads_every_page_by_its_cursor(service):
+    from strider import Client
+
+    with service.client() as http:
+        for _ in range(3):
+            http.post("/v1/jobs", json=LINEAR_MIN_TIME)
+        every = [j["id"] for j in http.get("/v1/jobs", params={"limit": 1000}).json()["jobs"]]
+    with Client(service.url, token="") as client:
+        page = client.jobs(limit=2, view="summary")
+        assert [j.id for j in page] == every[:2] and page.next
+        assert [j.id for j in client.jobs(limit=2, cursor=page.next)] == every[2:4]
+        assert [j.id for j in client.all_jobs(page_size=2, view="summary")] == every
 
 
 def test_a_filtered_list_reads_its_page_off_an_index(tmp_path):
