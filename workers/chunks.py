@@ -1,10 +1,12 @@
 """Chunked experiments: the job's worker offers every chunk to the queue, runs whichever
 chunks nobody has taken, waits for the rest and merges them.
 
-A chunk is claimed by creating ``chunks/<i>.claim`` (holding the claimant's name) exclusively
-in the job's artifact folder and finished by writing ``chunks/<i>.npz`` atomically. A claim
-without its result may be taken again once its claimant has left the worker registry (it
-died), or after ``STALE_S`` where the registry cannot be read.
+A chunk is claimed by creating ``chunks/<i>.claim`` (holding the claimant's name, host and
+process id) exclusively in the job's artifact folder and finished by writing
+``chunks/<i>.npz`` atomically. A claim without its result may be taken again once its
+claimant has left the worker registry or, on the same host, its process has exited (the
+children of a Celery prefork pool share their parent's name), or after ``STALE_S`` where the
+registry cannot be read.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import socket
 import time
 from pathlib import Path
 
@@ -47,10 +50,27 @@ def live_workers(settings: Settings) -> set[str] | None:
 
 def _abandoned(path: Path, live: set[str] | None, grace_s: float) -> bool:
     """Whether the claim at ``path`` belongs to a worker that died."""
+    name, _, where = path.read_text().partition("\n")
+    if _exited(where):
+        return True
     age = time.time() - path.stat().st_mtime
     if live is None or age < grace_s:       # a claimant a moment old may not have beaten yet
         return age > STALE_S
-    return path.read_text() not in live
+    return name not in live
+
+
+def _exited(where: str) -> bool:
+    """Whether the claim's "host pid" names a process of this host that is gone."""
+    host, _, pid = where.rpartition(" ")
+    if host != socket.gethostname() or not pid.isdigit():
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:                 # alive, another user's
+        return False
+    return False
 
 
 def _claim(path: Path, worker: str, live: set[str] | None = None, grace_s: float = 0.0) -> bool:
@@ -63,7 +83,7 @@ def _claim(path: Path, worker: str, live: set[str] | None = None, grace_s: float
             return _claim(path, worker)
         return False
     with os.fdopen(fd, "w") as f:
-        f.write(worker)
+        f.write(f"{worker}\n{socket.gethostname()} {os.getpid()}")
     return True
 
 

@@ -107,8 +107,32 @@ def test_a_chunk_claimed_by_a_worker_that_died_is_taken_over(tmp_path):
     assert not chunks._claim(claim, "worker-1@40", {"worker-1@40"}, grace_s=60.0)  # a moment old
     assert not chunks._claim(claim, "worker-1@40", None)        # no registry: trust young claims
     assert chunks._claim(claim, "worker-1@40", {"worker-1@40"}, 0.0)
-    assert claim.read_text() == "worker-1@40"
+    assert claim.read_text().split("\n")[0] == "worker-1@40"
     old = time.time() - chunks.STALE_S - 1
     os.utime(claim, (old, old))
     assert chunks._claim(claim, "worker-3@42", None)             # the registry unread: by age
-    assert claim.read_text() == "worker-3@42"
+    assert claim.read_text().split("\n")[0] == "worker-3@42"
+
+
+def test_a_chunk_claimed_by_a_dead_child_of_a_live_worker_is_taken_over(tmp_path):
+    """Found by probing (2026-12-25): the children of a Celery-CLI prefork worker share one
+    name in the registry, so a child killed mid-chunk left a claim that counted as live for
+    10 minutes. A claim also names its host and process; a process gone frees it."""
+    import multiprocessing
+    import os
+    import socket
+
+    from workers import chunks
+
+    claim = tmp_path / "0.claim"
+    child = multiprocessing.get_context("fork").Process(
+        target=chunks._claim, args=(claim, "celery@host"))
+    child.start()
+    child.join()
+    assert claim.read_text() == f"celery@host\n{socket.gethostname()} {child.pid}"
+    live = {"celery@host"}
+    assert chunks._claim(claim, "celery@host", live, grace_s=60.0)   # its process is gone
+    assert claim.read_text().endswith(f" {os.getpid()}")
+    assert not chunks._claim(claim, "celery@host", live, grace_s=60.0)   # this one lives
+    claim.write_text(f"celery@host\nanother-host {child.pid}")      # another host: by registry
+    assert not chunks._claim(claim, "celery@host", live, grace_s=0.0)
