@@ -6,19 +6,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numpy as np
-
 # require_integers lives with the parameter checks; the recipes import it from here
 from core.models.base import (MAX_MODEL_PARAM, Param, describe_params, fill_params,  # noqa: F401
                               is_number, require_integers, short)
-
-
-def require_flags(values: dict, keys) -> None:
-    """Raise ValueError unless every ``values[key]`` is 0 or 1."""
-    for key in keys:
-        v = values[key]
-        if isinstance(v, (bool, np.bool_)) or v not in (0, 1):
-            raise ValueError(f"'{key}' must be 0 or 1 (got {v!r})")
 
 
 def _bounded(owner: str, param: Param, value):
@@ -159,6 +149,8 @@ class Experiment:
             if p.text or p.choices is not None or not is_number(p.default):
                 continue
             full[p.name] = _bounded(f"experiment '{self.name}'", p, full[p.name])
+            if p.flag and full[p.name] not in (0, 1):
+                raise ValueError(f"'{p.name}' must be 0 or 1 (got {full[p.name]!r})")
         if self.check is not None:
             self.check(full)
         return full

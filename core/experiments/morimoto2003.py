@@ -37,7 +37,7 @@ from core.ddp.spec import (MAX_WEIGHT, MODELS, control_axes, state_axes, state_u
                            trajectory_artifacts)
 from core.ddp.spec import summary as design_summary
 from core.experiments import morimoto2003_learning, morimoto2003_swing_leg
-from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
+from core.experiments.base import (Experiment, ExperimentResult, Stages,
                                    require_integers)
 from core.models import five_link
 from core.models.base import MAX_MODEL_PARAM, Param
@@ -278,7 +278,6 @@ def check(v: dict) -> None:
     require_integers(v, ("max_iterations", "basis", "learning_steps", "learning_rounds"), 1,
                      MAX_COUNT)
     require_integers(v, ("stored_steps",), 0, MAX_WALK_STEPS)
-    require_flags(v, ("swing_leg", "friction_sweep", "raise_G", "second_order"))
     if not MIN_DT <= v["dt"] <= 0.005:
         raise ValueError(f"'dt' must lie in [{MIN_DT:g}, 0.005] s (the PD walker falls at "
                          f"coarser steps)")
@@ -312,8 +311,10 @@ EXPERIMENT = Experiment(
         Param("G_ankle", 5.0, "disturbance weight at the ankle (eq. 10, the paper's)"),
         Param("G_joint", 20.0, "disturbance weight at the joints (the paper's)"),
         Param("raise_G", 1, "1: raise G at the steps where the game has no saddle for it "
-              "(this model's, at the paper's G); 0: regularise instead, which fails there"),
-        Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR"),
+              "(this model's, at the paper's G); 0: regularise instead, which fails there",
+              flag=True),
+        Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR",
+              flag=True),
         Param("max_iterations", 20, "DDP iterations (more lower the half-cycle cost further "
               "but reach gaits whose local policies do not hold over many steps)"),
         Param("friction_hip", 0.01, "base viscous friction at the hips (Table III)", "N·m·s/rad"),
@@ -322,13 +323,13 @@ EXPERIMENT = Experiment(
         Param("steps", 100, "steps averaged for Tables II and IV"),
         Param("max_steps", 1000, "steps after which a Table V trial stops"),
         Param("friction_sweep", 1, "1: rerun Table V at 6, 8, 9, 9.5 and 10 times the base "
-              "friction"),
+              "friction", flag=True),
         Param("basis", 20, "RFWR receptive fields N_b along the step (eq. 19, Table VI)"),
         Param("learning_steps", 10, "steps walked under the large friction per learning round"),
         Param("learning_rounds", 3, "design → walk → learn rounds at most (Sec. III-C)"),
         Param("stored_steps", 10, "steps of each base-friction walk kept as artifacts"),
         Param("swing_leg", 1, "1: also run the swing-leg task (Tables VII, VIII) with the "
-              "morimoto2003_swing_leg defaults"),
+              "morimoto2003_swing_leg defaults", flag=True),
     ),
     run=run,
     check=check,

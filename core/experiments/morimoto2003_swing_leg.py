@@ -21,7 +21,7 @@ from core.ddp.solver import first_non_finite
 from core.ddp.spec import (MAX_DT, MAX_WEIGHT, MODELS, control_axes, state_axes,
                            trajectory_artifacts)
 from core.ddp.spec import summary as design_summary
-from core.experiments.base import (Experiment, ExperimentResult, Stages, require_flags,
+from core.experiments.base import (Experiment, ExperimentResult, Stages,
                                    require_integers)
 from core.models import swing_leg as leg
 from core.models.base import MAX_MODEL_PARAM, Param
@@ -141,7 +141,6 @@ def check(v: dict) -> None:
     require_integers(v, ("trials",), 1, 1000)
     require_integers(v, ("max_iterations",), 1, 10_000)
     require_integers(v, ("seed",), 0, 2**63 - 1)
-    require_flags(v, ("second_order",))
     if not (0 < v["dt"] <= MAX_DT and v["duration"] >= v["dt"]):
         raise ValueError(f"'dt' must lie in (0, {MAX_DT:g}] s and 'duration' be at least one step")
     for name in ("start_hip_deg", "start_knee_deg", "goal_hip_deg", "goal_knee_deg"):
@@ -181,7 +180,8 @@ EXPERIMENT = Experiment(
         Param("P_N_angle", 5000.0, "terminal weight on the angles (eq. 14)"),
         Param("P_N_rate", 10.0, "terminal weight on the rates"),
         Param("G", 20.0, "disturbance weight of minimax DDP, G = G·I (eq. 10)"),
-        Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR"),
+        Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR",
+              flag=True),
         Param("max_iterations", 100, "DDP iterations at most"),
         Param("kp_hip", 1.0, "PD servo stiffness, hip", "N·m/rad"),
         Param("kp_knee", 0.5, "PD servo stiffness, knee", "N·m/rad"),

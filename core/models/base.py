@@ -50,6 +50,7 @@ class Param:
         choices: for a named option (a string), the values it accepts.
         text: a free string (an id), not a number.
         many: with ``choices``, a non-empty list of them rather than one.
+        flag: an on/off switch, 0 or 1 (the dashboard shows a checkbox).
     """
 
     name: str
@@ -59,6 +60,7 @@ class Param:
     choices: tuple[str, ...] | None = None
     text: bool = False
     many: bool = False
+    flag: bool = False
 
 
 def largest_magnitude(value) -> float:
@@ -187,7 +189,8 @@ def counted(n: int, noun: str) -> str:
 def describe_params(params: tuple[Param, ...]) -> list[dict]:
     return [{"name": p.name, "default": p.default, "description": p.description, "unit": p.unit,
              **({"choices": list(p.choices)} if p.choices else {}),
-             **({"many": True} if p.many else {}), **({"text": True} if p.text else {})}
+             **({"many": True} if p.many else {}), **({"text": True} if p.text else {}),
+             **({"flag": True} if p.flag else {})}
             for p in params]
 
 

@@ -8,10 +8,11 @@ import { el } from "./dom.js";
 const $ = (sel, root = document) => root.querySelector(sel);
 const PREFIX = "exp-";
 
-// Numbers get a number input, choices a select (a multiple one for a list of choices), text
-// parameters (job ids) plain text, anything else (lists, booleans) JSON text.
+// Flags (0 or 1) get a checkbox, numbers a number input, choices a select (a multiple one for
+// a list of choices), text parameters (job ids) plain text, anything else (lists) JSON text.
 function paramInput(p) {
   const attrs = { name: PREFIX + p.name, title: p.description || "" };
+  if (p.flag) return el("input", { ...attrs, type: "checkbox", checked: p.default === 1 });
   if (p.choices && p.many) {
     const select = el("select", { ...attrs, multiple: "" }, ...p.choices.map((c) => el("option", { value: c }, c)));
     for (const option of select.options) option.selected = p.default.includes(option.value);
@@ -30,6 +31,7 @@ function paramInput(p) {
 }
 
 function parse(p, input) {
+  if (p.flag) return input.checked ? 1 : 0;
   if (p.choices && p.many) return [...input.selectedOptions].map((o) => o.value);
   if (p.choices) return input.value;
   if (typeof p.default === "number") {

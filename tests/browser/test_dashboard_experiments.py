@@ -210,6 +210,24 @@ def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     expect(phase).to_have_attribute("data-artifact", "G9_test_states")
 
 
+def test_a_flag_parameter_is_a_checkbox(page, service, client):
+    """Found by probing (2026-12-25): morimoto2003's on/off switches were number inputs
+    holding 1, which took any number until the service refused it."""
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=experiment-select]", "morimoto2003")
+    for name in ("raise_G", "second_order", "friction_sweep", "swing_leg"):
+        expect(param(page, name)).to_have_attribute("type", "checkbox")
+        expect(param(page, name)).to_be_checked()
+    expect(param(page, "max_iterations")).to_have_attribute("type", "number")
+    param(page, "swing_leg").uncheck()
+    param(page, "friction_sweep").uncheck()
+    with page.expect_response(lambda r: r.request.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=experiment-submit]")
+    assert posted.value.status == 202, posted.value.text()
+    client.job(posted.value.json()["id"]).cancel()
+    assert posted.value.request.post_data_json["params"] == {"swing_leg": 0, "friction_sweep": 0}
+
+
 def test_a_staged_recipe_shows_its_stage_and_the_cancel_button_stops_it(page, service, client):
     """morimoto2003 runs as named stages: the row and the detail name the one under way, and
     Cancel stops the recipe inside its design (1000 iterations each would take many minutes)."""
