@@ -146,11 +146,36 @@ def test_bad_ddp_spec_shows_the_api_error(page, service, client):
         field(page, name).fill(original)
     page.select_option("[data-testid=ddp-model]", "five_link")
     expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("q1")
-    # the prefilled fields are the swing leg's: the hint says what the five-link needs
-    expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("x0, x_goal and P with 10 numbers")
+    field(page, "x0").fill("[0.26, 0, 0, 0]")
     page.click("[data-testid=ddp-submit]")
     expect(error).to_contain_text("'x0' needs 10 numbers")
     assert len(client.jobs()) == before
+
+
+def test_the_five_link_gets_a_task_of_its_own_that_runs(page, service, client):
+    """Found by probing (2026-12-25): choosing the five-link kept the swing leg's 4-number
+    vectors in the form, so its first submission was always refused."""
+    from core.ddp.spec import MODELS, model_params
+    from core.experiments import get_experiment
+    from core.experiments.morimoto2003 import nominal
+
+    v = get_experiment("morimoto2003").validate({})
+    x_ref, _, _ = nominal(v, model_params(MODELS["five_link"], {"model": "five_link", "params": {}}))
+    open_ddp_form(page, service.url)
+    page.select_option("[data-testid=ddp-model]", "five_link")
+    assert float(field(page, "dt").input_value()) == v["dt"]
+    assert int(field(page, "steps").input_value()) == len(x_ref) - 1
+    assert json_field(page, "x0") == pytest.approx(x_ref[0].tolist(), abs=5e-5)
+    assert json_field(page, "x_goal") == pytest.approx(x_ref[-1].tolist(), abs=5e-5)
+    assert json_field(page, "P") == [v["P"]] * 10 and json_field(page, "R") == [v["R"]] * 4
+    with page.expect_response(lambda r: r.request.method == "POST" and r.url.endswith("/v1/jobs")) as posted:
+        page.click("[data-testid=ddp-submit]")
+    assert posted.value.status == 202, posted.value.text()
+    job = client.job(posted.value.json()["id"]).wait(progress=False, timeout=240)
+    assert job.data["spec"]["method"] == "minimax" and job.result["converged"] is True
+    assert job.result["cost_final"] < job.result["cost_initial"] / 100
+    page.select_option("[data-testid=ddp-model]", "swing_leg")        # and back again
+    assert len(json_field(page, "x0")) == 4 and json_field(page, "G") == [20, 20]
 
 
 def test_recipe_trajectories_are_grouped_and_timed(page, service, client):
