@@ -25,6 +25,14 @@ FIELDS = ("scenario", "model_error", "updates", "rollouts", "steps", "dt", "impa
           "x0", "seed", "test_steps", "control_cost", "update_rule", "learned_gait")
 STATE_LABELS = tuple(f"q{i}" for i in range(1, 6)) + tuple(f"q{i}_dot" for i in range(1, 6))
 JOINTS = ("q1", "q2", "q3", "q4")
+# V_zero and CR are in units of ζ = ½σ², σ the angular momentum about the stance foot
+ZETA = "kg^2*m^4/s^2"
+IMPACT_UNITS = {"time": "s", "z_minus": "rad", "z_plus": "rad", "impulse_tangential": "N*s",
+                "impulse_normal": "N*s", "lift_off_tangential": "m/s", "lift_off_normal": "m/s",
+                "step_length": "m", "v_zero_minus": ZETA, "v_zero_max": ZETA, "cr": ZETA,
+                **{f"post_u{i}": TORQUE for i in range(1, 5)},
+                "post_stance_tangential": "N", "post_stance_normal": "N",
+                **{f"post_x{i}": unit for i, unit in enumerate(state_units(STATE_LABELS), 1)}}
 LIMITS = {"updates": (1, 100_000), "rollouts": (2, 1000), "steps": (1, 100_000),
           "decay_updates": (0, 100_000), "test_steps": (0, 10_000), "degree": (1, 20),
           "seed": (0, 2**63 - 1)}
@@ -200,7 +208,9 @@ def walk_artifacts(walks: Walks, dt: float, prefix: str) -> dict:
         f"{prefix}impacts": (walks.impacts[0, :n_imp],
                              [{"name": "impact", "unit": "", "divisions": n_imp},
                               {"name": "field", "unit": "", "divisions": W.IMPACT_SIZE,
-                               "labels": list(W.IMPACT_COLUMNS)}], {}),
+                               "labels": list(W.IMPACT_COLUMNS),
+                               "units": [IMPACT_UNITS.get(c, "") for c in W.IMPACT_COLUMNS]}],
+                             {}),
     }
 
 

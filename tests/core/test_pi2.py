@@ -276,6 +276,12 @@ def test_a_slip_just_after_a_strike_adds_no_sample_and_fails_the_test():
     assert stats["outcome"] == "new stance foot slipped or lifted just after a strike"
     arrays = walk_artifacts(w, settings.dt, "t_")
     assert len(arrays["t_torques"][0]) == len(arrays["t_contact_forces"][0]) == rows
+    # every impact field but the counts has its unit (found by probing, 2026-12-25: none had)
+    field = arrays["t_impacts"][1][1]
+    units = dict(zip(field["labels"], field["units"]))
+    assert [c for c, u in units.items() if not u] == ["sample", "delta_zero_sq"]
+    assert (units["time"], units["impulse_normal"], units["post_u1"], units["post_x6"]) == \
+        ("s", "N*s", "N*m", "rad/s")
 
 
 def test_the_starting_theta_is_the_best_when_no_update_beats_it():
