@@ -150,7 +150,8 @@ class Experiment:
                 continue
             full[p.name] = _bounded(f"experiment '{self.name}'", p, full[p.name])
             if p.flag and full[p.name] not in (0, 1):
-                raise ValueError(f"'{p.name}' must be 0 or 1 (got {full[p.name]!r})")
+                raise ValueError(f"experiment '{self.name}': parameter '{p.name}' must be 0 or 1 "
+                                 f"(got {full[p.name]!r})")
         if self.check is not None:
             self.check(full)
         return full

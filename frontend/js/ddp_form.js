@@ -19,7 +19,8 @@ export const SWING_LEG_TASK = {
 
 // The settled PD step of the morimoto2003 defaults (175 samples of 2 ms), from its first state
 // to its last before the strike, with that recipe's P and R. Without the walking cycle's
-// periodic penalty the paper's G (5, 20) has no saddle on it; 5000 has.
+// periodic penalty, minimax iterations with the paper's G (5, 20) diverge here; with 5000
+// they converge.
 export const FIVE_LINK_TASK = {
   model: "five_link", method: "minimax", params: {}, dt: 0.002, steps: 175,
   x0: [-0.0941, -0.1468, 0.2612, 0.1338, 0.0537, 3.4338, -4.449, 2.268, -0.3454, 0.6911],
