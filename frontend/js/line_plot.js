@@ -72,7 +72,7 @@ function fitted(ctx, text, room) {
 // a series' dash ([on, off] pixels) draws it dashed, legend: false leaves it out of the
 // legend (a bundle of trajectories lists one entry for all); bands: [{from, to, fill, name}] shaded
 // behind the lines (legend entries once per name); markers: a dot per sample; minSpan: the x
-// range drawn for a single sample; integerX: ticks at whole x only (iterations, updates).
+// range drawn about a single sample; integerX: ticks at whole x only (iterations, updates).
 export function drawLines(canvas, xs, series, {
   title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false, minSpan = 1,
   integerX = false,
@@ -91,7 +91,8 @@ export function drawLines(canvas, xs, series, {
   } else {
     const finiteXs = xs.filter(Number.isFinite);
     x0 = finiteXs.length ? finiteXs[0] : 0;
-    x1 = finiteXs.length > 1 && finiteXs[finiteXs.length - 1] > x0 ? finiteXs[finiteXs.length - 1] : x0 + minSpan;
+    x1 = finiteXs.length ? finiteXs[finiteXs.length - 1] : x0;
+    if (!(x1 > x0)) [x0, x1] = [x0 - minSpan / 2, x0 + minSpan / 2];   // one sample: centred
   }
   const [y0, y1] = range(series, value);
   const yLabels = yTicks(y0, y1, logY);
@@ -156,10 +157,12 @@ export function drawLines(canvas, xs, series, {
       pen = true;
     }
     ctx.stroke();
-    if (markers) {
-      for (let i = 0; i < sx.length; i++) {
-        const v = value(s.values[i]);
-        if (Number.isFinite(v) && Number.isFinite(sx[i])) ctx.fillRect(px(sx[i]) - 2.5, py(v) - 2.5, 5, 5);
+    // a dot per sample with markers, and for a sample no line reaches (a walk of one sample,
+    // a point between two gaps)
+    const drawn = (i) => i >= 0 && i < sx.length && Number.isFinite(value(s.values[i])) && Number.isFinite(sx[i]);
+    for (let i = 0; i < sx.length; i++) {
+      if (drawn(i) && (markers || (!drawn(i - 1) && !drawn(i + 1)))) {
+        ctx.fillRect(px(sx[i]) - 2.5, py(value(s.values[i])) - 2.5, 5, 5);
       }
     }
   }

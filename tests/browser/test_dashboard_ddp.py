@@ -238,3 +238,19 @@ def test_raised_disturbance_weights_are_plotted_per_step(page, service, client):
     # the cost curve still comes last
     groups = page.get_by_test_id("artifact-chart").evaluate_all("cs => cs.map(c => c.dataset.group)")
     assert groups[-2:] == ["profile", "cost"]
+
+
+def test_a_table_of_one_sample_is_drawn_as_dots(page, service, client):
+    """Found by probing (2026-12-25): a table of one sample (a one-step design's controls, a
+    test walk that fell at its first sample) put its dots on the plot's left edge, where the
+    clip cut them: the charts looked empty."""
+    spec = {"kind": "ddp", "model": "swing_leg", "method": "ddp", "dt": 0.01, "steps": 1,
+            "x0": [0.26, 0, 0, 0], "x_goal": [-0.35, 0.35, 0, 0], "P": [0.1] * 4, "R": [10, 10],
+            "P_N": [5000, 5000, 10, 10], "max_iterations": 5}
+    job = client.submit(spec).wait(progress=False, timeout=240)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    canvas = chart(page, "control").get_by_test_id("chart-canvas")
+    expect(canvas).to_have_attribute("data-points", "1")
+    stats = plot_pixels(canvas)
+    assert all(n >= 9 for n in stats["near"]), stats        # a 5 × 5 dot per series
