@@ -20,6 +20,8 @@ def position(cursor: str) -> tuple[datetime, str]:
     try:
         raw = base64.urlsafe_b64decode(cursor + "=" * (-len(cursor) % 4)).decode()
         created, job_id = raw.split("|", 1)
+        if "\x00" in job_id:           # no job id holds one, and Postgres text cannot
+            raise ValueError("NUL in the id")
         return datetime.fromisoformat(created), job_id
     except (binascii.Error, UnicodeDecodeError, ValueError) as exc:
         raise ValueError("not a cursor of this service: pass the `next` of a listed page") from exc

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,8 +60,16 @@ def grid_axes(axes: list[dict]) -> list[dict]:
 
 
 def tree_bytes(root: Path, relpath: str) -> int:
-    """The size of the files under ``root/relpath`` (0 if it is not there)."""
-    return sum(f.stat().st_size for f in (root / relpath).rglob("*") if f.is_file())
+    """The size of the files under ``root/relpath`` (0 if it is not there); what a delete
+    running beside it removes meanwhile is not counted."""
+    total = 0
+    for folder, _, files in os.walk(root / relpath):    # os.walk skips folders that vanish
+        for name in files:
+            try:
+                total += os.stat(os.path.join(folder, name)).st_size
+            except FileNotFoundError:
+                pass
+    return total
 
 
 def remove_tree(root: Path, relpath: str) -> None:

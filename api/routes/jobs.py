@@ -105,10 +105,14 @@ def delete_job(job_id: str, session: Session = Depends(get_session),
     """Remove a finished job: its record, its artifacts' records and their files."""
     job = load_job(session, job_id)
     if job.status not in TERMINAL_STATUSES:
+        if job.cancel_requested:
+            raise HTTPException(409, f"job {job_id} is {job.status} and stops at its next check "
+                                     "(its cancel was asked): delete it once it has")
         raise HTTPException(409, f"job {job_id} is {job.status}: cancel it first, then delete it")
     _refuse_if_read(session, job_id)
     freed = artifacts.tree_bytes(settings.artifact_dir, job_id)
-    if not jobs.delete(session, job_id):    # a reader was submitted meanwhile, or it was resubmitted
+    if not jobs.delete(session, job_id):    # a reader was submitted meanwhile, it was
+        load_job(session, job_id)           # resubmitted, or another delete took it (a 404)
         _refuse_if_read(session, job_id)
         raise HTTPException(409, f"job {job_id} is no longer finished")
     artifacts.remove_tree(settings.artifact_dir, job_id)

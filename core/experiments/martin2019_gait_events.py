@@ -15,7 +15,7 @@ import numpy as np
 
 from core.biped import Target
 from core.biped.gait_events import POLICY_COLUMNS, GaitEventProblem, solve, table_3_2_grids
-from core.biped.gait_events.problem import AXES, UNITS
+from core.biped.gait_events.problem import AXES, POLICY_UNITS, UNITS, UNUSED_CONTROLS
 from core.biped.gait_events.rollout import EventTables, rollout
 from core.experiments import biped_common as bp
 from core.experiments.base import Experiment, ExperimentResult, NoCheckpoints
@@ -140,11 +140,11 @@ def _axes(p: GaitEventProblem, q: int) -> list[dict]:
 
 def _tables(gait: str, p: GaitEventProblem, result) -> dict:
     out = {}
-    controls = {"name": "control", "unit": "", "divisions": len(POLICY_COLUMNS),
-                "labels": ["k_stance (m g / l0)", "k_swing (m g / l0)",
-                           "damping (m g / l0 per m/s)", "landing_angle (rad)"]}
     for q, surface in enumerate(SURFACES):
         axes = _axes(p, q)
+        controls = {"name": "control", "unit": "", "divisions": len(POLICY_COLUMNS),
+                    "labels": list(POLICY_COLUMNS), "units": list(POLICY_UNITS),
+                    "unused": list(UNUSED_CONTROLS[q])}
         out[f"{gait}_value_{surface}"] = (result.value[q], axes, {"quantity": "value",
                                                                  "target": gait})
         out[f"{gait}_policy_{surface}"] = (result.policy[q], axes + [controls],

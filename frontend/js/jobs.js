@@ -262,7 +262,31 @@ export class JobDetail {
 
   async show(id) {
     this.job = null;
-    this.update(await getJob(id));
+    let job;
+    try {
+      job = await getJob(id);
+    } catch (e) {
+      if (e.status === 404) this.missing(id);
+      throw e;
+    }
+    this.update(job);
+  }
+
+  // An address naming no job (mistyped, or deleted since): the panel says so, and nothing of
+  // the job shown before stays.
+  missing(id) {
+    const q = (name) => this.root.querySelector(`[data-testid=${name}]`);
+    this.root.hidden = false;
+    q("detail-title").textContent = `No job ${id}`;
+    q("job-error").textContent = "There is no such job: the address is mistyped, or the job was deleted.";
+    q("job-error").hidden = false;
+    for (const button of ["cancel-button", "continue-button", "delete-button"]) q(button).hidden = true;
+    q("detail-progress-bar").value = 0;
+    q("detail-progress").textContent = "";
+    q("result-summary").replaceChildren();
+    q("job-spec").textContent = "";
+    q("artifact-list").replaceChildren();
+    [this.slice, this.rollout, this.trajectory, this.library].forEach((view) => view.clear());
   }
 
   // A finished job and its artifacts, after the user confirms; a refusal (a job that reads

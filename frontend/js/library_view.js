@@ -49,6 +49,7 @@ export class LibraryView {
     const generation = ++this.generation;
     if (!state.every(Number.isFinite) || ["library-z", "library-x-dot", "library-z-dot"].some((id) => this.q(id).value === "")) {
       message.textContent = "give z, x_dot and z_dot as numbers";
+      this.blank();                                  // the last trajectory is not this query's
       return;
     }
     message.textContent = "looking up…";

@@ -22,6 +22,8 @@ const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart or
 const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances",
   joint: "joint torques", force: "contact forces", value_gradient: "value gradient V_x" };
 const CURVE_AXES = ["iteration", "update"];
+// the y title of a table that is a quantity along the states, not the states themselves
+const QUANTITY_TITLES = { value_gradient: "V_x = ∂V/∂x" };
 // jobs whose state tables are RABBIT walks: pi2 jobs and the recipe that runs them
 const walksRabbit = (job) => job.kind === "pi2"
   || (job.kind === "experiment" && (job.spec || {}).name === "anjidani2017");
@@ -108,9 +110,10 @@ function drawTrajectory(job, canvas, table) {
     values: table.data.map((row) => nullToNaN(row[k])),
     ...styles[k],
   }));
+  const quantity = QUANTITY_TITLES[(table.attrs || {}).quantity];
   drawLines(canvas, xs, series, {
-    title: table.name, xTitle: dt ? "time [s]" : "step", yTitle: withUnit(columns.name, columns.unit),
-    markers: table.data.length <= 60, minSpan: dt || 1,
+    title: table.name, xTitle: dt ? "time [s]" : "step",
+    yTitle: quantity || withUnit(columns.name, columns.unit), markers: table.data.length <= 60, minSpan: dt || 1,
   });
   const rows = table.data.length;
   const steps = `${rows} step${rows === 1 ? "" : "s"}`;

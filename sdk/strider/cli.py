@@ -96,7 +96,9 @@ def cmd_jobs(client: Client, args) -> int:
              str(j.data.get("created_at", ""))) for j in jobs]
     _print_table(("ID", "KIND", "STATUS", "PROGRESS", "CREATED"), rows)
     if jobs.next:
-        print(f"older jobs: strider jobs --cursor {jobs.next}", file=sys.stderr)
+        same = "".join(f" --{name} {value}" for name, value in
+                       (("status", args.status), ("kind", args.kind), ("limit", args.limit)) if value)
+        print(f"older jobs: strider jobs{same} --cursor {jobs.next}", file=sys.stderr)
     return 0
 
 
@@ -296,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     except WaitTimeout as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    except StriderError as exc:
+    except (StriderError, OSError) as exc:        # OSError: a download's path
         print(f"error: {exc}", file=sys.stderr)
         return 1
 

@@ -355,6 +355,16 @@ def test_a_reload_keeps_the_selected_job(page, service, client, spec):
     page.evaluate(f"location.hash = '#job={other.id}'")
     expect(page.get_by_test_id("detail-title")).to_contain_text(f"{other.id} · dp · succeeded")
     expect(row(page, other.id)).to_have_class(re.compile("selected"))
+    # an address naming no job says so (found by probing, 2026-12-25: the panel kept the job
+    # shown before, with a Delete button that did nothing)
+    for address in ("no-such-job", "00000000-0000-0000-0000-000000000000"):
+        page.evaluate(f"location.hash = '#job={address}'")
+        expect(page.get_by_test_id("detail-title")).to_have_text(f"No job {address}")
+        expect(page.get_by_test_id("job-error")).to_contain_text("no such job")
+        expect(page.get_by_test_id("delete-button")).to_be_hidden()
+        expect(page.get_by_test_id("result-summary")).to_be_empty()
+    page.reload()
+    expect(page.get_by_test_id("detail-title")).to_have_text(f"No job {address}")
 
 
 def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):

@@ -195,6 +195,10 @@ def test_recipe_trajectories_are_grouped_and_timed(page, service, client):
     assert len(offered) == 3
     gradients = chart(page, "value_gradient").locator("option").evaluate_all("os => os.map(o => o.value)")
     assert set(gradients) == {"ddp_value_x", "minimax_value_x"}
+    # titled as what it is, not "state" (found by probing, 2026-12-25)
+    gradient = chart(page, "value_gradient").get_by_test_id("chart-canvas")
+    expect(gradient).to_have_attribute("data-y-label", "V_x = ∂V/∂x")
+    expect(chart(page, "state").get_by_test_id("chart-canvas")).to_have_attribute("data-y-label", "state")
     controls = chart(page, "control").locator("option").evaluate_all("os => os.map(o => o.value)")
     assert set(controls) == {"nominal_u", "ddp_u", "minimax_u"}
     cost_options = chart(page, "cost").locator("option").evaluate_all("os => os.map(o => o.value)")

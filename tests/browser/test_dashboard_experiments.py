@@ -325,9 +325,14 @@ def test_a_motion_library_is_not_drawn_as_one_rollout(page, service, client):
     page.click("[data-testid=library-find]")
     expect(message).to_contain_text("too far from every start")
     expect(canvas).not_to_have_attribute("data-index", re.compile("."))   # the old one is gone
+    page.fill("[data-testid=library-z]", "0.9")
+    page.click("[data-testid=library-find]")
+    expect(canvas).to_have_attribute("data-index", str(expected["index"]))
     page.fill("[data-testid=library-z]", "")                 # a bad start is said, not sent
     page.click("[data-testid=library-find]")
     expect(message).to_have_text("give z, x_dot and z_dot as numbers")
+    # and the last trajectory goes (found by probing, 2026-12-25: it stayed drawn)
+    expect(canvas).not_to_have_attribute("data-index", re.compile("."))
     panel.screenshot(path="/tmp/strider-library.png")
 
 

@@ -12,7 +12,7 @@ from core.experiments import get_experiment
 from core.models import smm
 from core.models.smm import event_costs
 from core.models.smm.event_map import (CONTACT_A, CONTACT_B, DISTANCE, ELAPSED, EVENT_LOG, FA,
-                                       FAILED, IMPULSE_A, IMPULSE_B, N_STATS, SSA, SSI,
+                                       FAILED, IMPULSE_A, IMPULSE_B, N_STATS, SSA, SSI, SURFACES,
                                        TRACE_COLUMNS, WORK, next_event)
 
 M, L0, G = 80.0, 1.0, 9.81
@@ -206,6 +206,22 @@ def test_a_small_running_solve_fills_a_basin_on_every_surface(running):
     assert np.all(np.isnan(policy[:, :3]))
     lo, hi = problem.landing_angle
     assert np.all((policy[:, 3] >= lo) & (policy[:, 3] <= hi))
+
+
+def test_the_policy_artifacts_offer_only_the_controls_each_surface_has(running):
+    """Found by probing (2026-12-25): the dashboard offered k_stance, k_swing and damping on
+    the flight apex, where every value is NaN, and the units sat in the labels."""
+    from core.biped.gait_events.problem import POLICY_COLUMNS, UNUSED_CONTROLS
+    from core.experiments.martin2019_gait_events import _tables
+
+    problem, result = running
+    tables = _tables("running", problem, result)
+    for q, surface in enumerate(SURFACES):
+        policy = result.policy[q][result.basin[q] == 1]
+        never = [j for j in range(len(POLICY_COLUMNS)) if np.all(np.isnan(policy[:, j]))]
+        controls = tables[f"running_policy_{surface}"][1][-1]
+        assert controls["unused"] == never == list(UNUSED_CONTROLS[q]), surface
+        assert controls["labels"] == list(POLICY_COLUMNS) and controls["units"][0] == "m g / l0"
 
 
 def _stance_lengths(r):

@@ -56,6 +56,28 @@ def test_jobs_lists_and_filters(service, finished_job):
     assert finished_job["id"] not in run("jobs", "--status", "failed", url=url).stdout
 
 
+def test_jobs_prints_the_next_page_of_the_same_listing(service, finished_job):
+    """Found by probing (2026-12-25): the printed next-page command dropped the filters and
+    the limit, so it listed 100 jobs of every status."""
+    first = run("jobs", "--status", "succeeded", "--limit", "1", url=service.url)
+    hint = first.stderr.strip().splitlines()[-1]
+    assert hint.startswith("older jobs: strider jobs --status succeeded --limit 1 --cursor "), hint
+    second = run(*hint.removeprefix("older jobs: strider ").split(), url=service.url).stdout
+    rows = second.splitlines()[1:]
+    assert len(rows) <= 1 and all(r.split()[2] == "succeeded" for r in rows)
+    assert first.stdout.splitlines()[1].split()[0] not in second
+
+
+def test_a_download_to_a_path_it_cannot_write_is_a_one_line_error(service, finished_job, tmp_path):
+    """Found by probing (2026-12-25): a missing folder or a folder as the target ended in a
+    Python traceback."""
+    for target in (tmp_path / "no-folder" / "v.npy", tmp_path):
+        proc = run("download", finished_job["id"], "value", "-o", str(target), url=service.url,
+                   check=False)
+        assert proc.returncode == 1 and proc.stderr.startswith("error: "), proc.stderr
+        assert "Traceback" not in proc.stderr and str(target) in proc.stderr
+
+
 def test_url_from_environment(service, finished_job):
     out = run("show", finished_job["id"], env={"STRIDER_URL": service.url}).stdout
     assert json.loads(out)["status"] == "succeeded"

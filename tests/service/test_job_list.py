@@ -1,5 +1,8 @@
 """GET /v1/jobs: the summary view a poll uses, and pages through the whole table."""
 
+import base64
+from concurrent.futures import ThreadPoolExecutor
+
 import pytest
 from sqlalchemy import text
 
@@ -34,13 +37,14 @@ def test_pages_reach_every_job_in_order(service):
                                                     **({key: start} if start else {})}).json()
                 paged += [j["id"] for j in body["jobs"]]
                 assert (body["next"] is None) == (len(body["jobs"]) < 2)
-                if not body["jobs"]:
+                if body["next"] is None:
                     break
                 start = body["jobs"][-1]["id"] if key == "before" else body["next"]
             assert paged == every and len(every) >= 3, key
         response = http.get("/v1/jobs", params={"before": "no-such-job"})
         assert response.status_code == 422 and "before: no job 'no-such-job'" in response.text
-        for bad in ("no-such-cursor", "!!", "bm90IGEgY3Vyc29y"):
+        nul = base64.urlsafe_b64encode(b"2024-01-01T00:00:00|a\x00b").decode()  # a 500 on Postgres
+        for bad in ("no-such-cursor", "!!", "bm90IGEgY3Vyc29y", nul):
             response = http.get("/v1/jobs", params={"cursor": bad})
             assert response.status_code == 422 and "cursor: not a cursor" in response.text, bad
         response = http.get("/v1/jobs", params={"cursor": body["next"] or "x", "before": every[0]})
@@ -62,6 +66,20 @@ def test_a_page_cursor_outlives_the_deletion_of_the_job_it_follows(service):
         assert second.status_code == 200, second.text
         assert [j["id"] for j in second.json()["jobs"]] == listed[2:4]
         assert http.get("/v1/jobs", params={"before": listed[1]}).status_code == 422
+
+
+def test_deletes_of_one_job_sent_together_are_one_200_and_404s(service):
+    """Found by probing (2026-12-25): a delete that lost the race to another said the job was
+    "no longer finished" (409), which a client that retries takes for a conflict, or failed
+    with a 500 while it summed the sizes of files the other delete was removing."""
+    with service.client() as http:
+        for _ in range(3):
+            job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+            wait_status(http, job_id, {"succeeded"})
+            with ThreadPoolExecutor(6) as pool:
+                codes = sorted(pool.map(lambda _: http.delete(f"/v1/jobs/{job_id}").status_code,
+                                        range(6)))
+            assert codes == [200] + [404] * 5, codes
 
 
 def test_the_sdk_reads_every_page_by_its_cursor(service):

@@ -28,6 +28,10 @@ DIMS = np.array(SURFACE_DIM, dtype=np.int64)
 # policy columns: stiffness of the stance and of the landing leg (m g / l0), damping
 # (m g / l0 per m/s), landing angle (rad); NaN where a surface has no such control
 POLICY_COLUMNS = ("k_stance", "k_swing", "damping", "landing_angle")
+POLICY_UNITS = ("m g / l0", "m g / l0", "m g / l0 per m/s", "rad")
+# the controls each surface lacks (``kernels.draw`` leaves them NaN): a flight apex only
+# places the landing leg, a single-support start has no swing leg to stiffen or place
+UNUSED_CONTROLS = {FA: (0, 1, 2), SSI: (1, 3), SSA: ()}
 
 
 def table_3_2_grids(apex_z=(0.97, 1.15, 19), alpha_deg=(76.0, 100.0, 25), leg=(0.94, 1.0, 7),
