@@ -200,8 +200,10 @@ class Job:
                 return meta
         known = [m.get("name") for m in metas]
         status = self.data.get("status")
-        pending = (f" (it is {status}: a job's artifacts appear when it succeeds)"
-                   if status in ("queued", "running") else "")
+        pending = {"queued": " (it is queued: a job's artifacts appear when it succeeds)",
+                   "running": " (it is running: a job's artifacts appear when it succeeds)",
+                   "failed": " (it failed: such a job keeps none)",
+                   "cancelled": " (it was cancelled: such a job keeps none)"}.get(status, "")
         raise StriderError(f"job {self.id} has no artifact '{name}'; it has {known}{pending}", 404)
 
     def artifact(self, name: str) -> Artifact:

@@ -78,6 +78,20 @@ def test_unknown_artifact_names_the_known_ones(client, finished_job):
         client.job(finished_job["id"]).artifact("nonsense")
 
 
+def test_a_cancelled_jobs_missing_artifact_says_why(client):
+    """Found by probing (2026-12-25): the SDK said only "it has []", where the service says
+    such a job keeps none."""
+    import time
+
+    job = client.submit({"kind": "pi2", "updates": 1500}).cancel()
+    deadline = time.monotonic() + 120
+    while job.status() != "cancelled":
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+    with pytest.raises(StriderError, match=r"it was cancelled: such a job keeps none"):
+        job.artifact("theta")
+
+
 def test_slice_matches_the_downloaded_array(client, finished_job):
     job = client.job(finished_job["id"])
     whole = job.artifact("time").array
