@@ -36,12 +36,13 @@ app = make_app()
 
 
 @worker_init.connect
-def _register(**_kwargs) -> None:
+def _register(sender=None, **_kwargs) -> None:
     # A worker started by Celery's own command line (celery -A workers.celery_app worker)
     # registers here; python -m workers has registered before its imports.
     from workers import registry_beat
     if registry_beat.current is not None:
         return
+    _refuse_a_pool_of_several(sender)
     from workers.tasks import worker_name
     name = worker_name()
     os.environ["STRIDER_WORKER_NAME"] = name        # the same name on the jobs it runs
@@ -51,6 +52,20 @@ def _register(**_kwargs) -> None:
         log.error("%s", exc)
         raise SystemExit(2) from None   # Celery logs and swallows a receiver's Exception
     atexit.register(registry_beat.current.stop)
+
+
+def _refuse_a_pool_of_several(worker) -> None:
+    """A worker runs one job at a time in its own process (the solo pool). In a prefork pool
+    every child that ran a job died: the kernels warmed up in the parent start Numba's OpenMP
+    threads, which a forked child may not use."""
+    from celery.concurrency import get_implementation
+    from celery.concurrency.solo import TaskPool as SoloPool
+
+    pool = get_implementation(getattr(worker, "pool_cls", None) or "prefork")
+    if pool is not SoloPool:
+        log.error("a Strider worker runs one job per process: start Celery with --pool=solo "
+                  "(the pool asked for is %s), or use `strider worker`", pool.__module__)
+        raise SystemExit(2)      # Celery logs and swallows a receiver's Exception
 
 
 @worker_init.connect

@@ -4,8 +4,8 @@ chunks nobody has taken, waits for the rest and merges them.
 A chunk is claimed by creating ``chunks/<i>.claim`` (holding the claimant's name, host and
 process id) exclusively in the job's artifact folder and finished by writing
 ``chunks/<i>.npz`` atomically. A claim without its result may be taken again once its
-claimant has left the worker registry or, on the same host, its process has exited (the
-children of a Celery prefork pool share their parent's name), or after ``STALE_S`` where the
+claimant has left the worker registry or, on the same host, its process has exited (at once,
+where the registry drops a dead worker after its stale limit), or after ``STALE_S`` where the
 registry cannot be read.
 """
 

@@ -117,7 +117,9 @@ def test_a_chunk_claimed_by_a_worker_that_died_is_taken_over(tmp_path):
 def test_a_chunk_claimed_by_a_dead_child_of_a_live_worker_is_taken_over(tmp_path):
     """Found by probing (2026-12-25): the children of a Celery-CLI prefork worker share one
     name in the registry, so a child killed mid-chunk left a claim that counted as live for
-    10 minutes. A claim also names its host and process; a process gone frees it."""
+    10 minutes. (Such pools are refused now; a process killed on this host still stays in the
+    registry for its stale limit.) A claim also names its host and process; a process gone
+    frees it."""
     import multiprocessing
     import os
     import socket

@@ -202,6 +202,22 @@ def test_an_unreadable_registry_is_said_and_the_resend_loop_goes_on(tmp_path):
     assert resend_due(settings) == 1
 
 
+def test_celerys_own_command_refuses_a_pool_of_several_processes(bare_service, tmp_path):
+    """Found by probing (2026-12-25): with Celery's default prefork pool every child that
+    ran a job died ("fork() called from a process already using GNU OpenMP"), and each job
+    failed after its retries with "its worker was lost"."""
+    for pool in ([], ["--pool=prefork", "--concurrency=2"], ["--pool=threads"]):
+        proc = subprocess.run([str(Path(sys.executable).with_name("celery")), "-A",
+                               "workers.celery_app", "worker", *pool,
+                               f"--queues={bare_service.queue}"],
+                              cwd=ROOT, env=bare_service.env, capture_output=True, text=True,
+                              timeout=120)
+        assert proc.returncode == 2, (pool, proc.stdout[-2000:], proc.stderr[-2000:])
+        assert "start Celery with --pool=solo" in proc.stdout + proc.stderr, pool
+    with bare_service.client() as http:
+        assert http.get("/v1/workers").json()["workers"] == []
+
+
 def test_a_worker_started_by_celerys_own_command_registers_too(bare_service, tmp_path):
     """A worker started as `celery -A workers.celery_app worker` never registered, so health
     said no worker was ready while it ran jobs."""
