@@ -391,9 +391,9 @@ function summaryRows(result) {
     // value on hover
     const text = typeof v === "number" && !Number.isInteger(v)
       ? v.toPrecision(4).replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "")  // 12.5, not 12.50
-      : String(v);
+      : v === null ? "—" : String(v);                  // null: the run gave no value
     const shown = cell(text.length > 20 ? `${text.slice(0, 12)}…` : text);
-    shown.title = String(v);
+    shown.title = v === null ? "no value" : String(v);
     tr.append(cell(k), shown);
     return tr;
   });

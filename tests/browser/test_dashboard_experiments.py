@@ -204,6 +204,11 @@ def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     summary = page.get_by_test_id("result-summary")
     for key in ("gaits.G9.steps_walked", "gaits.G9.delta_zero_sq", "gaits.G9.outcome"):
         expect(summary).to_contain_text(key)
+    # a null (no value: this gait continues from none) reads as a dash, not "null"
+    assert job.result["gaits"]["G9"]["continued_from"] is None
+    row = summary.locator("tr", has_text="gaits.G9.continued_from")
+    expect(row.locator("td").nth(1)).to_have_text("—")
+    expect(row.locator("td").nth(1)).to_have_attribute("title", "no value")
     expect(page.get_by_test_id("detail-progress")).to_have_text("succeeded")
     # its test walk's phase portraits, as a pi2 job's
     phase = page.locator("[data-testid=artifact-chart][data-group=phase-q1] [data-testid=chart-canvas]")
