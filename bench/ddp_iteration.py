@@ -36,7 +36,7 @@ def swing_problem(second: int, minimax: bool, iterations: int):
     G = 20 * np.eye(2) if minimax else np.zeros((0, 0))
     return DDPProblem(leg.step, leg.params(), 0.001, x[0], u, x, 0.1 * np.eye(4), 10 * np.eye(2),
                       np.diag([5000.0, 5000.0, 10.0, 10.0]), G, second_order=bool(second),
-                      max_iterations=iterations), numpy_reference.swing_leg_step
+                      max_iterations=iterations, raise_G=minimax), numpy_reference.swing_leg_step
 
 
 def walking_problem(second: int, minimax: bool, iterations: int):

@@ -33,7 +33,8 @@ from numba import njit, prange, types
 
 from core.ddp.derivatives import (JACOBIAN_SIGNATURE, VECTOR, JacobianType, StepType,
                                   contracted_hessian, jacobian, jacobian_hessian)
-from core.ddp.q_function import (add_terms, feature_terms, gauss_newton_model, is_saddle, policy,
+from core.ddp.q_function import (add_terms, damp_disturbance, feature_terms, gauss_newton_model,
+                                 is_saddle, policy,
                                  value_update)
 from core.no_refcount import no_refcount
 
@@ -163,6 +164,7 @@ def backward(step, feature, analytic_jacobian, analytic, p, dt, xs, us, ws, jacs
                 q[n + m + j] -= 2.0 * nu * ws[i, j]
         if not is_saddle(Q, n, m, low_w, cross, schur):
             return False, float(i), 0.0
+        damp_disturbance(Q, n, m, mu)
         policy(i, Q, q, n, lu, rhs, sol, k_out, gain_out)
         d1, d2 = value_update(i, Q, q, n, k_out, gain_out, qk, vx_out, vxx_out)
         dv1 += d1

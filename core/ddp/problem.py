@@ -48,7 +48,8 @@ class DDPProblem:
             on V(x0) + Φ_p taken inside each line search.
         second_order: keep the dynamics' second derivatives in Q (eq. 15); False is iLQR.
         max_iterations, tolerance: stop when the relative change of the cost is below it.
-        regularisation: initial μ added to Q_uu (and subtracted from Q_ww).
+        regularisation: initial μ added to Q_uu (and subtracted from Q_ww once the saddle
+            test has passed without it).
         raise_G: minimax only: where a step's game has no saddle for G (Q_ww not negative
             definite) or only a barely concave one, raise that step's G until Q_ww ≤ −λ_min(G) I
             instead of failing the pass (``kernels``); the design is then the minimax solution

@@ -90,15 +90,25 @@ def feature_terms(feature, p, x, S, fref, f, plus, minus, jac, probe, q, Q):
 
 @no_refcount
 def add_terms(Q, hess, second_order, n, m, mu):
-    """Q += the Hessian of V_x·F (second order only) and the regularisation: +μ on Q_uu's
-    diagonal, −μ on Q_ww's."""
+    """Q += the Hessian of V_x·F (second order only) and the minimiser's regularisation, +μ
+    on Q_uu's diagonal (the maximiser's comes after the saddle test: ``damp_disturbance``)."""
     d = Q.shape[0]
     if second_order:
         for a in range(d):
             for b in range(d):
                 Q[a, b] += hess[a, b]
-    for j in range(n, d):
-        Q[j, j] += mu if j < n + m else -mu
+    for j in range(n, n + m):
+        Q[j, j] += mu
+
+
+@no_refcount
+def damp_disturbance(Q, n, m, mu):
+    """−μ on Q_ww's diagonal, once the saddle test has passed without it: damping shortens
+    the maximiser's step, but where Q_ww is not negative definite it would turn a game with
+    no saddle into one that seems to have one, and the iterations then leave the game (w
+    cancelling u, the objective falling without bound)."""
+    for j in range(n + m, Q.shape[0]):
+        Q[j, j] -= mu
 
 
 @no_refcount
@@ -198,4 +208,4 @@ def value_update(i, Q, q, n, ks, Ks, qk, vxs, vxxs):
     return dv1, dv2
 
 
-__all__ = ["add_terms", "feature_terms", "gauss_newton_model", "is_saddle", "policy", "value_update"]
+__all__ = ["add_terms", "damp_disturbance", "feature_terms", "gauss_newton_model", "is_saddle", "policy", "value_update"]

@@ -5,6 +5,11 @@ A step of length α is accepted when the cost moves the way the quadratic model 
 (J_new − J) / (α ΔV1 + α² ΔV2) > ``ACCEPT``; for standard DDP that is a decrease, for minimax
 DDP the saddle objective may move either way as u descends and w ascends.
 
+The regularisation μ is added to Q_uu; for minimax, μ is subtracted from Q_ww only after the
+saddle test has passed without it. Damping the controls still changes V_xx, which can let the
+iterations pass where the game has no saddle, so a minimax design is checked at the end by a
+pass about its final trajectory with no regularisation (``STOP_NO_SADDLE`` where it fails).
+
 With ``raise_G`` a minimax backward pass raises the disturbance weight of the steps where the
 game has no saddle, or a barely concave one, until Q_ww ≤ −λ_min(G) I there (``kernels``); the
 weights only grow, and the objective is re-evaluated with them before the line search.
@@ -28,7 +33,11 @@ STOP_CONVERGED = "converged"
 STOP_ITERATIONS = "max_iterations"
 STOP_BACKWARD = (f"the backward pass failed at the largest regularisation (mu = {MU_MAX:g}): "
                  "Q_uu is not positive definite, or for minimax no saddle (Q_ww not negative "
-                 "definite); the trajectory is the last accepted one")
+                 "definite: G is too small there, and raise_G raises it where it must); the "
+                 "trajectory is the last accepted one")
+STOP_NO_SADDLE = ("no saddle along the final trajectory: without regularisation Q_ww is not "
+                  "negative definite at some step for the weights G_i, so this is no minimax "
+                  "solution (the iterations' damping hid it); raise_G raises G where it must")
 STOP_LINE_SEARCH = (f"no line-search step improved the cost at the largest regularisation "
                     f"(mu = {MU_MAX:g}); the trajectory is the last accepted one")
 
@@ -181,6 +190,8 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
     if not np.array_equal(raised, gs):   # that pass raised G: the final cost under the G_i reported
         costs[-1] = _rollout(pb, x0, u, w, gs)[1]
+    if pb.minimax and stop != STOP_BACKWARD and not _has_saddle(pb, x0, x, u, w, jacs, gs):
+        converged, stop = False, STOP_NO_SADDLE
     m = u.shape[1]
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
@@ -188,13 +199,22 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
                      gs, raise_, timings, stop)
 
 
-def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs):
+def _has_saddle(pb, x0, x, u, w, jacs, gs) -> bool:
+    """Whether the game with the weights G_i has a saddle at every step about the trajectory
+    with no regularisation: a pass at μ = 0 that raises no G_i passes the saddle test."""
+    k, gains, vx, vxx, _ = _arrays(pb)
+    return _backward(pb, x0, x, u, w, jacs, 0.0, k, gains, vx, vxx, gs.copy(), 0.0)[0]
+
+
+def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs, raise_floor=None):
     _, g_n, h_n, _, _ = pb.boundary_terms(x0, x[-1])
     g_n, h_n = (np.ascontiguousarray(a, dtype=np.float64) for a in (g_n, h_n))
     _, analytic_jacobian, analytic = pb.linearization
     return kernels.backward(*pb.compiled, analytic_jacobian, analytic, pb.params, pb.dt, x, u, w,
                             jacs, pb.x_ref, pb.P, pb.R, gs, pb.S, pb.feature_ref, g_n, h_n,
-                            float(mu), pb.second_order, pb.raise_floor, k, gains, vx, vxx)
+                            float(mu), pb.second_order,
+                            pb.raise_floor if raise_floor is None else raise_floor, k, gains, vx,
+                            vxx)
 
 
 def _initial_step(pb, x0, x, vx0, vxx0, mu, dv1, dv2):

@@ -94,7 +94,7 @@ def design(v: dict, nominal_x, nominal_u, minimax: bool, should_stop=None):
                     v["P"] * np.eye(4), v["R"] * np.eye(2),
                     np.diag([v["P_N_angle"]] * 2 + [v["P_N_rate"]] * 2), G,
                     second_order=bool(v["second_order"]), max_iterations=int(v["max_iterations"]),
-                    jacobian=leg.jacobian)
+                    raise_G=minimax and bool(v["raise_G"]), jacobian=leg.jacobian)
     return solve(pb, should_stop=should_stop)
 
 
@@ -180,6 +180,9 @@ EXPERIMENT = Experiment(
         Param("P_N_angle", 5000.0, "terminal weight on the angles (eq. 14)"),
         Param("P_N_rate", 10.0, "terminal weight on the rates"),
         Param("G", 20.0, "disturbance weight of minimax DDP, G = G·I (eq. 10)"),
+        Param("raise_G", 1, "1: raise G at the steps where the game has no saddle for it "
+              "(the last two, by default), as the five-link design does; 0: the paper's G "
+              "throughout, which has no saddle here", flag=True),
         Param("second_order", 1, "1: keep the dynamics' second derivatives (eq. 15); 0: iLQR",
               flag=True),
         Param("max_iterations", 100, "DDP iterations at most"),

@@ -14,7 +14,7 @@ export const SWING_LEG_TASK = {
   model: "swing_leg", method: "minimax", params: {}, dt: 0.001, steps: 300,
   x0: [rad(15), 0, 0, 0], x_goal: [rad(-20), rad(20), 0, 0],
   P: [0.1, 0.1, 0.1, 0.1], R: [10, 10], P_N: [5000, 5000, 10, 10], G: [20, 20],
-  max_iterations: 100, tolerance: 1e-7, second_order: true, raise_G: false,
+  max_iterations: 100, tolerance: 1e-7, second_order: true, raise_G: true,  // no saddle at the last steps
 };
 
 // The settled PD step of the morimoto2003 defaults (175 samples of 2 ms), from its first state

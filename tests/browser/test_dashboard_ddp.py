@@ -53,7 +53,7 @@ def test_ddp_form_holds_the_swing_leg_recipes_task(page, service, client):
     assert json_field(page, "G") == [v["G"]] * 2
     assert int(field(page, "max_iterations").input_value()) == v["max_iterations"]
     assert field(page, "second_order").is_checked() == bool(v["second_order"])
-    assert not field(page, "raise_G").is_checked()
+    assert field(page, "raise_G").is_checked() == bool(v["raise_G"])
     # G and raising it are minimax settings only
     page.select_option("[data-testid=ddp-method]", "ddp")
     assert field(page, "G").is_disabled() and field(page, "raise_G").is_disabled()
@@ -69,18 +69,18 @@ def test_ddp_job_from_the_form_plots_trajectories_and_costs(page, service, clien
         page.click("[data-testid=ddp-submit]")
     sent = posted.value.post_data_json
     assert (sent["kind"], sent["model"], sent["method"], sent["steps"]) == ("ddp", "swing_leg", "minimax", 60)
-    assert sent["G"] == [20, 20] and sent["dt"] == 0.005 and sent["raise_G"] is False
+    assert sent["G"] == [20, 20] and sent["dt"] == 0.005 and sent["raise_G"] is True
     title = page.get_by_test_id("detail-title")
     expect(title).to_have_text(re.compile(r"Job \S+ · ddp · (succeeded|failed)$"), timeout=240_000)
     expect(page.get_by_test_id("job-error")).to_be_hidden()
     job = client.job(title.text_content().split()[1])
     expect(row(page, job.id).locator("td").nth(2)).to_have_text("swing_leg")
 
-    # one chart per kind of trajectory table, then the cost curve
+    # one chart per kind of trajectory table, the raised weights' profile, then the cost curve
     charts = page.get_by_test_id("artifact-chart")
-    expect(charts).to_have_count(5)
+    expect(charts).to_have_count(6)
     assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == [
-        "state", "control", "disturbance", "value_gradient", "cost"]
+        "state", "control", "disturbance", "value_gradient", "profile", "cost"]
     # the value gradient lists the states too, but is not one (found by probing, 2026-12-25:
     # it was offered in the states' chart and drawn as states)
     options = chart(page, "state").locator("option").evaluate_all("os => os.map(o => o.value)")

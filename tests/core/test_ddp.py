@@ -94,7 +94,8 @@ def test_a_design_that_cannot_take_a_step_says_why():
     s = summary(solve(problem_from_spec(spec)))
     assert (s["accepted_iterations"], s["stop"], s["converged"]) == (0, STOP_BACKWARD, False)
     assert s["cost_final"] == s["cost_initial"]
-    assert summary(solve(_problem(1e-4 * np.eye(2))))["stop"] == "max_iterations"
+    assert summary(solve(problem_from_spec(dict(spec, P=[1] * 4, R=[1] * 2, method="ddp", G=None,
+                                                max_iterations=1))))["stop"] == "max_iterations"
 
 
 def test_minimax_ddp_of_a_linear_quadratic_game_is_its_saddle_point():
@@ -132,9 +133,29 @@ def test_ddp_on_a_learned_affine_correction_solves_the_corrected_system():
                    base.R, base.P_N, base.G, correction=correction[:, :, :-1])
 
 
-def test_a_disturbance_weight_too_small_for_a_saddle_is_regularised_not_accepted_as_is():
-    r = solve(_problem(1e-4 * np.eye(2)))
-    assert np.all(np.isfinite(r.x)) and np.isfinite(r.costs[-1])
+def test_regularisation_never_passes_for_a_saddle_where_the_game_has_none():
+    """Found by probing (2026-12-25): μ subtracted from Q_ww made a game with no saddle pass the
+    saddle test, and the iterations left the game. With the swing leg at dt = 5 ms and the
+    paper's G, w came to cancel u (correlation −1) and the minimax objective fell to −134.7,
+    below the 40.5 that standard DDP reaches without any disturbance, which no saddle can be.
+    Such a game now stops at once; a game the damping of the controls carried through is
+    checked at μ = 0 about its final trajectory."""
+    from core.ddp.solver import STOP_BACKWARD, STOP_NO_SADDLE
+    from core.ddp.spec import problem_from_spec
+    spec = {"model": "swing_leg", "method": "minimax", "G": [20, 20], "dt": 0.005, "steps": 60,
+            "x0": [0.2618, 0, 0, 0], "x_goal": [-0.349, 0.349, 0, 0], "P": [0.1] * 4,
+            "R": [10, 10], "P_N": [5000, 5000, 10, 10], "max_iterations": 50}
+    ddp = solve(problem_from_spec(dict(spec, method="ddp", G=None)))
+    assert ddp.converged
+    r = solve(problem_from_spec(spec))
+    assert (r.stop, r.converged, r.iterations) == (STOP_BACKWARD, False, 0)
+    assert r.costs[-1] >= ddp.costs[-1] and not r.w.any()
+    raised = solve(problem_from_spec(dict(spec, raise_G=True)))
+    assert raised.converged and raised.weight_raise.max() > 0
+    assert raised.costs[-1] >= ddp.costs[-1]
+    lq = solve(_problem(0.2 * np.eye(2), second_order=False))  # μ on Q_uu carried it through
+    assert (lq.stop, lq.converged) == (STOP_NO_SADDLE, False)
+    assert solve(_problem(1e-4 * np.eye(2))).stop == STOP_BACKWARD
 
 
 def _raised_game(a, b, bw, P, R, PN, weights, mu):
@@ -158,7 +179,7 @@ def test_raising_G_where_there_is_no_saddle_solves_the_raised_game_exactly():
     final regularisation, its gains are that game's Riccati solution."""
     from core.ddp.solver import MU_MIN
     G = 0.2 * np.eye(2)
-    plain = solve(_problem(G, second_order=False))      # regularised: w grows without bound
+    plain = solve(_problem(G, second_order=False))      # w grows without bound, no saddle
     assert not plain.converged and plain.costs[-1] > 1e6
     base = _problem(G, second_order=False)
     pb = DDPProblem(base.step, base.params, base.dt, base.x0, base.u_init, base.x_ref, base.P,
@@ -273,7 +294,7 @@ def test_a_solve_with_the_analytic_jacobian_reaches_the_finite_difference_solve(
     results = [solve(DDPProblem(leg.step, leg.params(), 0.001, x[0], u, x, 0.1 * np.eye(4),
                                 10 * np.eye(2), np.diag([5000.0, 5000.0, 10.0, 10.0]),
                                 v["G"] * np.eye(2), max_iterations=v["max_iterations"],
-                                jacobian=analytic))
+                                raise_G=True, jacobian=analytic))
                for analytic in (leg.jacobian, None)]
     ours, differenced = results
     assert ours.iterations == differenced.iterations and ours.costs[-1] < 0.5 * ours.costs[0]

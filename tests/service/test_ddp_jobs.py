@@ -11,7 +11,8 @@ from tests.conftest import wait_status
 SWING = {"kind": "ddp", "model": "swing_leg", "method": "minimax", "dt": 0.001, "steps": 300,
          "x0": [math.radians(15), 0.0, 0.0, 0.0],
          "x_goal": [math.radians(-20), math.radians(20), 0.0, 0.0],
-         "P": [0.1] * 4, "R": [10.0, 10.0], "P_N": [5000.0, 5000.0, 10.0, 10.0], "G": [20.0, 20.0]}
+         "P": [0.1] * 4, "R": [10.0, 10.0], "P_N": [5000.0, 5000.0, 10.0, 10.0], "G": [20.0, 20.0],
+         "raise_G": True}   # the paper's G has no saddle at the last two steps
 
 
 def _array(http, job, name):
