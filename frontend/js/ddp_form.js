@@ -32,7 +32,8 @@ export const FIVE_LINK_TASK = {
 // The API does not list DDP models (GET /v1/models holds the DP ones); core/ddp/spec.py does.
 const MODELS = [
   { name: "swing_leg", task: SWING_LEG_TASK,
-    hint: "state theta1, theta2 [rad], theta1_dot, theta2_dot [rad/s]; torques hip, knee [N·m]; disturbances hip, knee" },
+    hint: "state theta1, theta2 [rad], theta1_dot, theta2_dot [rad/s]; torques hip, knee [N·m]; disturbances hip, knee. "
+    + "Prefilled: the task of Morimoto et al. 2003 Sec. V, (15°, 0°) → (−20°, 20°) in 0.3 s." },
   { name: "five_link", task: FIVE_LINK_TASK,
     hint: "state q1…q5 [rad], q1_dot…q5_dot [rad/s]; 4 joint torques; 5 disturbances (ankle, joints). "
     + "The task below is one step of the PD walker, without the strike. "
@@ -78,7 +79,7 @@ export class DDPForm extends SpecForm {
     q("ddp-fields").replaceChildren(...FIELDS.map(([name, label, kind]) =>
       el("label", { class: kind === "check" ? "check" : "param", "data-field": name },
         el("span", {}, label), input(name, kind))));
-    q("ddp-model").addEventListener("change", () => { this.fillTask(); this.render(); });
+    q("ddp-model").addEventListener("change", () => { this.fillTask(); this.render(); this.showError(""); });
     q("ddp-method").addEventListener("change", () => this.render());
     this.fillTask();
     this.render();

@@ -52,6 +52,7 @@ export class ExperimentForm {
     this.onSubmitted = onSubmitted;
     this.experiments = [];
     form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
+    form.addEventListener("invalid", () => this.showError(""), true);   // as in SpecForm
     $("[name=experiment]", form).addEventListener("change", () => this.render());
   }
 

@@ -49,6 +49,7 @@ export class JobForm {
     this.onSubmitted = onSubmitted;
     this.models = [];
     form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
+    form.addEventListener("invalid", () => { $("[data-testid=form-error]", form).hidden = true; }, true);
     $("[name=model]", form).addEventListener("change", () => this.renderModel());
     $("[name=cost-type]", form).addEventListener("change", () => this.renderCost());
     $("[name=action-mode]", form).addEventListener("change", () => this.renderActionMode());

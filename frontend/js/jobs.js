@@ -392,7 +392,9 @@ function summaryRows(result) {
     const text = typeof v === "number" && !Number.isInteger(v)
       ? v.toPrecision(4).replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "")  // 12.5, not 12.50
       : v === null ? "—" : String(v);                  // null: the run gave no value
-    const shown = cell(text.length > 20 ? `${text.slice(0, 12)}…` : text);
+    // an id or a hash is cut (whole on hover); a sentence or a list of figures is read whole
+    const token = /^[\w-]+$/.test(text);
+    const shown = cell(token && text.length > 20 ? `${text.slice(0, 12)}…` : text);
     shown.title = v === null ? "no value" : String(v);
     tr.append(cell(k), shown);
     return tr;

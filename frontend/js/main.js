@@ -65,7 +65,12 @@ async function start() {
   });
   const chosenJob = () => {
     const chosen = /^#job=(.+)$/.exec(location.hash);
-    return chosen ? decodeURIComponent(chosen[1]) : null;
+    if (!chosen) return null;
+    try {
+      return decodeURIComponent(chosen[1]);
+    } catch {
+      return chosen[1];   // a stray "%": it names no job, which the detail says (it threw)
+    }
   };
   if (chosenJob()) list.select(chosenJob(), true);
   // an address edited by hand, or a link to another job, shows that job (a selection in the

@@ -10,6 +10,9 @@ export class SpecForm {
     this.onSubmitted = onSubmitted;
     this.q = (id) => form.querySelector(`[data-testid=${id}]`);
     form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
+    // a submit the browser blocks (a field it finds invalid) fires no "submit": the last
+    // server error, which no longer applies, goes then too
+    form.addEventListener("invalid", () => this.showError(""), true);
   }
 
   showError(message) {

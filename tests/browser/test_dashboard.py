@@ -273,6 +273,13 @@ def test_rejected_token_asks_again(page, token_service):
     page.add_init_script("localStorage.setItem('strider.token', 'wrong')")
     page.goto(token_service.url + "/")
     expect(page.get_by_test_id("token-message")).to_contain_text("rejected")
+    # an empty or blank token is not taken (found by probing, 2026-12-25: saving one failed
+    # every waiting request, and the forms stayed empty after the right token)
+    for blank in ("", "   "):
+        page.fill("[data-testid=token-input]", blank)
+        page.click("[data-testid=token-save]")
+        expect(page.get_by_test_id("token-form")).to_be_visible()
+        assert page.evaluate("localStorage.getItem('strider.token')") == "wrong"
     page.fill("[data-testid=token-input]", token_service.token)
     page.click("[data-testid=token-save]")
     expect(page.get_by_test_id("token-form")).to_be_hidden()
@@ -365,6 +372,12 @@ def test_a_reload_keeps_the_selected_job(page, service, client, spec):
         expect(page.get_by_test_id("result-summary")).to_be_empty()
     page.reload()
     expect(page.get_by_test_id("detail-title")).to_have_text(f"No job {address}")
+    # a stray "%" (found by probing, 2026-12-25: decoding threw, and the list and the forms
+    # never loaded)
+    page.goto(service.url + "/#job=%E0%A4%A")
+    expect(page.get_by_test_id("detail-title")).to_have_text("No job %E0%A4%A")
+    expect(page.locator("[data-testid=model-select] option")).not_to_have_count(0)
+    expect(row(page, other.id)).to_be_visible()
 
 
 def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):

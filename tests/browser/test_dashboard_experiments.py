@@ -209,6 +209,11 @@ def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     row = summary.locator("tr", has_text="gaits.G9.continued_from")
     expect(row.locator("td").nth(1)).to_have_text("—")
     expect(row.locator("td").nth(1)).to_have_attribute("title", "no value")
+    # a sentence is shown whole (found by probing, 2026-12-25: cut to 12 characters)
+    outcome = job.result["gaits"]["G9"]["outcome"]
+    assert " " in outcome and len(outcome) > 20
+    row = summary.locator("tr", has_text="gaits.G9.outcome")
+    expect(row.locator("td").nth(1)).to_have_text(outcome)
     expect(page.get_by_test_id("detail-progress")).to_have_text("succeeded")
     # its test walk's phase portraits, as a pi2 job's
     phase = page.locator("[data-testid=artifact-chart][data-group=phase-q1] [data-testid=chart-canvas]")
