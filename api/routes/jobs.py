@@ -66,9 +66,12 @@ def list_jobs(status: JobStatus | None = None, kind: JobKind | None = None,
               view: Literal["full", "summary"] = Query("full", description="summary: without "
                                                        "results and artifacts (a poll's list)"),
               session: Session = Depends(get_session)):
-    found = jobs.list_jobs(session, status, kind, limit, _position(session, cursor, before),
+    # one job more than the page tells whether a next page exists (a full last page had a
+    # `next` that led to an empty one)
+    found = jobs.list_jobs(session, status, kind, limit + 1, _position(session, cursor, before),
                            full=view == "full")
-    following = page_cursor.of(found[-1]) if len(found) == limit else None
+    found, more = found[:limit], len(found) > limit
+    following = page_cursor.of(found[-1]) if more else None
     if view == "summary":
         return JobSummaryList(jobs=[job_summary(j) for j in found], next=following)
     return JobList(jobs=[job_out(j) for j in found], next=following)

@@ -36,11 +36,13 @@ def test_pages_reach_every_job_in_order(service):
                 body = http.get("/v1/jobs", params={"limit": 2, "view": "summary",
                                                     **({key: start} if start else {})}).json()
                 paged += [j["id"] for j in body["jobs"]]
-                assert (body["next"] is None) == (len(body["jobs"]) < 2)
+                assert (body["next"] is None) == (len(paged) == len(every))   # none empty
                 if body["next"] is None:
                     break
                 start = body["jobs"][-1]["id"] if key == "before" else body["next"]
             assert paged == every and len(every) >= 3, key
+        # found by probing (2026-12-25): a full last page had a `next` to an empty page
+        assert http.get("/v1/jobs", params={"limit": len(every)}).json()["next"] is None
         response = http.get("/v1/jobs", params={"before": "no-such-job"})
         assert response.status_code == 422 and "before: no job 'no-such-job'" in response.text
         nul = base64.urlsafe_b64encode(b"2024-01-01T00:00:00|a\x00b").decode()  # a 500 on Postgres
