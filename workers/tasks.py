@@ -12,7 +12,7 @@ import numpy as np
 
 from storage import artifacts, jobs
 from storage.db import session_for
-from storage.queue import RUN_CHUNK, RUN_JOB
+from storage.queue import RUN_CHUNK, RUN_JOB, enqueue
 from storage.models import TERMINAL_STATUSES
 from storage.settings import Settings, get_settings
 from workers import checkpoint, chunks
@@ -84,6 +84,7 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
         if status == "interrupted":
             jobs.release(session, job_id, worker)
             log.info("worker shutting down: job %s handed back to the queue", job_id)
+            _send_again(settings, session, job_id)
             return status
         try:
             owned = jobs.finish(session, job_id, worker, status, result=jsonable(result),
@@ -109,6 +110,22 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
 class JobLost(Exception):
     """The worker no longer owns its job (it was paused past the stale limit and another
     worker took the job over, or the job ended): it writes nothing more."""
+
+
+def _send_again(settings: Settings, session, job_id: str) -> None:
+    """Send a job handed back to the queue at once, so that an idle worker takes it now (the
+    API's resend loop would wait ``reenqueue_after_s`` from the job's creation, and takes
+    over if this send fails)."""
+    job = jobs.get(session, job_id)
+    if job is None or job.status != "queued":       # cancelled meanwhile
+        return
+    try:
+        enqueue(settings.broker_url, settings.queue, job_id)
+    except Exception as exc:  # noqa: BLE001 — the broker is down: the resend loop sends it
+        log.warning("sending handed-back job %s again failed: %s", job_id, exc)
+        return
+    jobs.mark_enqueued(session, job_id)
+    log.info("job %s sent again for another worker", job_id)
 
 
 def attempt_folder(job_id: str, attempt: int) -> str:

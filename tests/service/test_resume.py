@@ -7,6 +7,8 @@ import time
 
 import pytest
 
+from storage import jobs
+from storage.db import session_for
 from tests.conftest import LINEAR_MIN_TIME, start_service, wait_status
 
 # About 3500 sweeps (~7 s) of a 201² grid: long enough to be interrupted, short enough to finish.
@@ -98,6 +100,12 @@ def test_stopped_worker_hands_its_job_back(recovery):
         worker.terminate()  # SIGTERM: Celery's warm shutdown
         assert worker.wait(timeout=15) == 0
         assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
+        # and sent again by the worker itself: found by probing (2026-12-25), it waited for the
+        # API's resend loop, up to STRIDER_REENQUEUE_AFTER_S, while another worker sat idle
+        with session_for(recovery.database_url) as session:
+            assert jobs.get(session, job_id).enqueued_at is not None
+        logs = "".join(p.read_text() for p in recovery.data_dir.glob("worker-*.log"))
+        assert f"job {job_id} sent again for another worker" in logs
         finish_on_a_new_worker(recovery, http, job_id, first)
 
 
