@@ -136,7 +136,9 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     while iterations < pb.max_iterations and not converged:
         if should_stop is not None and should_stop():
             from core.dp.problem import SolveCancelled
-            raise SolveCancelled(f"cancelled after {counted(iterations, 'iteration')}")
+            accepted = len(costs) - 1     # progress reports only these
+            raise SolveCancelled(f"cancelled after {counted(iterations, 'iteration')}"
+                                 + (f" ({accepted} accepted)" if accepted != iterations else ""))
         t0 = time.perf_counter()
         kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
         t1 = time.perf_counter()

@@ -277,7 +277,7 @@ def check(v: dict) -> None:
     require_integers(v, ("steps", "max_steps", "settle_steps"), 1, MAX_WALK_STEPS)
     require_integers(v, ("max_iterations", "basis", "learning_steps", "learning_rounds"), 1,
                      MAX_COUNT)
-    require_integers(v, ("stored_steps",), 0, MAX_WALK_STEPS)
+    require_integers(v, ("stored_steps",), 1, MAX_WALK_STEPS)   # 0 had stored whole walks
     if not MIN_DT <= v["dt"] <= 0.005:
         raise ValueError(f"'dt' must lie in [{MIN_DT:g}, 0.005] s (the PD walker falls at "
                          f"coarser steps)")
@@ -288,9 +288,12 @@ def check(v: dict) -> None:
     if not 0 < v["v_desired"] <= MAX_SPEED:
         raise ValueError(f"'v_desired' must lie in (0, {MAX_SPEED:g}] m/s (the walkers walk "
                          f"forward, at 0.3-0.4 m/s)")
-    for name in ("friction_hip", "friction_knee", "large_factor"):
+    for name in ("friction_hip", "friction_knee"):
         if not 0 <= v[name] <= MAX_MODEL_PARAM:
             raise ValueError(f"'{name}' must lie in [0, {MAX_MODEL_PARAM:g}]")
+    if not 1 <= v["large_factor"] <= MAX_MODEL_PARAM:    # 0 had made Table V's friction none
+        raise ValueError(f"'large_factor' must lie in [1, {MAX_MODEL_PARAM:g}]: Table III's "
+                         f"large friction is the base friction times it")
 
 
 EXPERIMENT = Experiment(

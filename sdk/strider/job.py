@@ -101,6 +101,11 @@ class Job:
         return self.refresh().data["status"]
 
     @property
+    def kind(self) -> str | None:
+        """The job kind (dp, ddp, pi2, experiment), from the last fetched JSON."""
+        return self.data.get("kind")
+
+    @property
     def progress(self) -> dict:
         return self.data.get("progress") or {}
 
@@ -224,10 +229,16 @@ class Job:
         them; the service puts the rest at their midpoint.
         """
         params = {"axes": ",".join(_axis_token(a) for a in axes)}
-        if isinstance(at, dict):
-            params["at"] = ",".join(f"{k}:{float(v)!r}" for k, v in at.items())
-        elif at is not None and len(at):
-            params["at"] = ",".join(repr(float(v)) for v in at)
+        if isinstance(at, str):     # iterating it gave a bare float() error about one letter
+            raise StriderError(f"at={at!r}: give a sequence of coordinates or a dict "
+                               f"{{axis: coordinate}}, not a string")
+        try:
+            if isinstance(at, dict):
+                params["at"] = ",".join(f"{k}:{float(v)!r}" for k, v in at.items())
+            elif at is not None and len(at):
+                params["at"] = ",".join(repr(float(v)) for v in at)
+        except (TypeError, ValueError) as exc:
+            raise StriderError(f"at={at!r}: every coordinate must be a number ({exc})") from None
         return self.client.get_json(f"{self._path}/artifacts/{segment(name)}/slice", **params)
 
     def nearest(self, state: Sequence[float], phase: str | None = None,

@@ -428,6 +428,11 @@ def test_the_walking_recipe_designs_cheaper_periodic_steps_than_the_pd_servo():
     assert "table7" not in s
     with pytest.raises(ValueError, match="dt"):
         recipe.validate({"dt": 0.01})
+    # found by probing (2026-12-25): 0 stored whole walks, and a factor 0 no large friction
+    with pytest.raises(ValueError, match="stored_steps"):
+        recipe.validate({"stored_steps": 0})
+    with pytest.raises(ValueError, match=r"'large_factor' must lie in \[1, "):
+        recipe.validate({"large_factor": 0})
     assert [(r["stage"], r["stage_index"], r["stages"]) for r in reported] == [
         (name, i + 1, 7) for i, name in enumerate(
             ["the PD servo's nominal step", "the ddp design", "the minimax design",

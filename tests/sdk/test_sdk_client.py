@@ -142,6 +142,12 @@ def test_slice_at_fixes_the_other_axis(client, make_spec):
     np.testing.assert_allclose(np.array(by_name["values"], dtype=float), whole[2], rtol=1e-6)  # x0 = -1.2
     with pytest.raises(StriderError, match="not sliced"):
         job.slice("value", axes=(0, 2), at={0: 0.5})
+    # found by probing (2026-12-25): a string or a word gave Python's bare float() error
+    with pytest.raises(StriderError, match="not a string"):
+        job.slice("value", axes=(0, 2), at="x1:0.8")
+    with pytest.raises(StriderError, match="every coordinate must be a number"):
+        job.slice("value", axes=(0, 2), at={"x1": "middle"})
+    assert job.kind == "dp"
     path = f"/v1/jobs/{job.id}/artifacts/value/slice"
     for at, message in (("x2:0.5,x2:-0.5", "fixed once"), (":0.5", "axis:value pairs"),
                         ("1_0", "not a number"), ("\u0663", "not a number"),
