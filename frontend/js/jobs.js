@@ -11,6 +11,15 @@ const LIST_LIMIT = 100;     // GET /v1/jobs's default limit
 const QUIET_S = 15;         // a running job's heartbeat beats every 0.5 s; this long silent is news
 const shownFraction = new Map();   // job id → the bar's value, which never moves back
 
+// Seconds as a person reads them: "42.0 s", "12 min 5 s", "1 h 41 min" (6073.0 s was shown).
+export function duration(seconds) {
+  const s = Number(seconds);
+  if (!(s >= 60)) return `${s.toFixed(1)} s`;
+  const m = Math.floor(s / 60);
+  if (m < 60) return `${m} min ${Math.floor(s - 60 * m)} s`;
+  return `${Math.floor(m / 60)} h ${m % 60} min`;
+}
+
 function cell(text, testid) {
   const td = document.createElement("td");
   td.textContent = text;
@@ -56,7 +65,7 @@ function progressText(job) {
   if (p.iteration === undefined || p.iteration === null) return "";
   let text = `${p.solve ? `${p.solve} · ` : ""}it ${p.iteration}`;
   if (p.residual !== undefined && p.residual !== null) text += ` · res ${Number(p.residual).toExponential(2)}`;
-  if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) text += ` · eta ${Number(p.eta_s).toFixed(1)} s`;
+  if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) text += ` · eta ${duration(p.eta_s)}`;
   return text;
 }
 
@@ -373,8 +382,8 @@ function detailProgress(job) {
   if (p.cost !== undefined && p.cost !== null) parts.push(`cost ${Number(p.cost).toExponential(3)}`);
   if (p.rho !== undefined && p.rho !== null) parts.push(`ρ ${Number(p.rho).toExponential(2)}`);
   if (p.residual !== undefined && p.residual !== null) parts.push(`residual ${Number(p.residual).toExponential(2)}`);
-  if (p.elapsed_s !== undefined && p.elapsed_s !== null) parts.push(`elapsed ${Number(p.elapsed_s).toFixed(1)} s`);
-  if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) parts.push(`ETA ${Number(p.eta_s).toFixed(1)} s`);
+  if (p.elapsed_s !== undefined && p.elapsed_s !== null) parts.push(`elapsed ${duration(p.elapsed_s)}`);
+  if (job.status === "running" && p.eta_s !== undefined && p.eta_s !== null) parts.push(`ETA ${duration(p.eta_s)}`);
   if (TERMINAL.has(job.status)) return parts.length ? `${job.status} · last progress: ${parts.join(" · ")}` : job.status;
   const quiet = job.status === "running" && job.heartbeat_at ? (Date.now() - Date.parse(job.heartbeat_at)) / 1000 : 0;
   if (quiet > QUIET_S) {   // its worker was killed or cut off: the job is taken over after the stale limit

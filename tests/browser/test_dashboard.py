@@ -472,3 +472,10 @@ def test_older_jobs_are_reached_page_by_page(page, tmp_path, spec):
         assert rows.first.get_attribute("data-job-id") == ids[-1]
     finally:
         bare.stop()
+
+
+def test_durations_read_as_minutes_and_hours(page, service):
+    """Found by probing (2026-12-25): a long job's progress said "ETA 6073.0 s"."""
+    open_dashboard(page, service.url)
+    shown = page.evaluate("import('./js/jobs.js').then((m) => [0.25, 42, 725, 6073].map(m.duration))")
+    assert shown == ["0.3 s", "42.0 s", "12 min 5 s", "1 h 41 min"]
