@@ -222,7 +222,8 @@ export class JobList {
   showPager(count) {
     const first = this.cursors.length * LIST_LIMIT;
     const { note, older, newer } = this.pager;
-    note.textContent = !count ? (first ? "No older jobs." : "")
+    const filtered = this.filter.value ? ` ${this.filter.value}` : "";
+    note.textContent = !count ? (first ? "No older jobs." : `No${filtered} jobs.`)
       : first || count >= LIST_LIMIT ? `Jobs ${first + 1}–${first + count}, newest first.` : "";
     older.hidden = !this.next;
     newer.hidden = !first;

@@ -470,6 +470,11 @@ def test_older_jobs_are_reached_page_by_page(page, tmp_path, spec):
         expect(rows).to_have_count(100)
         expect(newer).to_be_hidden()
         assert rows.first.get_attribute("data-job-id") == ids[-1]
+        # a filter that matches nothing says so (found by probing, 2026-12-25: a bare header)
+        page.select_option("[data-testid=status-filter]", "running")
+        expect(rows).to_have_count(0)
+        expect(note).to_have_text("No running jobs.")
+        expect(older).to_be_hidden()
     finally:
         bare.stop()
 
