@@ -8,7 +8,10 @@ DDP the saddle objective may move either way as u descends and w ascends.
 The regularisation μ is added to Q_uu; for minimax, μ is subtracted from Q_ww only after the
 saddle test has passed without it. Damping the controls still changes V_xx, which can let the
 iterations pass where the game has no saddle, so a minimax design is checked at the end by a
-pass about its final trajectory with no regularisation (``STOP_NO_SADDLE`` where it fails).
+pass about its final trajectory with no regularisation (``STOP_NO_SADDLE`` where it fails),
+and its w must do at least as well for the maximiser as no disturbance against the same control
+policy (``STOP_NOT_BEST``: raising G where w is already large can leave a local saddle at
+which w cancels u).
 
 With ``raise_G`` a minimax backward pass raises the disturbance weight of the steps where the
 game has no saddle, or a barely concave one, until Q_ww ≤ −λ_min(G) I there (``kernels``); the
@@ -35,9 +38,14 @@ STOP_BACKWARD = (f"the backward pass failed at the largest regularisation (mu = 
                  "Q_uu is not positive definite, or for minimax no saddle (Q_ww not negative "
                  "definite: G is too small there, and raise_G raises it where it must); the "
                  "trajectory is the last accepted one")
-STOP_NO_SADDLE = ("no saddle along the final trajectory: without regularisation Q_ww is not "
-                  "negative definite at some step for the weights G_i, so this is no minimax "
-                  "solution (the iterations' damping hid it); raise_G raises G where it must")
+STOP_NO_SADDLE = ("no saddle along the final trajectory: without regularisation the saddle "
+                  "test fails at step {step} (Q_ww not negative definite for the weights G_i, "
+                  "or Q_uu − Q_uw Q_ww⁻¹ Q_wu not positive definite), so this is no minimax "
+                  "solution (the iterations' damping hid it){remedy}")
+STOP_NOT_BEST = ("no saddle: the design's control policy run with no disturbance costs {none:.6g}, "
+                 "more than the design's objective {cost:.6g}, so its w is not the maximiser's "
+                 "best answer to it (w = 0 does better), only a local one; u and w work "
+                 "against each other here")
 STOP_LINE_SEARCH = (f"no line-search step improved the cost at the largest regularisation "
                     f"(mu = {MU_MAX:g}); the trajectory is the last accepted one")
 
@@ -192,8 +200,10 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
     if not np.array_equal(raised, gs):   # that pass raised G: the final cost under the G_i reported
         costs[-1] = _rollout(pb, x0, u, w, gs)[1]
-    if pb.minimax and stop != STOP_BACKWARD and not _has_saddle(pb, x0, x, u, w, jacs, gs):
-        converged, stop = False, STOP_NO_SADDLE
+    if pb.minimax and stop != STOP_BACKWARD:
+        failed = _saddle_failure(pb, x0, x, u, w, jacs, gs, gains, costs[-1])
+        if failed:
+            converged, stop = False, failed
     m = u.shape[1]
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
@@ -201,11 +211,33 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
                      gs, raise_, timings, stop)
 
 
-def _has_saddle(pb, x0, x, u, w, jacs, gs) -> bool:
-    """Whether the game with the weights G_i has a saddle at every step about the trajectory
-    with no regularisation: a pass at μ = 0 that raises no G_i passes the saddle test."""
-    k, gains, vx, vxx, _ = _arrays(pb)
-    return _backward(pb, x0, x, u, w, jacs, 0.0, k, gains, vx, vxx, gs.copy(), 0.0)[0]
+def _saddle_failure(pb, x0, x, u, w, jacs, gs, gains, cost) -> str:
+    """Why a minimax design is no saddle, or "" when it passes two necessary checks:
+    the game with the weights G_i has a saddle at every step about the final trajectory with
+    no regularisation (a pass at μ = 0 that raises no G_i), and its w does at least as well
+    for the maximiser as none against the same control policy."""
+    k, probe_gains, vx, vxx, _ = _arrays(pb)
+    ok, step, _ = _backward(pb, x0, x, u, w, jacs, 0.0, k, probe_gains, vx, vxx, gs.copy(), 0.0)
+    if not ok:
+        remedy = "" if pb.raise_G else "; raise_G raises G where Q_ww is the cause"
+        return STOP_NO_SADDLE.format(step=int(step), remedy=remedy)
+    none = undisturbed_cost(pb, x0, x, u, gains)
+    if not none <= cost + 1e-9 * max(1.0, abs(cost)):
+        return STOP_NOT_BEST.format(none=none, cost=cost)
+    return ""
+
+
+def undisturbed_cost(pb: DDPProblem, x0, x, u, gains) -> float:
+    """The objective of the control policy u + K_u (x' − x) run with no disturbance (w = 0)."""
+    m, steps = u.shape[1], pb.steps
+    control_gains = gains.copy()
+    control_gains[:, m:] = 0.0
+    rows, ws = np.empty_like(x), np.zeros((steps, pb.G.shape[0]))
+    running = kernels.forward(*pb.compiled, pb.params, pb.dt, pb.correction, x0, x, u, ws,
+                              np.zeros((steps, m + ws.shape[1])), control_gains, 0.0, pb.x_ref,
+                              pb.P, pb.R, np.zeros((steps,) + pb.G.shape), pb.S,
+                              pb.feature_ref, rows, np.empty_like(u), np.empty_like(ws))
+    return running + pb.boundary_terms(x0, rows[-1])[0] if np.isfinite(running) else np.inf
 
 
 def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs, raise_floor=None):

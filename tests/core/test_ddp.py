@@ -154,8 +154,36 @@ def test_regularisation_never_passes_for_a_saddle_where_the_game_has_none():
     assert raised.converged and raised.weight_raise.max() > 0
     assert raised.costs[-1] >= ddp.costs[-1]
     lq = solve(_problem(0.2 * np.eye(2), second_order=False))  # μ on Q_uu carried it through
-    assert (lq.stop, lq.converged) == (STOP_NO_SADDLE, False)
+    assert lq.stop.startswith(STOP_NO_SADDLE.split(":")[0]) and not lq.converged
     assert solve(_problem(1e-4 * np.eye(2))).stop == STOP_BACKWARD
+
+
+def test_a_local_saddle_where_w_cancels_u_is_reported_as_none():
+    """Found by probing (2026-12-25): with R far above G and G raised where w was already large,
+    a design converged where w cancels u (cos −0.98) at a local saddle of the raised game. Its
+    own control policy without any disturbance costs 123403, where its objective says 207: w
+    is no best answer, since w = 0 does better for the maximiser."""
+    from core.ddp.solver import undisturbed_cost
+    from core.ddp.spec import problem_from_spec
+    pb = problem_from_spec({
+        "model": "swing_leg", "method": "minimax", "dt": 0.0068, "steps": 37,
+        "x0": [0.203, 0.36, 0.141, 0.048], "x_goal": [0.262, 0.216, -0.033, 0.072],
+        "P": [0.02406] * 4, "R": [260.8, 260.8], "P_N": [11.04, 0.2357, 79.65, 6725.0],
+        "G": [17.37, 17.37], "raise_G": True, "second_order": False, "max_iterations": 30})
+    r = solve(pb)
+    gains = np.concatenate([r.gains, r.disturbance_gains], axis=1)
+    assert undisturbed_cost(pb, r.x[0], r.x, r.u, gains) > 100 * r.costs[-1]
+    assert not r.converged and r.stop.startswith("no saddle: the design's control policy run "
+                                                 "with no disturbance costs 123")
+    # a sound design passes: the paper's swing-leg task, whose w = 0 costs less than its w
+    pb = problem_from_spec({
+        "model": "swing_leg", "method": "minimax", "dt": 0.001, "steps": 300,
+        "x0": [0.2618, 0, 0, 0], "x_goal": [-0.349, 0.349, 0, 0], "P": [0.1] * 4,
+        "R": [10, 10], "P_N": [5000, 5000, 10, 10], "G": [20, 20], "raise_G": True})
+    sound = solve(pb)
+    gains = np.concatenate([sound.gains, sound.disturbance_gains], axis=1)
+    assert sound.converged
+    assert undisturbed_cost(pb, sound.x[0], sound.x, sound.u, gains) < sound.costs[-1]
 
 
 def _raised_game(a, b, bw, P, R, PN, weights, mu):
