@@ -100,13 +100,19 @@ def _weights(pb: DDPProblem) -> np.ndarray:
     return np.ascontiguousarray(np.repeat(pb.G[None], pb.steps, axis=0))
 
 
-def _rollout(pb: DDPProblem, x0, u, w, gs):
+def _rollout(pb: DDPProblem, x0, u, w, gs, x_ref=None, gains=None):
+    """The trajectory and objective (weights ``gs``) of the controls z = (u, w) + K (x − x_ref),
+    open loop when ``gains`` is None."""
     n, steps, nz = pb.x0.shape[0], pb.steps, u.shape[1] + w.shape[1]
     x = np.zeros((steps + 1, n))
-    running = kernels.forward(*pb.compiled, pb.params, pb.dt, pb.correction,
-                              x0, np.zeros((steps + 1, n)), u, w, np.zeros((steps, nz)),
-                              np.zeros((steps, nz, n)), 0.0, pb.x_ref, pb.P, pb.R, gs, pb.S,
-                              pb.feature_ref, x, np.empty_like(u), np.empty_like(w))
+    running = kernels.forward(*pb.compiled, pb.params, pb.dt, pb.correction, x0,
+                              np.zeros((steps + 1, n)) if x_ref is None else x_ref, u, w,
+                              np.zeros((steps, nz)),
+                              np.zeros((steps, nz, n)) if gains is None else gains, 0.0,
+                              pb.x_ref, pb.P, pb.R, gs, pb.S, pb.feature_ref, x,
+                              np.empty_like(u), np.empty_like(w))
+    if not np.isfinite(running):                     # it stopped at the first non-finite state
+        return x, np.inf
     return x, running + pb.boundary_terms(x0, x[-1])[0]
 
 
@@ -229,15 +235,10 @@ def _saddle_failure(pb, x0, x, u, w, jacs, gs, gains, cost) -> str:
 
 def undisturbed_cost(pb: DDPProblem, x0, x, u, gains) -> float:
     """The objective of the control policy u + K_u (x' − x) run with no disturbance (w = 0)."""
-    m, steps = u.shape[1], pb.steps
     control_gains = gains.copy()
-    control_gains[:, m:] = 0.0
-    rows, ws = np.empty_like(x), np.zeros((steps, pb.G.shape[0]))
-    running = kernels.forward(*pb.compiled, pb.params, pb.dt, pb.correction, x0, x, u, ws,
-                              np.zeros((steps, m + ws.shape[1])), control_gains, 0.0, pb.x_ref,
-                              pb.P, pb.R, np.zeros((steps,) + pb.G.shape), pb.S,
-                              pb.feature_ref, rows, np.empty_like(u), np.empty_like(ws))
-    return running + pb.boundary_terms(x0, rows[-1])[0] if np.isfinite(running) else np.inf
+    control_gains[:, u.shape[1]:] = 0.0
+    w = np.zeros((pb.steps, pb.G.shape[0]))
+    return _rollout(pb, x0, u, w, np.zeros((pb.steps,) + pb.G.shape), x, control_gains)[1]
 
 
 def _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs, raise_floor=None):
