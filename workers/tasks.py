@@ -151,7 +151,20 @@ def run_chunk(job_id: str, index: int) -> str:
             return "skipped"
     experiment, params, prepared = _chunk_context(settings, job_id)
     ran = chunks.run_one(settings, job_id, experiment, params, prepared, index, worker_name())
+    if ran:
+        _drop_chunks_of_an_ended_job(settings, job_id)
     return "done" if ran else "skipped"
+
+
+def _drop_chunks_of_an_ended_job(settings: Settings, job_id: str) -> None:
+    """A chunk that ran on while its job was cancelled or failed: the job's worker removed the
+    chunks already, but a claim made during that removal kept the folder, and the chunk landed
+    in it (seen in CI: its files stayed for good). Whoever writes last removes them."""
+    with session_for(settings.database_url) as session:
+        job = jobs.get(session, job_id)
+        ended = job is None or job.status in ("cancelled", "failed")
+    if ended:
+        artifacts.remove_tree(settings.artifact_dir, f"{job_id}/{chunks.folder_name}")
 
 
 _CHUNK_CONTEXT: dict[str, tuple] = {}
