@@ -19,24 +19,19 @@ from fastapi.concurrency import run_in_threadpool
 from storage import artifacts, jobs, worker_registry
 from storage.db import session_for
 from storage.models import utcnow
-from storage.queue import declare_queue, enqueue, prune_delivered, waiting_messages
+from storage.queue import declare_queue, prune_delivered, send, waiting_messages
 from storage.settings import Settings
 
 log = logging.getLogger(__name__)
 
 
 def resend(settings: Settings, job_ids: list[str]) -> int:
-    sent = 0
-    for job_id in job_ids:
-        try:
-            enqueue(settings.broker_url, settings.queue, job_id)
-        except Exception as exc:  # noqa: BLE001 — the broker is down; try again next round
-            log.warning("re-enqueue of job %s failed: %s", job_id, exc)
-            return sent
-        with session_for(settings.database_url) as session:
-            jobs.mark_enqueued(session, job_id)
-        sent += 1
-    return sent
+    """Send the jobs in turn; stops at the first the broker refuses (next round tries again)."""
+    with session_for(settings.database_url) as session:
+        for sent, job_id in enumerate(job_ids):
+            if not send(settings.broker_url, settings.queue, session, job_id):
+                return sent
+    return len(job_ids)
 
 
 def lost_messages(settings: Settings, session, older_than_s: float) -> list[str]:

@@ -3,10 +3,13 @@ so it never imports the workers' code."""
 
 from __future__ import annotations
 
+import logging
 import time
 from functools import lru_cache
 
 from celery import Celery
+
+log = logging.getLogger(__name__)
 
 RUN_JOB = "strider.run_job"
 RUN_CHUNK = "strider.run_chunk"
@@ -57,6 +60,19 @@ def enqueue(broker_url: str, queue: str, job_id: str) -> None:
     producer(broker_url, queue).send_task(
         RUN_JOB, args=[job_id], queue=queue, ignore_result=True,
         retry=True, retry_policy={"max_retries": 2, "interval_start": 0.2, "interval_step": 0.5})
+
+
+def send(broker_url: str, queue: str, session, job_id: str) -> bool:
+    """Send a queued job and record the confirmed send (``enqueued_at``); False, with a
+    warning, when the broker cannot be reached (the API's resend loop sends it later)."""
+    from storage import jobs
+    try:
+        enqueue(broker_url, queue, job_id)
+    except Exception as exc:  # noqa: BLE001 — the broker is down
+        log.warning("sending job %s failed: %s", job_id, exc)
+        return False
+    jobs.mark_enqueued(session, job_id)
+    return True
 
 
 def enqueue_chunk(broker_url: str, queue: str, job_id: str, index: int) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 
 from storage import artifacts, jobs
 from storage.db import session_for
-from storage.queue import RUN_CHUNK, RUN_JOB, enqueue
+from storage.queue import RUN_CHUNK, RUN_JOB, send
 from storage.models import TERMINAL_STATUSES
 from storage.settings import Settings, get_settings
 from workers import checkpoint, chunks
@@ -119,13 +119,8 @@ def _send_again(settings: Settings, session, job_id: str) -> None:
     job = jobs.get(session, job_id)
     if job is None or job.status != "queued":       # cancelled meanwhile
         return
-    try:
-        enqueue(settings.broker_url, settings.queue, job_id)
-    except Exception as exc:  # noqa: BLE001 — the broker is down: the resend loop sends it
-        log.warning("sending handed-back job %s again failed: %s", job_id, exc)
-        return
-    jobs.mark_enqueued(session, job_id)
-    log.info("job %s sent again for another worker", job_id)
+    if send(settings.broker_url, settings.queue, session, job_id):
+        log.info("job %s sent again for another worker", job_id)
 
 
 def attempt_folder(job_id: str, attempt: int) -> str:

@@ -20,7 +20,7 @@ from api.views import job_out, job_summary
 from storage import artifacts, jobs
 from storage.db import session_for
 from storage.models import TERMINAL_STATUSES
-from storage.queue import enqueue
+from storage.queue import send
 from storage.settings import Settings
 
 log = logging.getLogger(__name__)
@@ -47,11 +47,10 @@ def submit(spec: Annotated[JobSpec, Body(openapi_examples={"linear min-time": {"
                           reads=validation.sources(stored))
     except jobs.SourceGone as exc:
         return JSONResponse({"detail": str(exc)}, status_code=422)
-    try:
-        enqueue(settings.broker_url, settings.queue, job.id)
-        jobs.mark_enqueued(session, job.id)
-    except Exception:  # noqa: BLE001 — the job of record is in SQL; the re-enqueue loop resends it
-        log.exception("enqueue of job %s failed; it stays queued and will be re-sent", job.id)
+    try:   # a broker that is down only warns: the job of record is in SQL, the resend loop sends it
+        send(settings.broker_url, settings.queue, session, job.id)
+    except Exception:  # noqa: BLE001 — recording the send failed; the resend loop sends it again
+        log.exception("recording the send of job %s failed; it will be re-sent", job.id)
     return Accepted(id=job.id, status="queued")
 
 

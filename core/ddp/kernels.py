@@ -34,8 +34,7 @@ from numba import njit, prange, types
 from core.ddp.derivatives import (JACOBIAN_SIGNATURE, VECTOR, JacobianType, StepType,
                                   contracted_hessian, jacobian, jacobian_hessian)
 from core.ddp.q_function import (add_terms, damp_disturbance, feature_terms, gauss_newton_model,
-                                 is_saddle, policy,
-                                 value_update)
+                                 is_saddle, policy, value_update)
 from core.no_refcount import no_refcount
 
 # The sweeps take the model's step and feature as first-class functions of fixed signatures,

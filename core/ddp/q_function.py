@@ -208,4 +208,5 @@ def value_update(i, Q, q, n, ks, Ks, qk, vxs, vxxs):
     return dv1, dv2
 
 
-__all__ = ["add_terms", "damp_disturbance", "feature_terms", "gauss_newton_model", "is_saddle", "policy", "value_update"]
+__all__ = ["add_terms", "damp_disturbance", "feature_terms", "gauss_newton_model", "is_saddle",
+           "policy", "value_update"]
