@@ -175,3 +175,18 @@ def test_a_rollout_from_the_walking_target_reaches_the_running_target(running_so
     # 2026-12-25: each touchdown lost up to a dt, 2.9 of 3 s walked)
     assert r.time[-1] == pytest.approx(4.0, abs=1e-9) and r.summary()["duration_s"] == r.time[-1]
     assert np.all(np.diff(r.time) <= problem.dt + 1e-12)
+
+
+def test_the_warm_up_compiles_every_kernel_a_biped_job_enters():
+    # in a process of its own: this one may have compiled them in other tests
+    import subprocess
+    import sys
+    script = ("from core.biped import kernels, rollout\n"
+              "from core.biped.gait_events import kernels as events\n"
+              "from core.biped.warm_up import warm_up\n"
+              "warm_up()\n"
+              "print([len(k.signatures) for k in (kernels.improve, kernels.evaluate, "
+              "rollout.run, events.improve)])\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=600, check=True).stdout
+    assert out.strip() == "[1, 1, 1, 1]"
