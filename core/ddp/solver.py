@@ -7,11 +7,12 @@ DDP the saddle objective may move either way as u descends and w ascends.
 
 The regularisation μ is added to Q_uu; for minimax, μ is subtracted from Q_ww only after the
 saddle test has passed without it. Damping the controls still changes V_xx, which can let the
-iterations pass where the game has no saddle, so a minimax design is checked at the end by a
-pass about its final trajectory with no regularisation (``STOP_NO_SADDLE`` where it fails),
-and its w must do at least as well for the maximiser as no disturbance against the same control
-policy (``STOP_NOT_BEST``: raising G where w is already large can leave a local saddle at
-which w cancels u).
+iterations pass where the game has no saddle, or end where Q_uu of the second-order model is
+indefinite, so every design is checked at the end by a pass about its final trajectory with no
+regularisation (``STOP_NO_MINIMUM``, ``STOP_NO_SADDLE`` where it fails), and a minimax w must
+do at least as well for the maximiser as no disturbance against the same control policy
+(``STOP_NOT_BEST``: raising G where w is already large can leave a local saddle at which w
+cancels u).
 
 With ``raise_G`` a minimax backward pass raises the disturbance weight of the steps where the
 game has no saddle, or a barely concave one, until Q_ww ≤ −λ_min(G) I there (``kernels``); the
@@ -35,13 +36,14 @@ MU_MIN, MU_MAX, MU_FACTOR = 1e-8, 1e10, 10.0
 STOP_CONVERGED = "converged"
 STOP_ITERATIONS = "max_iterations"
 STOP_BACKWARD = (f"the backward pass failed at the largest regularisation (mu = {MU_MAX:g}): "
-                 "Q_uu is not positive definite, or for minimax no saddle (Q_ww not negative "
-                 "definite: G is too small there, and raise_G raises it where it must); the "
-                 "trajectory is the last accepted one")
+                 "{cause}; the trajectory is the last accepted one")
 STOP_NO_SADDLE = ("no saddle along the final trajectory: without regularisation the saddle "
                   "test fails at step {step} (Q_ww not negative definite for the weights G_i, "
                   "or Q_uu − Q_uw Q_ww⁻¹ Q_wu not positive definite), so this is no minimax "
                   "solution (the iterations' damping hid it){remedy}")
+STOP_NO_MINIMUM = ("no local minimum along the final trajectory: without regularisation Q_uu is "
+                   "not positive definite at step {step}, so the cost can still fall there along a "
+                   "direction of u that the iterations' damping hid{remedy}")
 STOP_NOT_BEST = ("no saddle: the design's control policy run with no disturbance costs {none:.6g}, "
                  "more than the design's objective {cost:.6g}, so its w is not the maximiser's "
                  "best answer to it (w = 0 does better), only a local one; u and w work "
@@ -146,7 +148,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     costs, mu, converged = [cost], pb.regularisation, False
     timings = {"derivatives_s": 0.0, "backward_s": 0.0, "forward_s": 0.0}
     new_x, new_u, new_w = np.empty_like(x), np.empty_like(u), np.empty_like(w)
-    iterations, stop = 0, STOP_ITERATIONS
+    iterations, stop, backward_failed = 0, STOP_ITERATIONS, False
     while iterations < pb.max_iterations and not converged:
         if should_stop is not None and should_stop():
             from core.dp.problem import SolveCancelled
@@ -165,7 +167,7 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
         t2 = time.perf_counter()
         timings["backward_s"] += t2 - t1
         if not ok:
-            stop = STOP_BACKWARD
+            stop, backward_failed = STOP_BACKWARD.format(cause=_backward_cause(pb)), True
             break
         if not np.array_equal(raised, gs):     # the objective changed with the weights
             cost = _rollout(pb, x0, u, w, gs)[1]
@@ -206,10 +208,10 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
     _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
     if not np.array_equal(raised, gs):   # that pass raised G: the final cost under the G_i reported
         costs[-1] = _rollout(pb, x0, u, w, gs)[1]
-    if pb.minimax and stop != STOP_BACKWARD:
-        failed = _saddle_failure(pb, x0, x, u, w, jacs, gs, gains, costs[-1])
-        if failed:
-            converged, stop = False, failed
+    if not backward_failed:
+        failed = _final_failure(pb, x0, x, u, w, jacs, gs, gains, costs[-1])
+        if failed:   # where the iterations ran out, both reasons
+            converged, stop = False, failed if stop != STOP_ITERATIONS else f"{stop}; {failed}"
     m = u.shape[1]
     raise_ = (gs - pb.G)[:, 0, 0] if pb.minimax else np.zeros(pb.steps)
     return DDPResult(x, u, w, gains[:, :m].copy(), gains[:, m:].copy(), k.copy(), vx.copy(),
@@ -217,16 +219,33 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
                      gs, raise_, timings, stop)
 
 
-def _saddle_failure(pb, x0, x, u, w, jacs, gs, gains, cost) -> str:
-    """Why a minimax design is no saddle, or "" when it passes two necessary checks:
-    the game with the weights G_i has a saddle at every step about the final trajectory with
-    no regularisation (a pass at μ = 0 that raises no G_i), and its w does at least as well
-    for the maximiser as none against the same control policy."""
+def _backward_cause(pb: DDPProblem) -> str:
+    if not pb.minimax:
+        return "Q_uu is not positive definite"
+    if pb.raise_G:
+        return ("Q_uu, or for the saddle Q_uu − Q_uw Q_ww⁻¹ Q_wu, is not positive definite "
+                "(G is raised where Q_ww is the cause)")
+    return ("Q_uu is not positive definite, or there is no saddle (Q_ww not negative definite: "
+            "G is too small there, and raise_G raises it where it must)")
+
+
+def _final_failure(pb, x0, x, u, w, jacs, gs, gains, cost) -> str:
+    """Why the final trajectory is no solution, or "" when it passes the necessary checks.
+    Standard DDP: Q_uu is positive definite at every step with no regularisation. Minimax:
+    the game with the weights G_i has a saddle at every step with no regularisation (a pass
+    at μ = 0 that raises no G_i), and its w does at least as well for the maximiser as none
+    against the same control policy."""
     k, probe_gains, vx, vxx, _ = _arrays(pb)
     ok, step, _ = _backward(pb, x0, x, u, w, jacs, 0.0, k, probe_gains, vx, vxx, gs.copy(), 0.0)
+    if not ok and not pb.minimax:
+        remedy = ("; the Gauss-Newton model (second_order false) drops the dynamics' second "
+                  "derivatives that can make it so") if pb.second_order else ""
+        return STOP_NO_MINIMUM.format(step=int(step), remedy=remedy)
     if not ok:
         remedy = "" if pb.raise_G else "; raise_G raises G where Q_ww is the cause"
         return STOP_NO_SADDLE.format(step=int(step), remedy=remedy)
+    if not pb.minimax:
+        return ""
     none = undisturbed_cost(pb, x0, x, u, gains)
     if not none <= cost + 1e-9 * max(1.0, abs(cost)):
         return STOP_NOT_BEST.format(none=none, cost=cost)

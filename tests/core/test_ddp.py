@@ -92,7 +92,8 @@ def test_a_design_that_cannot_take_a_step_says_why():
             "x0": [0.26, 0, 0, 0], "x_goal": [-0.35, 0.35, 0, 0], "P": [1e12] * 4,
             "R": [1e-300] * 2, "P_N": [5000, 5000, 10, 10], "G": [20, 20], "max_iterations": 5}
     s = summary(solve(problem_from_spec(spec)))
-    assert (s["accepted_iterations"], s["stop"], s["converged"]) == (0, STOP_BACKWARD, False)
+    assert (s["accepted_iterations"], s["converged"]) == (0, False)
+    assert s["stop"].startswith(STOP_BACKWARD.split(":")[0]) and "raise_G raises" in s["stop"]
     assert s["cost_final"] == s["cost_initial"]
     assert summary(solve(problem_from_spec(dict(spec, P=[1] * 4, R=[1] * 2, method="ddp", G=None,
                                                 max_iterations=1))))["stop"] == "max_iterations"
@@ -148,14 +149,16 @@ def test_regularisation_never_passes_for_a_saddle_where_the_game_has_none():
     ddp = solve(problem_from_spec(dict(spec, method="ddp", G=None)))
     assert ddp.converged
     r = solve(problem_from_spec(spec))
-    assert (r.stop, r.converged, r.iterations) == (STOP_BACKWARD, False, 0)
+    assert (r.converged, r.iterations) == (False, 0)
+    from core.ddp.solver import _backward_cause
+    assert r.stop == STOP_BACKWARD.format(cause=_backward_cause(problem_from_spec(spec)))
     assert r.costs[-1] >= ddp.costs[-1] and not r.w.any()
     raised = solve(problem_from_spec(dict(spec, raise_G=True)))
     assert raised.converged and raised.weight_raise.max() > 0
     assert raised.costs[-1] >= ddp.costs[-1]
     lq = solve(_problem(0.2 * np.eye(2), second_order=False))  # μ on Q_uu carried it through
-    assert lq.stop.startswith(STOP_NO_SADDLE.split(":")[0]) and not lq.converged
-    assert solve(_problem(1e-4 * np.eye(2))).stop == STOP_BACKWARD
+    assert STOP_NO_SADDLE.split(":")[0] in lq.stop and not lq.converged
+    assert solve(_problem(1e-4 * np.eye(2))).stop.startswith(STOP_BACKWARD.split(":")[0])
 
 
 def test_a_local_saddle_where_w_cancels_u_is_reported_as_none():
@@ -582,3 +585,21 @@ def test_a_new_process_finds_the_sweeps_and_the_walk_in_the_kernel_cache():
         assert done.returncode == 0, done.stderr[-2000:]
     counts = json.loads(done.stdout.strip().splitlines()[-1])
     assert all(hits >= 1 and misses == 0 for hits, misses in counts.values()), counts
+
+
+def test_standard_ddp_reports_a_final_trajectory_that_is_no_local_minimum():
+    """Found by probing (2026-12-25): a design stopped at max_iterations where Q_uu of the
+    second-order model was indefinite along its final trajectory, and said only
+    max_iterations. The same check as minimax's now names it; a converged design passes."""
+    from core.ddp.solver import STOP_NO_MINIMUM
+    from core.ddp.spec import problem_from_spec
+    spec = {"model": "swing_leg", "method": "ddp", "dt": 0.01, "steps": 33,
+            "x0": [-0.74, -0.268, -0.238, -0.513], "x_goal": [-0.823, -0.32, 1.849, -0.165],
+            "P": [63.174, 0.013, 0.018, 0.013], "R": [0.046, 0.001],
+            "P_N": [202.153, 1518.674, 21.245, 9.61], "max_iterations": 1}
+    early = solve(problem_from_spec(spec))
+    assert early.stop.startswith("max_iterations; " + STOP_NO_MINIMUM.split(":")[0])
+    assert "second_order false" in early.stop and not early.converged
+    done = solve(problem_from_spec(dict(spec, max_iterations=100)))
+    assert (done.stop, done.converged) == ("converged", True)
+    assert done.costs[-1] < early.costs[-1]
