@@ -111,7 +111,14 @@ function fillRow(tr, job, selected) {
   status.className = `status ${job.status}`;
   prog.firstChild.value = fraction(job);
   prog.lastChild.textContent = ` ${progressText(job)}`;
-  created.textContent = job.created_at ? new Date(job.created_at).toLocaleTimeString() : "";
+  created.textContent = job.created_at ? createdText(new Date(job.created_at), new Date()) : "";
+  created.title = job.created_at || "";
+}
+
+// The time of day for a job created today, else the date as well (a list spans days).
+export function createdText(when, now) {
+  const sameDay = when.toDateString() === now.toDateString();
+  return sameDay ? when.toLocaleTimeString() : `${when.toLocaleDateString()} ${when.toLocaleTimeString()}`;
 }
 
 // What the worker registry says, so that a queued job's wait has a visible reason.

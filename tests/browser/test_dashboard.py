@@ -484,3 +484,17 @@ def test_durations_read_as_minutes_and_hours(page, service):
     open_dashboard(page, service.url)
     shown = page.evaluate("import('./js/jobs.js').then((m) => [0.25, 42, 725, 6073].map(m.duration))")
     assert shown == ["0.3 s", "42.0 s", "12 min 5 s", "1 h 41 min"]
+
+
+def test_a_job_from_another_day_shows_its_date(page, service):
+    """Found by probing (2026-12-25): "created" gave the time of day alone, so a job of
+    yesterday at 10:00 read like one of today."""
+    open_dashboard(page, service.url)
+    today, yesterday = page.evaluate("""import('./js/jobs.js').then((m) => {
+        const now = new Date(2026, 11, 25, 12, 0, 0);
+        return [m.createdText(new Date(2026, 11, 25, 10, 0, 0), now),
+                m.createdText(new Date(2026, 11, 24, 10, 0, 0), now)];
+    })""")
+    assert today == page.evaluate("new Date(2026, 11, 25, 10, 0, 0).toLocaleTimeString()")
+    assert yesterday.endswith(today) and yesterday != today
+    assert page.evaluate("new Date(2026, 11, 24).toLocaleDateString()") in yesterday
