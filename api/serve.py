@@ -123,12 +123,8 @@ def main(argv: list[str] | None = None) -> None:
         # Compile the kernels once here (seconds when Numba's cache is warm, minutes on a slow
         # machine's fresh checkout) so the workers load them from the cache instead of each
         # compiling them.
-        from core.ddp.spec import warm_up as warm_up_ddp
-        from core.dp.solver import warm_up
-        from core.pi2.spec import warm_up as warm_up_pi2
+        from core.warm_up import warm_up
         warm_up()
-        warm_up_ddp()
-        warm_up_pi2()
     host, port = args.host or settings.host, args.port or settings.port
     # uvicorn re-raises the signal that stopped it once it is done; with this handler in place
     # that becomes SystemExit, so the finally below still stops the workers.

@@ -61,13 +61,9 @@ def compile_kernels() -> None:
     inside one test's start-up wait; from the cache every later launcher and worker loads
     them in seconds."""
     if not _COMPILED:
-        from core.ddp.spec import warm_up as warm_up_ddp
-        from core.dp.solver import warm_up
-        from core.pi2.spec import warm_up as warm_up_pi2
+        from core.warm_up import warm_up
 
         warm_up()
-        warm_up_ddp()
-        warm_up_pi2()
         _COMPILED.append(True)
 
 

@@ -72,15 +72,9 @@ def _refuse_a_pool_of_several(worker) -> None:
 def _warm_up(**_kwargs) -> None:
     # Compile (or load from Numba's cache) every kernel before the first job arrives; the
     # worker registry says "starting" meanwhile.
-    from core.biped.warm_up import warm_up as warm_up_biped
-    from core.ddp.spec import warm_up as warm_up_ddp
-    from core.dp.solver import warm_up
-    from core.pi2.spec import warm_up as warm_up_pi2
+    from core.warm_up import warm_up
     log.info("warming up the solver kernels")
     warm_up()
-    warm_up_ddp()  # the DDP passes with both models' steps and Jacobians
-    warm_up_pi2()  # RABBIT's walk and the PI² update
-    warm_up_biped()  # the spring-mass DPs' sweeps and rollouts (the martin2019 recipes)
 
 
 @worker_ready.connect
