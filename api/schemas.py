@@ -191,7 +191,7 @@ class DDPJobSpec(Strict):
     raise_G: StrictBool = Field(default=False, description="minimax only: raise G at the steps where "
                           "the game has no saddle for it, instead of failing there")
     max_iterations: Whole = Field(default=100, ge=1, le=10_000)
-    tolerance: StrictFloat = Field(default=1e-7, gt=0)
+    tolerance: StrictFloat = Field(default=1e-7, gt=0, lt=1)   # a relative change of the cost
 
     @field_validator("params")
     @classmethod

@@ -160,8 +160,11 @@ def validate(pb: DDPProblem) -> None:
                          f"({steps}, {n}, {n + m + 1}) (got {c.shape})")
     if pb.raise_G and not pb.minimax:
         raise ValueError("'raise_G' needs a disturbance weight G (minimax DDP)")
-    if not (pb.dt > 0 and pb.max_iterations >= 1 and pb.tolerance > 0 and pb.regularisation >= 0):
-        raise ValueError("dt, max_iterations and tolerance must be positive, regularisation >= 0")
+    if not (pb.dt > 0 and pb.max_iterations >= 1 and pb.regularisation >= 0):
+        raise ValueError("dt and max_iterations must be positive, regularisation >= 0")
+    if not 0 < pb.tolerance < 1:
+        raise ValueError(f"'tolerance' bounds the relative change of the cost between iterations, "
+                         f"so it must lie in (0, 1) (got {pb.tolerance:g})")
 
 
 __all__ = ["DDPProblem", "validate"]

@@ -41,6 +41,10 @@ STOP_NO_SADDLE = ("no saddle along the final trajectory: without regularisation 
                   "test fails at step {step} (Q_ww not negative definite for the weights G_i, "
                   "or Q_uu − Q_uw Q_ww⁻¹ Q_wu not positive definite), so this is no minimax "
                   "solution (the iterations' damping hid it){remedy}")
+GAUSS_NEWTON = ("; the Gauss-Newton model (second_order false) drops the dynamics' second "
+                "derivatives, which can make Q_uu or V_xx indefinite beyond any regularisation")
+STOP_NO_POLICY = ("; no backward pass about it succeeds, so it has no local policy: its gains and "
+                  "value are NaN")
 STOP_NO_MINIMUM = ("no local minimum along the final trajectory: without regularisation Q_uu is "
                    "not positive definite at step {step}, so the cost can still fall there along a "
                    "direction of u that the iterations' damping hid{remedy}")
@@ -192,23 +196,27 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
                 stop = STOP_LINE_SEARCH
                 break
             continue
-        change = abs(trial - cost) / max(1.0, abs(cost))
+        change = abs(trial - cost)
         x0 = start
         x, new_x, u, new_u, w, new_w = new_x, x, new_u, u, new_w, w
         cost = trial
         costs.append(cost)
         mu = max(mu / MU_FACTOR, MU_MIN) if mu > MU_MIN else 0.0
-        converged = change < pb.tolerance
+        converged = change <= pb.tolerance * abs(cost)    # relative, whatever the cost's scale
         stop = STOP_CONVERGED if converged else stop
         if progress is not None:
             progress(iterations, cost)
-    # the local policy of the final trajectory: one more backward pass about it
     kernels.linearize(*pb.linearization, pb.params, pb.dt, x, u, w, pb.correction, jacs)
     raised = gs.copy()
-    _backward(pb, x0, x, u, w, jacs, max(mu, MU_MIN), k, gains, vx, vxx, gs)
+    has_policy = _final_policy(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs)
     if not np.array_equal(raised, gs):   # that pass raised G: the final cost under the G_i reported
         costs[-1] = _rollout(pb, x0, u, w, gs)[1]
-    if not backward_failed:
+    if not has_policy:
+        converged = False
+        if not backward_failed:
+            stop = f"{stop}; " + STOP_BACKWARD.format(cause=_backward_cause(pb))
+        stop += STOP_NO_POLICY
+    elif not backward_failed:
         failed = _final_failure(pb, x0, x, u, w, jacs, gs, gains, costs[-1])
         if failed:   # where the iterations ran out, both reasons
             converged, stop = False, failed if stop != STOP_ITERATIONS else f"{stop}; {failed}"
@@ -219,14 +227,29 @@ def solve(pb: DDPProblem, progress=None, should_stop=None) -> DDPResult:
                      gs, raise_, timings, stop)
 
 
+def _final_policy(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs) -> bool:
+    """The local policy of the final trajectory: a backward pass about it, regularised as
+    much as it needs. A failed pass leaves the arrays part from it and part from an earlier
+    pass about another trajectory, so where none succeeds they are NaN instead."""
+    mu = max(mu, MU_MIN)
+    while not _backward(pb, x0, x, u, w, jacs, mu, k, gains, vx, vxx, gs)[0]:
+        if mu >= MU_MAX:
+            for a in (k, gains, vx, vxx):
+                a.fill(np.nan)
+            return False
+        mu = min(mu * MU_FACTOR, MU_MAX)
+    return True
+
+
 def _backward_cause(pb: DDPProblem) -> str:
+    remedy = GAUSS_NEWTON if pb.second_order else ""
     if not pb.minimax:
-        return "Q_uu is not positive definite"
+        return "Q_uu is not positive definite" + remedy
     if pb.raise_G:
         return ("Q_uu, or for the saddle Q_uu − Q_uw Q_ww⁻¹ Q_wu, is not positive definite "
-                "(G is raised where Q_ww is the cause)")
+                "(G is raised where Q_ww is the cause)" + remedy)
     return ("Q_uu is not positive definite, or there is no saddle (Q_ww not negative definite: "
-            "G is too small there, and raise_G raises it where it must)")
+            "G is too small there, and raise_G raises it where it must)" + remedy)
 
 
 def _final_failure(pb, x0, x, u, w, jacs, gs, gains, cost) -> str:
@@ -238,8 +261,7 @@ def _final_failure(pb, x0, x, u, w, jacs, gs, gains, cost) -> str:
     k, probe_gains, vx, vxx, _ = _arrays(pb)
     ok, step, _ = _backward(pb, x0, x, u, w, jacs, 0.0, k, probe_gains, vx, vxx, gs.copy(), 0.0)
     if not ok and not pb.minimax:
-        remedy = ("; the Gauss-Newton model (second_order false) drops the dynamics' second "
-                  "derivatives that can make it so") if pb.second_order else ""
+        remedy = GAUSS_NEWTON if pb.second_order else ""
         return STOP_NO_MINIMUM.format(step=int(step), remedy=remedy)
     if not ok:
         remedy = "" if pb.raise_G else "; raise_G raises G where Q_ww is the cause"

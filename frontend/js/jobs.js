@@ -94,6 +94,13 @@ function jobRow(job, onSelect) {
   id.title = job.id;
   tr.append(id, cell(job.kind), cell(""), status, prog, cell(""));
   tr.addEventListener("click", () => onSelect(job.id));
+  tr.tabIndex = 0;                        // reachable by Tab, opened by Enter or Space
+  tr.addEventListener("keydown", (e) => {
+    if (e.key === "Enter" || e.key === " ") {
+      e.preventDefault();
+      onSelect(job.id);
+    }
+  });
   return tr;
 }
 

@@ -85,7 +85,7 @@ def test_ddp_of_a_linear_quadratic_problem_is_the_riccati_solution():
 
 def test_a_design_that_cannot_take_a_step_says_why():
     # found by probing (2026-12-20): a job "succeeded" with 0 iterations and no reason
-    from core.ddp.solver import STOP_BACKWARD
+    from core.ddp.solver import STOP_BACKWARD, STOP_NO_POLICY
     from core.ddp.spec import problem_from_spec, summary
 
     spec = {"kind": "ddp", "model": "swing_leg", "method": "minimax", "dt": 0.01, "steps": 30,
@@ -95,6 +95,8 @@ def test_a_design_that_cannot_take_a_step_says_why():
     assert (s["accepted_iterations"], s["converged"]) == (0, False)
     assert s["stop"].startswith(STOP_BACKWARD.split(":")[0]) and "raise_G raises" in s["stop"]
     assert s["cost_final"] == s["cost_initial"]
+    r = solve(problem_from_spec(spec))      # no pass succeeds about it: no policy either
+    assert r.stop.endswith(STOP_NO_POLICY) and np.isnan(r.gains).all()
     assert summary(solve(problem_from_spec(dict(spec, P=[1] * 4, R=[1] * 2, method="ddp", G=None,
                                                 max_iterations=1))))["stop"] == "max_iterations"
 
@@ -150,8 +152,10 @@ def test_regularisation_never_passes_for_a_saddle_where_the_game_has_none():
     assert ddp.converged
     r = solve(problem_from_spec(spec))
     assert (r.converged, r.iterations) == (False, 0)
+    from core.ddp import solver
     from core.ddp.solver import _backward_cause
-    assert r.stop == STOP_BACKWARD.format(cause=_backward_cause(problem_from_spec(spec)))
+    assert r.stop == (STOP_BACKWARD.format(cause=_backward_cause(problem_from_spec(spec)))
+                      + solver.STOP_NO_POLICY)
     assert r.costs[-1] >= ddp.costs[-1] and not r.w.any()
     raised = solve(problem_from_spec(dict(spec, raise_G=True)))
     assert raised.converged and raised.weight_raise.max() > 0
@@ -603,3 +607,47 @@ def test_standard_ddp_reports_a_final_trajectory_that_is_no_local_minimum():
     done = solve(problem_from_spec(dict(spec, max_iterations=100)))
     assert (done.stop, done.converged) == ("converged", True)
     assert done.costs[-1] < early.costs[-1]
+
+
+def test_convergence_is_judged_relative_to_the_cost_at_any_scale():
+    """Found by probing (2026-12-25): the change was divided by max(1, |J|), so a cost below 1
+    "converged" on an absolute change, short of its optimum (a swing leg with its weights
+    scaled by 1e-9 stopped 2 % above it)."""
+    from core.ddp.spec import problem_from_spec
+    spec = {"model": "swing_leg", "dt": 0.01, "steps": 30, "x0": [0.26, 0, 0, 0],
+            "x_goal": [-0.35, 0.35, 0, 0], "second_order": False}
+    costs = []
+    for s in (1.0, 1e-9):
+        r = solve(problem_from_spec(dict(spec, P=[0.1 * s] * 4, R=[10 * s] * 2,
+                                         P_N=[5000 * s, 5000 * s, 10 * s, 10 * s])))
+        assert r.converged
+        costs.append(r.costs[-1] / s)
+    assert costs[1] == pytest.approx(costs[0], rel=1e-6)
+    with pytest.raises(ValueError, match="relative change"):
+        problem_from_spec(dict(spec, P=[1] * 4, R=[1] * 2, P_N=[1] * 4, tolerance=1.0))
+
+
+def test_the_local_policy_comes_from_one_backward_pass_about_the_final_trajectory():
+    """Found by probing (2026-12-25): where the last pass failed at its regularisation, the
+    gains were part that pass's and part an earlier one's about another trajectory. The pass
+    is now regularised until it succeeds; where none does, the gains and value are NaN."""
+    from core.ddp import kernels, solver
+    from core.ddp.spec import problem_from_spec
+    spec = {"model": "swing_leg", "dt": 0.0029160875947921044, "steps": 3,
+            "x0": [0.40061554660246157, -0.4440706931313344, -0.006835280274587907,
+                   -0.09989799075626604],
+            "x_goal": [0.031107958806864566, -0.4387463050566921, 0.0, 0.0],
+            "P": [0.03301693523325882, 0.0, 0.0, 0.0],
+            "R": [0.0013054613633440057, 0.011739080644078763],
+            "P_N": [587.3215344660932, 0.43302477577736154, 0.25365856011536714,
+                    664.8484356281543], "max_iterations": 10}
+    pb = problem_from_spec(spec)
+    r = solve(pb)
+    k, gains, vx, vxx, jacs = solver._arrays(pb)
+    kernels.linearize(*pb.linearization, pb.params, pb.dt, r.x, r.u, r.w, pb.correction, jacs)
+    mu = solver.MU_MIN
+    while not solver._backward(pb, r.x[0], r.x, r.u, r.w, jacs, mu, k, gains, vx, vxx,
+                               solver._weights(pb))[0]:
+        mu *= solver.MU_FACTOR
+    assert mu > solver.MU_MIN            # the case: a pass at the smallest μ fails here
+    assert np.array_equal(r.gains, gains[:, :2]) and np.array_equal(r.value_xx, vxx)
