@@ -15,6 +15,7 @@ class UsageError(Exception):
     """Bad input on the command line (exit status 2), found before any request."""
 
 
+SERVICE_COMMANDS = ("serve", "worker")
 SERVICE_HINT = ("the Strider service is not installed in this environment; install it "
                 "(pip install -e . in the repository root) to use 'strider {cmd}'")
 
@@ -179,7 +180,7 @@ def cmd_mjcf(client: Client, args) -> int:
     try:
         params = json.loads(args.params) if args.params else None
     except json.JSONDecodeError as exc:
-        raise StriderError(f"--params: not JSON ({exc})") from None
+        raise UsageError(f"--params: not JSON ({exc})") from None
     text = client.mjcf(args.name, params, **options)
     if args.output:
         Path(args.output).write_text(text)
@@ -202,6 +203,20 @@ def run_service(cmd: str, argv: list[str]) -> int:
         print(f"error: {SERVICE_HINT.format(cmd=cmd)} ({exc})", file=sys.stderr)
         return 2
     return service_main(argv) or 0
+
+
+def _service_command(argv: list[str]) -> int | None:
+    """The position of ``serve`` or ``worker`` when it is the command (after any of the
+    global options --url and --token), else None."""
+    i = 0
+    while i < len(argv):
+        if argv[i] in ("--url", "--token"):
+            i += 2
+        elif argv[i].startswith(("--url=", "--token=")):
+            i += 1
+        else:
+            return i if argv[i] in SERVICE_COMMANDS else None
+    return None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -274,21 +289,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="rabbit: viscous friction as joint damping (default on)")
     p.set_defaults(func=cmd_mjcf)
 
-    for cmd in ("serve", "worker"):
-        p = sub.add_parser(cmd, add_help=False, help=f"run the service's {cmd} "
-                           "(arguments go to it; try --help)")
-        p.add_argument("args", nargs=argparse.REMAINDER)
+    for cmd in SERVICE_COMMANDS:       # listed here; main() hands their arguments on
+        sub.add_parser(cmd, add_help=False, help=f"run the service's {cmd} "
+                       "(arguments go to it; try --help)")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
-    args, rest = parser.parse_known_args(argv)
-    if args.command in ("serve", "worker"):
-        return run_service(args.command, args.args + rest)
-    if rest:
-        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    service = _service_command(argv)
+    if service is not None:
+        # handed on as typed: argparse would move an option's value ahead of the option
+        return run_service(argv[service], argv[service + 1:])
+    args = parser.parse_args(argv)
     try:
         with Client(args.url, args.token) as client:
             return args.func(client, args)

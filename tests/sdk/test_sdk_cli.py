@@ -164,6 +164,8 @@ def test_an_unreadable_spec_file_exits_2_with_a_message(service, tmp_path):
     proc = run("submit", str(broken), url=service.url, check=False)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.startswith(f"error: the spec in {broken} is not JSON: ")
+    proc = run("mjcf", "swing_leg", "--params", "bad", url=service.url, check=False)
+    assert proc.returncode == 2 and proc.stderr.startswith("error: --params: not JSON")
 
 
 def test_bad_spec_exits_1_with_the_server_message(service, tmp_path, make_spec):
@@ -216,3 +218,20 @@ def test_delete_removes_a_finished_job(service, spec_file):
     assert out.startswith(f"{job_id}: deleted (") and "MB of artifacts freed" in out
     gone = run("show", job_id, url=service.url, check=False)
     assert gone.returncode == 1 and "no job" in gone.stderr
+
+
+@pytest.mark.parametrize("argv, handed", [
+    (["serve", "--port", "8001", "--workers", "0"], ["--port", "8001", "--workers", "0"]),
+    (["--url", "http://x", "worker", "--name", "w1"], ["--name", "w1"]),
+    (["--token=t", "serve", "--host", "0.0.0.0"], ["--host", "0.0.0.0"]),
+])
+def test_serve_and_worker_get_their_options_as_typed(monkeypatch, argv, handed):
+    """Found by probing (2026-12-25): `strider serve --port 8001` exited 2 ("expected one
+    argument"): the options reached the service as ["8001", "--port"]."""
+    import api.serve
+    import workers.__main__
+    seen = []
+    for module in (api.serve, workers.__main__):
+        monkeypatch.setattr(module, "main", lambda args: seen.append(args) or 0)
+    assert cli.main(argv) == 0
+    assert seen == [handed]
