@@ -298,9 +298,10 @@ def check(v: dict) -> None:
 
 EXPERIMENT = Experiment(
     name="morimoto2003",
-    description="Morimoto, Zeglin & Atkeson 2003 Sec. III-IV (Tables II, IV, V): a PD servo, "
-                "standard DDP and minimax DDP walking the five-link biped, with and without "
-                "unmodelled joint friction.",
+    description="Morimoto, Zeglin & Atkeson 2003, every table: a PD servo, standard DDP and "
+                "minimax DDP walking the five-link biped with and without unmodelled joint "
+                "friction (II, IV, V), minimax DDP on a learned error model (VI) and the swing "
+                "leg (VII, VIII).",
     params=(
         Param("dt", 0.002, "control and integration time step", "s"),
         Param("settle_steps", 20, "PD steps walked before the nominal step is taken"),

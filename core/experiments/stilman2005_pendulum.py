@@ -119,7 +119,8 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
                   "divisions": steps + 1}]
     artifacts = {
         "value": (result.value, axes, {"quantity": "cost_to_go"}),
-        "policy": (result.policy, axes + [{"name": "action", "unit": "N*m", "divisions": 1}],
+        "policy": (result.policy, axes + [{"name": "action", "unit": "N*m", "labels": ["hip_torque"],
+                                           "units": ["N*m"], "divisions": 1}],
                    {"quantity": "hip_torque"}),
         "rollout_states": (trajectories.states.astype(np.float32),
                            traj_axes + [{"name": "state", "unit": "", "labels": ["theta", "theta_dot"],
