@@ -201,7 +201,7 @@ def walk_artifacts(walks: Walks, dt: float, prefix: str) -> dict:
                             step_axes(done + 1, "state", STATE_LABELS, state_units(STATE_LABELS)),
                             timed),
         f"{prefix}torques": (smp[:, W.S_U:W.S_U + 4],
-                             step_axes(rows, "joint", JOINTS, [TORQUE] * 4), timed),
+                             step_axes(rows, "torque", JOINTS, [TORQUE] * 4), timed),
         f"{prefix}contact_forces": (smp[:, [W.S_FT, W.S_FN]],
                                     step_axes(rows, "force", ("tangential", "normal"), ["N", "N"]),
                                     timed),

@@ -50,7 +50,11 @@ export const isGridAxis = (axis) => Number.isFinite(axis.lower) && Number.isFini
 export function axisPoints(axis) {
   const n = axis.divisions;
   const step = (axis.upper - axis.lower) / (axis.periodic ? n : Math.max(n - 1, 1));
-  return Array.from({ length: n }, (_, i) => axis.lower + i * step);
+  // a point that should be 0 but for rounding (−0.9 + 10 · 0.09) is 0
+  return Array.from({ length: n }, (_, i) => {
+    const v = axis.lower + i * step;
+    return Math.abs(v) < 1e-9 * Math.abs(step) ? 0 : v;
+  });
 }
 
 export function axisTitle(axis) {

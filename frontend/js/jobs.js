@@ -138,7 +138,7 @@ export function workerText(workers) {
     return starting ? `No worker is ready yet: ${startingText}; queued jobs start once one is ready.`
       : "No worker is running: queued jobs wait until one starts (strider worker).";
   }
-  const parts = [`${ready.length} ready, ${busy} running a job`, startingText].filter(Boolean);
+  const parts = [`${ready.length} ready (${busy} running a job, ${ready.length - busy} idle)`, startingText].filter(Boolean);
   return `Workers: ${parts.join(", ")}.`;
 }
 
@@ -407,14 +407,18 @@ function detailProgress(job) {
   return parts.join(" · ") || job.status;
 }
 
+export function fourDigits(v) {
+  const text = Math.abs(v) < 1e-3 && v !== 0 ? v.toExponential(3) : v.toPrecision(4);
+  return text.replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "");  // 12.5, not 12.50
+}
+
 function summaryRows(result) {
   if (!result) return [];
   return flatten(result).map(([k, v]) => {
     const tr = document.createElement("tr");
-    // four digits, as 1.655e+6 rather than 1655000, which would read as exact; the full
-    // value on hover
-    const text = typeof v === "number" && !Number.isInteger(v)
-      ? v.toPrecision(4).replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "")  // 12.5, not 12.50
+    // four digits, as 1.655e+6 rather than 1655000, which would read as exact, and 9.727e-6
+    // rather than 0.000009727; the full value on hover
+    const text = typeof v === "number" && !Number.isInteger(v) ? fourDigits(v)
       : v === null ? "—" : String(v);                  // null: the run gave no value
     // an id or a hash is cut (whole on hover); a sentence or a list of figures is read whole
     const token = /^[\w-]+$/.test(text);

@@ -18,7 +18,8 @@ import { el } from "./dom.js";
 import { axisPoints, isGridAxis } from "./heatmap.js";
 import { allPositive, COLOURS, drawLines, nullToNaN, withUnit } from "./line_plot.js";
 
-const KNOWN = ["state", "control", "joint", "disturbance", "force"]; // chart order; other kinds follow
+// chart order, other kinds follow ("joint": a pi2 job's torques stored before 2026-12-25)
+const KNOWN = ["state", "control", "torque", "joint", "disturbance", "force"];
 const TITLES = { state: "states", control: "controls (torques)", disturbance: "disturbances",
   joint: "joint torques", force: "contact forces", value_gradient: "value gradient V_x" };
 const CURVE_AXES = ["iteration", "update"];
@@ -41,10 +42,24 @@ export function isProfile(artifact) {
     && axes(artifact)[0].name === "step";
 }
 
-// A 1-D array over a grid axis (Fig. 3.4's landing angles against apex height).
+// An array over one grid axis (Fig. 3.4's landing angles against apex height), or over one
+// grid axis and labelled columns (a 1-D dp job's policy, a column per action).
 export function isGridCurve(artifact) {
-  return (artifact.shape || []).length === 1 && axes(artifact).length === 1
-    && isGridAxis(axes(artifact)[0]);
+  const [along, columns] = axes(artifact);
+  const shape = artifact.shape || [];
+  if (!along || !isGridAxis(along) || shape.length !== axes(artifact).length) return false;
+  return shape.length === 1 || (shape.length === 2 && !isGridAxis(columns)
+    && Array.isArray(columns.labels) && columns.labels.length === shape[1]);
+}
+
+// A grid curve's lines: the array itself, or one per column ("policy u [N*m]").
+function gridCurveLines(table) {
+  const columns = table.axes[1];
+  if (!columns) return [{ name: table.name, values: table.data.map(nullToNaN) }];
+  return columns.labels.map((label, k) => ({
+    name: withUnit(`${table.name} ${label}`, (columns.units || [])[k] || columns.unit),
+    values: table.data.map((row) => nullToNaN(row[k])),
+  }));
 }
 
 export function isCostCurve(artifact) {
@@ -99,6 +114,9 @@ function walkEnd(job, table) {
     : ` · test walk ended after ${strikes}: ${walk.outcome}`;
 }
 
+// the unit every column shares ("force [N]"), else none (a state table's rad and rad/s)
+const commonUnit = (units) => (units && units.length && units.every((u) => u === units[0]) ? units[0] : "");
+
 function drawTrajectory(job, canvas, table) {
   const [, columns] = table.axes;
   const dt = timeStep(job, table);
@@ -113,7 +131,8 @@ function drawTrajectory(job, canvas, table) {
   const quantity = QUANTITY_TITLES[(table.attrs || {}).quantity];
   drawLines(canvas, xs, series, {
     title: table.name, xTitle: dt ? "time [s]" : "step",
-    yTitle: quantity || withUnit(columns.name, columns.unit), markers: table.data.length <= 60, minSpan: dt || 1,
+    yTitle: quantity || withUnit(columns.name, columns.unit || commonUnit(columns.units)),
+    markers: table.data.length <= 60, minSpan: dt || 1,
   });
   const rows = table.data.length;
   const steps = `${rows} step${rows === 1 ? "" : "s"}`;
@@ -234,8 +253,9 @@ export class TrajectoryView {
         if (!live) return;
         const axis = tables[0].axes[0];
         const unit = members[0].attrs && members[0].attrs.unit;
-        drawLines(canvas, axisPoints(axis), tables.map((t, k) => ({
-          name: t.name, values: t.data.map(nullToNaN), colour: COLOURS[k % COLOURS.length] })), {
+        const lines = tables.flatMap(gridCurveLines);
+        drawLines(canvas, axisPoints(axis), lines.map((line, k) => ({
+          ...line, colour: COLOURS[k % COLOURS.length] })), {
           title: key, xTitle: withUnit(axis.name, axis.unit),
           yTitle: withUnit(members[0].attrs && members[0].attrs.quantity || members[0].name, unit),
           markers: axis.divisions <= 60 });

@@ -393,7 +393,7 @@ def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):
         expect(row(page, job.id)).to_have_attribute("data-status", "queued")
         bare.start_worker()
         expect(row(page, job.id)).to_have_attribute("data-status", "succeeded", timeout=120_000)
-        expect(note).to_have_text("Workers: 1 ready, 0 running a job.")
+        expect(note).to_have_text("Workers: 1 ready (0 running a job, 1 idle).")
         expect(note).not_to_have_class(re.compile("warning"))
     finally:
         bare.stop()
@@ -498,3 +498,51 @@ def test_a_job_from_another_day_shows_its_date(page, service):
     assert today == page.evaluate("new Date(2026, 11, 25, 10, 0, 0).toLocaleTimeString()")
     assert yesterday.endswith(today) and yesterday != today
     assert page.evaluate("new Date(2026, 11, 24).toLocaleDateString()") in yesterday
+
+
+def test_a_job_row_opens_from_the_keyboard(page, service, client, spec):
+    """Found by probing (2026-12-25): no row took the focus, so a keyboard user reached a
+    job's results only by typing its address."""
+    job = client.submit(spec).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    target = row(page, job.id)
+    expect(target).to_have_count(1)
+    for _ in range(40):                   # Tab through the page until the row has the focus
+        page.keyboard.press("Tab")
+        if target.evaluate("r => r === document.activeElement"):
+            break
+    else:
+        pytest.fail("Tab never reached the job's row")
+    page.keyboard.press("Enter")
+    expect(page.get_by_test_id("detail-title")).to_contain_text(job.id)
+
+
+def test_the_policy_of_a_one_dimensional_dp_job_is_drawn(page, service, client):
+    """Found by probing (2026-12-25): a 1-D job drew its value, but its policy (21 × 1, an
+    action column) had no chart. Also: a slider's 0 read -1.1e-16."""
+    job = client.submit({
+        "kind": "dp", "model": {"name": "linear", "params": {"A": [[-1]], "B": [[1]]}},
+        "grid": {"lower": [-2], "upper": [2], "divisions": [21]},
+        "actions": {"lower": [-1], "upper": [1], "divisions": [5]},
+        "cost": {"type": "discounted", "gamma": 0.9}, "dt": 0.05, "tolerance": 1e-6,
+        "max_iterations": 10000}).wait(progress=False, timeout=120)
+    open_dashboard(page, service.url)
+    row(page, job.id).click()
+    canvas = page.locator("[data-testid=artifact-chart][data-group='action along x0'] "
+                          "[data-testid=chart-canvas]")
+    expect(canvas).to_have_attribute("data-artifact", "policy")
+    assert canvas.get_attribute("data-series") == "policy u0"
+    policy = job.artifact("policy").array[:, 0]
+    y0, y1 = map(float, canvas.get_attribute("data-y-range").split(","))
+    assert y0 <= policy.min() < policy.max() <= y1
+    points = page.evaluate("""import('./js/heatmap.js').then((m) =>
+        m.axisPoints({lower: -0.9, upper: 0.9, divisions: 21}))""")
+    assert points[10] == 0 and points[9] == pytest.approx(-0.09)
+
+
+def test_small_results_read_in_powers_of_ten(page, service):
+    """Found by probing (2026-12-25): a residual of 9.727e-6 read 0.000009727."""
+    open_dashboard(page, service.url)
+    shown = page.evaluate("import('./js/jobs.js').then((m) => "
+                          "[9.727e-6, -8.912e-5, 0.0125, 12.5, 1655000.5].map(m.fourDigits))")
+    assert shown == ["9.727e-6", "-8.912e-5", "0.0125", "12.5", "1.655e+6"]

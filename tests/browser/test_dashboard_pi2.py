@@ -81,7 +81,7 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
     assert len(re.sub(r"e.*|[-.]", "", shown).lstrip("0")) <= 4, shown
 
     charts = page.get_by_test_id("artifact-chart")
-    groups = ["state", "joint", "force", *(f"phase-{j}" for j in JOINTS), "cost"]
+    groups = ["state", "torque", "force", *(f"phase-{j}" for j in JOINTS), "cost"]
     expect(charts).to_have_count(len(groups))
     assert charts.evaluate_all("cs => cs.map(c => c.dataset.group)") == groups
 
@@ -117,10 +117,11 @@ def test_pi2_job_from_the_form_plots_learning_curve_and_phase_portraits(page, se
         stats = plot_pixels(canvas)
         assert stats["near"][0] > 10 and stats["xTicks"] and stats["yTicks"], (joint, stats)
 
-    torques = chart(page, "joint").get_by_test_id("chart-canvas")
+    torques = chart(page, "torque").get_by_test_id("chart-canvas")
     expect(torques).to_have_attribute("data-artifact", "test_torques")
     assert torques.get_attribute("data-series") == "q1,q2,q3,q4"
     assert torques.get_attribute("data-x-label") == "time [s]"
+    assert torques.get_attribute("data-y-label") == "torque [N*m]"   # it read "joint"
     assert torques.get_attribute("data-points") == str(job.artifact("test_torques").array.shape[0])
     # the chart's note says how the test walk ended (found by probing, 2026-12-19)
     walked = job.result["test"]["steps_walked"]
