@@ -31,10 +31,8 @@ function cell(text, testid) {
 // While a job runs its bar only moves forward: the ETA comes and goes, and a recipe's second
 // solve starts its iterations again.
 function fraction(job) {
-  if (TERMINAL.has(job.status)) {
-    shownFraction.delete(job.id);
-    return job.status === "succeeded" ? 1 : estimate(job);
-  }
+  if (job.status === "succeeded") return 1;
+  // a cancelled or failed job keeps the furthest its bar got (its last report may say less)
   const value = Math.max(shownFraction.get(job.id) || 0, estimate(job));
   shownFraction.set(job.id, value);
   return value;
