@@ -81,18 +81,29 @@ class Grid:
         return self.lower[i] + self.spacing[i] * np.arange(self.divisions[i])
 
     def within(self, i: int, lo: float, hi: float) -> np.ndarray:
-        """(divisions[i],) bool: the points of axis ``i`` in [lo, hi] (to ``EDGE``)."""
+        """(divisions[i],) bool: the points of axis ``i`` in [lo, hi] (to ``EDGE``); on a
+        periodic axis, in [lo, hi] shifted by any number of periods."""
         tol = EDGE * self.spacing[i]
         ax = self.axis(i)
-        return (ax >= lo - tol) & (ax <= hi + tol)
+        if not self.periodic[i]:
+            return (ax >= lo - tol) & (ax <= hi + tol)
+        period = self.upper[i] - self.lower[i]
+        ahead = np.mod(ax - lo, period)        # how far past lo, once round the circle
+        return (ahead <= hi - lo + tol) | (ahead >= period - tol)
 
     def has_point_in(self, i: int, lo: float, hi: float) -> bool:
-        """Whether a point of axis ``i`` lies in [lo, hi] (to ``EDGE``), without building the
-        axis (a huge grid's axis may not fit in memory)."""
+        """Whether a point of axis ``i`` lies in [lo, hi] (to ``EDGE``; shifted by any number
+        of periods on a periodic axis), without building the axis (a huge grid's axis may not
+        fit in memory)."""
         start, spacing, n = self.lower[i], self.spacing[i], self.divisions[i]
         tol = EDGE * spacing
+        if self.periodic[i]:                   # the box moved by whole periods to start there
+            shift = math.floor((lo - start) / (n * spacing)) * n * spacing
+            lo, hi = lo - shift, hi - shift
         first = math.ceil((lo - start) / spacing) if lo > start else 0
-        return any(0 <= k < n and lo - tol <= start + spacing * k <= hi + tol
+        # on a periodic axis, k = n is point 0 one period on
+        last = n if self.periodic[i] else n - 1
+        return any(0 <= k <= last and lo - tol <= start + spacing * k <= hi + tol
                    for k in (first - 1, first, first + 1))
 
     def points(self) -> np.ndarray:

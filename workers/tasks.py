@@ -204,6 +204,7 @@ def run_dp(settings: Settings, job_id: str, spec: dict, monitor: JobMonitor):
         result = solve(problem, progress=ckpts.progress(""), should_stop=monitor.should_stop,
                        initial=initial, start_iteration=start)
     summary = {"iterations": result.iterations, "residual": result.residual,
+               "residual_floor": result.residual_floor,
                "converged": bool(result.converged), "wall_s": result.wall_s,
                "states": problem.grid.size, "backups": int(result.backups),
                "backups_per_s": result.backups_per_s,

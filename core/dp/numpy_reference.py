@@ -62,6 +62,12 @@ def target_states(problem: DPProblem) -> np.ndarray:
     pts = problem.grid.points()
     tol = EDGE * problem.grid.spacing           # an edge meant to sit on a point holds it
     lo, hi = np.asarray(problem.cost.target_lower), np.asarray(problem.cost.target_upper)
+    grid = problem.grid
+    period = np.asarray(grid.upper) - np.asarray(grid.lower)
+    # a periodic coordinate moved by whole periods to the copy nearest the box's middle
+    middle = (lo + hi) / 2
+    wrapped = pts - np.round((pts - middle) / period) * period
+    pts = np.where(np.asarray(grid.periodic), wrapped, pts)
     return np.all((pts >= lo - tol) & (pts <= hi + tol), axis=1)
 
 

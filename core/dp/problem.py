@@ -210,7 +210,10 @@ class DPResult:
         time: grid.shape float32 T = −ln(1 − v), inf outside the basin (min-time only).
         iterations: sweeps run.
         residual: final max-norm change.
-        converged: residual < tolerance.
+        residual_floor: the least change the float32 table can show at its largest value
+            (one unit in its last place); a residual at or below it is rounding.
+        converged: residual < tolerance, or the residual stopped falling at residual_floor
+            or below (no sweep can bring it under a tolerance below the floor).
         wall_s: solve time in seconds, transition caching included.
         backups: state-action evaluations performed.
         cached_transitions: whether f̂ was cached.
@@ -222,6 +225,7 @@ class DPResult:
     time: np.ndarray | None
     iterations: int
     residual: float
+    residual_floor: float
     converged: bool
     wall_s: float
     backups: int

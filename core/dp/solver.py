@@ -135,7 +135,8 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
 
     eta = _Eta(problem.tolerance)
     iteration, residual = start_iteration, math.inf
-    while iteration < problem.max_iterations and residual >= problem.tolerance:
+    settling = _Settling(problem.tolerance)
+    while iteration < problem.max_iterations and not settling.done:
         _check_stop(should_stop, f"cancelled after {counted(iteration, 'sweep')}")
         sweep_started = time.perf_counter()
         if cached:
@@ -149,6 +150,7 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
                                      problem.dt, problem.substeps, chunks)
         value, value_new = value_new, value
         iteration += 1
+        settling.update(residual, value)
         if not math.isfinite(residual):
             raise SolveDiverged(f"the value table became infinite or NaN in sweep {iteration}: "
                                 "the dynamics or the cost overflow on this grid (try a smaller dt, "
@@ -159,7 +161,7 @@ def solve(problem: DPProblem, progress: Callable[[SweepProgress], None] | None =
                                    eta.update(residual, now - sweep_started), value, policy))
 
     wall = time.perf_counter() - started
-    return _result(problem, value, policy, iteration, float(residual), wall,
+    return _result(problem, value, policy, iteration, float(residual), settling.done, wall,
                    (iteration - start_iteration) * grid.size * actions.candidates_per_state, cached)
 
 
@@ -201,7 +203,30 @@ def _initial_tables(problem: DPProblem, target: np.ndarray, initial):
     return value, policy
 
 
-def _result(problem, value, policy, iterations, residual, wall, backups, cached) -> DPResult:
+def residual_floor(value: np.ndarray) -> float:
+    """One unit in the last place of the table's largest |value| (about): float32 cannot
+    store a smaller change there, so sweeps settle near this residual whatever the tolerance
+    (a value of 148 stayed at 6.7e-6 for 2000 sweeps against a tolerance of 1e-6)."""
+    return float(np.finfo(np.float32).eps) * float(np.max(np.abs(value)))
+
+
+class _Settling:
+    """Whether sweeps are done: the residual is below the tolerance, or it has reached the
+    table's rounding (at most ``residual_floor``) and made no new low for ``STALL_SWEEPS``."""
+
+    STALL_SWEEPS = 50
+
+    def __init__(self, tolerance: float):
+        self.tolerance, self.lowest, self.since, self.done = tolerance, math.inf, 0, False
+
+    def update(self, residual: float, value: np.ndarray) -> None:
+        self.lowest, self.since = (residual, 0) if residual < self.lowest else (self.lowest, self.since + 1)
+        self.done = residual < self.tolerance or (self.since >= self.STALL_SWEEPS
+                                                  and residual <= residual_floor(value))
+
+
+def _result(problem, value, policy, iterations, residual, converged, wall, backups,
+            cached) -> DPResult:
     shape = problem.grid.shape
     v = value.reshape(shape)
     basin = time_to_target = None
@@ -213,7 +238,8 @@ def _result(problem, value, policy, iterations, residual, wall, backups, cached)
         time_to_target = time_to_target.astype(np.float32)
     return DPResult(value=v, policy=policy.reshape(shape + (problem.model.action_dim,)),
                     basin=basin, time=time_to_target, iterations=iterations, residual=residual,
-                    converged=residual < problem.tolerance, wall_s=wall, backups=backups,
+                    residual_floor=residual_floor(value),
+                    converged=converged, wall_s=wall, backups=backups,
                     cached_transitions=cached)
 
 

@@ -92,6 +92,30 @@ def test_a_target_edge_on_a_grid_point_holds_that_point():
     assert target_mask(grid, MinTimeCost((0.0, 0.0), (0.05 - 1e-6, 0.0))).sum() == 1
 
 
+def test_a_target_on_a_periodic_axis_wraps_across_the_seam():
+    """Found by probing (2026-12-25): the pendulum's upright box [−π − 0.5, −π + 0.5] held the
+    points from −π up but not those below π, the same angles, so the value was lopsided
+    (|V(θ, ω) − V(−θ, −ω)| up to 0.2) in a job that reported success."""
+    from core.dp.numpy_reference import target_states
+    from core.dp.solver import target_mask
+    grid = Grid.create([-np.pi, -6], [np.pi, 6], [40, 41], [True, False])
+    theta = grid.axis(0)
+    for lo, hi in ((-np.pi - 0.5, -np.pi + 0.5), (np.pi - 0.5, np.pi + 0.5),
+                   (9 * np.pi - 0.5, 9 * np.pi + 0.5)):
+        held = target_mask(grid, MinTimeCost((lo, -0.5), (hi, 0.5))).reshape(grid.shape)
+        angles = np.sort(theta[held.any(axis=1)])
+        expected = np.sort(theta[np.abs(np.abs(theta) - np.pi) <= 0.5])
+        np.testing.assert_array_equal(angles, expected)
+        assert len(expected) == 7      # −π and three on each side of the seam
+        problem = DPProblem(get_model("pendulum").resolve({}), grid,
+                            ActionSet((-1.0,), (1.0,), (3,)), MinTimeCost((lo, -0.5), (hi, 0.5)),
+                            dt=0.05)
+        np.testing.assert_array_equal(target_states(problem), held.ravel())
+    small = Grid.create([-np.pi], [np.pi], [20], [True])
+    assert small.has_point_in(0, 3.0, 3.5)       # −π is π
+    assert not small.has_point_in(0, 0.05, 0.1)
+
+
 def test_discounted_linear_quadratic_matches_riccati():
     a, rho = 0.5, 0.5
     inst = get_model("linear").resolve({"A": [[a]], "B": [[1.0]]})
@@ -225,3 +249,24 @@ def test_cached_arrivals_on_a_periodic_axis_stay_below_its_last_point_plus_one()
     assert np.all(theta[np.isfinite(theta)] < 31) and np.any(theta == 0)
     assert solve(problem).iterations == solve(problem).iterations == 88
 
+
+
+def test_a_solve_whose_values_outgrow_the_tolerance_settles_at_the_tables_precision():
+    """Found by probing (2026-12-25): with values about 148 the float32 table cannot change
+    by less than about 1e-5, so a tolerance of 1e-6 was never met: the residual stayed at
+    6.7e-6 from sweep 1000 to 3000 and the solve reported no convergence at its limit."""
+    from core.dp.spec import problem_from_spec
+    spec = {"model": {"name": "pendulum", "params": {"alpha": 100.0}},
+            "grid": {"lower": [-np.pi, -8], "upper": [np.pi, 8], "divisions": [40, 41]},
+            "actions": {"lower": [-1.8], "upper": [1.8], "divisions": [9]},
+            "cost": {"type": "discounted", "gamma": 0.98}, "dt": 0.02, "tolerance": 1e-6,
+            "max_iterations": 3000}
+    r = solve(problem_from_spec(spec))
+    assert r.converged and r.iterations < 3000
+    assert 1e-6 <= r.residual <= r.residual_floor
+    assert r.residual_floor == pytest.approx(np.finfo(np.float32).eps * np.abs(r.value).max())
+    more = solve(problem_from_spec(dict(spec, max_iterations=r.iterations + 200)),
+                 initial=(r.value, r.policy), start_iteration=r.iterations)
+    # settled again at once, having moved by rounding only
+    assert more.converged and more.iterations - r.iterations <= 60
+    assert np.abs(more.value - r.value).max() <= r.residual_floor
