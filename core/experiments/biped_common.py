@@ -71,6 +71,7 @@ COST_PARAMS = (
 MAX_DIVISIONS = 10_000                 # points along one grid axis
 MAX_PHASE_STATES = 10**8               # nodes of one phase's grid: its problem builds arrays
 MAX_ROLLOUT_S = 1000.0                 # a rollout's length (its records grow with it)
+MAX_ROLLOUT_STEPS = 10**7              # control horizons of one rollout (records per horizon)
 COUNT_BOUNDS = {"substeps": (1, 1000), "samples": (1, 1000), "max_rounds": (1, 10**6),
                 "evaluation_sweeps": (0, 10_000), "seed": (0, 2**63 - 1)}
 
@@ -84,6 +85,11 @@ def require_counts(v: dict, axes, phase_grids) -> None:
             require_integers(v, (key,), least, most)
     if "rollout_duration" in v and not 0 < v["rollout_duration"] <= MAX_ROLLOUT_S:
         raise ValueError(f"'rollout_duration' must lie in (0, {MAX_ROLLOUT_S:g}] s")
+    if "rollout_duration" in v and "dt" in v and v["dt"] > 0 \
+            and v["rollout_duration"] / v["dt"] > MAX_ROLLOUT_STEPS:
+        raise ValueError(f"a rollout of rollout_duration / dt = {v['rollout_duration'] / v['dt']:.3g} "
+                         f"control horizons: at most {MAX_ROLLOUT_STEPS:.0e}; use a larger 'dt' "
+                         "or a shorter 'rollout_duration'")
     if "min_phase_time" in v and not 0 <= v["min_phase_time"] <= MAX_ROLLOUT_S:
         raise ValueError(f"'min_phase_time' must lie in [0, {MAX_ROLLOUT_S:g}] s")
     for g in phase_grids(v):

@@ -96,8 +96,14 @@ def check(v: dict) -> None:
     require_integers(v, ("seed",), 0)
     if not v["leg_length"] > 0:
         raise ValueError("'leg_length' must be positive (the leg rest length l0, m)")
+    if not v["fail_value"] > 0:
+        raise ValueError("'fail_value' must be positive (the solve's fail value; nodes below it "
+                         "are the basin that is fitted)")
     if v["samples"] > MAX_SAMPLES:
         raise ValueError(f"'samples' may be at most {MAX_SAMPLES:,} per phase (Ch. 4)")
+    if v["samples"] < v["max_terms"] + 2:
+        raise ValueError(f"'samples' must be at least max_terms + 2 = {int(v['max_terms']) + 2}: "
+                         "a fit of max_terms terms and a constant needs more points than weights")
     candidates = len(COM_BASIS) + len(LEG_BASIS)
     if v["max_terms"] > candidates:
         raise ValueError(f"'max_terms' may be at most {candidates}")

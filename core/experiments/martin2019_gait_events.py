@@ -118,9 +118,7 @@ def start_of(v: dict) -> tuple[int, np.ndarray]:
 
 def check(v: dict) -> None:
     bp.require_counts(v, GRID_AXES, grids)
-    first = None
-    for target in targets(v).values():
-        first = first or problem(v, target)
+    first, *_ = [problem(v, target) for target in targets(v).values()]  # each checks its own
     q, e = start_of(v)
     g = first.grids[q]
     if np.any(e < np.array(g.lower) - 1e-12) or np.any(e > np.array(g.upper) + 1e-12):

@@ -14,7 +14,7 @@ import numpy as np
 
 from core.dp.problem import ActionSet, DiscountedCost, DPProblem
 from core.dp.rollout import rollout
-from core.dp.solver import require_bounded_sweeps, solve
+from core.dp.solver import require_bounded_sweeps, solve, table_bytes
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.grid import Grid
 from core.models import get_model
@@ -47,6 +47,14 @@ def _check(v: dict) -> None:
     if not v["dt"] <= v["duration_s"] <= MAX_ROLLOUT_STEPS * v["dt"]:
         raise ValueError(f"'duration_s' must hold from 1 to {MAX_ROLLOUT_STEPS:,} steps of 'dt'")
     require_bounded_sweeps(_problem(v))     # builds the model too: its parameters' checks
+
+
+def memory(v: dict) -> int:
+    """The solve's tables and the rollouts' records: per start and step the state, the
+    torque and the energy in float64, and their float32 copies for the artifacts."""
+    starts = int(v["rollouts_theta"]) * int(v["rollouts_velocity"])
+    steps = int(round(v["duration_s"] / v["dt"])) + 1
+    return table_bytes(_problem(v)) + starts * steps * 4 * (8 + 4)
 
 
 def _problem(v: dict) -> DPProblem:
@@ -156,4 +164,5 @@ EXPERIMENT = Experiment(
     ),
     run=run,
     check=_check,
+    memory=memory,
 )

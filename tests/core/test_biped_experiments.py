@@ -59,6 +59,8 @@ def test_a_force_cost_policy_runs_and_reports_its_rollout():
       "x_dot_divisions": 6}, "no grid node"),
     ({"cost": "speed"}, "must be one of"),
     ({"leg_divisions": 2.5}, "integer"),
+    # found by probing (2026-12-25): the solve ran, then the rollout's arrays did not fit
+    ({"cost": "time", "dt": 1e-300}, "control horizons: at most 1e\\+07"),
 ])
 def test_bad_biped_specs_are_refused(params, message):
     name = "martin2019_biped_policy" if "cost" in params else "martin2019_basins"
@@ -105,7 +107,10 @@ def test_a_value_fit_recovers_a_table_built_from_its_own_basis():
 
 @pytest.mark.parametrize("params, message", [
     ({"max_terms": 8}, "least-squares fits"), ({"samples": 60000}, "at most 50,000"),
-    ({"job": ""}, "non-empty string"), ({"gait": "hopping"}, "must be one of")])
+    ({"job": ""}, "non-empty string"), ({"gait": "hopping"}, "must be one of"),
+    # found by probing (2026-12-25): these failed at run time, "only 0 finite points to fit"
+    ({"fail_value": 0}, "'fail_value' must be positive"),
+    ({"samples": 2, "max_terms": 5}, "at least max_terms \\+ 2 = 7")])
 def test_bad_fit_specs_are_refused(params, message):
     with pytest.raises(ValueError, match=message):
         get_experiment("martin2019_fit").validate({"job": "x", **params})

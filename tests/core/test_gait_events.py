@@ -286,3 +286,13 @@ def test_the_recipe_checks_its_rollout_start_and_names_its_artifacts():
     assert {"running_value_single_start", "running_policy_single_apex", "running_time_flight_apex",
             "running_rollout", "running_rollout_gait_events"} <= set(result.artifacts)
     assert result.summary["running"]["rounds"] == 2
+
+
+def test_a_recipe_for_both_targets_checks_both_at_submit():
+    """Found by probing (2026-12-25): with "both", only the walking target was checked, so a
+    grid that leaves out the running target's ż = −1 was accepted and failed at run time."""
+    experiment = get_experiment("martin2019_gait_events")
+    with pytest.raises(ValueError, match="outside the grid"):
+        experiment.validate({"target": "running", "z_dot_low": 0.0})
+    with pytest.raises(ValueError, match="outside the grid"):
+        experiment.validate({"target": "both", "z_dot_low": 0.0})

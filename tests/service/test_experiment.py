@@ -180,3 +180,17 @@ def test_bad_gait_event_specs_get_a_4xx_with_the_reason(sqlite_service):
                                                    "params": {**GAIT_EVENTS_SMALL, **params}})
             assert response.status_code == 422, (params, response.text)
             assert reason in response.text, response.text
+
+
+def test_a_pendulum_recipe_whose_rollouts_exceed_the_budget_is_refused(sqlite_service):
+    """Found by probing (2026-12-25): 1000 × 1000 rollout starts of 500 steps (about 24 GB of
+    records) were accepted; the recipe counted no memory at all."""
+    with sqlite_service.client() as http:
+        big = http.post("/v1/jobs", json={"kind": "experiment", "name": "stilman2005_pendulum",
+                                          "params": {"rollouts_theta": 1000,
+                                                     "rollouts_velocity": 1000}})
+        assert big.status_code == 422 and "experiment too large" in big.text, big.text
+    from core.experiments import get_experiment
+    experiment = get_experiment("stilman2005_pendulum")
+    default = experiment.memory(experiment.validate({}))
+    assert 1 << 20 < default < 64 << 20      # the defaults: a few MB
