@@ -140,7 +140,8 @@ def run(values: dict, progress=None, should_stop=None) -> ExperimentResult:
 
 
 def check(values: dict) -> None:
-    for key, least in (("updates", 1), ("rollouts", 1), ("test_steps", 1), ("seed", 0)):
+    # PI² weighs rollouts against each other: two at least
+    for key, least in (("updates", 1), ("rollouts", 2), ("test_steps", 1), ("seed", 0)):
         require_integers(values, (key,), least, LIMITS[key][1])     # a pi2 job's bounds
     require_integers(values, ("restarts",), 1, MAX_SEEDS)
     require_integers(values, ("average_seeds",), 0, MAX_SEEDS)
@@ -152,8 +153,6 @@ def check(values: dict) -> None:
         if twin is not None and twin not in values["scenarios"]:
             raise ValueError(f"'error_gaits_from' \"twin\" learns {gait} from {twin}'s gait: "
                              f"add {twin} to 'scenarios'")
-    if values["rollouts"] < 2:
-        raise ValueError("'rollouts' must be at least 2: PI² weighs rollouts against each other")
 
 
 EXPERIMENT = Experiment(

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from core.dp.problem import ActionSet, DiscountedCost, DPProblem
+from core.dp.problem import ActionSet, DiscountedCost, DPProblem, SolveDiverged
 from core.dp.solver import solve
 from core.experiments.base import Experiment, ExperimentResult, require_integers
 from core.grid import Grid
@@ -68,7 +68,13 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     outside = 10.0 * (v["apex_high"] - v["apex_low"]) ** 2 / (1 - v["gamma"])
     problem = DPProblem(model, grid, actions, DiscountedCost(v["gamma"], outside), dt=1.0,
                         tolerance=v["tolerance"], max_iterations=int(v["max_iterations"]))
-    result = solve(problem, progress=progress, should_stop=should_stop)
+    try:
+        result = solve(problem, progress=progress, should_stop=should_stop)
+    except SolveDiverged:
+        raise ValueError("the stride map is not finite on this grid: from some apex heights no "
+                         "landing angle in [angle_low_deg, angle_high_deg] gives a stride the "
+                         "model can complete (check speed, mass, stiffness, leg_length and the "
+                         "apex and angle ranges)") from None
 
     heights = grid.axis(0)
     dp_deg = np.degrees(result.policy[:, 0].astype(np.float64))

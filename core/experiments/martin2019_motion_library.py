@@ -106,12 +106,12 @@ def check(v: dict) -> None:
         if v[f"{k}_low"] == v[f"{k}_high"] and v[f"{k}_divisions"] > 1:
             raise ValueError(f"'{k}_low' equals '{k}_high': give {k}_divisions 1, or a range "
                              "(the starts would repeat)")
+    if not 0 < v["duration"] <= 10:
+        raise ValueError("'duration' must be in (0, 10] s")
     if not 0 <= v["min_phase_time"] <= v["duration"]:
         raise ValueError("'min_phase_time' must lie in [0, duration]")
     if not v["stance_z_low"] > 0 or not v["apex_z_low"] > 0:
         raise ValueError("apex heights must be above the ground")
-    if not 0 < v["duration"] <= 10:
-        raise ValueError("'duration' must be in (0, 10] s")
     if len(starts(v)) > 200_000:
         raise ValueError("at most 200,000 trajectories per library")
 

@@ -40,7 +40,9 @@ def _check(v: dict) -> None:
     if v["settle_window_s"] >= v["duration_s"]:
         raise ValueError("'settle_window_s' must be shorter than 'duration_s'")
     if v["theta_divisions"] * v["velocity_divisions"] > 2_000_000:
-        raise ValueError("the grid may hold at most 2,000,000 states")
+        raise ValueError(f"theta_divisions × velocity_divisions = "
+                         f"{int(v['theta_divisions'] * v['velocity_divisions']):,} grid states: at "
+                         "most 2,000,000")
     require_integers(v, ("torque_divisions",), 2, MAX_TORQUES)
     require_integers(v, ("rollouts_theta", "rollouts_velocity"), 2, MAX_ROLLOUTS_PER_AXIS)
     require_integers(v, ("max_iterations",), 1, 10**9)

@@ -81,3 +81,13 @@ def test_fig3_4_dp_policy_matches_root_finding_better_than_the_thesis():
         exp.validate({"apex_height": 2.0})
     with pytest.raises(ValueError, match="positive"):
         exp.validate({"stiffness": -1.0})
+
+
+def test_a_stride_map_that_is_not_finite_fails_with_the_recipes_own_reason():
+    """Found by probing (2026-12-25): it failed with the DP's advice to try a smaller dt or an
+    outside_value, which this recipe does not have."""
+    exp = get_experiment("martin2019_fig3_4")
+    v = exp.validate({"apex_divisions": 11, "angle_divisions": 51, "max_iterations": 50,
+                      "stiffness": 1e-300})
+    with pytest.raises(ValueError, match="stride map is not finite"):
+        exp.run(v)
