@@ -25,9 +25,10 @@ def open_dashboard(page, url):
 
 def test_job_list_follows_a_job_to_succeeded(page, service, client, spec):
     open_dashboard(page, service.url)
-    # about ten seconds of sweeps (the tolerance is out of reach, max_iterations ends it), so
+    # about ten seconds of sweeps (the tolerance is out of reach, and at dt = 1 ms the residual
+    # takes some 12 000 sweeps to reach the float32 tables' floor: max_iterations ends it), so
     # the one-second poll sees the progress move even when a busy CI machine slows each poll
-    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.001,
                 tolerance=1e-12, max_iterations=6000)
     job = client.submit(spec)
     job_row = row(page, job.id)
@@ -288,7 +289,7 @@ def test_rejected_token_asks_again(page, token_service):
 
 def test_cancel_button_stops_a_running_job(page, service, client, spec):
     spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [401, 401]},
-                dt=0.01, tolerance=1e-12, max_iterations=100000)
+                dt=0.0005, tolerance=1e-12, max_iterations=100000)
     job = client.submit(spec)
     open_dashboard(page, service.url)
     row(page, job.id).click()
@@ -333,7 +334,7 @@ def test_status_filter(page, service, client, spec, failing_job):
 
 def test_a_selected_job_the_filter_hides_keeps_updating(page, service, client, spec):
     # found by probing (2026-12-20): the detail froze at "running", Cancel still offered
-    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.001,
                 tolerance=1e-12, max_iterations=3000)
     job = client.submit(spec)
     open_dashboard(page, service.url)
@@ -402,7 +403,7 @@ def test_the_worker_note_says_why_a_queued_job_waits(page, tmp_path, spec):
 def test_the_rows_stay_the_same_elements_between_polls(page, service, client, spec):
     """Found by probing (2026-12-20): the list rebuilt every row each second, so a click
     whose press and release straddled a poll was lost (1-5 of 20)."""
-    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.01,
+    spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.001,
                 tolerance=1e-12, max_iterations=4000)
     job = client.submit(spec)                      # running: its progress cell changes each poll
     open_dashboard(page, service.url)

@@ -22,9 +22,10 @@ def make_spec():
 
 @pytest.fixture
 def slow_spec():
-    """A job that runs for minutes unless cancelled (a tolerance it never reaches)."""
+    """A job that runs for minutes unless cancelled (a tolerance it never reaches; at this dt
+    the residual takes some 25 000 sweeps to reach the float32 tables' floor)."""
     return _spec(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [401, 401]},
-                 dt=0.01, tolerance=1e-12, max_iterations=100000)
+                 dt=0.0005, tolerance=1e-12, max_iterations=100000)
 
 
 @pytest.fixture(scope="session")

@@ -233,7 +233,7 @@ def test_validation_error_lists_become_one_line():
 
 def test_events_stream_progress_until_the_end(client, make_spec):
     job = client.submit(make_spec(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [101, 101]},
-                                  dt=0.01, tolerance=1e-12, max_iterations=1500))
+                                  dt=0.001, tolerance=1e-12, max_iterations=1500))
     events = list(job.events())
     assert events and all(e["id"] == job.id for e in events)
     iterations = [(e["progress"] or {}).get("iteration") or 0 for e in events]

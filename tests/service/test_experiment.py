@@ -52,7 +52,7 @@ def test_recipe_params_of_the_wrong_form_or_size_are_refused(sqlite_service):
              ("morimoto2003_swing_leg", {"start_hip_deg": [15, 0]}, "'start_hip_deg' must be a number"),
              ("morimoto2003_swing_leg", {"trials": 1e9}, "'trials' must be an integer in [1, 1000]"),
              ("morimoto2003_swing_leg", {"second_order": 3}, "'second_order' must be 0 or 1"),
-             ("anjidani2017", {"rollouts": 10**6}, "'rollouts' must be an integer in [1, 1000]"),
+             ("anjidani2017", {"rollouts": 10**6}, "'rollouts' must be an integer in [2, 1000]"),
              ("anjidani2017", {"restarts": 10**6}, "'restarts' must be an integer in [1, 100]"),
              ("anjidani2017", {"scenarios": ["G1", "G1"]}, "names ['G1'] more than once")]
     with sqlite_service.client() as http:
