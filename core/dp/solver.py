@@ -220,9 +220,12 @@ class _Settling:
         self.tolerance, self.lowest, self.since, self.done = tolerance, math.inf, 0, False
 
     def update(self, residual: float, value: np.ndarray) -> None:
-        self.lowest, self.since = (residual, 0) if residual < self.lowest else (self.lowest, self.since + 1)
-        self.done = residual < self.tolerance or (self.since >= self.STALL_SWEEPS
-                                                  and residual <= residual_floor(value))
+        if residual < self.lowest:
+            self.lowest, self.since = residual, 0
+        else:
+            self.since += 1
+        stalled = self.since >= self.STALL_SWEEPS     # the floor is read only then
+        self.done = residual < self.tolerance or (stalled and residual <= residual_floor(value))
 
 
 def _result(problem, value, policy, iterations, residual, converged, wall, backups,

@@ -55,8 +55,11 @@ def memory(v: dict) -> int:
     """The solve's tables and the rollouts' records: per start and step the state, the
     torque and the energy in float64, and their float32 copies for the artifacts."""
     starts = int(v["rollouts_theta"]) * int(v["rollouts_velocity"])
-    steps = int(round(v["duration_s"] / v["dt"])) + 1
-    return table_bytes(_problem(v)) + starts * steps * 4 * (8 + 4)
+    return table_bytes(_problem(v)) + starts * (_rollout_steps(v) + 1) * 4 * (8 + 4)
+
+
+def _rollout_steps(v: dict) -> int:
+    return int(round(v["duration_s"] / v["dt"]))
 
 
 def _problem(v: dict) -> DPProblem:
@@ -99,7 +102,7 @@ def valley_energy_error(problem: DPProblem, value: np.ndarray, energy_desired: f
 def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
     problem = _problem(v)
     result = solve(problem, progress=progress, should_stop=should_stop)
-    steps = int(round(v["duration_s"] / v["dt"]))
+    steps = _rollout_steps(v)
     trajectories = rollout(problem, result.value, _initial_states(v), steps)
     p = problem.model.params
     e = energy(trajectories.states[:, :, 0], trajectories.states[:, :, 1], p)
