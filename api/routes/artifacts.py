@@ -115,7 +115,7 @@ def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dic
         if len(values) != len(others):
             raise HTTPException(422, f"at: give {len(others)} coordinate(s), for axes "
                                      f"{[grid_axes[k]['name'] for k in others]}")
-        return dict(zip(others, values))
+        return _on_axes(dict(zip(others, values)), grid_axes)
     indices = [_axis_index(key, grid_axes, "at") for key in named]
     if len(set(indices)) < len(indices):
         raise HTTPException(422, "at: each axis may be fixed once")
@@ -123,6 +123,20 @@ def _fixed_coordinates(at: str, grid_axes: list[dict], others: list[int]) -> dic
     if not set(fixed) <= set(others):
         raise HTTPException(422, f"at: only the axes not sliced can be fixed: "
                                  f"{[grid_axes[k]['name'] for k in others]}")
+    return _on_axes(fixed, grid_axes)
+
+
+def _on_axes(fixed: dict[int, float], grid_axes: list[dict]) -> dict[int, float]:
+    """A coordinate more than half a cell beyond a bounded axis has no nearest grid point
+    that stands for it (periodic axes wrap)."""
+    for k, x in fixed.items():
+        a = grid_axes[k]
+        if a.get("periodic", False):
+            continue
+        half = (a["upper"] - a["lower"]) / max(a["divisions"] - 1, 1) / 2
+        if not a["lower"] - half <= x <= a["upper"] + half:
+            raise HTTPException(422, f"at: {a['name']} = {x:g} lies outside its axis "
+                                     f"[{a['lower']:g}, {a['upper']:g}]")
     return fixed
 
 
@@ -140,7 +154,8 @@ def slice_2d(job_id: str, name: str, request: Request,
              at: str | None = Query(None, description="coordinates of the other axes: all of them "
                                     "in axis order ('0.5,1.2'), or some as axis:value pairs "
                                     "('theta:0.5' or '2:0.5'; the rest take their midpoint); "
-                                    "the nearest grid point is used"),
+                                    "the nearest grid point is used (a bounded axis refuses a "
+                                    "coordinate beyond half a cell of its ends)"),
              component: int = Query(0, ge=0, description="entry of a trailing axis (policy action)"),
              settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     _given_once(request, ("axes", "at", "component"))

@@ -147,11 +147,15 @@ def test_slice_at_fixes_the_other_axis(client, make_spec):
         job.slice("value", axes=(0, 2), at="x1:0.8")
     with pytest.raises(StriderError, match="every coordinate must be a number"):
         job.slice("value", axes=(0, 2), at={"x1": "middle"})
+    # within half a cell of an end (x1's points are 0.4 apart) the end point stands for it
+    assert job.slice("value", axes=(0, 2), at={"x1": 2.19})["at"] == {"x1": pytest.approx(2.0)}
     assert job.kind == "dp"
     path = f"/v1/jobs/{job.id}/artifacts/value/slice"
     for at, message in (("x2:0.5,x2:-0.5", "fixed once"), (":0.5", "axis:value pairs"),
                         ("1_0", "not a number"), ("\u0663", "not a number"),
-                        ("inf", "not a number"), ("1e999", "finite")):
+                        ("inf", "not a number"), ("1e999", "finite"),
+                        ("x2:1.3", r"x2 = 1.3 lies outside its axis \[-1, 1\]"),
+                        ("-1.3", "outside its axis")):
         with pytest.raises(StriderError, match=message):
             client.request("GET", path, params={"axes": "0,1", "at": at})
     with pytest.raises(StriderError, match="has no axis besides the grid's"):
