@@ -4,7 +4,8 @@ Reads the tables of a finished ``martin2019_basins`` or ``martin2019_biped_polic
 (``job``, ``gait`` names which solve: walking, running or policy), samples ≤ 50,000 nodes per
 phase inside the basin (value below the fail value), fits the stance stiffness or the value, removes outliers by OGK robust covariance, fits every subset of the
 Table 4.1 basis functions up to ``max_terms`` by SVD least squares and returns the best
-subset, its weights and R² for each size (``core.fitting``).
+subset, its weights and R² for each size (``core.fitting``). The leg's rest length and the
+fail value that marks the basin are the solve's own, read from the job's spec.
 
 State variables per phase: z, ẋ, ż (and l0) everywhere; in single support the stance leg's
 length l, rate l̇ and foot position relative to the mass x_foot; in double support those of
@@ -69,18 +70,28 @@ def state_variables(phase: str, axes: list[dict], l0: float) -> dict[str, np.nda
             "ld": (-foot * xd + z * zd) / l}
 
 
+def source_model(inputs: dict) -> tuple[float, float]:
+    """The rest length l0 and the fail value of the solve the tables come from: the basin is
+    where its value lies below its own fail value, and the basis reads its own l0."""
+    params = inputs["__spec__"].get("params", {})
+    return float(params.get("leg_length", 1.0)), float(params.get("fail_value", 1.0))
+
+
 def run(v: dict, progress=None, should_stop=None, inputs=None) -> ExperimentResult:
-    summary, artifacts = {"job": v["job"], "gait": v["gait"], "quantity": v["quantity"]}, {}
+    leg_length, fail_value = source_model(inputs)
+    summary = {"job": v["job"], "gait": v["gait"], "quantity": v["quantity"],
+               "leg_length": leg_length, "fail_value": fail_value}
+    artifacts = {}
     for phase in _phases(v):
         value, axes = inputs[f"{v['gait']}_value_{phase}"]
-        inside = np.asarray(value) < v["fail_value"] * (1 - 1e-4)
+        inside = np.asarray(value) < fail_value * (1 - 1e-4)
         target = np.asarray(value, dtype=np.float64)
         if v["quantity"] == "stiffness":  # the stance leg in single support, the leading leg in double
             stiffness = np.asarray(inputs[f"{v['gait']}_stiffness_{phase}"][0], dtype=np.float64)
             target = stiffness[..., 0] if phase == "single" else stiffness[..., 1]
         target = np.where(inside, target, np.nan)
         basis = list(COM_BASIS) + ([] if phase == "flight" else list(LEG_BASIS))
-        fit = fit_value_function(state_variables(phase, axes, v["leg_length"]), target, basis,
+        fit = fit_value_function(state_variables(phase, axes, leg_length), target, basis,
                                  int(v["max_terms"]), int(v["samples"]), int(v["seed"]))
         summary[phase] = {"samples": fit.samples, "kept": fit.kept,
                           "table": [{"size": len(row.terms), "r2": row.r2, "terms": list(row.terms),
@@ -94,11 +105,6 @@ def run(v: dict, progress=None, should_stop=None, inputs=None) -> ExperimentResu
 def check(v: dict) -> None:
     require_integers(v, ("max_terms", "samples"), 1)
     require_integers(v, ("seed",), 0)
-    if not v["leg_length"] > 0:
-        raise ValueError("'leg_length' must be positive (the leg rest length l0, m)")
-    if not v["fail_value"] > 0:
-        raise ValueError("'fail_value' must be positive (the solve's fail value; nodes below it "
-                         "are the basin that is fitted)")
     if v["samples"] > MAX_SAMPLES:
         raise ValueError(f"'samples' may be at most {MAX_SAMPLES:,} per phase (Ch. 4)")
     if v["samples"] < v["max_terms"] + 2:
@@ -124,8 +130,6 @@ EXPERIMENT = Experiment(
         Param("max_terms", 4, "largest model size searched exhaustively"),
         Param("samples", MAX_SAMPLES, "nodes sampled per phase (at most 50,000)"),
         Param("seed", 0, "seed of the sampling"),
-        Param("leg_length", 1.0, "leg rest length l0 of the solved model", "m"),
-        Param("fail_value", 1.0, "the solve's fail value: nodes at it are outside the basin"),
     ),
     run=run,
     check=check,

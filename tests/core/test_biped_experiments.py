@@ -80,9 +80,7 @@ def test_fits_of_a_solved_policy_give_r2_tables_with_one_best_subset_per_size(ba
     experiment = get_experiment("martin2019_fit")
     v = experiment.validate({"job": "local", "gait": "running", "max_terms": 3, "samples": 5000,
                              "quantity": quantity})
-    _, names = experiment.inputs(v)
-    inputs = {n: (basins.artifacts[n][0], basins.artifacts[n][1]) for n in names}
-    out = experiment.run(v, inputs=inputs).summary
+    out = experiment.run(v, inputs=_fit_inputs(experiment, v, basins, COARSE)).summary
     for phase in ("single", "double"):
         table = out[phase]["table"]
         assert [row["size"] for row in table] == [1, 2, 3]
@@ -90,6 +88,32 @@ def test_fits_of_a_solved_policy_give_r2_tables_with_one_best_subset_per_size(ba
         assert all(0 <= a <= b <= 1 for a, b in zip(r2, r2[1:]))  # nested best subsets
         assert 0 < out[phase]["kept"] <= out[phase]["samples"] <= 5000
         assert set(table[-1]["weights"]) == {"1", *table[-1]["terms"]}
+
+
+def _fit_inputs(experiment, v, basins, source_params):
+    _, names = experiment.inputs(v)
+    return {**{n: (basins.artifacts[n][0], basins.artifacts[n][1]) for n in names},
+            "__spec__": {"kind": "experiment", "name": "martin2019_basins", "params": source_params}}
+
+
+def test_a_fit_takes_the_basin_and_the_leg_length_from_the_solve_it_reads(basins):
+    """Found by probing (2026-12-25): the fit had its own leg_length and fail_value, 1.0 unless
+    given, so a solve with other values was fitted with the wrong basis and basin."""
+    experiment = get_experiment("martin2019_fit")
+    v = experiment.validate({"job": "local", "gait": "running", "max_terms": 1, "samples": 5000,
+                             "quantity": "value"})
+    own = experiment.run(v, inputs=_fit_inputs(experiment, v, basins, COARSE)).summary
+    assert (own["leg_length"], own["fail_value"]) == (1.0, 1.0)
+    # a fail value above every node: the nodes of the fail value count as basin too
+    wide = experiment.run(v, inputs=_fit_inputs(experiment, v, basins,
+                                                {**COARSE, "fail_value": 2.0})).summary
+    assert wide["fail_value"] == 2.0
+    assert own["flight"]["samples"] < wide["flight"]["samples"] <= 7 * 21 * 21   # all sampled
+    short = experiment.run(v, inputs=_fit_inputs(experiment, v, basins,
+                                                 {**COARSE, "leg_length": 0.9})).summary
+    assert short["leg_length"] == 0.9
+    with pytest.raises(ValueError, match=r"no parameter\(s\) \['leg_length'\]"):
+        experiment.validate({"job": "x", "leg_length": 0.9})
 
 
 def test_a_value_fit_recovers_a_table_built_from_its_own_basis():
@@ -108,8 +132,7 @@ def test_a_value_fit_recovers_a_table_built_from_its_own_basis():
 @pytest.mark.parametrize("params, message", [
     ({"max_terms": 8}, "least-squares fits"), ({"samples": 60000}, "at most 50,000"),
     ({"job": ""}, "non-empty string"), ({"gait": "hopping"}, "must be one of"),
-    # found by probing (2026-12-25): these failed at run time, "only 0 finite points to fit"
-    ({"fail_value": 0}, "'fail_value' must be positive"),
+    # found by probing (2026-12-25): this failed at run time, "only 0 finite points to fit"
     ({"samples": 2, "max_terms": 5}, "at least max_terms \\+ 2 = 7")])
 def test_bad_fit_specs_are_refused(params, message):
     with pytest.raises(ValueError, match=message):

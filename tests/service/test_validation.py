@@ -140,8 +140,8 @@ RECIPE_CASES = {
     "learnings that keep more than the budget": ({"kind": "experiment", "name": "anjidani2017",
                                                   "params": {"updates": 100_000, "rollouts": 1000,
                                                              "restarts": 100}}, "GiB"),
-    "a leg of no length": ({"kind": "experiment", "name": "martin2019_fit",
-                            "params": {"job": "j", "leg_length": 0}}, "leg_length"),
+    "a fit's own leg length (it reads the solve's)": ({"kind": "experiment", "name": "martin2019_fit",
+                            "params": {"job": "j", "leg_length": 0.9}}, "leg_length"),
     # found by probing (2026-12-20): each was accepted and ran
     "a negative least phase time": ({"kind": "experiment", "name": "martin2019_motion_library",
                                      "params": {"job": "j", "min_phase_time": -1}},
