@@ -74,7 +74,8 @@ PARAMS = tuple(
     Param("start_z", 1.05, "rollout start height (single support: leg vertical, l = z)", "m"),
     Param("start_x_dot", 1.0, "rollout start forward speed", "m/s"),
     Param("start_z_dot", 0.0, "rollout start vertical speed (single_start only)", "m/s"),
-    Param("rollout_duration", 3.0, "length of each rollout", "s"),
+    Param("rollout_duration", 3.0, "length of each rollout: whole intervals between gait "
+          "events, until one ends at or past it", "s"),
 )
 
 

@@ -56,6 +56,11 @@ def _build(v: dict) -> ModelInstance:
             raise ValueError(f"pendulum parameter '{key}' must be positive")
     if v["damping"] < 0 or v["alpha"] < 0:
         raise ValueError("pendulum parameters 'damping' and 'alpha' must be non-negative")
+    least = -v["mass"] * v["gravity"] * v["com_length"]
+    if v["energy_desired"] < least:
+        raise ValueError(f"pendulum parameter 'energy_desired' ({v['energy_desired']:g} J) lies "
+                         f"below the least energy a state has, -m g l = {least:.4g} J (hanging "
+                         f"at rest)")
     params = np.array([v["mass"], v["com_length"], v["inertia"], v["gravity"], v["damping"],
                        v["alpha"], v["energy_desired"]], dtype=np.float64)
     m, l, inertia, g, b = v["mass"], v["com_length"], v["inertia"], v["gravity"], v["damping"]

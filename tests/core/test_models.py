@@ -78,6 +78,8 @@ def test_pendulum_energy_is_conserved_without_torque_or_damping():
     ("pendulum", {"mass": -1.0}, "positive"),
     ("pendulum", {"wings": 2}, "no parameter"),
     ("pendulum", {"mass": float("inf")}, "finite"),
+    # found by probing (2026-12-25): no state has this energy, the recipe still ran
+    ("pendulum", {"energy_desired": -1.5}, r"below the least energy a state has, -m g l = -1.299"),
     ("linear", {"A": [[0, 1]]}, "square"),
     ("linear", {"A": [[0] * 7] * 7, "B": [[1]] * 7}, "1 to 6"),
     ("linear", {"B": [[1], [0], [0]]}, r"A. \(2x2\) and .B. \(3x1\) do not match"),

@@ -113,7 +113,8 @@ def _in_target(s: np.ndarray, t) -> bool:
 
 
 def rollout(tables: EventTables, surface: int, encoding, duration: float = 3.0) -> EventRollout:
-    """Roll out for ``duration`` s from ``encoding`` of gait-event ``surface``."""
+    """Roll out from ``encoding`` of gait-event ``surface`` until an interval between gait
+    events ends at or past ``duration`` s (a policy acts once per interval)."""
     p = tables.problem
     e = np.asarray(encoding, dtype=np.float64)
     g = p.grids[surface] if surface in (0, 1, 2) else None
