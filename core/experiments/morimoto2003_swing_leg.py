@@ -71,6 +71,10 @@ def run_policy(p, result, dt):
     return x, u
 
 
+def _mean(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
 def _sample_sd(values: list[float]) -> float | None:
     """The trials' sample standard deviation; one trial has none (None, not 0)."""
     return float(np.std(values, ddof=1)) if len(values) > 1 else None
@@ -113,21 +117,24 @@ def run(v: dict, progress=None, should_stop=None) -> ExperimentResult:
         with stages.naming_cancels():
             designs[m] = design(v, nominal_x, nominal_u, m == "minimax", should_stop)
     stages.begin("the trials")
+    # a design whose gains are NaN has no local policy to run (its stop says why)
+    runnable = [m for m in METHODS if m == "pd" or np.isfinite(designs[m].gains).all()]
     deviation, cost = {m: [] for m in METHODS}, {m: [] for m in METHODS}
-    diverged = {m: 0 for m in METHODS}
+    diverged = {m: 0 for m in runnable}
     for n, p in enumerate(trial_legs(v)):
         stages.check(f"{n} trials run")
-        for m in METHODS:
+        for m in runnable:
             x, u = run_pd(p, path, kp, kd, dt) if m == "pd" else run_policy(p, designs[m], dt)
             diverged[m] += first_non_finite(x) is not None
             deviation[m].append(float(np.degrees(np.abs(x[-1, :2] - goal).sum())))
             cost[m].append(float(np.mean(np.sum(u * u, axis=1))))
     # a trial that diverged makes its controller's means NaN (null in the summary): "diverged"
-    # says how many did
-    summary = {"table7": {m: float(np.mean(deviation[m])) for m in METHODS},
-               "table8": {m: float(np.mean(cost[m])) for m in METHODS},
+    # says how many did; a design without a policy has no trials (null, listed in "no_policy")
+    summary = {"table7": {m: _mean(deviation[m]) for m in METHODS},
+               "table8": {m: _mean(cost[m]) for m in METHODS},
                "table7_sd": {m: _sample_sd(deviation[m]) for m in METHODS},
-               "diverged": diverged, "steps": steps,
+               "diverged": diverged, "no_policy": [m for m in METHODS if m not in runnable],
+               "steps": steps,
                "designs": {m: design_summary(r) for m, r in designs.items()}}
     model, timed = MODELS["swing_leg"], {"dt": dt}
     artifacts = {"nominal_x": (nominal_x, state_axes(model, steps + 1), timed),

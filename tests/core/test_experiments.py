@@ -43,6 +43,16 @@ def test_experiment_params_are_validated():
     assert all(e.describe()["params"] for e in EXPERIMENTS.values())
 
 
+def test_a_swing_leg_design_without_a_policy_runs_no_trials_and_says_so():
+    """Found by probing (2026-12-25): its NaN gains ran as trials that all 'diverged'."""
+    exp = get_experiment("morimoto2003_swing_leg")
+    s = exp.run(exp.validate({"trials": 2, "max_iterations": 30, "G": 0.01, "raise_G": 0})).summary
+    assert s["no_policy"] == ["minimax"] and "no local policy" in s["designs"]["minimax"]["stop"]
+    assert s["table7"]["minimax"] is None and s["table8"]["minimax"] is None
+    assert s["diverged"] == {"pd": 0, "ddp": 0}
+    assert s["table7"]["ddp"] > 0 and s["table7_sd"]["ddp"] is not None
+
+
 def test_the_swing_leg_spread_is_a_sample_sd_and_one_trial_has_none():
     exp = get_experiment("morimoto2003_swing_leg")
     one = exp.run(exp.validate({"trials": 1})).summary
