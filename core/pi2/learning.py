@@ -224,11 +224,17 @@ def passes(stats: dict, test_steps: int) -> bool:
             and stats["nec4"] and stats["nec5"])
 
 
-def noiseless_costs(settings: Settings, thetas: np.ndarray, x0: np.ndarray, chunk: int = 256):
-    """The noiseless learning-phase cost of each of ``thetas`` (n, 4, L+1) from ``x0``."""
+def noiseless_costs(settings: Settings, thetas: np.ndarray, x0: np.ndarray,
+                    should_stop: Callable[[], bool] | None = None):
+    """The noiseless learning-phase cost of each of ``thetas`` (n, 4, L+1) from ``x0``, walked
+    K at a time: an update's walks are what the memory check counts, and ``should_stop()``
+    is asked between them."""
     template, p, weights = make_ctrl(settings, thetas[0]), plant_params(settings), settings.weights()
-    out = []
+    out, chunk = [], settings.rollouts
     for lo in range(0, len(thetas), chunk):
+        if should_stop is not None and should_stop():
+            raise LearningStopped(f"cancelled after {counted(settings.updates, 'update')}, while "
+                                  f"costing their gaits ({lo} of {len(thetas)} walked)")
         w = walk_all(settings, make_ctrls(template, thetas[lo:lo + chunk]), x0, p, settings.steps,
                      max_impacts(settings), settings.impact_dt, np.inf)
         Q, phi = rollout_costs(w, weights, settings.steps)
@@ -239,10 +245,10 @@ def noiseless_costs(settings: Settings, thetas: np.ndarray, x0: np.ndarray, chun
 def cheapest_passing(result: LearningResult,
                      should_stop: Callable[[], bool] | None = None) -> Passing:
     """Test a learning's Θs from its final x0, cheapest first, until one passes the test phase.
-    ``should_stop()`` is asked before each test walk: with long test walks the search can take
-    longer than the learning."""
+    ``should_stop()`` is asked while they are costed and before each test walk: the search
+    can take longer than the learning."""
     settings, start = result.settings, time.perf_counter()
-    costs = noiseless_costs(settings, result.thetas, result.x0)
+    costs = noiseless_costs(settings, result.thetas, result.x0, should_stop)
     for n, u in enumerate(np.argsort(costs, kind="stable")):
         if should_stop is not None and should_stop():
             raise LearningStopped(f"cancelled after {counted(settings.updates, 'update')}, while testing "

@@ -226,7 +226,8 @@ def result_artifacts(result: LearningResult, test_walk: Walks | None = None, pre
         "learning_curve": (result.curve, [updates], {}),
         "rollout_costs": (result.rollout_costs,
                           [{"name": "update", "unit": "", "divisions": s.updates},
-                           {"name": "rollout", "unit": "", "divisions": s.rollouts}], {}),
+                           {"name": "rollout", "unit": "", "divisions": s.rollouts}],
+                          {"first_update": 1}),   # row k: the noisy rollouts of update k + 1
         "rho": (result.rho, [{"name": "update", "unit": "", "divisions": s.updates}],
                 {"first_update": 1}),         # ρ[k] drew the noise of update k + 1
         "x0": (result.x0, [{"name": "state", "unit": "", "divisions": 10,

@@ -1,6 +1,7 @@
 """PI²-WG (Anjidani et al. 2017): the update of Table 1 against a literal transcription, the
 Sec. 7.1 cost terms, the scenarios, the spec checks and a short learning run."""
 
+import dataclasses
 import json
 import math
 import pathlib
@@ -241,14 +242,23 @@ def test_passing_takes_the_cheapest_theta_whose_test_walk_passes():
     result.passing = found
     assert result.gait_update == order[3] and result.gait_cost == found.cost
 
-    asked = []
+    def stop_at_ask(n):
+        asked = []
 
-    def stop_after_two_walks():
-        asked.append(1)
-        return len(asked) > 2
-    stopped = r"while testing their gaits \(2 of 4 tested\)"
-    with pytest.raises(learning.LearningStopped, match=stopped):
-        learning.cheapest_passing(result, stop_after_two_walks)
+        def should_stop():
+            asked.append(1)
+            return len(asked) == n
+        return should_stop
+    # asked once for the costing (one chunk of K = 10 walks), then before each test walk
+    with pytest.raises(learning.LearningStopped, match=r"while testing their gaits \(2 of 4 tested\)"):
+        learning.cheapest_passing(result, stop_at_ask(4))
+    # found by probing (2026-12-25): the costing of every Θ heard no cancel, and walked 256
+    # at a time where the memory check counts an update's K
+    pairs = dataclasses.replace(settings, rollouts=2)
+    np.testing.assert_array_equal(learning.noiseless_costs(pairs, thetas, x0), costs)
+    result.settings = pairs
+    with pytest.raises(learning.LearningStopped, match=r"while costing their gaits \(2 of 4 walked\)"):
+        learning.cheapest_passing(result, stop_at_ask(2))
 
 
 def test_a_slip_just_after_a_strike_adds_no_sample_and_fails_the_test():
@@ -404,6 +414,8 @@ def test_a_short_learning_run_is_reproducible():
     assert arrays["theta"][0].shape == (5, 4, 7) and arrays["learning_curve"][0].shape == (5,)
     assert arrays["gait"][1][0]["units"] == ["rad"] * 4
     assert arrays["x0"][1][0]["units"] == ["rad"] * 5 + ["rad/s"] * 5
+    # row k of both is update k + 1's, where theta's and the curve's row k is Θ[k]'s
+    assert arrays["rollout_costs"][2] == arrays["rho"][2] == {"first_update": 1}
 
 
 def test_gait_statistics_count_the_instant_after_each_strike():
