@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import sys
 from pathlib import Path
@@ -30,6 +31,8 @@ def _progress_text(job: dict) -> str:
         text = f"it {prog['iteration']}"
     elif prog.get("update") is not None:   # a pi2 job
         text = f"update {prog['update']}"
+    elif prog.get("stage") is not None:    # a recipe run in stages
+        return f"stage {prog.get('stage_index', 0) + 1}/{prog.get('stages', '?')}: {prog['stage']}"
     else:
         return ""
     if prog.get("residual") is not None:
@@ -43,20 +46,35 @@ def read_spec(source: str) -> dict:
     """The job spec in file ``source`` ("-": standard input); UsageError if unreadable."""
     where = "standard input" if source == "-" else source
     try:
-        text = sys.stdin.read() if source == "-" else Path(source).read_text()
-        return json.loads(text)
+        text = sys.stdin.read() if source == "-" else Path(source).read_text(encoding="utf-8-sig")
+        return json.loads(text.removeprefix("\ufeff"), parse_constant=_no_constant)
     except OSError as exc:
         raise UsageError(f"cannot read the spec file {where}: {exc.strerror or exc}") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (UnicodeDecodeError, ValueError) as exc:     # JSONDecodeError is a ValueError
         raise UsageError(f"the spec in {where} is not JSON: {exc}") from None
 
 
+def _no_constant(name: str):
+    """Python's json reads NaN and Infinity, which JSON has not (nor can a request carry)."""
+    raise ValueError(f"{name} is not a JSON number")
+
+
 def cmd_submit(client: Client, args) -> int:
-    job = client.submit(read_spec(args.spec))
-    print(job.id)
-    if args.wait:
+    return _submitted(client.submit(read_spec(args.spec)), args)
+
+
+def _submitted(job, args) -> int:
+    """Print the job's id, then with --wait its result; Ctrl-C stops the waiting, not the job."""
+    try:
+        print(job.id, flush=True)
+        if not args.wait:
+            return 0
         job.wait(progress=not args.quiet, timeout=args.timeout)
-        _print_json(job.result)
+    except KeyboardInterrupt:
+        print(f"\nstopped waiting; job {job.id} goes on (strider cancel {job.id} stops it)",
+              file=sys.stderr)
+        return 130
+    _print_json(job.result)
     return 0
 
 
@@ -73,15 +91,12 @@ def cmd_experiment(client: Client, args) -> int:
             print(f"error: parameter '{item}' must be key=value", file=sys.stderr)
             return 2
         try:
-            params[key] = json.loads(raw)
-        except json.JSONDecodeError:
+            params[key] = json.loads(raw, parse_constant=_no_constant)
+        except ValueError as exc:
+            if raw.strip() in ("NaN", "Infinity", "-Infinity"):
+                raise UsageError(f"parameter '{key}': {exc}") from None
             params[key] = raw
-    job = client.run_experiment(args.name, **params)
-    print(job.id)
-    if args.wait:
-        job.wait(progress=not args.quiet, timeout=args.timeout)
-        _print_json(job.result)
-    return 0
+    return _submitted(client.run_experiment(args.name, **params), args)
 
 
 def _print_table(header: tuple, rows: list[tuple]) -> None:
@@ -120,9 +135,10 @@ def cmd_show(client: Client, args) -> int:
 
 
 def cmd_cancel(client: Client, args) -> int:
-    job = client.job(args.id).cancel()
-    status = job.data.get("status")
-    if status in ("succeeded", "failed"):
+    job = client.job(args.id)
+    before = job.data.get("status")
+    status = job.cancel().data.get("status")
+    if status in ("succeeded", "failed") or before == "cancelled":
         print(f"{job.id}: {status} already, nothing to cancel")
     else:               # a queued job is cancelled at once, a running one at its next check
         print(f"{job.id}: {'cancel requested (running)' if status == 'running' else status}")
@@ -141,11 +157,14 @@ def cmd_download(client: Client, args) -> int:
     artifact = client.job(args.id).artifact(args.name)
     fmt = args.format or ("json" if (args.output or "").endswith(".json") else "npy")
     out = args.output or f"{args.id}-{args.name}.{fmt}"
+    if fmt == "npy":            # through a buffer: np.save seeks, which a pipe cannot
+        buffer = io.BytesIO()
+        np.save(buffer, artifact.array)
+        data = buffer.getvalue()
+    else:
+        data = artifact_json(artifact).encode()
     with open(out, "wb") as f:              # the name as given: np.save would append .npy
-        if fmt == "npy":
-            np.save(f, artifact.array)
-        else:
-            f.write(artifact_json(artifact).encode())
+        f.write(data)
     print(f"{out}: {artifact.array.dtype} {list(artifact.array.shape)} ({fmt})")
     return 0
 
@@ -223,7 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="strider", description=__doc__,
         epilog="exit status: 0 done, 1 refused by the service or the job failed, 2 bad input "
-               "on the command line, 3 --wait ran past --timeout")
+               "on the command line, 3 --wait ran past --timeout, 130 interrupted (Ctrl-C; a job "
+               "waited for goes on)")
     parser.add_argument("--url", help="service address (env STRIDER_URL, "
                         "default http://127.0.0.1:8000)")
     parser.add_argument("--token", help="API token (env STRIDER_API_TOKEN)")
@@ -315,6 +335,9 @@ def main(argv: list[str] | None = None) -> int:
     except (StriderError, OSError) as exc:        # OSError: a download's path
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from typing import Iterator
 
 import httpx
 
-from strider.errors import StriderError, detail_message
+from strider.errors import StriderError, detail_message, short_text
 from strider.job import Job, segment
 
 DEFAULT_URL = "http://127.0.0.1:8000"
@@ -27,8 +27,14 @@ class Client:
     def __init__(self, url: str | None = None, token: str | None = None, timeout: float = 30.0):
         self.url = (url or os.environ.get("STRIDER_URL") or DEFAULT_URL).rstrip("/")
         token = token if token is not None else os.environ.get("STRIDER_API_TOKEN")
+        if token and not (token.isascii() and token.isprintable()):
+            raise StriderError("the API token must be printable ASCII text (an HTTP header "
+                               "carries it)")
         headers = {"Authorization": f"Bearer {token}"} if token else {}
-        self._http = httpx.Client(base_url=self.url, headers=headers, timeout=timeout)
+        try:
+            self._http = httpx.Client(base_url=self.url, headers=headers, timeout=timeout)
+        except httpx.InvalidURL as exc:
+            raise StriderError(f"the service address {self.url!r} is not a URL: {exc}") from None
 
     def __enter__(self) -> "Client":
         return self
@@ -53,8 +59,21 @@ class Client:
                     raise StriderError(f"cannot reach {self.url}: {exc}") from exc
             except httpx.HTTPError as exc:
                 raise StriderError(f"cannot reach {self.url}: {exc}") from exc
+            except httpx.InvalidURL as exc:
+                raise StriderError(f"not a URL: {self.url}{path}: {exc}") from None
         _raise_for(response)
         return response
+
+    def request_json(self, method: str, path: str, **kwargs):
+        """``request``, and its body read as JSON: a StriderError where it is not JSON (the
+        address is some other web service)."""
+        response = self.request(method, path, **kwargs)
+        try:
+            return response.json()
+        except ValueError:
+            raise StriderError(f"{self.url}{path} answered {response.status_code} with "
+                               f"something that is not JSON ({short_text(response.text)!r}): "
+                               f"is this a Strider service?", response.status_code) from None
 
     @contextmanager
     def stream(self, method: str, path: str, **kwargs) -> Iterator[httpx.Response]:
@@ -71,7 +90,7 @@ class Client:
 
     def get_json(self, path: str, **params):
         params = {k: v for k, v in params.items() if v is not None}
-        return self.request("GET", path, params=params).json()
+        return self.request_json("GET", path, params=params)
 
     def health(self) -> dict:
         return self.get_json("/v1/health")
@@ -108,7 +127,13 @@ class Client:
 
     def submit(self, spec: dict) -> Job:
         """Queue a job; the returned ``Job`` is not waited for."""
-        body = self.request("POST", "/v1/jobs", json=spec).json()
+        try:
+            json.dumps(spec, allow_nan=False)
+        except ValueError:
+            raise StriderError("the spec holds NaN or Infinity, which JSON cannot carry") from None
+        except TypeError as exc:
+            raise StriderError(f"the spec is not JSON data: {exc}") from None
+        body = self.request_json("POST", "/v1/jobs", json=spec)
         return Job(self, body["id"], body)
 
     def jobs(self, status: str | None = None, kind: str | None = None,
@@ -158,4 +183,5 @@ def _raise_for(response: httpx.Response) -> None:
         body = response.json()
     except ValueError:
         body = response.text
-    raise StriderError(detail_message(response.status_code, body), response.status_code)
+    raise StriderError(detail_message(response.status_code, body), response.status_code,
+                       body if isinstance(body, (dict, list)) else None)

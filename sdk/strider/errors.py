@@ -9,12 +9,15 @@ class StriderError(Exception):
     Attributes:
         status: HTTP status code, or None when no response came back.
         message: the server's explanation (its ``detail``), readable as is.
+        body: the error response's JSON body (``GET /v1/health``'s 503 says there which
+            check failed), or None.
     """
 
-    def __init__(self, message: str, status: int | None = None):
+    def __init__(self, message: str, status: int | None = None, body=None):
         super().__init__(f"{status}: {message}" if status else message)
         self.status = status
         self.message = message
+        self.body = body
 
 
 class JobFailed(StriderError):
@@ -29,8 +32,15 @@ class WaitTimeout(StriderError, TimeoutError):
     """``Job.wait`` ran out of time before the job finished."""
 
 
+def short_text(text: str, limit: int = 200) -> str:
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
 def detail_message(status: int, body) -> str:
-    """Turn a FastAPI error body (``detail`` as text or a list of pydantic errors) into text."""
+    """Turn a FastAPI error body (``detail`` as text or a list of pydantic errors) into text;
+    another JSON object (the health check's) as its text entries, "key: value; …"."""
+    if isinstance(body, dict) and "detail" not in body:
+        return "; ".join(f"{k}: {v}" for k, v in body.items() if isinstance(v, str)) or f"HTTP {status}"
     detail = body.get("detail", body) if isinstance(body, dict) else body
     if isinstance(detail, list):
         parts = []

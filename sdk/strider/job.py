@@ -112,7 +112,8 @@ class Job:
     @property
     def result(self) -> dict | None:
         """The result summary (iterations, residual, wall_s, states, ...) once finished."""
-        if self.data.get("result") is None and self.data.get("status") not in TERMINAL:
+        summary_view = "result" not in self.data       # a listing's view="summary" leaves it out
+        if summary_view or (self.data["result"] is None and self.data.get("status") not in TERMINAL):
             self.refresh()
         return self.data.get("result")
 
@@ -123,7 +124,7 @@ class Job:
         return self.data.get("artifacts") or []
 
     def cancel(self) -> "Job":
-        body = self.client.request("POST", f"{self._path}/cancel").json()
+        body = self.client.request_json("POST", f"{self._path}/cancel")
         if isinstance(body, dict) and "status" in body:
             self.data.update(body)
         return self
@@ -131,7 +132,7 @@ class Job:
     def delete(self) -> int:
         """Remove this finished job and its artifacts from the service; returns the bytes
         freed. A queued or running job is refused (409): cancel it first."""
-        return self.client.request("DELETE", self._path).json()["bytes_freed"]
+        return self.client.request_json("DELETE", self._path)["bytes_freed"]
 
     def wait(self, progress: bool = True, timeout: float | None = None,
              poll: float = 0.5, outage: float = 60.0) -> "Job":
@@ -159,6 +160,10 @@ class Job:
                     down_since = down_since or time.monotonic()
                     if time.monotonic() - down_since > outage:
                         raise
+                    if deadline is not None and time.monotonic() >= deadline:
+                        raise WaitTimeout(f"job {self.id}: the service has not answered for "
+                                          f"{time.monotonic() - down_since:.0f} s, and the "
+                                          f"{timeout} s timeout is over ({exc})") from exc
                     bar.set_postfix({"status": "service unreachable"}, refresh=True)
                     time.sleep(poll)
                     continue
@@ -245,8 +250,11 @@ class Job:
                 rows: bool = True) -> dict:
         """The motion-library trajectory whose start is nearest to ``state`` = (z, ẋ, ż):
         ``index``, ``distance``, ``start``, and its ``rows`` (time, x, z, ẋ, ż, phase)."""
-        params = {"state": ",".join(repr(float(v)) for v in state), "phase": phase,
-                  "rows": str(bool(rows)).lower()}
+        try:
+            coordinates = ",".join(repr(float(v)) for v in state)
+        except (TypeError, ValueError) as exc:
+            raise StriderError(f"state={state!r}: give three numbers, z, ẋ and ż ({exc})") from None
+        params = {"state": coordinates, "phase": phase, "rows": str(bool(rows)).lower()}
         return self.client.get_json(f"{self._path}/library/nearest", **params)
 
 

@@ -4,12 +4,13 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from strider import cli
+from strider import Client, cli
 
 REPO = Path(__file__).resolve().parents[2]
 STRIDER = Path(sys.executable).with_name("strider")
@@ -166,6 +167,49 @@ def test_an_unreadable_spec_file_exits_2_with_a_message(service, tmp_path):
     assert proc.stderr.startswith(f"error: the spec in {broken} is not JSON: ")
     proc = run("mjcf", "swing_leg", "--params", "bad", url=service.url, check=False)
     assert proc.returncode == 2 and proc.stderr.startswith("error: --params: not JSON")
+
+
+def test_nan_a_byte_order_mark_and_an_interrupted_wait(service, tmp_path, make_spec, slow_spec):
+    """Found by probing (2026-12-25): NaN in a spec or a parameter, and Ctrl-C during --wait,
+    ended in tracebacks; a spec file with a byte-order mark was 'not JSON'."""
+    nan = tmp_path / "nan.json"
+    nan.write_text('{"kind": "dp", "dt": NaN}')
+    proc = run("submit", str(nan), url=service.url, check=False)
+    assert proc.returncode == 2 and "NaN is not a JSON number" in proc.stderr
+    proc = run("experiment", "morimoto2003_swing_leg", "dt=Infinity", url=service.url, check=False)
+    assert proc.returncode == 2 and "'dt': Infinity is not a JSON number" in proc.stderr
+    bom = tmp_path / "bom.json"
+    bom.write_bytes(b"\xef\xbb\xbf" + json.dumps(make_spec()).encode())
+    assert len(run("submit", str(bom), url=service.url).stdout.strip()) > 0
+    slow = tmp_path / "slow.json"
+    slow.write_text(json.dumps(slow_spec))
+    full_env = {k: v for k, v in os.environ.items() if not k.startswith("STRIDER_")}
+    waiting = subprocess.Popen([str(STRIDER), "--url", service.url, "submit", str(slow), "--wait",
+                                "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, env=full_env)
+    job_id = waiting.stdout.readline().strip()
+    time.sleep(1.0)
+    waiting.send_signal(2)     # SIGINT, as Ctrl-C sends
+    out, err = waiting.communicate(timeout=60)
+    assert waiting.returncode == 130 and "Traceback" not in err
+    assert f"stopped waiting; job {job_id} goes on (strider cancel {job_id} stops it)" in err
+    assert json.loads(run("show", job_id, url=service.url).stdout)["status"] in ("queued", "running")
+    run("cancel", job_id, url=service.url)
+    with Client(service.url, token="") as c:
+        for _ in range(240):
+            if c.job(job_id).status() == "cancelled":
+                break
+            time.sleep(0.5)
+    # found by the same probe: a second cancel read "cancelled", like the first
+    assert run("cancel", job_id, url=service.url).stdout.strip() == \
+        f"{job_id}: cancelled already, nothing to cancel"
+
+
+def test_download_to_a_pipe(service, finished_job):
+    """Found by probing (2026-12-25): np.save seeks, so -o /dev/stdout into a pipe failed."""
+    proc = subprocess.run(f"{STRIDER} --url {service.url} download {finished_job['id']} value "
+                          f"-o /dev/stdout | cat", shell=True, capture_output=True, timeout=180)
+    assert proc.returncode == 0 and proc.stdout.startswith(b"\x93NUMPY"), proc.stderr
 
 
 def test_bad_spec_exits_1_with_the_server_message(service, tmp_path, make_spec):

@@ -343,3 +343,66 @@ def test_a_get_on_a_connection_the_server_closed_is_sent_again():
             assert [m for m, _ in seen] == [b"GET", b"GET", b"GET", b"POST"]   # sent once
     finally:
         server.close()
+
+
+def test_wait_keeps_its_timeout_while_the_service_is_down(make_spec):
+    """Found by probing (2026-12-25): wait(timeout=2) waited out the 15 s outage allowance and
+    raised the outage's error, not WaitTimeout."""
+    job = Job(Client("http://127.0.0.1:9", timeout=1), "some-id", {"spec": make_spec()})
+    started = time.monotonic()
+    with pytest.raises(WaitTimeout, match="has not answered .* the 1.0 s timeout is over"):
+        job.wait(progress=False, poll=0.1, timeout=1.0, outage=15.0)
+    assert time.monotonic() - started < 5
+
+
+def test_what_no_request_can_carry_is_a_strider_error(make_spec):
+    """Found by probing (2026-12-25): each raised httpx's or Python's own exception."""
+    with pytest.raises(StriderError, match="printable ASCII"):
+        Client("http://127.0.0.1:9", token="é")
+    with pytest.raises(StriderError, match="not a URL"):
+        Client("http://[::1", timeout=1).models()
+    with pytest.raises(StriderError, match="NaN or Infinity"):
+        Client("http://127.0.0.1:9", timeout=1).submit(make_spec(dt=float("nan")))
+    with pytest.raises(StriderError, match="z, ẋ and ż"):
+        Job(Client("http://127.0.0.1:9", timeout=1), "some-id", {}).nearest(["a", 1, 2])
+
+
+def test_an_answer_that_is_not_json_or_an_error_without_detail_reads_plainly():
+    """Found by probing (2026-12-25): a 200 page of HTML (another web service at the address)
+    raised JSONDecodeError; a 503 health body became the repr of a dict."""
+    from http.server import BaseHTTPRequestHandler, HTTPServer
+
+    class Answer(BaseHTTPRequestHandler):
+        def do_GET(self):
+            health = self.path.startswith("/v1/health")
+            body = (b'{"status": "degraded", "database": "ok", "broker": "error: down"}' if health
+                    else b"<html>a captive portal</html>")
+            self.send_response(503 if health else 200)
+            self.send_header("Content-Type", "application/json" if health else "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    server = HTTPServer(("127.0.0.1", 0), Answer)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        client = Client(f"http://127.0.0.1:{server.server_port}", timeout=5)
+        with pytest.raises(StriderError, match="is not JSON .*a captive portal.*is this a Strider service"):
+            client.jobs()
+        with pytest.raises(StriderError) as err:
+            client.health()
+        assert err.value.status == 503
+        assert err.value.message == "status: degraded; database: ok; broker: error: down"
+        assert err.value.body["broker"] == "error: down"
+    finally:
+        server.shutdown()
+
+
+def test_a_job_from_a_summary_listing_fetches_its_result(client, finished_job):
+    """Found by probing (2026-12-25): its result read None, its artifacts were fetched."""
+    job = next(j for j in client.all_jobs(view="summary") if j.id == finished_job["id"])
+    assert "result" not in job.data
+    assert job.result == finished_job["result"]
