@@ -43,6 +43,12 @@ def _grid(spec: dict, model) -> Grid:
                     for i in range(d)]
     elif len(periodic) != d or not all(isinstance(p, bool) for p in periodic):
         raise ValueError(f"grid.periodic needs {d} booleans")
+    for i in range(d):
+        # an axis wraps at upper − lower, and the model's angle turns at 2π
+        if periodic[i] and model.periodic[i] and abs(upper[i] - lower[i] - 2 * math.pi) > 1e-6:
+            raise ValueError(f"grid.periodic: axis {i} is an angle of the model, which wraps at "
+                             f"2π; as a periodic axis it must span one full turn (upper − lower "
+                             f"= {2 * math.pi:.10g}), not {upper[i] - lower[i]:.10g}")
     try:
         return Grid(lower, upper, tuple(int(n) if n == int(n) else n for n in divisions),
                     tuple(periodic))

@@ -55,8 +55,10 @@ export async function request(method, path, body) {
     if (token) return request(method, path, body);
   }
   if (!response.ok) {
+    // the body is read once, as text: a failed response.json() would have used it up
+    const text = await response.text().catch(() => "");
     let parsed;
-    try { parsed = await response.json(); } catch { parsed = await response.text().catch(() => ""); }
+    try { parsed = JSON.parse(text); } catch { parsed = text.slice(0, 300); }
     throw new ApiError(response.status, detailText(parsed, response.status));
   }
   return response;

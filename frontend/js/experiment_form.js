@@ -90,6 +90,7 @@ export class ExperimentForm {
   }
 
   spec() {
+    if (!this.experiment) throw new Error("the experiments are still loading; try again in a moment");
     return { kind: "experiment", name: this.experiment.name, params: this.changed() };
   }
 

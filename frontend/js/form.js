@@ -8,14 +8,27 @@ const $ = (sel, root = document) => root.querySelector(sel);
 const num = (name, value, attrs = {}) =>
   el("input", { type: "number", step: "any", name, value: String(value), required: true, ...attrs });
 
+const isMatrix = (v) => Array.isArray(v) && v.length > 0 && Array.isArray(v[0]) && v[0].length > 0;
+
 // Linear models take their dimensions from A (n×n) and B (n×m).
 function dimensions(model, params) {
   let n = model.state_dim, m = model.action_dim;
   try {
-    if (params.A) n = JSON.parse(params.A).length;
-    if (params.B) m = JSON.parse(params.B)[0].length;
+    const A = params.A && JSON.parse(params.A), B = params.B && JSON.parse(params.B);
+    if (isMatrix(A)) n = A.length;
+    if (isMatrix(B)) m = B[0].length;
   } catch { /* keep the model's defaults until the JSON parses */ }
   return [n, m];
+}
+
+// JSON.parse reads 1e400 as Infinity, which JSON.stringify would send as null.
+const allFinite = (v) => (Array.isArray(v) ? v.every(allFinite) : typeof v !== "number" || Number.isFinite(v));
+
+// A hidden section's inputs are left out of the submission and of the browser's checks: an
+// invalid one would block the form with no message where the user can see it.
+function showSection(section, visible) {
+  section.hidden = !visible;
+  section.querySelectorAll("input, select, textarea").forEach((i) => { i.disabled = !visible; });
 }
 
 // Input names are `${prefix}-${field}-${i}`; rows without model names read x0, x1 / u0, u1.
@@ -69,6 +82,9 @@ export class JobForm {
   renderModel() {
     const model = this.model;
     if (!model) return;
+    const error = $("[data-testid=form-error]", this.form);   // one about the models not loaded
+    error.textContent = "";
+    error.hidden = true;
     $("[data-testid=model-description]", this.form).textContent = model.description || "";
     const rows = model.params.map((p) => el("label", { class: "param" },
       el("span", {}, p.unit ? `${p.name} [${p.unit}]` : p.name),
@@ -100,8 +116,9 @@ export class JobForm {
     // The model's suggested box when the dimensions are the described ones, else ±3 (±π if periodic).
     const given = (b, k, i) => (b && b.lower.length === k ? { lower: b.lower[i], upper: b.upper[i] } : null);
     const round = (b) => ({ lower: Number(b.lower.toFixed(6)), upper: Number(b.upper.toFixed(6)) });
-    const span = (i) => round(given(model.state_bounds, n, i)
-      || (periodic(i) ? { lower: -Math.PI, upper: Math.PI } : { lower: -3, upper: 3 }));
+    // a periodic axis keeps ±π whole: its period is upper − lower, which must be 2π
+    const span = (i) => (periodic(i) ? { lower: -Math.PI, upper: Math.PI }
+      : round(given(model.state_bounds, n, i) || { lower: -3, upper: 3 }));
     $("[data-testid=grid-axes]", this.form).replaceChildren(table(
       ["state", "lower", "upper", "divisions", "periodic"],
       axisRows("grid", n, names, units, (i) => ({ ...span(i), divisions: 41, periodic: periodic(i) })), "grid-table"));
@@ -122,13 +139,13 @@ export class JobForm {
 
   renderCost() {
     const type = $("[name=cost-type]", this.form).value;
-    $("[data-testid=cost-min-time]", this.form).hidden = type !== "min_time";
-    $("[data-testid=cost-discounted]", this.form).hidden = type !== "discounted";
+    showSection($("[data-testid=cost-min-time]", this.form), type === "min_time");
+    showSection($("[data-testid=cost-discounted]", this.form), type === "discounted");
   }
 
   renderActionMode() {
     const sampled = $("[name=action-mode]", this.form).value === "sampled";
-    $("[data-testid=action-sampling]", this.form).hidden = !sampled;
+    showSection($("[data-testid=action-sampling]", this.form), sampled);
     this.form.querySelectorAll("[name^=action-divisions-]").forEach((i) => { i.disabled = sampled; });
   }
 
@@ -141,9 +158,14 @@ export class JobForm {
 
   spec() {
     const f = this.form.elements;
+    if (!this.model) throw new Error("the models are still loading; try again in a moment");
     const params = {};
     for (const [name, text] of Object.entries(this.paramText())) {
       try { params[name] = JSON.parse(text); } catch { throw new Error(`parameter ${name}: not valid JSON (${text})`); }
+      if (!allFinite(params[name])) throw new Error(`parameter ${name}: ${text} is not a finite number`);
+      if ((name === "A" || name === "B") && this.model.name === "linear" && !isMatrix(params[name])) {
+        throw new Error(`parameter ${name}: a matrix is a list of rows, e.g. ${name === "A" ? "[[0, 1], [0, 0]]" : "[[0], [1]]"}`);
+      }
     }
     const n = this.stateDim, m = this.actionDim;
     const actions = { lower: this.values("action", "lower", m), upper: this.values("action", "upper", m) };

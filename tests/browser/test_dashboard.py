@@ -108,6 +108,46 @@ def test_bad_input_shows_the_server_error(page, service, client):
     expect(error).to_be_hidden()
 
 
+def test_the_form_ignores_hidden_sections_and_says_what_is_wrong(page, service, client):
+    """Found by probing (2026-12-25): an invalid input in a hidden section blocked the form
+    without a word; 1e400 went as null, B = [1] dropped the action table, a text/plain 500
+    read "HTTP 500" and a pendulum angle's ±π was rounded to ±3.141593."""
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=model-select]", "linear")
+    page.select_option("[data-testid=action-mode]", "sampled")
+    page.fill("[name=action-samples]", "0")
+    page.select_option("[data-testid=action-mode]", "grid")
+    page.fill("[name=grid-divisions-0]", "21")
+    page.fill("[name=grid-divisions-1]", "21")
+    before = {j.id for j in client.jobs()}
+    page.click("[data-testid=submit-button]")
+    expect(page.get_by_test_id("detail-title")).to_have_text(re.compile(r"succeeded$"), timeout=60000)
+    created = [j for j in client.jobs() if j.id not in before]
+    assert len(created) == 1 and created[0].data["spec"]["actions"]["divisions"] == [3]
+    error = page.get_by_test_id("form-error")
+    for name, text, message in (("param-B", "[1]", "parameter B: a matrix is a list of rows"),
+                                ("param-A", "[[1e400, 0], [0, 0]]", "parameter A: [[1e400, 0], [0, 0]] is not a finite number")):
+        page.fill(f"[name={name}]", text)
+        page.dispatch_event(f"[name={name}]", "change")
+        page.click("[data-testid=submit-button]")
+        expect(error).to_contain_text(message)
+        expect(page.locator("[name^=action-lower-]")).to_have_count(1)
+        page.fill(f"[name={name}]", "[[0], [1]]" if name == "param-B" else "[[0, 1], [0, 0]]")
+    page.fill("[name=dt]", "")
+    page.click("[data-testid=submit-button]")
+    assert page.eval_on_selector("[name=dt]", "i => i.validity.valueMissing")   # the browser asks
+    page.fill("[name=dt]", "0.05")
+    page.route("**/v1/jobs", lambda route: route.fulfill(status=500, content_type="text/plain",
+                                                       body="Internal Server Error")
+               if route.request.method == "POST" else route.continue_())
+    page.click("[data-testid=submit-button]")
+    expect(error).to_have_text("Internal Server Error")
+    page.unroute("**/v1/jobs")
+    assert len([j for j in client.jobs() if j.id not in before]) == 1
+    page.select_option("[data-testid=model-select]", "pendulum")
+    assert float(page.input_value("[name=grid-upper-0]")) == 3.141592653589793
+
+
 def test_form_follows_the_chosen_model(page, service, client):
     open_dashboard(page, service.url)
     pendulum = next(m for m in client.models() if m["name"] == "pendulum")

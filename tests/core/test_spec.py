@@ -39,6 +39,13 @@ def test_pendulum_angle_wraps_by_default_only_over_a_full_turn():
     assert problem_from_spec(spec).grid.periodic == (True, False)
     spec["grid"]["lower"][0] = -1.0
     assert problem_from_spec(spec).grid.periodic == (False, False)
+    # found by probing (2026-12-25): the dashboard's checkbox made a 4.14 rad span periodic,
+    # so the angle wrapped there; an axis that is not the model's angle may wrap where it likes
+    spec["grid"]["periodic"] = [True, False]
+    with pytest.raises(ValueError, match=r"must span one full turn \(upper − lower = 6.283185307\), not 4.141592654"):
+        problem_from_spec(spec)
+    spec["grid"]["periodic"] = [False, True]
+    assert problem_from_spec(spec).grid.periodic == (False, True)
 
 
 @pytest.mark.parametrize("path,value,message", [
