@@ -11,6 +11,7 @@ from fastapi import Depends, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError, ProgrammingError
 
 from api import requeue
 from api.deps import require_token
@@ -51,6 +52,21 @@ async def artifact_missing(_request: Request, exc: ArtifactMissing) -> JSONRespo
     return JSONResponse({"detail": str(exc)}, status_code=410)
 
 
+async def database_unavailable(_request: Request, exc: DBAPIError) -> JSONResponse:
+    """A database that is down, or has no tables yet, is the service's state, not a fault in
+    the request: 503 with the reason, where FastAPI would answer a bare 500."""
+    text = str(exc.orig if exc.orig is not None else exc).strip()
+    first = text.splitlines()[0][:200] if text else type(exc).__name__
+    missing = any(word in first.lower() for word in ("no such table", "does not exist"))
+    if isinstance(exc, ProgrammingError) and not missing:       # a fault of ours, not its state
+        log.error("database error: %s", text)
+        return JSONResponse({"detail": "internal error (a database statement failed)"}, status_code=500)
+    reason = ("the job database is not migrated (strider serve migrates it at start; or "
+              "alembic upgrade head)" if missing else "the job database cannot be reached")
+    log.warning("%s: %s", reason, first)
+    return JSONResponse({"detail": f"{reason}: {first}"}, status_code=503)
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     settings.ensure_dirs()
@@ -75,6 +91,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(HeadAsGet)
     app.add_exception_handler(RequestValidationError, validation_error)
     app.add_exception_handler(ArtifactMissing, artifact_missing)
+    for unavailable in (OperationalError, InterfaceError, ProgrammingError):
+        app.add_exception_handler(unavailable, database_unavailable)
     app.include_router(health.router)
     guarded = [Depends(require_token)]
     for router in (models.router, jobs.router, artifacts.router, library.router, workers.router):

@@ -3,6 +3,7 @@ whether any worker will take the jobs it queues, and which job each one runs."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -57,9 +58,27 @@ def name_taken(session: Session, process: Process, stale_s: float) -> Worker | N
     """Another live process under ``process``'s name: the two would be told apart nowhere
     (a job records its worker's name), so a second one must not start."""
     cutoff = utcnow() - timedelta(seconds=stale_s)
-    return session.scalars(select(Worker).where(
+    rows = session.scalars(select(Worker).where(
         Worker.name == process.name, Worker.beat_at >= cutoff,
-        ~((Worker.host == process.host) & (Worker.pid == process.pid)))).first()
+        ~((Worker.host == process.host) & (Worker.pid == process.pid)))).all()
+    # a row of this host whose process has exited is no live worker, however fresh its beat
+    # (a worker killed and restarted under its name at once was refused for 10 s)
+    return next((w for w in rows if not (w.host == process.host and process_exited(w.pid))), None)
+
+
+def process_exited(pid: int) -> bool:
+    """Whether process ``pid`` of this host has exited (a zombie not yet reaped has too)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:                 # alive, another user's
+        return False
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rpartition(")")[2].split()[0] in ("Z", "X")
+    except (OSError, IndexError):
+        return False
 
 
 def live(session: Session, stale_s: float, queue: str | None = None) -> list[dict]:

@@ -12,7 +12,10 @@ import sys
 
 def _exit_at_once(signum, _frame) -> None:
     # Until Celery installs its own handlers (while the kernels load), a SIGTERM or SIGINT
-    # still unwinds through main's finally, so the worker leaves the registry.
+    # still unwinds through main's finally, so the worker leaves the registry. The flag
+    # stops it after the warm-up where the exit was swallowed (in a C callback).
+    from workers.monitor import SHUTTING_DOWN
+    SHUTTING_DOWN.set()
     raise SystemExit(128 + signum)
 
 

@@ -72,9 +72,20 @@ def _refuse_a_pool_of_several(worker) -> None:
 def _warm_up(**_kwargs) -> None:
     # Compile (or load from Numba's cache) every kernel before the first job arrives; the
     # worker registry says "starting" meanwhile.
+    # Celery logs and forgets an exception of this receiver, and a SIGTERM raised inside
+    # Numba's compiler callbacks can be swallowed: either way the worker would go on to take
+    # jobs. A failed warm-up, or a stop asked for during it, ends the worker instead.
     from core.warm_up import warm_up
     log.info("warming up the solver kernels")
-    warm_up()
+    try:
+        warm_up()
+    except Exception:
+        log.exception("warming up the solver kernels failed; the worker stops")
+        raise SystemExit(1) from None
+    finally:
+        if SHUTTING_DOWN.is_set():
+            log.info("asked to stop while warming up; the worker stops")
+            raise SystemExit(143)
 
 
 @worker_ready.connect

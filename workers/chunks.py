@@ -62,15 +62,7 @@ def _abandoned(path: Path, live: set[str] | None, grace_s: float) -> bool:
 def _exited(where: str) -> bool:
     """Whether the claim's "host pid" names a process of this host that is gone."""
     host, _, pid = where.rpartition(" ")
-    if host != socket.gethostname() or not pid.isdigit():
-        return False
-    try:
-        os.kill(int(pid), 0)
-    except ProcessLookupError:
-        return True
-    except PermissionError:                 # alive, another user's
-        return False
-    return False
+    return host == socket.gethostname() and pid.isdigit() and worker_registry.process_exited(int(pid))
 
 
 def _claim(path: Path, worker: str, live: set[str] | None = None, grace_s: float = 0.0) -> bool:

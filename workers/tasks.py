@@ -5,10 +5,12 @@ from __future__ import annotations
 import logging
 import os
 import socket
+import time
 import traceback
 from contextlib import contextmanager
 
 import numpy as np
+from sqlalchemy.exc import InterfaceError, OperationalError
 
 from storage import artifacts, jobs
 from storage.db import session_for
@@ -80,31 +82,59 @@ def execute(settings: Settings, job_id: str, worker: str) -> str:
         # logged once its files are gone, so that the line means the attempt left nothing
         log.warning("job %s was taken over by another worker; this attempt stopped", job_id)
         return status
-    with session_for(settings.database_url) as session:
-        if status == "interrupted":
+    if status == "interrupted":
+        with session_for(settings.database_url) as session:
             jobs.release(session, job_id, worker)
             log.info("worker shutting down: job %s handed back to the queue", job_id)
             _send_again(settings, session, job_id)
-            return status
-        try:
-            owned = jobs.finish(session, job_id, worker, status, result=jsonable(result),
-                                error=error, progress=monitor.latest, artifacts=entries)
-        except Exception as exc:  # noqa: BLE001 — e.g. a summary the database cannot store
-            session.rollback()
-            log.exception("recording the outcome of job %s failed", job_id)
-            status = "failed"
-            owned = jobs.finish(session, job_id, worker, status,
-                                error=f"recording the result failed: {type(exc).__name__}: {exc}")
-        if not owned:  # the checkpoint now belongs to the worker that took the job over
-            artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
-            log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
-            return status
+        return status
+    try:
+        owned = _record(settings, job_id, worker, status, result=jsonable(result), error=error,
+                        progress=monitor.latest, artifacts=entries)
+    except UNREACHABLE:
+        # the job stays running with no heartbeat: once stale, another worker resumes it
+        # from its checkpoint (this attempt's files are its own folder's, removed then)
+        log.exception("job %s: its outcome (%s) could not be recorded; the database stayed "
+                      "unreachable", job_id, status)
+        return "unrecorded"
+    except Exception as exc:  # noqa: BLE001 — e.g. a summary the database cannot store
+        log.exception("recording the outcome of job %s failed", job_id)
+        status = "failed"
+        owned = _record(settings, job_id, worker, status,
+                        error=f"recording the result failed: {type(exc).__name__}: {exc}")
+    if not owned:  # the checkpoint now belongs to the worker that took the job over
+        artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
+        log.warning("job %s was taken over by another worker; outcome %s dropped", job_id, status)
+        return status
     checkpoint.remove_all(settings.artifact_dir, job_id)
     remove_other_attempts(settings, job_id, attempt)
     if status != "succeeded":       # arrays written before a failure are registered nowhere
         artifacts.remove_tree(settings.artifact_dir, attempt_folder(job_id, attempt))
         artifacts.remove_tree(settings.artifact_dir, f"{job_id}/{chunks.folder_name}")  # unmerged chunks
     return status
+
+
+# what a database that is down, restarting or dropping connections raises: no fault of the job
+UNREACHABLE = (OperationalError, InterfaceError)
+RECORD_PATIENCE_S = 120.0
+
+
+def _record(settings: Settings, job_id: str, worker: str, status: str, **fields) -> bool:
+    """``jobs.finish`` in a session of its own, tried again while the database cannot be
+    reached (up to RECORD_PATIENCE_S, or until the worker is told to stop): an outage at the
+    moment a job ends would otherwise throw its result away."""
+    deadline, delay = time.monotonic() + RECORD_PATIENCE_S, 0.5
+    while True:
+        try:
+            with session_for(settings.database_url) as session:
+                return jobs.finish(session, job_id, worker, status, **fields)
+        except UNREACHABLE as exc:
+            if time.monotonic() + delay > deadline or SHUTTING_DOWN.is_set():
+                raise
+            log.warning("job %s: the database is unreachable (%s); recording its outcome again "
+                        "in %.1f s", job_id, str(exc).splitlines()[0][:200], delay)
+            time.sleep(delay)
+            delay = min(2 * delay, 10.0)
 
 
 class JobLost(Exception):

@@ -14,15 +14,25 @@ from sqlalchemy import text
 from api.deps import get_settings
 from api.routes.workers import RegistryUnreadable, live_workers
 from storage.db import get_engine
+from storage.migrate import current_revision, head_revision
 from storage.queue import ping
 from storage.settings import Settings
 
 router = APIRouter(tags=["health"])
 
 
+class NotMigrated(Exception):
+    """The database answers but holds another schema than this code's."""
+
+
 def _check_db(url: str) -> None:
     with get_engine(url).connect() as conn:
         conn.execute(text("SELECT 1"))
+        at = current_revision(conn)
+    if at != head_revision():
+        raise NotMigrated(f"the schema is at revision {at or 'none (no tables)'}, this service "
+                          f"needs {head_revision()} (strider serve migrates at start; or "
+                          f"alembic upgrade head)")
 
 
 @router.get("/v1/health")

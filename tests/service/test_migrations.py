@@ -78,3 +78,44 @@ def keeps_its_jobs(url: str) -> None:
         row = conn.execute(text("SELECT status, attempts, retries FROM jobs")).one()
     assert tuple(row) == ("succeeded", 2, 0)
     engine.dispose()
+
+
+def test_services_migrating_one_empty_database_at_once_all_start():
+    """Found by probing (2026-12-25): two launchers on one empty Postgres database both
+    created alembic_version, and one died of a duplicate key (2 of 3 tries)."""
+    import subprocess
+    import sys
+
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[2]
+    for _ in range(3):
+        with fresh_pg_schema() as url:
+            code = f"from storage.migrate import upgrade; upgrade({url!r})"
+            runs = [subprocess.Popen([sys.executable, "-c", code], cwd=repo,
+                                     stderr=subprocess.PIPE, text=True) for _ in range(3)]
+            for run in runs:
+                assert run.wait(timeout=120) == 0, run.stderr.read()
+            assert {"jobs", "workers"} <= set(inspect(create_engine(url)).get_table_names())
+
+
+def test_health_names_a_database_that_is_not_migrated(tmp_path):
+    """Found by probing (2026-12-25): health said ok on an empty database, while every job
+    endpoint answered a bare 500."""
+    from fastapi.testclient import TestClient
+
+    from api.app import create_app
+    from storage.settings import Settings
+
+    settings = Settings(data_dir=tmp_path)
+    with TestClient(create_app(settings)) as http:
+        health = http.get("/v1/health")
+        assert health.status_code == 503
+        assert "the schema is at revision none (no tables)" in health.json()["database"]
+        for method, path in (("GET", "/v1/jobs"), ("GET", "/v1/jobs/abc"), ("POST", "/v1/jobs")):
+            answer = http.request(method, path, json={"kind": "experiment",
+                                                      "name": "morimoto2003_swing_leg"})
+            assert answer.status_code == 503, (path, answer.text)
+            assert answer.json()["detail"].startswith("the job database is not migrated")
+        upgrade(settings.database_url)
+        assert http.get("/v1/health").json()["database"] == "ok"

@@ -69,6 +69,22 @@ def test_a_name_is_one_live_process_and_each_process_removes_only_its_own_row(se
     assert worker_registry.live(session, stale_s=60) == []
 
 
+def test_a_name_whose_process_on_this_host_has_exited_is_free_at_once(session):
+    """Found by probing (2026-12-25): a worker killed with -9 and restarted under its name a
+    second later was refused for 10 s, "in use by a live worker"."""
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    worker_registry.beat(session, process("w", gone.pid, host="here"), "ready")
+    assert worker_registry.name_taken(session, process("w", 2, host="here"), stale_s=60) is None
+    # another host's process cannot be looked at: its fresh row holds the name
+    assert worker_registry.name_taken(session, process("w", 2, host="there"), stale_s=60).pid == gone.pid
+    zombie = subprocess.Popen([sys.executable, "-c", "pass"])   # exited, not yet reaped
+    worker_registry.beat(session, process("z", zombie.pid, host="here"), "ready")
+    time.sleep(0.5)
+    assert worker_registry.name_taken(session, process("z", 3, host="here"), stale_s=60) is None
+    zombie.wait()
+
+
 def test_live_workers_show_the_job_they_run_and_only_their_queue(session):
     for name, pid, queue in (("a", 1, "q"), ("b", 2, "q"), ("c", 3, "other")):
         worker_registry.beat(session, process(name, pid, queue), "ready")
