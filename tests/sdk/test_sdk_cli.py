@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -186,10 +187,13 @@ def test_nan_a_byte_order_mark_and_an_interrupted_wait(service, tmp_path, make_s
     full_env = {k: v for k, v in os.environ.items() if not k.startswith("STRIDER_")}
     waiting = subprocess.Popen([str(STRIDER), "--url", service.url, "submit", str(slow), "--wait",
                                 "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, env=full_env)
+                               text=True, env=full_env,
+                               # a shell's background job (CI's) ignores SIGINT, and so would
+                               # the command: as from a terminal, it takes the default
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     job_id = waiting.stdout.readline().strip()
     time.sleep(1.0)
-    waiting.send_signal(2)     # SIGINT, as Ctrl-C sends
+    waiting.send_signal(signal.SIGINT)     # as Ctrl-C sends
     out, err = waiting.communicate(timeout=60)
     assert waiting.returncode == 130 and "Traceback" not in err
     assert f"stopped waiting; job {job_id} goes on (strider cancel {job_id} stops it)" in err
