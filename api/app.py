@@ -57,7 +57,8 @@ async def database_unavailable(_request: Request, exc: DBAPIError) -> JSONRespon
     the request: 503 with the reason, where FastAPI would answer a bare 500."""
     text = str(exc.orig if exc.orig is not None else exc).strip()
     first = text.splitlines()[0][:200] if text else type(exc).__name__
-    missing = any(word in first.lower() for word in ("no such table", "does not exist"))
+    low = first.lower()       # SQLite's and PostgreSQL's words for a table not there
+    missing = "no such table" in low or ("relation" in low and "does not exist" in low)
     if isinstance(exc, ProgrammingError) and not missing:       # a fault of ours, not its state
         log.error("database error: %s", text)
         return JSONResponse({"detail": "internal error (a database statement failed)"}, status_code=500)

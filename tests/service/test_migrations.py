@@ -1,5 +1,6 @@
 """The Alembic migrations create (and drop) the tables on SQLite and Postgres."""
 
+import pytest
 from sqlalchemy import create_engine, inspect
 
 from storage.migrate import upgrade
@@ -99,15 +100,23 @@ def test_services_migrating_one_empty_database_at_once_all_start():
             assert {"jobs", "workers"} <= set(inspect(create_engine(url)).get_table_names())
 
 
-def test_health_names_a_database_that_is_not_migrated(tmp_path):
+@pytest.mark.parametrize("database", ["sqlite", "postgres"])
+def test_health_names_a_database_that_is_not_migrated(tmp_path, database):
     """Found by probing (2026-12-25): health said ok on an empty database, while every job
     endpoint answered a bare 500."""
+    import contextlib
+
+    with (fresh_pg_schema() if database == "postgres" else contextlib.nullcontext(None)) as url:
+        _unmigrated_then_migrated(tmp_path, url)
+
+
+def _unmigrated_then_migrated(tmp_path, url):
     from fastapi.testclient import TestClient
 
     from api.app import create_app
     from storage.settings import Settings
 
-    settings = Settings(data_dir=tmp_path)
+    settings = Settings(data_dir=tmp_path, **({"database_url": url} if url else {}))
     with TestClient(create_app(settings)) as http:
         health = http.get("/v1/health")
         assert health.status_code == 503
