@@ -51,6 +51,7 @@ export class ExperimentForm {
     this.form = form;
     this.onSubmitted = onSubmitted;
     this.experiments = [];
+    this.inputs = new Map();     // recipe name → its parameter rows, kept with what was typed
     form.addEventListener("submit", (e) => { e.preventDefault(); this.submit(); });
     form.addEventListener("invalid", () => this.showError(""), true);   // as in SpecForm
     $("[name=experiment]", form).addEventListener("change", () => this.render());
@@ -72,11 +73,15 @@ export class ExperimentForm {
     if (!experiment) return;
     this.showError("");
     $("[data-testid=experiment-description]", this.form).textContent = experiment.description || "";
-    $("[data-testid=experiment-params]", this.form).replaceChildren(...experiment.params.map((p) =>
-      el("label", { class: "param", "data-param": p.name },
-        el("span", {}, p.unit ? `${p.name} [${p.unit}]` : p.name),
-        paramInput(p),
-        el("small", {}, p.description || ""))));
+    // built once per recipe: switching to another and back keeps what was typed
+    if (!this.inputs.has(experiment.name)) {
+      this.inputs.set(experiment.name, experiment.params.map((p) =>
+        el("label", { class: "param", "data-param": p.name },
+          el("span", {}, p.unit ? `${p.name} [${p.unit}]` : p.name),
+          paramInput(p),
+          el("small", {}, p.description || ""))));
+    }
+    $("[data-testid=experiment-params]", this.form).replaceChildren(...this.inputs.get(experiment.name));
   }
 
   // The parameters whose inputs no longer hold the default.

@@ -178,6 +178,21 @@ def test_a_job_id_parameter_is_plain_text(page, service, client):
     assert len(client.jobs()) == before
 
 
+def test_switching_recipes_and_back_keeps_what_was_typed(page, service, client):
+    """Found by probing (2026-12-25): every switch rebuilt the form from the defaults."""
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=experiment-select]", "martin2019_fit")
+    param(page, "job").fill("my-solve")
+    param(page, "max_terms").fill("3")
+    page.select_option("[data-testid=experiment-select]", "morimoto2003_swing_leg")
+    expect(param(page, "trials")).to_have_value("10")
+    page.select_option("[data-testid=experiment-select]", "martin2019_fit")
+    expect(param(page, "job")).to_have_value("my-solve")
+    expect(param(page, "max_terms")).to_have_value("3")
+    expect(page.locator("[data-testid=experiment-params] [data-param]")).to_have_count(
+        len(next(e for e in client.experiments() if e["name"] == "martin2019_fit")["params"]))
+
+
 def test_a_list_of_choices_is_a_multiple_select(page, service, client):
     """anjidani2017's ``scenarios``: every gait selected by default, the user's subset sent."""
     open_dashboard(page, service.url)
