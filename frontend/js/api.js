@@ -5,9 +5,11 @@ const TOKEN_KEY = "strider.token";
 let askForToken = async () => null;
 
 export class ApiError extends Error {
-  constructor(status, message) {
+  // detail: the body's pydantic error list, when it has one (each with its field's `loc`)
+  constructor(status, message, detail = null) {
     super(message);
     this.status = status;
+    this.detail = detail;
   }
 }
 
@@ -59,7 +61,8 @@ export async function request(method, path, body) {
     const text = await response.text().catch(() => "");
     let parsed;
     try { parsed = JSON.parse(text); } catch { parsed = text.slice(0, 300); }
-    throw new ApiError(response.status, detailText(parsed, response.status));
+    const list = parsed && Array.isArray(parsed.detail) ? parsed.detail : null;
+    throw new ApiError(response.status, detailText(parsed, response.status), list);
   }
   return response;
 }

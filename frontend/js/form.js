@@ -56,6 +56,20 @@ function table(headers, rows, testid) {
   return el("table", { class: "axes", testid }, el("tr", {}, ...headers.map((h) => el("th", {}, h))), ...rows);
 }
 
+// The input a pydantic error's loc (["body", "dp", "grid", "upper", 1]) names on this form.
+function inputName(loc) {
+  const path = loc.filter((p) => p !== "body" && p !== "dp" && p !== "min_time" && p !== "discounted");
+  const [head, field, i] = path;
+  const axes = { grid: "grid", actions: "action" };
+  if (head in axes && typeof i === "number") return `${axes[head]}-${field}-${i}`;
+  if (head === "cost" && field === "target" && typeof path[3] === "number") return `target-${path[2]}-${path[3]}`;
+  if (head === "cost" && field === "gamma") return "gamma";
+  if (head === "actions" && (field === "samples" || field === "seed")) return `action-${field}`;
+  if (head === "model" && field === "params" && i !== undefined) return `param-${i}`;
+  if (head === "max_iterations") return "max-iterations";
+  return ["dt", "tolerance"].includes(head) ? head : null;
+}
+
 export class JobForm {
   constructor(form, onSubmitted) {
     this.form = form;
@@ -149,6 +163,15 @@ export class JobForm {
     this.form.querySelectorAll("[name^=action-divisions-]").forEach((i) => { i.disabled = sampled; });
   }
 
+  // The fields the service's 422 names are marked (a red outline), the form's first focused.
+  markFields(errors) {
+    const inputs = errors.map((e) => inputName(e.loc || [])).map((n) => n && this.form.elements[n])
+      .filter((i) => i && !i.disabled)
+      .sort((a, b) => (a.compareDocumentPosition(b) & Node.DOCUMENT_POSITION_FOLLOWING ? -1 : 1));
+    inputs.forEach((i) => i.setAttribute("aria-invalid", "true"));
+    if (inputs.length) inputs[0].focus();      // the first in the form's order
+  }
+
   values(prefix, field, count, parse = Number) {
     return Array.from({ length: count }, (_, i) => {
       const input = this.form.elements[`${prefix}-${field}-${i}`];
@@ -197,12 +220,14 @@ export class JobForm {
     error.hidden = true;
     const button = $("[data-testid=submit-button]", this.form);
     button.disabled = true;
+    this.form.querySelectorAll("[aria-invalid]").forEach((i) => i.removeAttribute("aria-invalid"));
     try {
       const job = await submitJob(this.spec());
       this.onSubmitted(job);
     } catch (e) {
       error.textContent = e.message;
       error.hidden = false;
+      this.markFields(e.detail || []);
     } finally {
       button.disabled = false;
     }

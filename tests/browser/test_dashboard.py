@@ -136,12 +136,24 @@ def test_the_form_ignores_hidden_sections_and_says_what_is_wrong(page, service, 
     page.fill("[name=dt]", "")
     page.click("[data-testid=submit-button]")
     assert page.eval_on_selector("[name=dt]", "i => i.validity.valueMissing")   # the browser asks
+    # the service's 422 marks the fields it names and focuses the first; a later submit clears them
+    page.fill("[name=dt]", "0")
+    page.select_option("[data-testid=cost-type]", "discounted")
+    page.fill("[name=gamma]", "1.5")
+    page.click("[data-testid=submit-button]")
+    expect(error).to_contain_text("dt")
+    expect(page.locator("[name=dt]")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("[name=gamma]")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("[name=gamma]")).to_be_focused()      # the first of them in the form
     page.fill("[name=dt]", "0.05")
+    page.fill("[name=gamma]", "0.9")
+    page.select_option("[data-testid=cost-type]", "min_time")
     page.route("**/v1/jobs", lambda route: route.fulfill(status=500, content_type="text/plain",
                                                        body="Internal Server Error")
                if route.request.method == "POST" else route.continue_())
     page.click("[data-testid=submit-button]")
     expect(error).to_have_text("Internal Server Error")
+    expect(page.locator("[aria-invalid]")).to_have_count(0)
     page.unroute("**/v1/jobs")
     assert len([j for j in client.jobs() if j.id not in before]) == 1
     page.select_option("[data-testid=model-select]", "pendulum")
