@@ -87,11 +87,32 @@ async def loop(settings: Settings) -> None:
             log.info("re-enqueued %d queued job(s) at startup", n)
     except Exception:  # noqa: BLE001
         log.exception("startup re-enqueue failed")
+    failing = Failing("periodic re-enqueue")
     while True:
         await asyncio.sleep(every_s)
         try:
             n = await run_in_threadpool(resend_due, settings)
             if n:
                 log.info("re-enqueued %d job(s)", n)
-        except Exception:  # noqa: BLE001 — keep the loop alive through database blips
-            log.exception("periodic re-enqueue failed")
+            failing.ok()
+        except Exception as exc:  # noqa: BLE001 — keep the loop alive through database blips
+            failing.report(exc)
+
+
+class Failing:
+    """Logs a repeated failure once in full, not every round: an unmigrated database wrote a
+    traceback every 5 s. It logs again when the error changes, and when it is over."""
+
+    def __init__(self, what: str):
+        self.what, self.last = what, None
+
+    def report(self, exc: Exception) -> None:
+        text = f"{type(exc).__name__}: {str(exc).strip().splitlines()[0][:300] if str(exc).strip() else ''}"
+        if text != self.last:
+            log.exception("%s failed (logged again when the error changes)", self.what)
+        self.last = text
+
+    def ok(self) -> None:
+        if self.last is not None:
+            log.info("%s works again", self.what)
+        self.last = None

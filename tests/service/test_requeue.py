@@ -184,3 +184,22 @@ def test_workers_started_together_on_a_fresh_broker_all_declare_its_queue(tmp_pa
             assert pool.map(_declare, [f"sqla+sqlite:///{broker}"] * 4) == [True] * 4
         with sqlite3.connect(broker) as db:
             assert db.execute("SELECT name FROM kombu_queue").fetchall() == [("strider",)]
+
+
+def test_a_failure_repeated_every_round_is_logged_once_until_it_changes(caplog):
+    """Found by probing (2026-12-25): on an unmigrated database the resend loop wrote a
+    traceback every 5 s."""
+    import logging
+
+    from api.requeue import Failing
+
+    failing = Failing("periodic re-enqueue")
+    with caplog.at_level(logging.INFO, logger="api.requeue"):
+        for _ in range(5):
+            failing.report(RuntimeError('relation "jobs" does not exist'))
+        failing.report(RuntimeError("connection refused"))
+        failing.ok()
+        failing.ok()
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines == ["periodic re-enqueue failed (logged again when the error changes)"] * 2 + \
+        ["periodic re-enqueue works again"]
