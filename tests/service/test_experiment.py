@@ -43,7 +43,7 @@ def test_bad_recipe_params_are_refused(sqlite_service):
 def test_recipe_params_of_the_wrong_form_or_size_are_refused(sqlite_service):
     """A number sent as text or a list, a flag other than 0/1, and counts or sizes a run could
     not hold get a 422 naming the parameter, and nothing is stored."""
-    cases = [("morimoto2003", {"dt": "0.002"}, "parameter 'dt' must be a number, got '0.002'"),
+    cases = [("morimoto2003", {"dt": "0.002"}, "parameter 'dt' must be a number, got \"0.002\""),
              ("morimoto2003", {"P": [1, 2]}, "parameter 'P' must be a number"),
              ("morimoto2003", {"steps": True}, "parameter 'steps' must be a number"),
              ("morimoto2003", {"settle_steps": 1e9}, "'settle_steps' must be an integer in [1, 100000]"),
@@ -52,6 +52,8 @@ def test_recipe_params_of_the_wrong_form_or_size_are_refused(sqlite_service):
              ("morimoto2003_swing_leg", {"start_hip_deg": [15, 0]}, "'start_hip_deg' must be a number"),
              ("morimoto2003_swing_leg", {"trials": 1e9}, "'trials' must be an integer in [1, 1000]"),
              ("morimoto2003_swing_leg", {"second_order": 3}, "'second_order' must be 0 or 1"),
+             # found by probing (2026-12-25): the value read as Python wrote it, "got True"
+             ("morimoto2003_swing_leg", {"second_order": True}, "'second_order' must be a number, got true"),
              ("anjidani2017", {"rollouts": 10**6}, "'rollouts' must be an integer in [2, 1000]"),
              ("anjidani2017", {"restarts": 10**6}, "'restarts' must be an integer in [1, 100]"),
              ("anjidani2017", {"scenarios": ["G1", "G1"]}, "names ['G1'] more than once")]
@@ -61,7 +63,7 @@ def test_recipe_params_of_the_wrong_form_or_size_are_refused(sqlite_service):
             response = http.post("/v1/jobs", json={"kind": "experiment", "name": name,
                                                    "params": params})
             assert response.status_code == 422, (name, params, response.text)
-            assert reason in response.text, (name, params, response.text)
+            assert reason in str(response.json()["detail"]), (name, params, response.text)
         assert len(http.get("/v1/jobs").json()["jobs"]) == before
 
 
