@@ -8,7 +8,7 @@ from typing import Callable
 
 # require_integers lives with the parameter checks; the recipes import it from here
 from core.models.base import (MAX_MODEL_PARAM, Param, describe_params, fill_params,  # noqa: F401
-                              given, is_number, require_integers, short)
+                              as_sent, is_number, require_integers, short)
 
 
 def _bounded(owner: str, param: Param, value):
@@ -18,11 +18,11 @@ def _bounded(owner: str, param: Param, value):
     if isinstance(param.default, float):
         if not abs(value) <= MAX_MODEL_PARAM:
             raise ValueError(f"{owner}: parameter '{param.name}' must lie within "
-                             f"±{MAX_MODEL_PARAM:g} (got {given(value)})")
+                             f"±{MAX_MODEL_PARAM:g} (got {as_sent(value)})")
         return float(value)
     if not abs(value) <= 2**63 - 1:
         raise ValueError(f"{owner}: parameter '{param.name}' must lie within ±(2**63 - 1) "
-                         f"(got {given(value)})")
+                         f"(got {as_sent(value)})")
     return value
 
 
@@ -151,7 +151,7 @@ class Experiment:
             full[p.name] = _bounded(f"experiment '{self.name}'", p, full[p.name])
             if p.flag and full[p.name] not in (0, 1):
                 raise ValueError(f"experiment '{self.name}': parameter '{p.name}' must be 0 or 1 "
-                                 f"(got {given(full[p.name])})")
+                                 f"(got {as_sent(full[p.name])})")
         if self.check is not None:
             self.check(full)
         return full

@@ -104,15 +104,15 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
         if p.choices is not None:
             if p.many and (not isinstance(value, (list, tuple)) or not value):
                 raise ValueError(f"{owner}: parameter '{key}' must be a non-empty list of "
-                                 f"{list(p.choices)}, got {given(value)}")
+                                 f"{list(p.choices)}, got {as_sent(value)}")
             bad = [v for v in (value if p.many else [value]) if v not in p.choices]
             if bad:
                 raise ValueError(f"{owner}: parameter '{key}' must be one of {list(p.choices)}, "
-                                 f"got {given(bad[0])}")
+                                 f"got {as_sent(bad[0])}")
             continue
         if not numeric_like(value, p.default):
             raise ValueError(f"{owner}: parameter '{key}' must be {numeric_form(p.default)}, "
-                             f"got {given(value)}")
+                             f"got {as_sent(value)}")
         try:
             arr = np.asarray(value, dtype=np.float64)
         except OverflowError:
@@ -120,7 +120,7 @@ def fill_params(owner: str, params: tuple[Param, ...], values: dict | None) -> d
                              "any float)") from None
         except (TypeError, ValueError):
             raise ValueError(f"{owner}: parameter '{key}' must be a regular (not ragged) list "
-                             f"of numbers, got {given(value)}") from None
+                             f"of numbers, got {as_sent(value)}") from None
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{owner}: parameter '{key}' must be finite")
     return full
@@ -171,12 +171,12 @@ def check_params(model: str, given: dict, defaults: dict) -> None:
         form = [0.0] if defaults[key] is None else defaults[key]
         if not numeric_like(value, form):
             raise ValueError(f"model parameter '{key}' must be {numeric_form(form)}, got "
-                             f"{given(value)}")
+                             f"{as_sent(value)}")
         if largest_magnitude(value) > MAX_MODEL_PARAM:
             raise ValueError(f"model parameter '{key}' must lie within ±{MAX_MODEL_PARAM:g}")
 
 
-def given(value, limit: int = 60) -> str:
+def as_sent(value, limit: int = 60) -> str:
     """``value`` as the request's JSON wrote it (true, null, "0.9"), cut to ``limit``
     characters: Python's repr (True, None, '0.9') is not what the user sent."""
     try:
