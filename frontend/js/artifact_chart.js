@@ -1,12 +1,14 @@
 // One chart of the detail panel: a selector over some artifacts of the job, a canvas, and a
-// message line. Choosing an artifact reads it as JSON and hands it to `draw(canvas, table)`.
+// message line. Choosing an artifact reads it (`read(jobId, name)`: as JSON, unless told
+// otherwise) and hands it to `draw(canvas, table)`.
 
 import { getArtifactJson } from "./api.js";
 import { el } from "./dom.js";
 
 export class ArtifactChart {
   // group names the chart (data-group); describe(artifact) is the option's text.
-  constructor(group, title, { width = 900, height = 280, describe = (a) => a.name, draw }) {
+  constructor(group, title, { width = 900, height = 280, describe = (a) => a.name,
+    read = getArtifactJson, draw }) {
     this.select = el("select", { testid: "chart-artifact" });
     this.message = el("span", { testid: "chart-message", class: "hint" });
     this.canvas = el("canvas", { testid: "chart-canvas", width, height });
@@ -15,6 +17,7 @@ export class ArtifactChart {
         el("label", {}, "artifact ", this.select), this.message),
       this.canvas);
     this.describe = describe;
+    this.read = read;
     this.drawTable = draw;
     this.generation = 0;
     this.select.addEventListener("change", () => this.draw());
@@ -33,7 +36,7 @@ export class ArtifactChart {
     this.message.textContent = "loading…";
     let table;
     try {
-      table = await getArtifactJson(this.jobId, name);
+      table = await this.read(this.jobId, name);
     } catch (e) {
       if (generation === this.generation) this.message.textContent = e.message;
       return;

@@ -73,6 +73,8 @@ function fitted(ctx, text, room) {
 // legend (a bundle of trajectories lists one entry for all); bands: [{from, to, fill, name}] shaded
 // behind the lines (legend entries once per name); markers: a dot per sample; minSpan: the x
 // range drawn about a single sample; integerX: ticks at whole x only (iterations, updates).
+// A series' breaks: the samples its line starts afresh at, not joined to the one before (the
+// state just after a strike, which Δ moved).
 export function drawLines(canvas, xs, series, {
   title = "", xTitle = "", yTitle = "", bands = [], logY = false, markers = false, minSpan = 1,
   integerX = false,
@@ -135,37 +137,37 @@ export function drawLines(canvas, xs, series, {
     ctx.fillText(text, left - 8, y);
   }
 
-  // the lines, broken where a value is missing (null: not finite)
+  // each series' points in pixels (null where a value is missing: not finite) and whether a
+  // line joins point i to the one before: not across a missing value nor at a break
+  const layouts = series.map((s) => {
+    const sx = xsOf(s);
+    const at = sx.map((x, i) => {
+      const v = value(s.values[i]);
+      return Number.isFinite(x) && Number.isFinite(v) ? [px(x), py(v)] : null;
+    });
+    const breaks = new Set(s.breaks || []);
+    return { at, joined: at.map((p, i) => Boolean(p && at[i - 1] && !breaks.has(i))) };
+  });
   ctx.save();
   ctx.beginPath();
   ctx.rect(left, MARGIN.top, pw, ph);
   ctx.clip();
   ctx.lineWidth = 2;
   ctx.lineJoin = "round";
-  for (const s of series) {
-    const sx = xsOf(s);
+  series.forEach((s, k) => {
+    const { at, joined } = layouts[k];
     ctx.strokeStyle = s.colour;
     ctx.fillStyle = s.colour;
     ctx.setLineDash(s.dash || []);
     ctx.beginPath();
-    let pen = false;
-    for (let i = 0; i < sx.length; i++) {
-      const v = value(s.values[i]);
-      if (!Number.isFinite(v) || !Number.isFinite(sx[i])) { pen = false; continue; }
-      if (pen) ctx.lineTo(px(sx[i]), py(v));
-      else ctx.moveTo(px(sx[i]), py(v));
-      pen = true;
-    }
+    at.forEach((p, i) => { if (p) (joined[i] ? ctx.lineTo(...p) : ctx.moveTo(...p)); });
     ctx.stroke();
     // a dot per sample with markers, and for a sample no line reaches (a walk of one sample,
     // a point between two gaps)
-    const drawn = (i) => i >= 0 && i < sx.length && Number.isFinite(value(s.values[i])) && Number.isFinite(sx[i]);
-    for (let i = 0; i < sx.length; i++) {
-      if (drawn(i) && (markers || (!drawn(i - 1) && !drawn(i + 1)))) {
-        ctx.fillRect(px(sx[i]) - 2.5, py(value(s.values[i])) - 2.5, 5, 5);
-      }
-    }
-  }
+    at.forEach((p, i) => {
+      if (p && (markers || (!joined[i] && !joined[i + 1]))) ctx.fillRect(p[0] - 2.5, p[1] - 2.5, 5, 5);
+    });
+  });
   ctx.restore();
   ctx.setLineDash([]);
   ctx.strokeStyle = "#333";
@@ -228,6 +230,8 @@ export function drawLines(canvas, xs, series, {
   canvas.dataset.colours = series.map((s) => s.colour).join(",");
   canvas.dataset.legendColours = listed.map((s) => (s.swatch || [s.colour]).join("|")).join(",");
   canvas.dataset.points = String(xs.length);
+  // per series, the runs of joined points drawn (a lone point is one)
+  canvas.dataset.pieces = layouts.map(({ at, joined }) => at.filter((p, i) => p && !joined[i]).length).join(",");
   canvas.dataset.xRange = `${x0},${x1}`;
   canvas.dataset.yRange = logY ? `${10 ** y0},${10 ** y1}` : `${y0},${y1}`;
   canvas.dataset.xLabel = xTitle;

@@ -8,7 +8,8 @@
 // design's weight_raise, the ν_i of G_i = G + ν_i I), drawn against time like a trajectory's
 // lines. A RABBIT walking job's (pi2, anjidani2017) state tables are also drawn as
 // phase portraits, q̇ against q, one chart per joint whose labels pair up as q and q_dot
-// (Anjidani et al. 2017, Fig. 8). Bundles of trajectories (stilman2005_pendulum's rollouts)
+// (Anjidani et al. 2017, Fig. 8), the line broken at each strike of the walk (its impacts
+// table's samples). Bundles of trajectories (stilman2005_pendulum's rollouts)
 // are bundle_plot.js's.
 
 import { getArtifactJson } from "./api.js";
@@ -163,18 +164,32 @@ function drawCosts(canvas, table) {
   return `${values.length} values · ${Number(head.toPrecision(4))} → ${Number(last.toPrecision(4))}`;
 }
 
+// A walk's state table with its strikes: the samples whose interval holds one (the impacts
+// table's "sample" column; states "X_states", impacts "X_impacts"), none where the job has no
+// such table.
+async function readWalk(jobId, name, names) {
+  const impacts = name.replace(/states$/, "impacts");
+  const [table, strikes] = await Promise.all([getArtifactJson(jobId, name),
+    impacts !== name && names.has(impacts) ? getArtifactJson(jobId, impacts) : null]);
+  const column = strikes ? strikes.axes[1].labels.indexOf("sample") : -1;
+  return { ...table, strikes: column < 0 ? [] : strikes.data.map((row) => row[column]) };
+}
+
+// q̇ against q, the line lifted across each strike: Δ jumps from the state before it (at its
+// sample) to the one after (the next sample), which no motion joins.
 function drawPhase(canvas, table, joint, colour) {
   const { q, qdot } = phasePairs(table).find((p) => p.joint === joint);
   const [, columns] = table.axes;
   const unit = (k) => columns.units && columns.units[k];
   const xs = table.data.map((row) => nullToNaN(row[q]));
   drawLines(canvas, xs, [{ name: joint, label: `${joint}_dot vs ${joint}`, xs,
-    values: table.data.map((row) => nullToNaN(row[qdot])), colour }], {
+    values: table.data.map((row) => nullToNaN(row[qdot])), colour,
+    breaks: table.strikes.map((sample) => sample + 1) }], {
     title: `${table.name}: ${joint}`, xTitle: withUnit(joint, unit(q)),
     yTitle: withUnit(columns.labels[qdot], unit(qdot)), markers: table.data.length <= 60,
   });
-  const n = table.data.length;
-  return `${n} sample${n === 1 ? "" : "s"}`;
+  const n = table.data.length, m = table.strikes.length;
+  return `${n} sample${n === 1 ? "" : "s"} · ${m} strike${m === 1 ? "" : "s"}`;
 }
 
 export class TrajectoryView {
@@ -208,7 +223,7 @@ export class TrajectoryView {
       this.charts.push(chart);
       chart.load(job.id, tables);
     }
-    if (walksRabbit(job)) this.loadPhasePortraits(job, groups.get("state") || []);
+    if (walksRabbit(job)) this.loadPhasePortraits(job, groups.get("state") || [], artifacts);
     const profiles = artifacts.filter(isProfile);
     if (profiles.length) {
       const chart = new ArtifactChart("profile", "per-step profiles", {
@@ -266,12 +281,14 @@ export class TrajectoryView {
   }
 
   // One chart per joint over the state tables that hold it (the plain walk before others).
-  loadPhasePortraits(job, tables) {
+  loadPhasePortraits(job, tables, artifacts) {
+    const names = new Set(artifacts.map((a) => a.name));
     const joints = [...new Set(tables.flatMap((a) => phasePairs(a).map((p) => p.joint)))];
     joints.forEach((joint, k) => {
       const holding = tables.filter((a) => phasePairs(a).some((p) => p.joint === joint));
       const chart = new ArtifactChart(`phase-${joint}`, `phase portrait ${joint}`, {
         width: 440, height: 300, describe: (a) => `${a.name} (${a.shape[0]} samples)`,
+        read: (jobId, name) => readWalk(jobId, name, names),
         draw: (canvas, table) => drawPhase(canvas, table, joint, COLOURS[k % COLOURS.length]),
       });
       chart.root.classList.add("phase");

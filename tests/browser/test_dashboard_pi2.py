@@ -183,3 +183,58 @@ def test_bad_pi2_spec_shows_the_api_error(page, service, client, name, value, me
     expect(field(page, "error")).to_be_visible()
     expect(field(page, "error")).to_contain_text(message)
     assert len(client.jobs()) == before
+
+
+# a short learning whose test walk (seed 0) ends at its first strike: ten states, the last
+# one just after the strike
+QUICK = {"kind": "pi2", "scenario": "slope_18", "updates": 6, "rollouts": 3, "steps": 60,
+         "test_steps": 2, "update_rule": "simplified", "learned_gait": "best"}
+
+
+def open_job(page, url, job):
+    open_dashboard(page, url)
+    row(page, job.id).click()
+    expect(page.get_by_test_id("detail-title")).to_contain_text(job.id)
+
+
+def near_colour(canvas, x, y, half=2):
+    """Pixels of the canvas's first series colour within ``half`` px of data point (x, y)."""
+    return canvas.evaluate("""(c, [x, y, half]) => {
+        const [left, top, w, h] = c.dataset.plotBox.split(",").map(Number);
+        const [x0, x1] = c.dataset.xRange.split(",").map(Number);
+        const [y0, y1] = c.dataset.yRange.split(",").map(Number);
+        const px = left + (x - x0) / (x1 - x0) * w, py = top + h - (y - y0) / (y1 - y0) * h;
+        const rgb = [1, 3, 5].map(k => parseInt(c.dataset.colours.slice(k, k + 2), 16));
+        const d = c.getContext("2d").getImageData(px - half, py - half, 2 * half + 1, 2 * half + 1).data;
+        let n = 0;
+        for (let k = 0; k < d.length; k += 4) {
+          if (Math.abs(d[k] - rgb[0]) + Math.abs(d[k + 1] - rgb[1]) + Math.abs(d[k + 2] - rgb[2]) < 60) n++;
+        }
+        return n;
+    }""", [x, y, half])
+
+
+def test_phase_portraits_break_at_the_test_walks_strikes(page, service, client):
+    """A phase portrait drew a straight line across each strike, from the state before it to
+    the one after, which no motion joins (Δ jumps; Fig. 8 of Anjidani et al. shows gaps)."""
+    from core.models.rabbit.walk import IMPACT_COLUMNS
+
+    job = client.submit(QUICK).wait(progress=False, timeout=240)
+    states = job.artifact("test_states").array
+    strikes = job.artifact("test_impacts").array[:, IMPACT_COLUMNS.index("sample")].astype(int)
+    assert len(strikes) >= 1 and strikes.max() + 1 < len(states)      # a strike inside the walk
+    open_job(page, service.url, job)
+    for k, joint in enumerate(JOINTS):
+        one = chart(page, f"phase-{joint}")
+        canvas = one.get_by_test_id("chart-canvas")
+        expect(canvas).to_have_attribute("data-artifact", "test_states")
+        expect(one.get_by_test_id("chart-message")).to_have_text(
+            f"{len(states)} samples · {len(strikes)} strike{'' if len(strikes) == 1 else 's'}")
+        assert canvas.get_attribute("data-pieces") == str(len(strikes) + 1)
+        for j in strikes:
+            before, after = states[j], states[j + 1]
+            # the ends are drawn (dots), the middle of the jump is not
+            assert near_colour(canvas, before[k], before[5 + k]) > 0, (joint, j)
+            assert near_colour(canvas, after[k], after[5 + k]) > 0, (joint, j)
+            middle = (before + after) / 2
+            assert near_colour(canvas, middle[k], middle[5 + k]) == 0, (joint, j)
