@@ -27,23 +27,21 @@ function range(series, value) {
 const labelled = (vs) => { const labels = formatTicks(vs); return vs.map((v, i) => [v, labels[i]]); };
 
 // Tick positions in plotted units (log10 of the value when logY) and their labels. On a log
-// axis: 1, 2 and 5 in each decade when it spans up to about two and a half decades, powers of
-// ten (every few) beyond, and round values placed logarithmically within half a decade.
+// axis: powers of ten (every few) beyond about two and a half decades, 1, 2 and 5 in each
+// decade within them, and where those are fewer than three (an axis of about a decade or
+// less) round values as a linear axis has, placed logarithmically.
 export function yTicks(y0, y1, logY) {
   if (!logY) return labelled(ticks(y0, y1, 6));
   const span = y1 - y0;
-  const round = () => {
-    const vs = ticks(10 ** y0, 10 ** y1, 5).filter((v) => v > 0);
-    return labelled(vs).map(([v, text]) => [Math.log10(v), text]);
-  };
-  if (span < 0.5) return round();
   const mantissas = span <= 2.5 ? [1, 2, 5] : [1];
   const every = mantissas.length > 1 ? 1 : Math.ceil(span / 7);
-  const vs = [];
+  let vs = [];
   for (let k = Math.floor(y0); k <= Math.ceil(y1); k += every) {
     for (const m of mantissas) if (Math.log10(m) + k >= y0 && Math.log10(m) + k <= y1) vs.push(m * 10 ** k);
   }
-  return vs.length >= 2 ? labelled(vs).map(([v, text]) => [Math.log10(v), text]) : round();
+  // ticks() steps up to twice the step asked for: seven asked give three at least
+  if (vs.length < 3 && mantissas.length > 1) vs = ticks(10 ** y0, 10 ** y1, 7);
+  return labelled(vs).map(([v, text]) => [Math.log10(v), text]);
 }
 
 // Whether a log y axis fits: some finite values, none of them zero or negative.

@@ -1,6 +1,7 @@
 """The dashboard's pi2 form, its learning curve, phase portraits and test-walk plots in real
 headless Chromium."""
 
+import math
 import re
 
 import pytest
@@ -238,3 +239,23 @@ def test_phase_portraits_break_at_the_test_walks_strikes(page, service, client):
             assert near_colour(canvas, after[k], after[5 + k]) > 0, (joint, j)
             middle = (before + after) / 2
             assert near_colour(canvas, middle[k], middle[5 + k]) == 0, (joint, j)
+
+
+@pytest.mark.parametrize("lo, hi, labels", [
+    (6, 17, ["6", "8", "10", "12", "14", "16"]),                     # 1, 2, 5: 10 only
+    (1.2e5, 3.5e5, ["1.5e+5", "2.0e+5", "2.5e+5", "3.0e+5", "3.5e+5"]),   # 2e5 only
+    (2, 9, ["2", "4", "6", "8"]),                                     # 2 and 5
+    (9, 30, ["10", "15", "20", "25", "30"]),                          # 10 and 20
+    (4, 30, ["5", "10", "20"]),                                       # enough as they are
+])
+def test_log_ticks_under_a_decade_are_round_values_three_or_more(page, service, lo, hi, labels):
+    """A log axis under about a decade (a learning curve that has settled)
+    had two ticks or one, as 1, 2 and 5 of each decade fall in it that sparsely."""
+    open_dashboard(page, service.url)
+    ticks = page.evaluate("""async ([lo, hi]) => {
+        const { yTicks } = await import("/js/line_plot.js");
+        return yTicks(Math.log10(lo), Math.log10(hi), true);
+    }""", [lo, hi])
+    assert [text for _, text in ticks] == labels
+    for at, text in ticks:          # each where its value is, on the log scale
+        assert at == pytest.approx(math.log10(float(text)), abs=1e-9), text
