@@ -7,7 +7,7 @@
 // without a rate are drawn against time.
 
 import { ArtifactChart } from "./artifact_chart.js";
-import { axisPoints, isGridAxis } from "./heatmap.js";
+import { axisPoints, fourDigits, isGridAxis } from "./heatmap.js";
 import { COLOURS, drawLines, nullToNaN, withUnit } from "./line_plot.js";
 
 const axes = (artifact) => artifact.axes || [];
@@ -68,8 +68,7 @@ function drawPortrait(canvas, table, q, qdot, grid) {
     title: `${table.name}: ${columns.labels[qdot]} vs ${columns.labels[q]}`,
     xTitle: withUnit(columns.labels[q], unit(q, grid.q)),
     yTitle: withUnit(columns.labels[qdot], unit(qdot, grid.qdot)) });
-  const short = (v) => Number(v.toPrecision(4));
-  const wrap = angle ? ` · ${columns.labels[q]} wrapped onto [${short(angle.lower)}, ${short(angle.upper)})` : "";
+  const wrap = angle ? ` · ${columns.labels[q]} wrapped onto [${fourDigits(angle.lower)}, ${fourDigits(angle.upper)})` : "";
   return `${pairs.length} trajectories${wrap}`;
 }
 

@@ -33,6 +33,13 @@ export function formatTick(v, digits = 1) {
   return a >= 1e4 || a < 1e-2 ? v.toExponential(digits) : String(Number(v.toPrecision(digits + 3)));
 }
 
+// A figure read as four digits, as 1.655e+6 rather than 1655000, which would read as exact,
+// and 9.727e-6 rather than 0.000009727: the summary's and the charts' captions.
+export function fourDigits(v) {
+  const text = Math.abs(v) < 1e-3 && v !== 0 ? v.toExponential(3) : v.toPrecision(4);
+  return text.replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "");  // 12.5, not 12.50
+}
+
 // Labels for a set of ticks with as few digits as keep them apart (0.00498, 0.00499, 0.005
 // would all read 5.0e-3 with one).
 export function formatTicks(values) {

@@ -1,6 +1,7 @@
 // The job list (polled every second) and the detail panel of the selected job.
 
 import { artifactUrl, cancelJob, deleteJob, downloadWithToken, getJob, getToken, listJobs, listWorkers } from "./api.js";
+import { fourDigits } from "./heatmap.js";
 import { LibraryView } from "./library_view.js";
 import { RolloutView } from "./rollout_plot.js";
 import { SliceView } from "./slice.js";
@@ -405,17 +406,11 @@ function detailProgress(job) {
   return parts.join(" · ") || job.status;
 }
 
-export function fourDigits(v) {
-  const text = Math.abs(v) < 1e-3 && v !== 0 ? v.toExponential(3) : v.toPrecision(4);
-  return text.replace(/(\.\d*?)0+(?=e|$)/, "$1").replace(/\.(?=e|$)/, "");  // 12.5, not 12.50
-}
-
 function summaryRows(result) {
   if (!result) return [];
   return flatten(result).map(([k, v]) => {
     const tr = document.createElement("tr");
-    // four digits, as 1.655e+6 rather than 1655000, which would read as exact, and 9.727e-6
-    // rather than 0.000009727; the full value on hover
+    // four digits (fourDigits); the full value on hover
     const text = typeof v === "number" && !Number.isInteger(v) ? fourDigits(v)
       : v === null ? "—" : String(v);                  // null: the run gave no value
     // an id or a hash is cut (whole on hover); a sentence or a list of figures is read whole

@@ -16,7 +16,7 @@ import { getArtifactJson } from "./api.js";
 import { ArtifactChart } from "./artifact_chart.js";
 import { bundleCharts } from "./bundle_plot.js";
 import { el } from "./dom.js";
-import { axisPoints, isGridAxis } from "./heatmap.js";
+import { axisPoints, fourDigits, isGridAxis } from "./heatmap.js";
 import { allPositive, COLOURS, drawLines, nullToNaN, withUnit } from "./line_plot.js";
 
 // chart order, other kinds follow ("joint": a pi2 job's torques stored before 2026-12-25)
@@ -147,7 +147,7 @@ function drawProfile(job, canvas, table) {
     [{ name: table.name, values, colour: COLOURS[0] }],
     { title: table.name, xTitle: dt ? "time [s]" : "step", yTitle: table.name });
   const finite = values.filter(Number.isFinite);
-  const largest = finite.length ? Number(Math.max(...finite).toPrecision(4)) : "none finite";
+  const largest = finite.length ? fourDigits(Math.max(...finite)) : "none finite";
   return `${values.length} steps · largest ${largest}`;
 }
 
@@ -161,7 +161,7 @@ function drawCosts(canvas, table) {
     integerX: true,
   });
   const head = values[0], last = values[values.length - 1];
-  return `${values.length} values · ${Number(head.toPrecision(4))} → ${Number(last.toPrecision(4))}`;
+  return `${values.length} values · ${fourDigits(head)} → ${fourDigits(last)}`;
 }
 
 // A walk's state table with its strikes: the samples whose interval holds one (the impacts

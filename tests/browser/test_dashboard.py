@@ -596,6 +596,6 @@ def test_the_policy_of_a_one_dimensional_dp_job_is_drawn(page, service, client):
 def test_small_results_read_in_powers_of_ten(page, service):
     """Found by probing (2026-12-25): a residual of 9.727e-6 read 0.000009727."""
     open_dashboard(page, service.url)
-    shown = page.evaluate("import('./js/jobs.js').then((m) => "
+    shown = page.evaluate("import('./js/heatmap.js').then((m) => "
                           "[9.727e-6, -8.912e-5, 0.0125, 12.5, 1655000.5].map(m.fourDigits))")
     assert shown == ["9.727e-6", "-8.912e-5", "0.0125", "12.5", "1.655e+6"]

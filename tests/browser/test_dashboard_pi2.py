@@ -259,3 +259,23 @@ def test_log_ticks_under_a_decade_are_round_values_three_or_more(page, service, 
     assert [text for _, text in ticks] == labels
     for at, text in ticks:          # each where its value is, on the log scale
         assert at == pytest.approx(math.log10(float(text)), abs=1e-9), text
+
+
+def summary_text(page, key):
+    summary = page.get_by_test_id("result-summary")
+    return summary.locator("tr", has=page.locator("td", has_text=re.compile(f"^{re.escape(key)}$"))) \
+        .locator("td").nth(1).text_content()
+
+
+def test_chart_captions_read_four_digits_as_the_summary_does(page, service, client):
+    """A cost chart's caption read 58890000 → 51260000, rounded to four digits but printed
+    whole, so that it read as exact; the summary beside it reads 5.889e+7."""
+    job = client.submit(QUICK).wait(progress=False, timeout=240)
+    curve = job.artifact("learning_curve").array
+    assert curve[0] >= 1e4 and curve[-1] >= 1e4                    # where the two differ
+    open_job(page, service.url, job)
+    first, last = summary_text(page, "cost_initial"), summary_text(page, "cost_final")
+    assert float(first) == pytest.approx(curve[0], rel=1e-3) and "e+" in first
+    assert float(last) == pytest.approx(curve[-1], rel=1e-3)
+    expect(chart(page, "cost").get_by_test_id("chart-message")).to_have_text(
+        f"{len(curve)} values · {first} → {last}")
