@@ -312,22 +312,33 @@ export class JobDetail {
     [this.slice, this.rollout, this.trajectory, this.library].forEach((view) => view.clear());
   }
 
+  // The job's own error, else what the last action on it was answered (a refused delete):
+  // that stays until the next action or another job, as the conflict may end meanwhile.
+  showError(answer = "") {
+    const error = this.root.querySelector("[data-testid=job-error]");
+    error.textContent = answer || (this.job && this.job.error) || "";
+    error.hidden = !error.textContent;
+  }
+
   // A finished job and its artifacts, after the user confirms; a refusal (a job that reads
-  // it is still waiting or running) is shown where errors are.
+  // it is still waiting or running) is shown where errors are. The answer is for the job it
+  // was asked of: another job shown meanwhile keeps its panel.
   async remove() {
     const job = this.job;
     if (!job || !window.confirm(`Delete job ${job.id} and its artifacts? This cannot be undone.`)) return;
+    this.showError();
+    const stillShown = () => this.job && this.job.id === job.id;
     try {
       await deleteJob(job.id);
     } catch (e) {
-      const error = this.root.querySelector("[data-testid=job-error]");
-      error.textContent = `Not deleted: ${e.message}`;
-      error.hidden = false;
+      if (stillShown()) this.showError(`Not deleted: ${e.message}`);
       return;
     }
-    this.job = null;
-    this.root.hidden = true;
-    [this.slice, this.rollout, this.trajectory, this.library].forEach((view) => view.clear());
+    if (stillShown()) {
+      this.job = null;
+      this.root.hidden = true;
+      [this.slice, this.rollout, this.trajectory, this.library].forEach((view) => view.clear());
+    }
     this.onDeleted(job.id);
   }
 
@@ -351,8 +362,7 @@ export class JobDetail {
     q("delete-button").hidden = !TERMINAL.has(job.status);
     q("detail-progress-bar").value = fraction(job);
     q("detail-progress").textContent = detailProgress(job);
-    q("job-error").textContent = job.error || "";
-    q("job-error").hidden = !job.error;
+    this.showError();
     q("result-summary").replaceChildren(...summaryRows(job.result));
     q("job-spec").textContent = JSON.stringify(job.spec, null, 2);
     const artifacts = job.artifacts || [];

@@ -279,3 +279,60 @@ def test_chart_captions_read_four_digits_as_the_summary_does(page, service, clie
     assert float(last) == pytest.approx(curve[-1], rel=1e-3)
     expect(chart(page, "cost").get_by_test_id("chart-message")).to_have_text(
         f"{len(curve)} values · {first} → {last}")
+
+
+def test_a_refused_delete_is_said_until_the_next_try_or_another_job(page, service, client, spec):
+    """"Not deleted: … is read by …" stayed through a retry of the delete after its reader had
+    gone, and an answer that came after the user had opened another job was put on that job's
+    panel: a refusal as "Not deleted", a delete as a hidden panel."""
+    from strider import JobFailed
+
+    source = client.submit(QUICK).wait(progress=False, timeout=240)
+    other = client.submit(spec).wait(progress=False, timeout=120)
+    reader = client.submit({**QUICK, "updates": 20_000, "continue_from": source.id})
+    try:
+        page.on("dialog", lambda d: d.accept())
+        held = []           # DELETE requests kept from the service until released
+        page.route(f"**/v1/jobs/{source.id}", lambda route: held.append(route)
+                   if route.request.method == "DELETE" else route.continue_())
+
+        def delete():
+            page.get_by_test_id("delete-button").click()
+            while not held:
+                page.wait_for_timeout(50)
+
+        def answer():
+            with page.expect_response(lambda r: r.request.method == "DELETE"):
+                held.pop().continue_()
+            page.wait_for_timeout(500)          # the page reads it
+
+        def show(job):
+            row(page, job.id).click()
+            expect(page.get_by_test_id("detail-title")).to_contain_text(job.id)
+
+        error = page.get_by_test_id("job-error")
+        open_job(page, service.url, source)
+        delete()
+        answer()
+        expect(error).to_contain_text(f"Not deleted: job {source.id} is read by 1 job(s) not "
+                                      f"finished: {reader.id}")
+        delete()                                # tried again: the last answer is gone
+        expect(error).to_be_hidden()
+        show(other)                             # another job before the answer (refused again)
+        answer()
+        expect(error).to_be_hidden()
+
+        reader.cancel()
+        with pytest.raises(JobFailed, match="cancelled"):
+            reader.wait(progress=False, timeout=120)
+        show(source)
+        expect(error).to_be_hidden()
+        delete()
+        show(other)                             # and before this answer (deleted)
+        answer()
+        expect(row(page, source.id)).to_have_count(0)
+        expect(page.get_by_test_id("job-detail")).to_be_visible()
+        expect(page.get_by_test_id("detail-title")).to_contain_text(other.id)
+        assert page.request.get(f"{service.url}/v1/jobs/{source.id}").status == 404
+    finally:
+        reader.cancel()
