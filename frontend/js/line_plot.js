@@ -70,7 +70,7 @@ function fitted(ctx, text, room) {
 // a series' dash ([on, off] pixels) draws it dashed, legend: false leaves it out of the
 // legend (a bundle of trajectories lists one entry for all); bands: [{from, to, fill, name}] shaded
 // behind the lines (legend entries once per name); markers: a dot per sample; minSpan: the x
-// range drawn about a single sample; integerX: ticks at whole x only (iterations, updates).
+// range drawn from a single sample on; integerX: ticks at whole x only (iterations, updates).
 // A series' breaks: the samples its line starts afresh at, not joined to the one before (the
 // state just after a strike, which Δ moved).
 export function drawLines(canvas, xs, series, {
@@ -92,7 +92,7 @@ export function drawLines(canvas, xs, series, {
     const finiteXs = xs.filter(Number.isFinite);
     x0 = finiteXs.length ? finiteXs[0] : 0;
     x1 = finiteXs.length ? finiteXs[finiteXs.length - 1] : x0;
-    if (!(x1 > x0)) [x0, x1] = [x0 - minSpan / 2, x0 + minSpan / 2];   // one sample: centred
+    if (!(x1 > x0)) x1 = x0 + minSpan;        // one sample: the axis starts at its time
   }
   const [y0, y1] = range(series, value);
   const yLabels = yTicks(y0, y1, logY);
@@ -155,22 +155,26 @@ export function drawLines(canvas, xs, series, {
   series.forEach((s, k) => {
     const { at, joined } = layouts[k];
     ctx.strokeStyle = s.colour;
-    ctx.fillStyle = s.colour;
     ctx.setLineDash(s.dash || []);
     ctx.beginPath();
     at.forEach((p, i) => { if (p) (joined[i] ? ctx.lineTo(...p) : ctx.moveTo(...p)); });
     ctx.stroke();
-    // a dot per sample with markers, and for a sample no line reaches (a walk of one sample,
-    // a point between two gaps)
-    at.forEach((p, i) => {
-      if (p && (markers || (!joined[i] && !joined[i + 1]))) ctx.fillRect(p[0] - 2.5, p[1] - 2.5, 5, 5);
-    });
   });
   ctx.restore();
   ctx.setLineDash([]);
   ctx.strokeStyle = "#333";
   ctx.lineWidth = 1;
   ctx.strokeRect(left + 0.5, MARGIN.top + 0.5, pw, ph);
+  // a dot per sample with markers, and for a sample no line reaches (a walk of one sample, a
+  // point between two gaps), over the frame: one on the plot's edge (a walk's first sample,
+  // its only one) is drawn whole
+  series.forEach((s, k) => {
+    const { at, joined } = layouts[k];
+    ctx.fillStyle = s.colour;
+    at.forEach((p, i) => {
+      if (p && (markers || (!joined[i] && !joined[i + 1]))) ctx.fillRect(p[0] - 2.5, p[1] - 2.5, 5, 5);
+    });
+  });
 
   ctx.fillStyle = "#222";
   ctx.font = "13px system-ui, sans-serif";

@@ -9,7 +9,7 @@ import pytest
 from playwright.sync_api import expect
 
 from tests.browser.test_dashboard import open_dashboard, row
-from tests.browser.test_dashboard_experiments import plot_pixels
+from tests.browser.test_dashboard_experiments import near_colour, plot_pixels
 
 # 60 steps of 5 ms: the swing leg's 0.3 s movement, solved by the worker in a few seconds.
 SHORT = {"steps": "60", "dt": "0.005", "max_iterations": "40"}
@@ -259,7 +259,9 @@ def test_raised_disturbance_weights_are_plotted_per_step(page, service, client):
 def test_a_table_of_one_sample_is_drawn_as_dots(page, service, client):
     """Found by probing (2026-12-25): a table of one sample (a one-step design's controls, a
     test walk that fell at its first sample) put its dots on the plot's left edge, where the
-    clip cut them: the charts looked empty."""
+    clip cut them: the charts looked empty. Then they were centred, on a time axis from
+    −dt/2, a time before the design's first; now the axis starts at the sample's time and the
+    dot on its edge is drawn whole."""
     spec = {"kind": "ddp", "model": "swing_leg", "method": "ddp", "dt": 0.01, "steps": 1,
             "x0": [0.26, 0, 0, 0], "x_goal": [-0.35, 0.35, 0, 0], "P": [0.1] * 4, "R": [10, 10],
             "P_N": [5000, 5000, 10, 10], "max_iterations": 5}
@@ -268,5 +270,8 @@ def test_a_table_of_one_sample_is_drawn_as_dots(page, service, client):
     row(page, job.id).click()
     canvas = chart(page, "control").get_by_test_id("chart-canvas")
     expect(canvas).to_have_attribute("data-points", "1")
-    stats = plot_pixels(canvas)
-    assert all(n >= 9 for n in stats["near"]), stats        # a 5 × 5 dot per series
+    assert canvas.get_attribute("data-x-range") == "0,0.01"
+    controls = job.artifact("u").array
+    assert controls.shape == (1, 2)
+    for k, u in enumerate(controls[0]):                     # a 5 × 5 dot per series
+        assert near_colour(canvas, 0, u, series=k) >= 20, (k, u)

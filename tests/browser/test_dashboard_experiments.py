@@ -57,6 +57,25 @@ def plot_pixels(canvas):
     }""")
 
 
+def near_colour(canvas, x, y, series=0, half=2):
+    """Pixels of a series' colour (the first's, unless told) within ``half`` px of the data
+    point (x, y)."""
+    return canvas.evaluate("""(c, [x, y, series, half]) => {
+        const [left, top, w, h] = c.dataset.plotBox.split(",").map(Number);
+        const [x0, x1] = c.dataset.xRange.split(",").map(Number);
+        const [y0, y1] = c.dataset.yRange.split(",").map(Number);
+        const px = left + (x - x0) / (x1 - x0) * w, py = top + h - (y - y0) / (y1 - y0) * h;
+        const hex = c.dataset.colours.split(",")[series];
+        const rgb = [1, 3, 5].map(k => parseInt(hex.slice(k, k + 2), 16));
+        const d = c.getContext("2d").getImageData(px - half, py - half, 2 * half + 1, 2 * half + 1).data;
+        let n = 0;
+        for (let k = 0; k < d.length; k += 4) {
+          if (Math.abs(d[k] - rgb[0]) + Math.abs(d[k + 1] - rgb[1]) + Math.abs(d[k + 2] - rgb[2]) < 60) n++;
+        }
+        return n;
+    }""", [x, y, series, half])
+
+
 def test_experiment_form_runs_a_biped_policy_and_plots_its_rollout(page, service, client):
     open_dashboard(page, service.url)
     names = page.locator("[data-testid=experiment-select] option").all_text_contents()

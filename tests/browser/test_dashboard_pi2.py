@@ -11,7 +11,7 @@ from core.pi2.learning import LEARNED_GAITS, UPDATE_RULES
 from core.pi2.scenarios import MODEL_ERRORS, SCENARIOS
 from tests.browser.test_dashboard import open_dashboard, row
 from tests.browser.test_dashboard_ddp import chart
-from tests.browser.test_dashboard_experiments import plot_pixels
+from tests.browser.test_dashboard_experiments import near_colour, plot_pixels
 
 SCREENSHOT = "/tmp/strider-pi2-plots.png"
 JOINTS = ["q1", "q2", "q3", "q4", "q5"]
@@ -196,23 +196,6 @@ def open_job(page, url, job):
     open_dashboard(page, url)
     row(page, job.id).click()
     expect(page.get_by_test_id("detail-title")).to_contain_text(job.id)
-
-
-def near_colour(canvas, x, y, half=2):
-    """Pixels of the canvas's first series colour within ``half`` px of data point (x, y)."""
-    return canvas.evaluate("""(c, [x, y, half]) => {
-        const [left, top, w, h] = c.dataset.plotBox.split(",").map(Number);
-        const [x0, x1] = c.dataset.xRange.split(",").map(Number);
-        const [y0, y1] = c.dataset.yRange.split(",").map(Number);
-        const px = left + (x - x0) / (x1 - x0) * w, py = top + h - (y - y0) / (y1 - y0) * h;
-        const rgb = [1, 3, 5].map(k => parseInt(c.dataset.colours.slice(k, k + 2), 16));
-        const d = c.getContext("2d").getImageData(px - half, py - half, 2 * half + 1, 2 * half + 1).data;
-        let n = 0;
-        for (let k = 0; k < d.length; k += 4) {
-          if (Math.abs(d[k] - rgb[0]) + Math.abs(d[k + 1] - rgb[1]) + Math.abs(d[k + 2] - rgb[2]) < 60) n++;
-        }
-        return n;
-    }""", [x, y, half])
 
 
 def test_phase_portraits_break_at_the_test_walks_strikes(page, service, client):
