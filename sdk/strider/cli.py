@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -243,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="strider", description=__doc__,
         epilog="exit status: 0 done, 1 refused by the service or the job failed, 2 bad input "
                "on the command line, 3 --wait ran past --timeout, 130 interrupted (Ctrl-C; a job "
-               "waited for goes on)")
+               "waited for goes on), 141 the reader of the output left (strider show ID | head)")
     parser.add_argument("--url", help="service address (env STRIDER_URL, "
                         "default http://127.0.0.1:8000)")
     parser.add_argument("--token", help="API token (env STRIDER_API_TOKEN)")
@@ -315,6 +316,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _drop_stdout() -> None:
+    """Point standard output at /dev/null, so that the interpreter's flush at exit meets no
+    closed pipe (it would print "Exception ignored ... BrokenPipeError" and exit 120)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):   # a stdout with no file descriptor
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
@@ -325,7 +337,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         with Client(args.url, args.token) as client:
-            return args.func(client, args)
+            status = args.func(client, args)
+        sys.stdout.flush()      # here, not at exit: a reader that left is met below
+        return status
+    except BrokenPipeError:     # strider show ID | head: the reader had what it wanted
+        _drop_stdout()
+        return 141
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -283,3 +283,20 @@ def test_serve_and_worker_get_their_options_as_typed(monkeypatch, argv, handed):
         monkeypatch.setattr(module, "main", lambda args: seen.append(args) or 0)
     assert cli.main(argv) == 0
     assert seen == [handed]
+
+
+def test_a_reader_that_leaves_the_pipe_early_is_no_error():
+    """Found by probing (2026-12-25): `strider show ID | head` printed "error: [Errno 32]
+    Broken pipe" and exited 1, the status of a refusal or a failed job; a small output met the
+    closed pipe at exit instead ("Exception ignored ... BrokenPipeError", status 120)."""
+    child = ("import sys\n"
+             "from strider import cli, job\n"
+             "big = {'id': 'j', 'status': 'succeeded', 'result': {'x': ['y' * 100] * 20000}}\n"
+             "job.Job.refresh = lambda self: (setattr(self, 'data', big), self)[1]\n"
+             "sys.exit(cli.main(['--url', 'http://127.0.0.1:1', 'show', 'j']))\n")
+    proc = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    assert proc.stdout.read(10) == b'{\n  "id": '
+    proc.stdout.close()                 # as head does once it has its lines
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141 and err == "", err
