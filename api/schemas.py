@@ -10,6 +10,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictFloat,
                       field_validator, model_validator)
 
+from core.models.base import as_sent
 from storage.models import JOB_STATUSES
 
 
@@ -53,7 +54,7 @@ class ModelRef(Strict):
 
 def _number_not_text(value: Any) -> Any:
     if isinstance(value, (str, bytes, bool)):
-        raise ValueError(f"must be a JSON number, not {type(value).__name__} {value!r:.40}")
+        raise ValueError(f"must be a JSON number, not {as_sent(value, 40)}")
     return value
 
 

@@ -154,8 +154,11 @@ RECIPE_CASES = {
     "a gait-event step of 1e-9 s": ({"kind": "experiment", "name": "martin2019_gait_events",
                                      "params": {"step": 1e-9}}, "between two checks"),
     "a pi2 degree below eq. (A.1)'s": ({"kind": "pi2", "degree": 2}, "at least"),
-    "a pi2 count given as a flag": ({"kind": "pi2", "updates": True}, "updates"),
-    "a pi2 count given as text": ({"kind": "pi2", "rollouts": "3"}, "rollouts"),
+    # the value quoted as the JSON wrote it (it read "not str '3'", "not bool True")
+    "a pi2 count given as a flag": ({"kind": "pi2", "updates": True},
+                                    "must be a JSON number, not true"),
+    "a pi2 count given as text": ({"kind": "pi2", "rollouts": "3"},
+                                  'must be a JSON number, not \\"3\\"'),
     "a pi2 walk of 1e300 samples": ({"kind": "pi2", "dt": 1e-297, "impact_dt": 1e-300,
                                      "test_impact_dt": 1e-300}, "e+"),
 }
