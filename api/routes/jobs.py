@@ -141,7 +141,8 @@ def cancel(job_id: str, session: Session = Depends(get_session)):
             responses={200: {"content": {"text/event-stream": {}}}})
 async def events(job_id: str, request: Request, settings: Settings = Depends(get_settings)):
     """``event: progress`` with the job JSON whenever status or progress changes,
-    then ``event: end`` once the job is terminal."""
+    then ``event: end`` once the job is terminal (``event: deleted`` with ``{id, detail}``
+    where the job was deleted before the stream saw it finish)."""
     def snapshot():
         with session_for(settings.database_url) as session:
             job = jobs.get(session, job_id)
@@ -168,7 +169,13 @@ async def events(job_id: str, request: Request, settings: Settings = Depends(get
                 return
             await asyncio.sleep(0.5)
             idle += 0.5
-            data = await run_in_threadpool(snapshot) or data
+            now = await run_in_threadpool(snapshot)
+            if now is None:   # cancelled and deleted between two polls: it never ends otherwise
+                gone = {"id": job_id, "detail": f"job {job_id} was deleted while its events "
+                                                f"were streamed (it was {data['status']})"}
+                yield f"event: deleted\ndata: {json.dumps(gone)}\n\n"
+                return
+            data = now
 
     return StreamingResponse(stream(), media_type="text/event-stream",
                              headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})

@@ -188,7 +188,10 @@ class Job:
         return self
 
     def events(self) -> Iterator[dict]:
-        """The server-sent progress stream: one job dict per change, ending when it finishes."""
+        """The server-sent progress stream: one job dict per change, ending when it finishes.
+
+        Raises ``StriderError`` (404) where the job is deleted while streamed, and where the
+        stream stops before the job finished (the service stopped or restarted)."""
         with self.client.stream("GET", f"{self._path}/events") as response:
             event, data = "message", []
             for line in response.iter_lines():
@@ -197,11 +200,17 @@ class Job:
                 elif line.startswith("data:"):
                     data.append(line[5:].strip())
                 elif not line and data:
-                    self.data = json.loads("\n".join(data))
+                    body = json.loads("\n".join(data))
+                    if event == "deleted":
+                        raise StriderError(body.get("detail") or f"job {self.id} was deleted", 404)
+                    self.data = body
                     if event == "end":
                         return
                     yield self.data
                     event, data = "message", []
+        raise StriderError(f"the event stream of job {self.id} ended before the job finished "
+                           f"(last seen {self.data.get('status')}): the service stopped or "
+                           "restarted; call events() again")
 
     def _artifact_meta(self, name: str) -> dict:
         metas = self.artifacts  # may fetch the job: read it once

@@ -68,3 +68,70 @@ def test_head_answers_like_get_without_a_body_and_does_not_hold_a_stream(sqlite_
         assert time.monotonic() - started < 10          # the stream ended with the headers
         http.post(f"/v1/jobs/{running}/cancel")
     assert done["status"] == "succeeded"
+
+
+def test_stream_of_a_job_deleted_between_two_polls_ends_saying_so(tmp_path):
+    """Found by probing (2027-01): a queued job cancelled and deleted within one of the
+    stream's 0.5 s polls left its stream sending keep-alives for ever (6 of 6 tries), and
+    the SDK's events() (no read timeout) hung with it."""
+    import threading
+    import time
+
+    import httpx
+    import pytest
+
+    from strider import Client
+    from strider.errors import StriderError
+    from tests.conftest import start_service
+
+    service = start_service(tmp_path / "svc", workers=0)      # the job stays queued
+    try:
+        with service.client() as http:
+            job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+            seen, sdk_error = [], []
+
+            def watch_sdk():
+                with Client(service.url, token="") as client:
+                    try:
+                        list(client.job(job_id).events())
+                    except StriderError as exc:
+                        sdk_error.append(exc)
+
+            sdk = threading.Thread(target=watch_sdk, daemon=True)
+            started = time.monotonic()
+            with httpx.stream("GET", f"{service.url}/v1/jobs/{job_id}/events",
+                              timeout=httpx.Timeout(10, read=20)) as response:
+                sdk.start()
+                for event, data in read_events(_until(response, started + 25)):
+                    seen.append((event, data))
+                    if len(seen) == 1:     # the queued job's first event: now remove it
+                        time.sleep(0.2)
+                        assert http.post(f"/v1/jobs/{job_id}/cancel").status_code == 200
+                        assert http.delete(f"/v1/jobs/{job_id}").status_code == 200
+            sdk.join(10)
+            assert time.monotonic() - started < 20, seen      # it ended, with no keep-alive
+            # a poll may land between the cancel and the delete: then the stream ends as usual
+            if seen[-1][0] == "end":
+                pytest.skip("the stream saw the cancel before the delete")
+            assert seen[-1][0] == "deleted" and seen[-1][1]["id"] == job_id
+            assert "was deleted" in seen[-1][1]["detail"]
+            assert not sdk.is_alive()                 # the SDK's stream ended too
+            assert all(exc.status == 404 and "was deleted" in str(exc) for exc in sdk_error)
+    finally:
+        service.stop()
+
+
+class _until:
+    """A streamed response whose lines stop at ``deadline`` (time.monotonic()); keep-alive
+    comments every 15 s would reset any read timeout."""
+
+    def __init__(self, response, deadline):
+        self.response, self.deadline = response, deadline
+
+    def iter_lines(self):
+        import time
+
+        for line in self.response.iter_lines():
+            if time.monotonic() > self.deadline:
+                return
+            yield line
