@@ -144,8 +144,8 @@ def _given_once(request: Request, names: tuple[str, ...]) -> None:
     """A parameter repeated would silently keep its last value (at=x2:0.1&at=x3:0.2)."""
     for name in names:
         if len(request.query_params.getlist(name)) > 1:
-            raise HTTPException(422, f"{name}: given more than once; give it once (at: the "
-                                     "axis:value pairs in one at=, comma-separated)")
+            hint = " (at: the axis:value pairs in one at=, comma-separated)" if name == "at" else ""
+            raise HTTPException(422, f"{name}: given more than once; give it once{hint}")
 
 
 @router.get("/{name}/slice", response_model=SliceOut)

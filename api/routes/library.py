@@ -8,11 +8,11 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-from fastapi import APIRouter, Depends, HTTPException, Query
+from fastapi import APIRouter, Depends, HTTPException, Query, Request
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
-from api.routes.artifacts import NUMBER, why_none
+from api.routes.artifacts import NUMBER, _given_once, why_none
 from core.models.base import short
 from storage import artifacts as store
 from storage.settings import Settings
@@ -53,12 +53,13 @@ def _state(text: str) -> np.ndarray:
 
 
 @router.get("/nearest")
-def nearest(job_id: str,
+def nearest(job_id: str, request: Request,
             state: str = Query(..., description="z,x_dot,z_dot of the mass at a gait event"),
             phase: str | None = Query(None, description="flight (apex) or single (support apex)"),
             rows: bool = Query(True, description="include the trajectory's rows"),
             settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     """The trajectory whose start is nearest to ``state`` (distance in grid-scaled units)."""
+    _given_once(request, ("state", "phase", "rows"))   # a repeated one kept its last value
     if phase is not None and phase not in PHASES:
         raise HTTPException(422, f"phase: one of {sorted(PHASES)}")
     starts, offsets, rows_path = _paths(session, job_id)

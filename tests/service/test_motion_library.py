@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from tests.conftest import start_service, wait_status
+from tests.conftest import LINEAR_MIN_TIME, start_service, wait_status
 from tests.service.test_experiment import BIPED_COARSE
 
 
@@ -138,3 +138,17 @@ def test_a_chunk_claimed_by_a_dead_child_of_a_live_worker_is_taken_over(tmp_path
     assert not chunks._claim(claim, "celery@host", live, grace_s=60.0)   # this one lives
     claim.write_text(f"celery@host\nanother-host {child.pid}")      # another host: by registry
     assert not chunks._claim(claim, "celery@host", live, grace_s=0.0)
+
+
+def test_nearest_refuses_a_repeated_parameter_rather_than_keeping_its_last(sqlite_service):
+    """Found by probing (2027-01): state=1,2,3&state=4,5,6 answered for 4,5,6 with a 200, as
+    if the first had not been given (the slice endpoint refuses a repeated parameter)."""
+    with sqlite_service.client() as http:
+        job_id = http.post("/v1/jobs", json=LINEAR_MIN_TIME).json()["id"]
+        wait_status(http, job_id, {"succeeded", "failed"})
+        path = f"/v1/jobs/{job_id}/library/nearest"
+        for query in ("state=1,2,3&state=4,5,6", "state=1,2,3&phase=flight&phase=single",
+                      "state=1,2,3&rows=true&rows=false"):
+            twice = http.get(f"{path}?{query}")
+            assert twice.status_code == 422 and "given more than once" in twice.text, twice.text
+        assert http.get(f"{path}?state=1,2,3").status_code == 404       # no library: as before
