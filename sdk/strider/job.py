@@ -70,9 +70,11 @@ class Artifact:
                 return dt * np.arange(n)
             raise StriderError(f"axis {i} ('{ax.get('name')}') of '{self.name}' is not a grid "
                                f"axis: it has no coordinates, only {n} entries")
-        if ax.get("periodic"):
-            return ax["lower"] + (ax["upper"] - ax["lower"]) * np.arange(n) / n
-        return np.linspace(ax["lower"], ax["upper"], n)
+        # as the service's grid places them (lower + k * spacing), to the last bit: the
+        # slice endpoint's coords and `at` are those, and np.linspace differed by an ulp
+        cells = n if ax.get("periodic") else max(n - 1, 1)
+        spacing = (float(ax["upper"]) - float(ax["lower"])) / cells
+        return float(ax["lower"]) + spacing * np.arange(n)
 
 
 class Job:
