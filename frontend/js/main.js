@@ -2,6 +2,7 @@
 
 import { getToken, onUnauthorized, setToken } from "./api.js";
 import { DDPForm } from "./ddp_form.js";
+import { el } from "./dom.js";
 import { ExperimentForm } from "./experiment_form.js";
 import { JobForm } from "./form.js";
 import { JobDetail, JobList } from "./jobs.js";
@@ -33,6 +34,20 @@ function promptForToken() {
   return pending;
 }
 
+// A line under a form's button naming the job it just submitted: the list and the detail panel
+// that show it are often out of view from the button, so the click seemed to do nothing.
+function submittedNote(form, detailPanel) {
+  const note = el("p", { class: "note", testid: "submitted-note", role: "status", hidden: true });
+  form.append(note);
+  form.addEventListener("submit", () => { note.hidden = true; });   // a new try: an error may follow
+  return (job) => {
+    const show = el("button", { type: "button", testid: "submitted-show" }, "Show it");
+    show.addEventListener("click", () => detailPanel.scrollIntoView({ block: "start" }));
+    note.replaceChildren(`Submitted job ${job.id.slice(0, 8)} (${job.status}). `, show);
+    note.hidden = false;
+  };
+}
+
 function renderTokenState() {
   $("[data-testid=token-state]").hidden = !getToken();
 }
@@ -54,10 +69,17 @@ async function start() {
     newer: $("[data-testid=newer-jobs]") };
   list = new JobList($("[data-testid=job-list] tbody"), detail, $("[data-testid=status-filter]"),
     pager, $("[data-testid=worker-note]"));
-  const form = new JobForm($("[data-testid=submit-form]"), (job) => list.showSubmitted(job.id));
-  const experiments = new ExperimentForm($("[data-testid=experiment-form]"), (job) => list.showSubmitted(job.id));
-  new DDPForm($("[data-testid=ddp-form]"), (job) => list.showSubmitted(job.id));
-  pi2 = new PI2Form($("[data-testid=pi2-form]"), (job) => list.showSubmitted(job.id));
+  const submitted = (testid) => {
+    const note = submittedNote($(`[data-testid=${testid}]`), detail.root);
+    return (job) => {
+      list.showSubmitted(job.id);
+      note(job);
+    };
+  };
+  const form = new JobForm($("[data-testid=submit-form]"), submitted("submit-form"));
+  const experiments = new ExperimentForm($("[data-testid=experiment-form]"), submitted("experiment-form"));
+  new DDPForm($("[data-testid=ddp-form]"), submitted("ddp-form"));
+  pi2 = new PI2Form($("[data-testid=pi2-form]"), submitted("pi2-form"));
   kind.addEventListener("change", () => {
     $("[data-testid=submit-form]").hidden = kind.value !== "dp";
     $("[data-testid=ddp-form]").hidden = kind.value !== "ddp";

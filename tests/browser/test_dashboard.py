@@ -599,3 +599,27 @@ def test_small_results_read_in_powers_of_ten(page, service):
     shown = page.evaluate("import('./js/heatmap.js').then((m) => "
                           "[9.727e-6, -8.912e-5, 0.0125, 12.5, 1655000.5].map(m.fourDigits))")
     assert shown == ["9.727e-6", "-8.912e-5", "0.0125", "12.5", "1.655e+6"]
+
+
+def test_a_submitted_job_is_confirmed_under_the_button(page, service, client):
+    """Found by probing (2026-12-25): at 1280×800 the list and the detail panel are out of view
+    from a form's button, so a click on "Submit job" or "Run experiment" seemed to do nothing."""
+    page.set_viewport_size({"width": 1280, "height": 800})
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=model-select]", "linear")
+    page.fill("[name=grid-divisions-0]", "11")
+    page.fill("[name=grid-divisions-1]", "11")
+    page.click("[data-testid=submit-button]")
+    note = page.get_by_test_id("submit-form").get_by_test_id("submitted-note")
+    expect(note).to_be_visible()
+    expect(note).to_be_in_viewport()
+    job_id = page.evaluate("decodeURIComponent(location.hash.slice(5))")
+    expect(note).to_contain_text(f"Submitted job {job_id[:8]}")
+    expect(page.get_by_test_id("job-detail")).not_to_be_in_viewport()
+    note.get_by_test_id("submitted-show").click()
+    expect(page.get_by_test_id("detail-title")).to_be_in_viewport()
+    # a new try that the service refuses shows its error, not the earlier job's note
+    page.fill("[name=dt]", "-1")
+    page.click("[data-testid=submit-button]")
+    expect(page.get_by_test_id("form-error")).to_be_visible()
+    expect(note).to_be_hidden()
