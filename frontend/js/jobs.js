@@ -112,13 +112,19 @@ function fillRow(tr, job, selected) {
   const model = typeof spec.model === "string" ? spec.model
     : spec.model ? spec.model.name : spec.name || spec.scenario; // a recipe's name, a pi2 scenario
   const [, , modelCell, status, prog, created] = tr.cells;
-  modelCell.textContent = model || "";
+  if (modelCell.textContent !== (model || "")) modelCell.replaceChildren(...breakable(model || ""));
   status.textContent = job.status;
   status.className = `status ${job.status}`;
   prog.firstChild.value = fraction(job);
   prog.lastChild.textContent = ` ${progressText(job)}`;
   created.textContent = job.created_at ? createdText(new Date(job.created_at), new Date()) : "";
   created.title = job.created_at || "";
+}
+
+// A recipe's name (martin2019_motion_library) may break after its underscores: unbroken, it
+// pushed the "created" column out of the list's panel at 1280 px.
+function breakable(name) {
+  return name.split(/(?<=_)/).flatMap((part, i) => (i ? [document.createElement("wbr"), part] : [part]));
 }
 
 // The time of day for a job created today, else the date as well (a list spans days).

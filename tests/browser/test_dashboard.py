@@ -623,3 +623,22 @@ def test_a_submitted_job_is_confirmed_under_the_button(page, service, client):
     page.click("[data-testid=submit-button]")
     expect(page.get_by_test_id("form-error")).to_be_visible()
     expect(note).to_be_hidden()
+
+
+def test_the_job_list_fits_its_panel_at_1280(page, tmp_path, spec):
+    """Found by probing (2026-12-25): at 1280×800 a recipe's name (morimoto2003_swing_leg) pushed
+    the "created" column past the list's panel; the name now breaks after an underscore."""
+    from tests.conftest import start_service
+
+    bare = start_service(tmp_path / "long-names", workers=0)
+    try:
+        with Client(bare.url, token="") as client:
+            client.submit(spec)
+            job = client.submit({"kind": "experiment", "name": "morimoto2003_swing_leg", "params": {}})
+        page.set_viewport_size({"width": 1280, "height": 800})
+        open_dashboard(page, bare.url)
+        expect(row(page, job.id)).to_contain_text("morimoto2003_swing_leg")
+        panel = page.locator("section.jobs")
+        assert panel.evaluate("p => p.scrollWidth <= p.clientWidth"), "the job list overflows its panel"
+    finally:
+        bare.stop()
