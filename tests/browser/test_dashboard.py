@@ -642,3 +642,16 @@ def test_the_job_list_fits_its_panel_at_1280(page, tmp_path, spec):
         assert panel.evaluate("p => p.scrollWidth <= p.clientWidth"), "the job list overflows its panel"
     finally:
         bare.stop()
+
+
+def test_the_state_grid_fits_the_form_at_1280(page, service):
+    """Found by probing (2026-12-25): at 1280×800 the pendulum's state grid ran past the "New job"
+    panel, its "periodic" column cut off and reached only by scrolling the panel sideways."""
+    page.set_viewport_size({"width": 1280, "height": 800})
+    open_dashboard(page, service.url)
+    page.select_option("[data-testid=model-select]", "pendulum")
+    panel = page.locator("section.submit").first
+    assert panel.evaluate("p => p.scrollWidth <= p.clientWidth"), "the form overflows its panel"
+    periodic = page.locator("[name=grid-periodic-1]").bounding_box()
+    box = panel.bounding_box()
+    assert periodic["x"] + periodic["width"] <= box["x"] + box["width"]
