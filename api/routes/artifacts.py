@@ -9,7 +9,8 @@ from typing import Literal
 
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Request
-from fastapi.responses import Response
+from fastapi.responses import Response, StreamingResponse
+from pydantic_core import to_json
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
@@ -181,11 +182,30 @@ def slice_2d(job_id: str, name: str, request: Request,
     except ValueError as exc:
         raise HTTPException(422, str(exc)) from None
     finite = cut.values[np.isfinite(cut.values)] if cut.values.dtype.kind == "f" else cut.values.ravel()
-    return SliceOut(
+    head = SliceOut(
         name=name, axes=[grid_axes[i], grid_axes[j]],
         coords={"x": cut.coords[0].tolist(), "y": cut.coords[1].tolist()},
         at={grid_axes[k]["name"]: x for k, (_n, x) in cut.at.items()},
         at_index={grid_axes[k]["name"]: n for k, (n, _x) in cut.at.items()},
-        component=component if has_trailing else None,
-        values=_nullable(cut.values),
+        component=component if has_trailing else None, values=[],
         min=float(finite.min()) if finite.size else None, max=float(finite.max()) if finite.size else None)
+    return StreamingResponse(_slice_json(head, cut.values), media_type="application/json")
+
+
+def _slice_json(head: SliceOut, plane: np.ndarray):
+    """The slice's JSON, its values a row at a time: as one SliceOut (nested Python lists of
+    objects, validated, then serialised) a 10⁷-value slice took 790 MB of the API's memory
+    over its 40 MB plane."""
+    text = head.model_dump_json()
+    marker = '"values":[]'
+    before, after = text.rsplit(marker, 1)     # min and max follow: no text there
+    pieces, size = [f'{before}"values":['.encode()], 0
+    for a in range(plane.shape[0]):
+        row = to_json(_nullable(plane[a]))     # pydantic's encoder: json.dumps took 6 times as long
+        pieces.append(row if a == 0 else b"," + row)
+        size += len(row)
+        if size >= 1 << 20:         # about a MiB a write: a write per row is slower
+            yield b"".join(pieces)
+            pieces, size = [], 0
+    pieces.append(f"]{after}".encode())
+    yield b"".join(pieces)

@@ -126,3 +126,29 @@ def test_an_empty_array_reads_back_empty(tmp_path):
                             chunks=(0, 29))
     old.attrs.update({"axes": axes, artifacts.ALL_CHUNKS: True})
     assert artifacts.read_array(tmp_path, "job/old").shape == (0, 29)
+
+
+def test_a_slice_is_streamed_a_row_at_a_time_and_equals_the_download(sqlite_service):
+    """Found by probing (2027-01): the slice of a 3163 × 3163 table (10⁷ values, 188 MiB of
+    JSON) was built as one validated SliceOut of Python objects: 790 MB of the API's memory
+    above its 40 MB plane (107 MB streamed), while format=json stops at 10⁶ elements."""
+    import io
+
+    from tests.conftest import LINEAR_MIN_TIME, wait_status
+
+    spec = {**LINEAR_MIN_TIME, "grid": {**LINEAR_MIN_TIME["grid"], "divisions": [301, 211]},
+            "max_iterations": 5}
+    with sqlite_service.client() as http:
+        job_id = http.post("/v1/jobs", json=spec).json()["id"]
+        assert wait_status(http, job_id, {"succeeded", "failed"})["status"] == "succeeded"
+        whole = np.load(io.BytesIO(http.get(f"/v1/jobs/{job_id}/artifacts/time").content))
+        for axes in ("0,1", "x1,x0"):
+            response = http.get(f"/v1/jobs/{job_id}/artifacts/time/slice", params={"axes": axes})
+            assert response.status_code == 200 and "content-length" not in response.headers
+            body = response.json()
+            want = whole if axes == "0,1" else whole.T
+            values = np.array([[np.inf if v is None else v for v in row] for row in body["values"]])
+            np.testing.assert_array_equal(values, np.where(np.isfinite(want), want, np.inf))
+            finite = want[np.isfinite(want)]
+            assert body["min"] == float(finite.min()) and body["max"] == float(finite.max())
+            assert len(body["coords"]["x"]) == want.shape[0] and body["component"] is None
