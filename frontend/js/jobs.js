@@ -162,9 +162,16 @@ export class JobList {
     this.next = null;       // the shown page's next
     filter.addEventListener("change", () => this.showPage([]));
     pager.older.addEventListener("click", () => {
-      if (this.next) this.showPage([...this.cursors, this.next]);
+      if (this.next) this.showPage([...this.cursors, this.next]).then(() => this.scrollToTop());
     });
-    pager.newer.addEventListener("click", () => this.showPage(this.cursors.slice(0, -1)));
+    pager.newer.addEventListener("click", () => this.showPage(this.cursors.slice(0, -1)).then(() => this.scrollToTop()));
+  }
+
+  // The pager sits under a page of 100 rows: a shorter page left the window where the rows had
+  // been, showing the forms, with the new page above it out of view.
+  scrollToTop() {
+    const table = this.tbody.closest("table");
+    if (table.getBoundingClientRect().top < 0) table.scrollIntoView({ block: "start" });
   }
 
   showPage(cursors) {

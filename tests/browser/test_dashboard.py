@@ -507,6 +507,8 @@ def test_older_jobs_are_reached_page_by_page(page, tmp_path, spec):
         older.click()
         expect(rows).to_have_count(5)
         expect(note).to_have_text("Jobs 101–105, newest first.")
+        # the window follows the shorter page up (found by probing, 2026-12-25: it showed the forms)
+        expect(rows.first).to_be_in_viewport()
         assert [r.get_attribute("data-job-id") for r in rows.all()] == ids[4::-1]
         expect(older).to_be_hidden()
         page.wait_for_timeout(1500)                   # the older page is polled as it is
