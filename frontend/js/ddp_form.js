@@ -33,7 +33,9 @@ export const FIVE_LINK_TASK = {
 const MODELS = [
   { name: "swing_leg", task: SWING_LEG_TASK,
     hint: "state theta1, theta2 [rad], theta1_dot, theta2_dot [rad/s]; torques hip, knee [N·m]; disturbances hip, knee. "
-    + "Prefilled: the task of Morimoto et al. 2003 Sec. V, (15°, 0°) → (−20°, 20°) in 0.3 s." },
+    + "Prefilled: the task of Morimoto et al. 2003 Sec. V, (15°, 0°) → (−20°, 20°) in 0.3 s, about a straight "
+    + "reference from zero torques; the morimoto2003_swing_leg experiment designs about its PD servo's "
+    + "minimum-jerk walk and torques instead, so the two designs' costs differ." },
   { name: "five_link", task: FIVE_LINK_TASK,
     hint: "state q1…q5 [rad], q1_dot…q5_dot [rad/s]; 4 joint torques; 5 disturbances (ankle, joints). "
     + "The task below is one step of the PD walker, without the strike. "

@@ -154,6 +154,8 @@ def test_bad_ddp_spec_shows_the_api_error(page, service, client):
     page.click("[data-testid=ddp-submit]")
     expect(error).to_contain_text("positive definite")
     expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("Prefilled: the task of Morimoto")
+    # its reference is not the recipe's, whose design costs several times less
+    expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("straight reference from zero torques")
     page.select_option("[data-testid=ddp-model]", "five_link")
     expect(error).to_be_hidden()
     expect(page.get_by_test_id("ddp-model-hint")).to_contain_text("q1")
