@@ -91,8 +91,9 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
   const values = slice.values;
   const xs = slice.coords.x, ys = slice.coords.y;
   const nx = values.length, ny = nx ? values[0].length : 0;
-  const [vmin, vmax] = finiteRange(values, slice.min, slice.max);
-  const span = vmax > vmin ? vmax - vmin : 1;
+  const [dataMin, dataMax] = finiteRange(values, slice.min, slice.max);
+  const [vmin, vmax] = colourRange(dataMin, dataMax);
+  const span = vmax - vmin;
 
   ctx.clearRect(0, 0, width, height);
   ctx.fillStyle = "#fff";
@@ -177,6 +178,14 @@ export function drawHeatmap(canvas, slice, xAxis, yAxis, label = "") {
   canvas.dataset.title = label;
   canvas.dataset.xLabel = axisTitle(xAxis);
   canvas.dataset.yLabel = axisTitle(yAxis);
-  canvas.dataset.min = String(vmin);
-  canvas.dataset.max = String(vmax);
+  canvas.dataset.min = String(dataMin);
+  canvas.dataset.max = String(dataMax);
+}
+
+// The values the colour bar spans: the data's range, or about a constant slice's value so
+// that its cells take the middle colour (at the bottom, a basin of 1 everywhere read as 0).
+export function colourRange(lo, hi) {
+  if (hi > lo) return [lo, hi];
+  const half = Math.max(Math.abs(lo), 1) / 2;
+  return [lo - half, lo + half];
 }

@@ -603,6 +603,26 @@ def test_small_results_read_in_powers_of_ten(page, service):
     assert shown == ["9.727e-6", "-8.912e-5", "0.0125", "12.5", "1.655e+6"]
 
 
+def test_a_constant_slice_takes_the_middle_colour(page, service):
+    """Found by probing (2026-12-25): a basin of 1 everywhere was drawn in the lowest colour,
+    with one tick at the colour bar's bottom, and read as 0."""
+    open_dashboard(page, service.url)
+    drawn = page.evaluate("""import('./js/heatmap.js').then((m) => {
+        const c = document.createElement("canvas");
+        c.width = 400; c.height = 300;
+        m.drawHeatmap(c, {values: [[1, 1], [1, 1]], coords: {x: [0, 1], y: [0, 1]}, min: 1, max: 1},
+                      {name: "x", unit: ""}, {name: "y", unit: ""});
+        const px = c.getContext("2d").getImageData(150, 150, 1, 1).data;
+        return {pixel: Array.from(px.slice(0, 3)), middle: m.colour(0.5), lowest: m.colour(0),
+                range: m.colourRange(1, 1), zero: m.colourRange(0, 0), spread: m.colourRange(2, 5),
+                min: c.dataset.min, max: c.dataset.max};
+    })""")
+    assert drawn["pixel"] == drawn["middle"] != drawn["lowest"]
+    assert drawn["range"] == [0.5, 1.5] and drawn["zero"] == [-0.5, 0.5]
+    assert drawn["spread"] == [2, 5]
+    assert (drawn["min"], drawn["max"]) == ("1", "1")      # the data's own range is reported
+
+
 def test_a_submitted_job_is_confirmed_under_the_button(page, service, client):
     """Found by probing (2026-12-25): at 1280×800 the list and the detail panel are out of view
     from a form's button, so a click on "Submit job" or "Run experiment" seemed to do nothing."""
