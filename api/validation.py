@@ -164,7 +164,7 @@ def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) 
 
     try:
         experiment = get_experiment(spec.name)
-        params = experiment.validate(dict(spec.params))
+        params = whole_numbers(experiment.params, experiment.validate(dict(spec.params)))
         need = experiment.memory(params) if experiment.memory else 0
     except BAD_SPEC as exc:
         raise SpecError(str(exc)) from None
@@ -173,6 +173,18 @@ def check_experiment(spec: ExperimentJobSpec, settings: Settings, session=None) 
                         f"{size(settings.max_table_bytes)} (STRIDER_MAX_TABLE_BYTES)")
     if experiment.inputs is not None and session is not None:
         check_inputs(session, settings, *experiment.inputs(params))
+    return params
+
+
+def whole_numbers(declared, params: dict) -> dict:
+    """A recipe's count, seed or flag (an integer default) given as a whole float (121.0, as
+    the other job kinds accept) stored as the integer, so that its spec and ``spec_hash`` are
+    those of the same spec written with 121."""
+    for p in declared:
+        value = params.get(p.name)
+        if (isinstance(p.default, int) and not isinstance(p.default, bool)
+                and isinstance(value, float) and value.is_integer()):
+            params[p.name] = int(value)
     return params
 
 
