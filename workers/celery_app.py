@@ -76,6 +76,10 @@ def _warm_up(**_kwargs) -> None:
     # Numba's compiler callbacks can be swallowed: either way the worker would go on to take
     # jobs. A failed warm-up, or a stop asked for during it, ends the worker instead.
     from core.warm_up import warm_up
+    from workers.provenance import code_version
+    # The code this process loads now is the code its results come from: read the checkout's
+    # version here, not at the first job, after which a commit would be recorded instead.
+    code_version()
     log.info("warming up the solver kernels")
     try:
         warm_up()
