@@ -40,12 +40,20 @@ VALUE_TABLE_BYTES = 4 * 2   # per state: the two float32 value tables every solv
 MAX_SWEEP_STEPS = 2_000_000_000
 
 
+# per state, what ``_result`` builds beside the tables a solve holds to its end: a
+# discounted solve's |V| (float32) for the residual floor; a min-time solve's basin mask, its
+# uint8 copy and two float64 tables at once (-log1p(-V) and np.where's time; the float32
+# time comes once one of them is gone). Uncounted, a min-time solve peaked at 1.7 times the
+# estimate (31 bytes a state against 18, linear model, uncached).
+RESULT_BYTES = {False: 4, True: 1 + 1 + 2 * 8}
+
+
 def table_bytes(problem: DPProblem) -> int:
-    """Bytes of the arrays a solve allocates: two value tables, policy, target, outputs."""
+    """Bytes of the arrays a solve holds at its peak: two value tables, policy, target and
+    the cached transitions, with what ``_result`` builds beside them (``RESULT_BYTES``)."""
     s = problem.grid.size
     per_state = VALUE_TABLE_BYTES + 4 * problem.model.action_dim + 1
-    if problem.min_time:
-        per_state += 1 + 4  # basin and time outputs
+    per_state += RESULT_BYTES[bool(problem.min_time)]
     return s * per_state + (_cache_bytes(problem) if uses_cache(problem) else 0)
 
 

@@ -197,7 +197,7 @@ def test_cache_choice_and_memory_estimate():
     assert uses_cache(problem)
     no_cache = DPProblem(problem.model, problem.grid, problem.actions, problem.cost, dt=0.05,
                          cache_transitions=False)
-    per_state = 4 * 2 + 4 + 1 + 1 + 4
+    per_state = 4 * 2 + 4 + 1 + 1 + 1 + 2 * 8   # tables, policy, target; basin masks, float64 times
     assert table_bytes(no_cache) == 41 * 41 * per_state
     assert table_bytes(problem) == 41 * 41 * (per_state + 3 * 3 * 4)
     a, b = solve(problem), solve(no_cache)

@@ -283,9 +283,38 @@ def test_budget_counts_what_the_core_allocates_beyond_the_value_tables():
     # 181² states: the two value tables (256 KiB) fit 1 MiB, the cached transitions do not.
     spec = DPJobSpec.model_validate(spec_with(grid__divisions=[181, 181]))
     assert check(spec, Settings(max_table_bytes=64 << 20))["grid"]["divisions"] == [181, 181]
-    with pytest.raises(SpecError, match=r"needs 1\.\d MiB of tables \(181\^2 = 32,761 states\); "
+    with pytest.raises(SpecError, match=r"needs 2\.\d MiB of tables \(181\^2 = 32,761 states\); "
                                          r"budget 1\.0 MiB"):
         check(spec, Settings(max_table_bytes=1 << 20))
+
+
+@pytest.mark.parametrize("changes", [
+    {"cache_transitions": False},                                   # min-time, on the fly
+    {"cache_transitions": True},                                    # min-time, cached
+    {"actions": {"lower": [-1], "upper": [1], "samples": 3}},       # min-time, sampled
+    {"cost": {"type": "discounted", "gamma": 0.9}, "cache_transitions": False},
+    {"model": {"name": "linear", "params": {"A": [[0, 1], [0, 0]], "B": [[0, 1], [1, 0]]}},
+     "actions": {"lower": [-1, -1], "upper": [1, 1], "divisions": [3, 3]}},
+], ids=["min_time", "min_time_cached", "min_time_samples", "discounted", "two_actions"])
+def test_budget_holds_what_a_solve_allocates_at_its_peak(changes):
+    """The estimate a job is admitted by is the solve's peak, its result's arrays included:
+    a min-time solve's float64 times and basin masks took it to 1.7 times the estimate
+    (a 4800² grid under a 400 MiB budget peaked 657 MiB above the worker's idle memory)."""
+    import tracemalloc
+
+    from core.dp.solver import solve
+    from core.dp.spec import problem_from_spec, table_bytes
+
+    spec = {**spec_with(grid__divisions=[300, 300]), "max_iterations": 3, **changes}
+    solve(problem_from_spec({**spec, "grid": {**spec["grid"], "divisions": [5, 5]}}))  # compiled
+    problem = problem_from_spec(spec)
+    tracemalloc.start()
+    try:
+        solve(problem)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= 1.05 * table_bytes(problem), (peak, table_bytes(problem))
 
 
 def test_huge_min_time_grid_is_refused_without_allocating(sqlite_service):
