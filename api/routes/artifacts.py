@@ -141,7 +141,7 @@ def _on_axes(fixed: dict[int, float], grid_axes: list[dict]) -> dict[int, float]
     return fixed
 
 
-def _given_once(request: Request, names: tuple[str, ...]) -> None:
+def given_once(request: Request, names: tuple[str, ...]) -> None:
     """A parameter repeated would silently keep its last value (at=x2:0.1&at=x3:0.2)."""
     for name in names:
         if len(request.query_params.getlist(name)) > 1:
@@ -159,7 +159,7 @@ def slice_2d(job_id: str, name: str, request: Request,
                                     "coordinate beyond half a cell of its ends)"),
              component: int = Query(0, ge=0, description="entry of a trailing axis (policy action)"),
              settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
-    _given_once(request, ("axes", "at", "component"))
+    given_once(request, ("axes", "at", "component"))
     artifact = _artifact(session, job_id, name)
     grid_axes = store.grid_axes(artifact.axes)
     if len(grid_axes) < 2:

@@ -12,7 +12,7 @@ from fastapi import APIRouter, Depends, HTTPException, Query, Request
 from sqlalchemy.orm import Session
 
 from api.deps import get_session, get_settings, load_job
-from api.routes.artifacts import NUMBER, _given_once, why_none
+from api.routes.artifacts import NUMBER, given_once, why_none
 from core.models.base import short
 from storage import artifacts as store
 from storage.settings import Settings
@@ -59,7 +59,7 @@ def nearest(job_id: str, request: Request,
             rows: bool = Query(True, description="include the trajectory's rows"),
             settings: Settings = Depends(get_settings), session: Session = Depends(get_session)):
     """The trajectory whose start is nearest to ``state`` (distance in grid-scaled units)."""
-    _given_once(request, ("state", "phase", "rows"))   # a repeated one kept its last value
+    given_once(request, ("state", "phase", "rows"))   # a repeated one kept its last value
     if phase is not None and phase not in PHASES:
         raise HTTPException(422, f"phase: one of {sorted(PHASES)}")
     starts, offsets, rows_path = _paths(session, job_id)
