@@ -128,9 +128,25 @@ class BipedProblem(TableLayout):
                                for q, g in enumerate(self.grids)]).astype(np.uint8)
 
     def table_bytes(self) -> int:
-        """Bytes of the solve's arrays: two values, policy, target, arrival cache, outputs."""
-        per_state = 4 * 2 + 4 * 2 + 1 + (1 + 4 * MAX_DIM + 4 + 4) + (1 + 4)
-        return self.size * per_state
+        """Bytes of the solve's arrays at their peak: value, policy, target and arrival cache,
+        held to the end, and beside them the larger of a round's (``round_bytes``) and the
+        result's (``result_bytes``)."""
+        per_state = 4 + 4 * 2 + 1 + (1 + 4 * MAX_DIM + 4 + 4)
+        return self.size * (per_state + max(round_bytes(), result_bytes(self.cost)))
+
+
+def round_bytes() -> int:
+    """Per node, what ``solver.iterate`` holds beside the tables a solve keeps: the second
+    value table, a round's ``before`` and its |change| (float32)."""
+    return 4 * 3
+
+
+def result_bytes(cost: np.ndarray) -> int:
+    """Per node, what ``solver.result`` builds: the basin mask and, for a minimum-time cost,
+    the float64 -log1p(-V) beside np.where's float64 and the float32 time. Uncounted (the
+    estimate had 5 bytes), a phase solve peaked at 63 bytes a node against 51 (1.24 times),
+    a gait-event solve at 75 against 58."""
+    return 1 + (8 + 8 + 4 if int(cost[0]) == 0 else 0)
 
 
 def stacked_kernel_arrays(grids):

@@ -317,6 +317,37 @@ def test_budget_holds_what_a_solve_allocates_at_its_peak(changes):
     assert peak <= 1.05 * table_bytes(problem), (peak, table_bytes(problem))
 
 
+@pytest.mark.parametrize("recipe, params", [
+    ("martin2019_basins", {"flight_z_divisions": 7, "alpha_deg_divisions": 11, "leg_divisions": 5,
+                           "step_divisions": 8, "x_dot_low": 0.0, "x_dot_divisions": 21,
+                           "z_dot_divisions": 21, "max_rounds": 2}),
+    ("martin2019_gait_events", {"max_rounds": 2}),
+])
+def test_budget_holds_what_a_biped_solve_allocates_at_its_peak(recipe, params):
+    """A biped solve's estimate holds its peak, the result's float64 times included (they
+    took a phase solve to 1.24 and a gait-event solve to 1.29 times the estimate)."""
+    import tracemalloc
+
+    from core.biped import solve as phase_solve
+    from core.biped.gait_events import solve as event_solve
+    from core.experiments import biped_common, get_experiment, martin2019_gait_events
+
+    v = get_experiment(recipe).validate(params)
+    if recipe == "martin2019_basins":
+        problem, solve = biped_common.problem(v, biped_common.targets_of(v)[0]), phase_solve
+    else:
+        target = next(iter(martin2019_gait_events.targets(v).values()))
+        problem, solve = martin2019_gait_events.problem(v, target), event_solve
+    solve(problem)                                  # compiled
+    tracemalloc.start()
+    try:
+        solve(problem)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= 1.05 * problem.table_bytes(), (peak, problem.table_bytes())
+
+
 def test_huge_min_time_grid_is_refused_without_allocating(sqlite_service):
     spec = {"kind": "dp", "model": {"name": "linear", "params": {
                 "A": [[0.0] * 6 for _ in range(6)], "B": [[1.0] for _ in range(6)]}},

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.biped.problem import TableLayout, Target
+from core.biped.problem import TableLayout, Target, result_bytes, round_bytes
 from core.grid import Grid
 from core.models import smm
 from core.models.smm import event_costs
@@ -108,9 +108,11 @@ class GaitEventProblem(TableLayout):
                                for q, g in enumerate(self.grids)]).astype(np.uint8)
 
     def table_bytes(self) -> int:
-        """Bytes of the solve's arrays: two values, return values, policy, target, arrivals."""
-        per_state = 4 * 3 + 4 * 4 + 1 + (1 + 4 * 5 + 4 + 4)
-        return self.size * per_state
+        """Bytes of the solve's arrays at their peak: value, return values, policy, target and
+        arrivals, held to the end, and beside them the larger of a round's and the result's
+        (``core.biped.problem.round_bytes``, ``result_bytes``)."""
+        per_state = 4 * 2 + 4 * 4 + 1 + (1 + 4 * 5 + 4 + 4)
+        return self.size * (per_state + max(round_bytes(), result_bytes(self.cost)))
 
 
 def surface_coordinates(q: int, grid: Grid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
