@@ -2,6 +2,7 @@
 
 import copy
 import json
+import tracemalloc
 
 import pytest
 
@@ -288,6 +289,16 @@ def test_budget_counts_what_the_core_allocates_beyond_the_value_tables():
         check(spec, Settings(max_table_bytes=1 << 20))
 
 
+def traced_peak(run) -> int:
+    """The most bytes Python's allocators (NumPy's included) held at once during ``run()``."""
+    tracemalloc.start()
+    try:
+        run()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
 @pytest.mark.parametrize("changes", [
     {"cache_transitions": False},                                   # min-time, on the fly
     {"cache_transitions": True},                                    # min-time, cached
@@ -300,20 +311,13 @@ def test_budget_holds_what_a_solve_allocates_at_its_peak(changes):
     """The estimate a job is admitted by is the solve's peak, its result's arrays included:
     a min-time solve's float64 times and basin masks took it to 1.7 times the estimate
     (a 4800² grid under a 400 MiB budget peaked 657 MiB above the worker's idle memory)."""
-    import tracemalloc
-
     from core.dp.solver import solve
     from core.dp.spec import problem_from_spec, table_bytes
 
     spec = {**spec_with(grid__divisions=[300, 300]), "max_iterations": 3, **changes}
     solve(problem_from_spec({**spec, "grid": {**spec["grid"], "divisions": [5, 5]}}))  # compiled
     problem = problem_from_spec(spec)
-    tracemalloc.start()
-    try:
-        solve(problem)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    peak = traced_peak(lambda: solve(problem))
     assert peak <= 1.05 * table_bytes(problem), (peak, table_bytes(problem))
 
 
@@ -326,8 +330,6 @@ def test_budget_holds_what_a_solve_allocates_at_its_peak(changes):
 def test_budget_holds_what_a_biped_solve_allocates_at_its_peak(recipe, params):
     """A biped solve's estimate holds its peak, the result's float64 times included (they
     took a phase solve to 1.24 and a gait-event solve to 1.29 times the estimate)."""
-    import tracemalloc
-
     from core.biped import solve as phase_solve
     from core.biped.gait_events import solve as event_solve
     from core.experiments import biped_common, get_experiment, martin2019_gait_events
@@ -339,12 +341,7 @@ def test_budget_holds_what_a_biped_solve_allocates_at_its_peak(recipe, params):
         target = next(iter(martin2019_gait_events.targets(v).values()))
         problem, solve = martin2019_gait_events.problem(v, target), event_solve
     solve(problem)                                  # compiled
-    tracemalloc.start()
-    try:
-        solve(problem)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    peak = traced_peak(lambda: solve(problem))
     assert peak <= 1.05 * problem.table_bytes(), (peak, problem.table_bytes())
 
 
