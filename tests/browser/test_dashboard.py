@@ -457,14 +457,19 @@ def test_the_rows_stay_the_same_elements_between_polls(page, service, client, sp
     whose press and release straddled a poll was lost (1-5 of 20)."""
     spec.update(grid={"lower": [-3, -3], "upper": [3, 3], "divisions": [201, 201]}, dt=0.001,
                 tolerance=1e-12, max_iterations=4000)
-    job = client.submit(spec)                      # running: its progress cell changes each poll
+    job = client.submit(spec)                      # running: its progress text changes each poll
     open_dashboard(page, service.url)
     expect(row(page, job.id)).to_have_attribute("data-status", "running", timeout=60_000)
     page.evaluate("id => { window.kept = document.querySelector(`[data-job-id='${id}']`); }", job.id)
-    first = row(page, job.id).get_by_test_id("job-progress").evaluate("b => b.value")
-    page.wait_for_timeout(2500)
+    shown = "b => b.parentElement.lastChild.textContent"     # "it 812 · res 1.2e-6 · eta 3s"
+    first = row(page, job.id).get_by_test_id("job-progress").evaluate(shown)
+    # the polls refill the row as the sweeps go on (its bar may stand still: it only moves
+    # forward, and a growing eta holds it; a run in CI saw 0.106 before and after 2.5 s)
+    page.wait_for_function("""([id, first]) => document.querySelector(
+        `[data-job-id='${id}'] [data-testid=job-progress]`).parentElement.lastChild.textContent !== first""",
+                           arg=[job.id, first], timeout=60_000)
+    page.wait_for_timeout(2500)                    # and more polls
     assert page.evaluate("id => window.kept === document.querySelector(`[data-job-id='${id}']`)", job.id)
-    assert row(page, job.id).get_by_test_id("job-progress").evaluate("b => b.value") > first
     job.cancel()
 
 
