@@ -105,12 +105,15 @@ export function columnStyles(labels) {
 
 // How the walk a table belongs to ended, from the job's summary: a pi2 job's test walk
 // (test_*) or a recipe's gait's (G1_test_*).
+// "1 strike", "3 strikes"
+const counted = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
+
 function walkEnd(job, table) {
   const match = /^(?:(G\d+)_)?test_/.exec(table.name);
   const result = job.result || {};
   const walk = !match ? null : match[1] ? (result.gaits || {})[match[1]] : result.test;
   if (!walk || !walk.outcome) return "";
-  const strikes = `${walk.steps_walked} strike${walk.steps_walked === 1 ? "" : "s"}`;
+  const strikes = counted(walk.steps_walked, "strike");
   return walk.outcome === "ran" ? ` · test walk: ${strikes}`
     : ` · test walk ended after ${strikes}: ${walk.outcome}`;
 }
@@ -136,7 +139,7 @@ function drawTrajectory(job, canvas, table) {
     markers: table.data.length <= 60, minSpan: dt || 1,
   });
   const rows = table.data.length;
-  const steps = `${rows} step${rows === 1 ? "" : "s"}`;
+  const steps = counted(rows, "step");
   return (dt ? `${steps} of ${dt} s` : `${steps} (no dt known)`) + walkEnd(job, table);
 }
 
@@ -189,7 +192,7 @@ function drawPhase(canvas, table, joint, colour) {
     yTitle: withUnit(columns.labels[qdot], unit(qdot)), markers: table.data.length <= 60,
   });
   const n = table.data.length, m = table.strikes.length;
-  return `${n} sample${n === 1 ? "" : "s"} · ${m} strike${m === 1 ? "" : "s"}`;
+  return `${counted(n, "sample")} · ${counted(m, "strike")}`;
 }
 
 export class TrajectoryView {
